@@ -28,7 +28,9 @@ else()
 endif()
 
 add_subdirectory(runtime)
+add_subdirectory(pipeline/raytrace)
 add_subdirectory(pipeline/baker)
+add_subdirectory(pipeline/ground_truth)
 
 # cook-assets: every assets/scenes/*.toml into <build>/assets with the Python cooker
 # (the interpreter this build was configured with, which has the prt package).

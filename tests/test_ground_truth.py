@@ -1,4 +1,4 @@
-"""The Monte Carlo reference (prt.ground_truth, pipeline/baker/src/ground_truth.cpp) against
+"""The Monte Carlo reference (prt.ground_truth, pipeline/ground_truth/src/ground_truth.cpp) against
 closed forms, each within 5 of its own reported standard errors (plus float32 rounding):
 - an open plane under a uniform sky gives S = 1; with the shading normal tilted by a, the
   horizon clips the cosine lobe: S = (1 + cos a) / 2; light only from below gives 0;

@@ -1,4 +1,4 @@
-"""The LH table LH(n) = M_L h(n) (runtime/include/prt/lh_table.h):
+"""The LH table LH(n) = M_L h(n) (runtime/lh/include/prt/lh_table.h):
 - every path (scalar, SSE, AVX2/FMA, AVX-512) equals a float64 NumPy evaluation built from
   independently tested pieces (product matrices, rotated zonal h(n)) within the float32
   rounding bound of the two sums involved, for visibility orders 2..8 and cosine orders 3/5/7;

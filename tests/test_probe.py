@@ -1,4 +1,4 @@
-"""Light probes (runtime/include/prt/probe.h, prt.lighting):
+"""Light probes (runtime/lighting/include/prt/probe.h, prt.lighting):
 - an OpenEXR lat-long probe loads with its values exactly (float files; half files to half
   precision), any data window, and projects like the array it holds;
 - NaN, infinite and negative texels are repaired (counted, with a warning) before they

@@ -257,7 +257,7 @@ def test_bad_bundles_raise_with_the_reason(renderer, scene, tmp_path):
 
 def test_osmesa_backend_renders_like_egl(renderer, scene, tmp_path):
     """The fallback backend draws the same image (both run Mesa's llvmpipe here). It runs in
-    its own process: one headless backend per process (runtime/include/prt/gl_context.h)."""
+    its own process: one headless backend per process (runtime/gl/include/prt/gl_context.h)."""
     order, path, _ = scene
     script = f"""
 import numpy as np, prt, sys

@@ -1,4 +1,4 @@
-"""prt.bundle_view (runtime/include/prt/scene_view.h), the camera prt-demo and
+"""prt.bundle_view (runtime/gl/include/prt/scene_view.h), the camera prt-demo and
 prt-contact-sheet look through:
 - a bundle's camera hint (metadata "camera": eye, target, fov) is used as given, to float
   rounding of its orbit form, and turning it keeps the distance to the target;

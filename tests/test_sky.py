@@ -1,4 +1,4 @@
-"""The Preetham sky and sun (runtime/include/prt/sky.h) behave as daylight does:
+"""The Preetham sky and sun (runtime/lighting/include/prt/sky.h) behave as daylight does:
 - the sun's position follows the declination and hour angle (noon due south in the
   northern summer at altitude 90° - |latitude - declination|; on the equinox it rises at
   06:00 in the east and stands at the zenith at noon on the equator);
@@ -14,7 +14,7 @@
   is dark; the sun's disc is gone;
 - at the zenith and off it, for turbidities 2..10 and sun zenith angles 0..80 degrees, the
   sky is the paper's appendix A.2 formulas (zenith Y_z, x_z, y_z and the Perez ratio),
-  transcribed here independently of runtime/src/sky.cpp, through the IEC 61966-2-1 XYZ ->
+  transcribed here independently of runtime/lighting/src/sky.cpp, through the IEC 61966-2-1 XYZ ->
   linear sRGB matrix, to float64 rounding.
 Checking the outputs against the paper's published figures is not done here: no digitised
 figures are available offline (docs/lighting.md)."""

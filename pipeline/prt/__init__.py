@@ -2,7 +2,7 @@
 
 The C++ runtime lives in the private extension ``prt._runtime``; this package
 re-exports its public functions. See ``prt.sh`` conventions in
-runtime/include/prt/sh.h (real orthonormal SH, Condon-Shortley phase, i = l(l+1)+m).
+runtime/sh/include/prt/sh.h (real orthonormal SH, Condon-Shortley phase, i = l(l+1)+m).
 """
 
 from ._runtime import (

@@ -8,7 +8,7 @@ with the exact Embree visibility of the bundle's own triangles, the surface bloc
 everything below its geometric horizon, the normal-mapped shading normal n_s, the full
 environment as a piecewise-constant lat-long image (y_up, the function the SH projection
 integrates) and the sun as a small distant disc. Estimator and noise:
-pipeline/baker/include/prt_baker/ground_truth.h (cosine and environment sampling combined
+pipeline/ground_truth/include/prt_ground_truth/ground_truth.h (cosine and environment sampling combined
 with the balance heuristic; iid standard error per point).
 
 render() draws the same camera as the runtime: the renderer's debug passes give each
@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import _baker, _runtime
+from . import _ground_truth, _runtime
 
 
 @dataclass
@@ -55,7 +55,7 @@ def shading(positions: np.ndarray, indices: np.ndarray, points: np.ndarray, geom
     if lighting.sun_direction is not None:
         sun = {"sun_direction": np.asarray(lighting.sun_direction, np.float32).tolist(),
                "sun_irradiance": np.asarray(lighting.sun_irradiance, np.float32).tolist()}
-    result = _baker.ground_truth_shading(positions, indices, points, geometric_normals, shading_normals,
+    result = _ground_truth.ground_truth_shading(positions, indices, points, geometric_normals, shading_normals,
                                          lighting.environment, samples=samples, seed=seed, threads=threads, **sun)
     return result["mean"], result["standard_error"]
 

@@ -1,6 +1,6 @@
 """Lat-long OpenEXR probes for the Python tools, read through the OpenEXR package.
 
-The rules are the C++ loader's (runtime/include/prt/probe.h, prt.load_probe), so the tools
+The rules are the C++ loader's (runtime/lighting/include/prt/probe.h, prt.load_probe), so the tools
 and the runtime see the same light: the R, G and B channels (half or float, any
 compression, scanline or tiled) of the file's first part over its data window, row 0 at
 the top, as float32; the image must be twice as wide as it is high. Texels that are not

@@ -14,7 +14,7 @@ pybind11_add_module(_runtime
   sky_binding.cpp
   scene_view_binding.cpp
 )
-target_link_libraries(_runtime PRIVATE prt_runtime)
+target_link_libraries(_runtime PRIVATE prt_gl prt_lighting)
 target_compile_options(_runtime PRIVATE -Wall -Wextra)
 target_compile_definitions(_runtime PRIVATE PRT_VERSION="${PROJECT_VERSION}")
 install(TARGETS _runtime LIBRARY DESTINATION prt COMPONENT python)

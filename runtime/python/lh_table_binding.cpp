@@ -33,7 +33,7 @@ const float* check_lighting(const LhTable& table, const Array<float>& lighting) 
 void bind_lh_table(py::module_& m) {
   py::class_<LhTable>(m, "LhTable",
                       "Per-frame lighting x clamped-cosine table LH(n) = M_L h(n) over a parameterisation\n"
-                      "of normals (runtime/include/prt/lh_table.h).")
+                      "of normals (runtime/lh/include/prt/lh_table.h).")
       .def(py::init([](const std::string& parameterization, int resolution, int visibility_order, int cosine_order) {
              return LhTable(make_lh_layout(parse_parameterization(parameterization), resolution), visibility_order,
                             cosine_order);

@@ -51,7 +51,7 @@ struct PyRenderer {
 
 void bind_renderer(py::module_& m) {
   py::class_<PyRenderer>(m, "Renderer",
-                         "Headless OpenGL 4.5 renderer of PRT bundles (runtime/include/prt/renderer.h).")
+                         "Headless OpenGL 4.5 renderer of PRT bundles (runtime/gl/include/prt/renderer.h).")
       .def(py::init([](int width, int height, const std::string& backend) {
              if (backend != "egl" && backend != "osmesa")
                throw py::value_error("backend must be 'egl' (the headless default) or 'osmesa'; got '" + backend + "'");

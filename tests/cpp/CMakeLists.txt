@@ -12,12 +12,13 @@ add_executable(prt_runtime_tests
   test_bundle_reader.cpp
   test_lh_table.cpp
 )
-target_link_libraries(prt_runtime_tests PRIVATE prt_runtime GTest::gtest GTest::gtest_main)
+find_package(ZLIB REQUIRED)  # the bundle tests write their own CRCs
+target_link_libraries(prt_runtime_tests PRIVATE prt_lh prt_bundle ZLIB::ZLIB GTest::gtest GTest::gtest_main)
 target_compile_options(prt_runtime_tests PRIVATE -Wall -Wextra)
 gtest_discover_tests(prt_runtime_tests)
 
 # Structure-aware fuzzer of the bundle reader; pytest runs a short session on seeds it
 # writes (tests/test_bundle_fuzz.py), scripts/fuzz-bundle.sh a long one under sanitizers.
 add_executable(prt_bundle_fuzz fuzz_bundle.cpp)
-target_link_libraries(prt_bundle_fuzz PRIVATE prt_runtime)
+target_link_libraries(prt_bundle_fuzz PRIVATE prt_gl ZLIB::ZLIB)  # the bundle reader and the camera hint (scene_view)
 target_compile_options(prt_bundle_fuzz PRIVATE -Wall -Wextra)

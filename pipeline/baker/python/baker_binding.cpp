@@ -20,8 +20,8 @@ using Array = py::array_t<T, py::array::c_style | py::array::forcecast>;
 struct MeshArrays {
   Array<float> positions, normals, uvs;
   Array<std::uint32_t> indices;
-  BakeMesh mesh() const {
-    BakeMesh m;
+  TriangleMesh mesh() const {
+    TriangleMesh m;
     m.positions = positions.data();
     m.normals = normals.data();
     m.lightmap_uvs = uvs.data();
@@ -88,7 +88,7 @@ py::dict bake(Array<float> positions, Array<float> normals, Array<float> lightma
       make_settings(lightmap_size, order, rays_per_texel, seed, supersamples, bias_scale, push_out,
                     classification_rays, invalid_threshold, gutter, stitch_seams, seam_regularization, threads,
                     embree_config);
-  const BakeMesh mesh = arrays.mesh();
+  const TriangleMesh mesh = arrays.mesh();
   BakeProgress progress;
   BakeResult result;
   std::exception_ptr failure;
@@ -185,8 +185,6 @@ py::dict raw_throughput(Array<float> positions, Array<float> normals, Array<floa
 
 }  // namespace
 
-void bind_ground_truth(py::module_& m);  // ground_truth_binding.cpp
-
 }  // namespace prt::baker
 
 PYBIND11_MODULE(_baker, m) {
@@ -203,5 +201,4 @@ PYBIND11_MODULE(_baker, m) {
         py::arg("indices"), py::kw_only(), py::arg("lightmap_size"), py::arg("rays_per_texel") = 256,
         py::arg("seed") = 0, py::arg("threads") = 0,
         "Benchmark reference: the occlusion pass's rays traced by a minimal rtcOccluded1 loop.");
-  bind_ground_truth(m);
 }

@@ -8,9 +8,11 @@
 #include <utility>
 #include <vector>
 
-#include "geometry.h"
+#include "prt_raytrace/geometry.h"
 
 namespace prt::baker {
+
+using namespace raytrace;  // Vec3, Tracer, the sample sequences, the Embree scene
 namespace {
 
 struct Lightmap {
@@ -109,7 +111,7 @@ struct SeamEdge {
   std::uint32_t a0, a1, b0, b1;  // vertex indices; a0 and b0 share a position, as do a1 and b1
 };
 
-std::vector<SeamEdge> find_seams(const BakeMesh& mesh) {
+std::vector<SeamEdge> find_seams(const TriangleMesh& mesh) {
   struct EdgeRef {
     std::uint32_t v0, v1;
   };
@@ -165,7 +167,7 @@ double mismatch_rms(const std::vector<Constraint>& constraints, const std::vecto
   return std::sqrt(sum / (double(constraints.size()) * channels));
 }
 
-void stitch_seams(const BakeMesh& mesh, const BakeSettings& settings, Lightmap& map, BakeStats& stats) {
+void stitch_seams(const TriangleMesh& mesh, const BakeSettings& settings, Lightmap& map, BakeStats& stats) {
   const std::vector<SeamEdge> seams = find_seams(mesh);
   stats.seam_edges = seams.size();
   if (seams.empty()) return;
@@ -264,7 +266,7 @@ void stitch_seams(const BakeMesh& mesh, const BakeSettings& settings, Lightmap& 
 
 }  // namespace
 
-void filter_lightmap(const BakeMesh& mesh, const BakeSettings& settings, BakeResult& result) {
+void filter_lightmap(const TriangleMesh& mesh, const BakeSettings& settings, BakeResult& result) {
   Lightmap map{result.width, result.height, result.coefficient_count, result.coefficients, result.charts, {}};
   const std::size_t texels = std::size_t(result.width) * result.height;
   map.filled.resize(texels);

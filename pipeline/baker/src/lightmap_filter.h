@@ -18,6 +18,8 @@
 
 namespace prt::baker {
 
-void filter_lightmap(const BakeMesh& mesh, const BakeSettings& settings, BakeResult& result);
+using namespace raytrace;  // Vec3 and the geometry helpers
+
+void filter_lightmap(const TriangleMesh& mesh, const BakeSettings& settings, BakeResult& result);
 
 }  // namespace prt::baker

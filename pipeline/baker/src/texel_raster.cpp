@@ -8,6 +8,8 @@
 #include <utility>
 
 namespace prt::baker {
+
+using namespace raytrace;  // Vec3, Tracer, the sample sequences, the Embree scene
 namespace {
 
 struct Point2 {
@@ -91,7 +93,7 @@ bool finite3(const float* p) { return std::isfinite(p[0]) && std::isfinite(p[1])
 
 }  // namespace
 
-RasterResult rasterize_texels(const BakeMesh& mesh, const BakeSettings& settings) {
+RasterResult rasterize_texels(const TriangleMesh& mesh, const BakeSettings& settings) {
   const int s = settings.supersamples;
   RasterResult result;
   result.width = settings.lightmap_width * s;

@@ -12,10 +12,12 @@
 #include <cstdint>
 #include <vector>
 
-#include "geometry.h"
+#include "prt_raytrace/geometry.h"
 #include "prt_baker/baker.h"
 
 namespace prt::baker {
+
+using namespace raytrace;  // Vec3 and the geometry helpers
 
 struct TexelSample {
   std::int32_t triangle = -1;   // owner, -1 when uncovered
@@ -32,6 +34,6 @@ struct RasterResult {
 };
 
 // Samples on a (width * s) x (height * s) grid, s = settings.supersamples.
-RasterResult rasterize_texels(const BakeMesh& mesh, const BakeSettings& settings);
+RasterResult rasterize_texels(const TriangleMesh& mesh, const BakeSettings& settings);
 
 }  // namespace prt::baker

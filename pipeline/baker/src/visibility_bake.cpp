@@ -11,16 +11,18 @@
 #include <stdexcept>
 #include <string>
 
-#include "embree_scene.h"
-#include "ray_tracer.h"
-#include "geometry.h"
+#include "prt_raytrace/embree_scene.h"
+#include "prt_raytrace/ray_tracer.h"
+#include "prt_raytrace/geometry.h"
 #include "lightmap_filter.h"
 #include "prt/sh.h"
 #include "prt_baker/baker.h"
-#include "sample_sequence.h"
+#include "prt_raytrace/sample_sequence.h"
 #include "texel_raster.h"
 
 namespace prt::baker {
+
+using namespace raytrace;  // Vec3, Tracer, the sample sequences, the Embree scene
 namespace {
 
 constexpr float kTwoPi = 6.283185307179586f;
@@ -31,7 +33,7 @@ double seconds_since(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
-void validate(const BakeMesh& mesh, const BakeSettings& s) {
+void validate(const TriangleMesh& mesh, const BakeSettings& s) {
   auto require = [](bool ok, const std::string& message) {
     if (!ok) throw std::invalid_argument("bake: " + message);
   };
@@ -176,7 +178,7 @@ void place_samples(const Tracer& tracer, const BakeSettings& settings, tbb::task
 
 }  // namespace
 
-BakeResult bake_visibility(const BakeMesh& mesh, const BakeSettings& settings, BakeProgress* progress) {
+BakeResult bake_visibility(const TriangleMesh& mesh, const BakeSettings& settings, BakeProgress* progress) {
   validate(mesh, settings);
   const auto start = std::chrono::steady_clock::now();
   const int width = settings.lightmap_width, height = settings.lightmap_height;
@@ -296,7 +298,7 @@ BakeResult bake_visibility(const BakeMesh& mesh, const BakeSettings& settings, B
   return result;
 }
 
-double raw_occlusion_throughput(const BakeMesh& mesh, const BakeSettings& settings, std::uint64_t* rays) {
+double raw_occlusion_throughput(const TriangleMesh& mesh, const BakeSettings& settings, std::uint64_t* rays) {
   validate(mesh, settings);
   RasterResult raster = rasterize_texels(mesh, settings);
   const EmbreeDevice device(settings.embree_config);

@@ -1,7 +1,7 @@
 """Constants and record layouts of the .prtb bundle format, version 1.0.
 
 docs/bundle-format.md is the specification; this module and
-runtime/include/prt/bundle_format.h are its two encodings and must agree (the round-trip
+runtime/bundle/include/prt/bundle_format.h are its two encodings and must agree (the round-trip
 tests through both readers check that they do)."""
 
 from __future__ import annotations

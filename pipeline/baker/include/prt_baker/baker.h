@@ -22,15 +22,12 @@
 #include <string>
 #include <vector>
 
+#include "prt_raytrace/mesh.h"
+
 namespace prt::baker {
 
-struct BakeMesh {
-  const float* positions = nullptr;   // vertex_count x 3
-  const float* normals = nullptr;     // vertex_count x 3 (shading normals, used for seams)
-  const float* lightmap_uvs = nullptr;  // vertex_count x 2
-  const std::uint32_t* indices = nullptr;  // triangle_count x 3
-  std::size_t vertex_count = 0, triangle_count = 0;
-};
+using raytrace::TriangleMesh;
+
 
 struct BakeSettings {
   int lightmap_width = 0, lightmap_height = 0;
@@ -81,11 +78,11 @@ struct BakeProgress {
 };
 
 // Throws std::invalid_argument for bad input, std::runtime_error for Embree errors.
-BakeResult bake_visibility(const BakeMesh& mesh, const BakeSettings& settings, BakeProgress* progress = nullptr);
+BakeResult bake_visibility(const TriangleMesh& mesh, const BakeSettings& settings, BakeProgress* progress = nullptr);
 
 // Raw throughput reference for the benchmark: the same rays as the occlusion pass
 // (same samples, directions, offsets and tiles), each traced by rtcOccluded1 and
 // counted, nothing else. Returns rays per second; `rays` receives the count.
-double raw_occlusion_throughput(const BakeMesh& mesh, const BakeSettings& settings, std::uint64_t* rays);
+double raw_occlusion_throughput(const TriangleMesh& mesh, const BakeSettings& settings, std::uint64_t* rays);
 
 }  // namespace prt::baker

@@ -1,9 +1,9 @@
-#include "embree_scene.h"
+#include "prt_raytrace/embree_scene.h"
 
 #include <cstring>
 #include <stdexcept>
 
-namespace prt::baker {
+namespace prt::raytrace {
 namespace {
 
 const char* error_name(RTCError code) {
@@ -53,7 +53,7 @@ void EmbreeDevice::check(const char* during) const {
   if (!first_error_.empty()) throw std::runtime_error(first_error_ + " (during " + during + ")");
 }
 
-EmbreeScene::EmbreeScene(const EmbreeDevice& device, const BakeMesh& mesh) {
+EmbreeScene::EmbreeScene(const EmbreeDevice& device, const TriangleMesh& mesh) {
   scene_ = rtcNewScene(device.get());
   // Robust traversal and intersection: without it rays slip through the shared edges of
   // separately modelled faces (tests/test_baker.py's closed room leaks). It costs ~25%.
@@ -80,4 +80,4 @@ EmbreeScene::~EmbreeScene() {
   if (scene_) rtcReleaseScene(scene_);
 }
 
-}  // namespace prt::baker
+}  // namespace prt::raytrace

@@ -8,9 +8,9 @@
 #include <mutex>
 #include <string>
 
-#include "prt_baker/baker.h"
+#include "prt_raytrace/mesh.h"
 
-namespace prt::baker {
+namespace prt::raytrace {
 
 class EmbreeDevice {
  public:
@@ -32,7 +32,7 @@ class EmbreeDevice {
 
 class EmbreeScene {
  public:
-  EmbreeScene(const EmbreeDevice& device, const BakeMesh& mesh);
+  EmbreeScene(const EmbreeDevice& device, const TriangleMesh& mesh);
   ~EmbreeScene();
   EmbreeScene(const EmbreeScene&) = delete;
   EmbreeScene& operator=(const EmbreeScene&) = delete;
@@ -43,4 +43,4 @@ class EmbreeScene {
   RTCScene scene_ = nullptr;
 };
 
-}  // namespace prt::baker
+}  // namespace prt::raytrace

@@ -1,5 +1,5 @@
 #version 450 core
-// Shading of every method (runtime/include/prt/renderer.h):
+// Shading of every method (runtime/gl/include/prt/renderer.h):
 //   I = albedo / pi * Σ_i v_i(uv1) LH_i(n)                       ours, raw visibility
 //   I = albedo / pi * [c_0 . h(n) + Σ_m w_m(uv1) c_m . h(n)]     ours, PCA (c_m = M_L^T b_m)
 //   I = albedo / pi * Σ_k L_k h_k(n)                               unshadowed (order-3 irradiance)
@@ -34,7 +34,7 @@ uniform bool has_normal_map;
 uniform float normal_strength;
 uniform vec3 irradiance_light[9];   // unshadowed: order-3 lighting, RGB
 uniform int cosine_order;           // N_H of the PCA path
-uniform float cosine_scale[49];     // h_lm factors per coefficient (runtime/src/renderer.cpp)
+uniform float cosine_scale[49];     // h_lm factors per coefficient (runtime/gl/src/renderer.cpp)
 
 layout(binding = 0) uniform sampler2D albedo_map;
 layout(binding = 1) uniform sampler2D normal_map;
@@ -113,7 +113,7 @@ void cosine_basis_any(vec3 n, int order, out float h[49]) {
   }
 }
 
-// Dual paraboloid with concentric mapping, corner-sampled (runtime/src/lh_parameterization.cpp).
+// Dual paraboloid with concentric mapping, corner-sampled (runtime/lh/src/lh_parameterization.cpp).
 vec2 lh_coordinates(vec3 d) {
   bool upper = d.y >= 0.0;
   vec2 disc = d.xz / (1.0 + abs(d.y));

@@ -8,7 +8,7 @@
 
 #include <cstdint>
 
-namespace prt::baker {
+namespace prt::raytrace {
 
 inline std::uint32_t reverse_bits(std::uint32_t x) {
   x = ((x >> 1) & 0x55555555u) | ((x & 0x55555555u) << 1);
@@ -64,4 +64,4 @@ struct TexelSequence {
   }
 };
 
-}  // namespace prt::baker
+}  // namespace prt::raytrace

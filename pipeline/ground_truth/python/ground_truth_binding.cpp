@@ -1,4 +1,4 @@
-// prt._baker.ground_truth_shading: the Monte Carlo reference (prt_baker/ground_truth.h).
+// prt._ground_truth: the Monte Carlo reference (prt_ground_truth/ground_truth.h), re-exported by prt.ground_truth.
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
@@ -7,11 +7,11 @@
 #include <optional>
 #include <stdexcept>
 
-#include "prt_baker/ground_truth.h"
+#include "prt_ground_truth/ground_truth.h"
 
 namespace py = pybind11;
 
-namespace prt::baker {
+namespace prt::ground_truth {
 
 namespace {
 
@@ -36,7 +36,7 @@ py::dict ground_truth(Array<float> positions, Array<std::uint32_t> indices, Arra
     throw py::value_error("ground truth: environment must have shape (H, 2H, 3)");
   if (sun_direction.has_value() != sun_irradiance.has_value())
     throw py::value_error("ground truth: give both sun_direction and sun_irradiance, or neither");
-  BakeMesh mesh;
+  TriangleMesh mesh;
   mesh.positions = positions.data();
   mesh.indices = indices.data();
   mesh.vertex_count = std::size_t(vertices);
@@ -78,13 +78,15 @@ py::dict ground_truth(Array<float> positions, Array<std::uint32_t> indices, Arra
 
 }  // namespace
 
-void bind_ground_truth(py::module_& m) {
+}  // namespace prt::ground_truth
+
+PYBIND11_MODULE(_ground_truth, m) {
+  using namespace prt::ground_truth;
+  m.doc() = "Monte Carlo ground truth of the shading the runtime approximates (re-exported by prt.ground_truth)";
   m.def("ground_truth_shading", &ground_truth, py::arg("positions"), py::arg("indices"), py::arg("points"),
         py::arg("geometric_normals"), py::arg("shading_normals"), py::arg("environment"), py::kw_only(),
         py::arg("sun_direction") = py::none(), py::arg("sun_irradiance") = py::none(), py::arg("samples") = 256,
         py::arg("seed") = 0, py::arg("bias_scale") = 1.0f, py::arg("threads") = 0,
         "Monte Carlo S(x) = 1/pi ∫ L V max(n_s.w, 0) dw at each point, with its standard error:\n"
-        "{'mean': (n, 3), 'standard_error': (n, 3), 'rays', 'seconds'} (prt_baker/ground_truth.h).");
+        "{'mean': (n, 3), 'standard_error': (n, 3), 'rays', 'seconds'} (prt_ground_truth/ground_truth.h).");
 }
-
-}  // namespace prt::baker

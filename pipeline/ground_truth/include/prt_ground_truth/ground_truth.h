@@ -21,9 +21,11 @@
 #include <string>
 #include <vector>
 
-#include "prt_baker/baker.h"
+#include "prt_raytrace/mesh.h"
 
-namespace prt::baker {
+namespace prt::ground_truth {
+
+using raytrace::TriangleMesh;
 
 struct Environment {
   const float* rgb = nullptr;  // height x width x 3 radiance
@@ -48,8 +50,8 @@ struct GroundTruthResult {
 };
 
 // Throws std::invalid_argument for bad input and std::runtime_error for Embree errors.
-GroundTruthResult ground_truth_shading(const BakeMesh& mesh, const float* positions, const float* geometric_normals,
+GroundTruthResult ground_truth_shading(const TriangleMesh& mesh, const float* positions, const float* geometric_normals,
                                        const float* shading_normals, std::size_t count, const Environment& environment,
                                        const GroundTruthSettings& settings);
 
-}  // namespace prt::baker
+}  // namespace prt::ground_truth

@@ -1,5 +1,5 @@
-// Monte Carlo ground truth of the shading S(x) (prt_baker/ground_truth.h).
-#include "prt_baker/ground_truth.h"
+// Monte Carlo ground truth of the shading S(x) (prt_ground_truth/ground_truth.h).
+#include "prt_ground_truth/ground_truth.h"
 
 #include <embree3/rtcore.h>
 #include <tbb/blocked_range.h>
@@ -11,12 +11,14 @@
 #include <cmath>
 #include <stdexcept>
 
-#include "embree_scene.h"
-#include "geometry.h"
-#include "ray_tracer.h"
-#include "sample_sequence.h"
+#include "prt_raytrace/embree_scene.h"
+#include "prt_raytrace/geometry.h"
+#include "prt_raytrace/ray_tracer.h"
+#include "prt_raytrace/sample_sequence.h"
 
-namespace prt::baker {
+namespace prt::ground_truth {
+
+using namespace raytrace;  // Vec3, Tracer, the sample sequences, the Embree scene
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
@@ -115,7 +117,7 @@ Vec3 cosine_direction(double u0, double u1, Vec3 n, Vec3 t, Vec3 b) {
   return normalize(t * float(r * std::cos(phi)) + b * float(r * std::sin(phi)) + n * float(z));
 }
 
-void validate(const BakeMesh& mesh, const float* positions, const float* geometric, const float* shading, std::size_t count,
+void validate(const TriangleMesh& mesh, const float* positions, const float* geometric, const float* shading, std::size_t count,
               const Environment& env, const GroundTruthSettings& s) {
   auto require = [](bool ok, const std::string& message) {
     if (!ok) throw std::invalid_argument("ground truth: " + message);
@@ -138,7 +140,7 @@ void validate(const BakeMesh& mesh, const float* positions, const float* geometr
 
 }  // namespace
 
-GroundTruthResult ground_truth_shading(const BakeMesh& mesh, const float* positions, const float* geometric_normals,
+GroundTruthResult ground_truth_shading(const TriangleMesh& mesh, const float* positions, const float* geometric_normals,
                                        const float* shading_normals, std::size_t count, const Environment& environment,
                                        const GroundTruthSettings& settings) {
   validate(mesh, positions, geometric_normals, shading_normals, count, environment, settings);
@@ -210,4 +212,4 @@ GroundTruthResult ground_truth_shading(const BakeMesh& mesh, const float* positi
   return result;
 }
 
-}  // namespace prt::baker
+}  // namespace prt::ground_truth

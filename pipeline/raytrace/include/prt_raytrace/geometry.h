@@ -5,7 +5,7 @@
 #include <cstdint>
 #include <cstring>
 
-namespace prt::baker {
+namespace prt::raytrace {
 
 struct Vec3 {
   float x = 0, y = 0, z = 0;
@@ -51,4 +51,4 @@ inline Vec3 offset_ray_origin(Vec3 p, Vec3 n, float bias_scale) {
   return {shift(p.x, n.x), shift(p.y, n.y), shift(p.z, n.z)};
 }
 
-}  // namespace prt::baker
+}  // namespace prt::raytrace

@@ -9,10 +9,10 @@
 #include <cstdint>
 #include <limits>
 
-#include "geometry.h"
-#include "prt_baker/baker.h"
+#include "prt_raytrace/geometry.h"
+#include "prt_raytrace/mesh.h"
 
-namespace prt::baker {
+namespace prt::raytrace {
 
 inline RTCRay make_ray(Vec3 origin, Vec3 direction, float tfar) {
   RTCRay ray;
@@ -33,7 +33,7 @@ inline RTCRay make_ray(Vec3 origin, Vec3 direction, float tfar) {
 
 struct Tracer {
   RTCScene scene;
-  const BakeMesh& mesh;
+  const TriangleMesh& mesh;
 
   // Closest hit: returns t (infinity on a miss) and the hit triangle's unit face normal.
   float intersect(Vec3 origin, Vec3 direction, float tfar, Vec3* face_normal) const {
@@ -93,4 +93,4 @@ struct Tracer {
   }
 };
 
-}  // namespace prt::baker
+}  // namespace prt::raytrace

@@ -1,5 +1,5 @@
 // The OpenGL 4.5 renderer of PRT bundles: normal-mapped surfaces with precomputed
-// visibility, drawn by every method from the same shaders (runtime/shaders/prt.frag):
+// visibility, drawn by every method from the same shaders (runtime/gl/shaders/prt.frag):
 //
 //   raw         ours: I = albedo/pi Σ_i v_i(uv1) LH_i(n), LH from the per-frame table
 //   pca         ours-PCA: c_m = M_L^T b_m per frame, evaluated with h(n) in the shader
