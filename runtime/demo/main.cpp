@@ -63,13 +63,9 @@ double number(const std::string& text, const std::string& option) {
   return value;
 }
 
-prt::SunWindow sun_window_of(const std::string& name) {
-  if (name == "none") return prt::SunWindow::none;
-  if (name == "hann") return prt::SunWindow::hann;
-  if (name == "lanczos") return prt::SunWindow::lanczos;
-  if (name == "sinc4") return prt::SunWindow::sinc4;
-  if (name == "nonnegative") return prt::SunWindow::nonnegative;
-  usage("--sun-window must be none, hann, lanczos, sinc4 or nonnegative");
+prt::ShWindowKind sun_window_of(const std::string& name) {
+  if (const auto window = prt::parse_sh_window(name)) return *window;
+  usage((std::string("--sun-window must be one of ") + prt::kShWindowNames).c_str());
 }
 
 Options parse(int argc, char** argv) {
@@ -124,9 +120,9 @@ Options parse(int argc, char** argv) {
 }
 
 prt::RenderMethod method_of(const std::string& name) {
-  if (name == "raw") return prt::RenderMethod::raw;
-  if (name == "pca") return prt::RenderMethod::pca;
-  if (name == "unshadowed") return prt::RenderMethod::unshadowed;
+  const auto method = prt::parse_render_method(name);
+  if (method == prt::RenderMethod::raw || method == prt::RenderMethod::pca || method == prt::RenderMethod::unshadowed)
+    return *method;
   usage("--method must be raw, pca or unshadowed");
 }
 

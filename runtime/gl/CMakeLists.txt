@@ -24,6 +24,7 @@ set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS shaders/prt.vert 
 
 add_library(prt_gl STATIC
   src/gl_context.cpp
+  src/render_method.cpp
   src/renderer.cpp
   src/scene_view.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/glad/src/gl.c

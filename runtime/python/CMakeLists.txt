@@ -1,5 +1,6 @@
 pybind11_add_module(_runtime
   module.cpp
+  limits_binding.cpp
   sh_binding.cpp
   quadrature_binding.cpp
   sh_projection_binding.cpp

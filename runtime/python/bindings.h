@@ -59,6 +59,7 @@ py::ssize_t check_directions(const Array<Real>& directions, const char* what) {
   throw py::error_already_set();
 }
 
+void bind_limits(py::module_& m);
 void bind_sh(py::module_& m);
 void bind_quadrature(py::module_& m);
 void bind_sh_projection(py::module_& m);

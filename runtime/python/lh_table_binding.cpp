@@ -9,8 +9,7 @@ namespace prt::python {
 namespace {
 
 LhPath parse_path(const std::string& name) {
-  for (LhPath path : {LhPath::scalar, LhPath::sse, LhPath::avx2, LhPath::avx512, LhPath::best})
-    if (name == lh_path_name(path)) return path;
+  if (const auto path = parse_lh_path(name)) return *path;
   throw py::value_error("LH path must be one of scalar, sse, avx2, avx512, best; got '" + name + "'");
 }
 

@@ -4,6 +4,7 @@
 PYBIND11_MODULE(_runtime, m) {
   m.doc() = "C++ runtime of the PRT normal-mapping toolkit: SH core, bundle reader, LH table";
   m.attr("__version__") = PRT_VERSION;
+  prt::python::bind_limits(m);
   prt::python::bind_sh(m);
   prt::python::bind_quadrature(m);
   prt::python::bind_sh_projection(m);

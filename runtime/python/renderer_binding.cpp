@@ -9,18 +9,8 @@ namespace prt::python {
 namespace {
 
 RenderMethod parse_method(const std::string& name) {
-  static const std::pair<const char*, RenderMethod> methods[] = {
-      {"raw", RenderMethod::raw}, {"pca", RenderMethod::pca}, {"unshadowed", RenderMethod::unshadowed},
-      {"uv0", RenderMethod::uv0}, {"uv1", RenderMethod::uv1}, {"normal", RenderMethod::normal},
-      {"tangent", RenderMethod::tangent}, {"shading_normal", RenderMethod::shading_normal},
-      {"material", RenderMethod::material}, {"position", RenderMethod::position}, {"albedo", RenderMethod::albedo},
-      {"ambient_occlusion", RenderMethod::ambient_occlusion}, {"classic_prt", RenderMethod::classic_prt},
-      {"face_normal", RenderMethod::face_normal}};
-  for (const auto& [text, method] : methods)
-    if (name == text) return method;
-  throw py::value_error("method must be raw, pca, unshadowed, ambient_occlusion, classic_prt, uv0, uv1, normal, "
-                        "tangent, shading_normal, material, position, albedo or face_normal; got '" +
-                        name + "'");
+  if (const auto method = parse_render_method(name)) return *method;
+  throw py::value_error("method must be one of " + render_method_names() + "; got '" + name + "'");
 }
 
 // The context, the renderer and the bundle it draws, kept together and current.

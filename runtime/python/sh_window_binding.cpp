@@ -9,10 +9,7 @@ namespace prt::python {
 namespace {
 
 ShWindowKind parse_kind(const std::string& kind) {
-  if (kind == "none") return ShWindowKind::none;
-  if (kind == "hann") return ShWindowKind::hann;
-  if (kind == "lanczos") return ShWindowKind::lanczos;
-  if (kind == "sinc4") return ShWindowKind::sinc4;
+  if (const auto parsed = parse_sh_window(kind); parsed && *parsed != ShWindowKind::nonnegative) return *parsed;
   throw py::value_error("window kind must be one of 'none', 'hann', 'lanczos', 'sinc4'; got '" + kind + "'");
 }
 

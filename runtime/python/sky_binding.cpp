@@ -18,12 +18,9 @@ SkySettings make_settings(double hour, double day_of_year, double latitude, doub
   s.latitude_degrees = latitude;
   s.turbidity = turbidity;
   std::copy(ground.begin(), ground.end(), s.ground);
-  if (sun_window == "none") s.sun_window = SunWindow::none;
-  else if (sun_window == "hann") s.sun_window = SunWindow::hann;
-  else if (sun_window == "lanczos") s.sun_window = SunWindow::lanczos;
-  else if (sun_window == "sinc4") s.sun_window = SunWindow::sinc4;
-  else if (sun_window == "nonnegative") s.sun_window = SunWindow::nonnegative;
-  else throw py::value_error("sun_window must be none, hann, lanczos, sinc4 or nonnegative; got '" + sun_window + "'");
+const auto window = parse_sh_window(sun_window);
+  if (!window) throw py::value_error(std::string("sun_window must be one of ") + kShWindowNames + "; got '" + sun_window + "'");
+  s.sun_window = *window;
   return s;
 }
 

@@ -15,6 +15,7 @@
 #include "prt_raytrace/ray_tracer.h"
 #include "prt_raytrace/geometry.h"
 #include "lightmap_filter.h"
+#include "prt/limits.h"
 #include "prt/sh.h"
 #include "prt_baker/baker.h"
 #include "prt_raytrace/sample_sequence.h"
@@ -42,9 +43,11 @@ void validate(const TriangleMesh& mesh, const BakeSettings& s) {
   require(mesh.vertex_count < (std::size_t(1) << 32) && mesh.triangle_count < (std::size_t(1) << 31), "mesh too large");
   for (std::size_t i = 0; i < mesh.triangle_count * 3; ++i)
     require(mesh.indices[i] < mesh.vertex_count, "index " + std::to_string(mesh.indices[i]) + " out of range");
-  require(s.lightmap_width >= 1 && s.lightmap_height >= 1 && s.lightmap_width <= 16384 && s.lightmap_height <= 16384,
-          "lightmap size must be 1..16384 per side");
-  require(s.visibility_order >= 2 && s.visibility_order <= 8, "visibility order must be 2..8");
+  require(s.lightmap_width >= 1 && s.lightmap_height >= 1 && s.lightmap_width <= kMaxTextureSize &&
+              s.lightmap_height <= kMaxTextureSize,
+          "lightmap size must be 1.." + std::to_string(kMaxTextureSize) + " per side");
+  require(s.visibility_order >= kMinVisibilityOrder && s.visibility_order <= kMaxVisibilityOrder,
+          "visibility order must be " + std::to_string(kMinVisibilityOrder) + ".." + std::to_string(kMaxVisibilityOrder));
   require(s.rays_per_texel >= 1 && s.rays_per_texel <= (1 << 20), "rays per texel must be 1..2^20");
   require(s.supersamples >= 1 && s.supersamples <= 8, "supersamples must be 1..8");
   require(s.classification_rays >= 0 && s.classification_rays <= s.rays_per_texel,

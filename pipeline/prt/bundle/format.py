@@ -8,6 +8,9 @@ from __future__ import annotations
 
 import numpy as np
 
+# The limits shared with the C++ reader, the baker and the renderer (runtime/sh/include/prt/limits.h).
+from .._runtime import MAX_TEXTURE_SIZE, MAX_VISIBILITY_ORDER, MIN_VISIBILITY_ORDER
+
 MAGIC = b"PRTB\r\n\x1a\n"
 VERSION_MAJOR = 1
 VERSION_MINOR = 0
@@ -49,8 +52,6 @@ assert (LIGHTMAP_RECORD.itemsize, SUBMESH_RECORD.itemsize, MATERIAL_RECORD.items
 
 TEXTURE_FORMAT_ALBEDO_SRGB8 = 1
 TEXTURE_FORMAT_NORMAL_RGBA8 = 2
-MAX_TEXTURE_SIZE = 16384
-MIN_VISIBILITY_ORDER, MAX_VISIBILITY_ORDER = 2, 8
 
 # four-cc -> (allowed element types, columns or None when it depends on the bundle)
 CHUNKS = {

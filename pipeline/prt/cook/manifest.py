@@ -10,6 +10,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from .._runtime import MAX_TEXTURE_SIZE, MAX_VISIBILITY_ORDER, MIN_VISIBILITY_ORDER
 from .errors import CookError
 
 PRIMITIVES = {"box", "plane"}
@@ -172,8 +173,8 @@ def load_manifest(path: str | Path) -> Manifest:
     resolution = None
     if "resolution" in lightmap:
         value = lightmap["resolution"]
-        if not (isinstance(value, list) and len(value) == 2 and all(isinstance(v, int) and 8 <= v <= 16384 for v in value)):
-            r.fail("lightmap.resolution", f"must be [width, height] with integers in 8..16384, not {value!r}")
+        if not (isinstance(value, list) and len(value) == 2 and all(isinstance(v, int) and 8 <= v <= MAX_TEXTURE_SIZE for v in value)):
+            r.fail("lightmap.resolution", f"must be [width, height] with integers in 8..{MAX_TEXTURE_SIZE}, not {value!r}")
         resolution = (int(value[0]), int(value[1]))
     if "texels_per_metre" in lightmap and resolution is not None:
         r.fail("lightmap", "give texels_per_metre or resolution, not both")
@@ -183,7 +184,7 @@ def load_manifest(path: str | Path) -> Manifest:
 
     visibility = r.table(data.get("visibility", {}), "visibility",
                          {"order", "pca_components", "rays_per_texel", "seed", "storage", "raw"})
-    order = r.number(visibility, "order", "visibility", 4, int, 2, 8)
+    order = r.number(visibility, "order", "visibility", 4, int, MIN_VISIBILITY_ORDER, MAX_VISIBILITY_ORDER)
     pca = r.number(visibility, "pca_components", "visibility", 0, int, 0, order * order)
     rays = r.number(visibility, "rays_per_texel", "visibility", 256, int, 1, 1 << 16)
     seed = r.number(visibility, "seed", "visibility", 0, int, 0, 2**32 - 1)

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._runtime import MAX_TEXTURE_SIZE
 from .errors import CookError
 
 
@@ -48,7 +49,7 @@ def overlapping_fraction(uv: np.ndarray, indices: np.ndarray, resolution: tuple[
     return float((coverage > 1).sum() / covered) if covered else 0.0
 
 
-MAX_SIDE = 16384
+MAX_SIDE = MAX_TEXTURE_SIZE
 
 
 def uv_area(uv, indices) -> float:

@@ -396,7 +396,7 @@ BundleResult BundleReader::check_contents(std::size_t index) const {
         const std::string which = "texture " + std::to_string(i);
         if (r.format != std::uint32_t(TextureFormat::albedo_srgb8) && r.format != std::uint32_t(TextureFormat::normal_rgba8))
           return fail(BundleStatus::invalid_contents, which + " has an unknown format");
-        if (r.width < 1 || r.width > kMaxTextureSize || r.height < 1 || r.height > kMaxTextureSize)
+        if (r.width < 1 || r.width > std::uint32_t(kMaxTextureSize) || r.height < 1 || r.height > std::uint32_t(kMaxTextureSize))
           return fail(BundleStatus::invalid_contents, which + " has an invalid size");
         if (r.levels < 1 || r.levels > mip_level_limit(r.width, r.height))
           return fail(BundleStatus::invalid_contents, which + " has an invalid mip level count");

@@ -16,9 +16,8 @@ in vec2 lightmap_uv;
 
 layout(location = 0) out vec4 radiance;
 
-uniform int method;            // 0 raw, 1 pca, 2 unshadowed, 3 AO x unshadowed, 4 classic PRT, 10 uv0, 11 uv1,
-                               // 12 normal, 13 tangent, 14 shading normal, 15 material, 16 position, 17 albedo,
-                               // 18 face normal
+uniform int method;            // a METHOD_* code: the renderer inserts the defines from
+                               // prt/render_method.h after the #version line
 uniform int material_index;
 uniform int visibility_order;  // N
 uniform int pca_components;    // M
@@ -136,15 +135,15 @@ vec2 lh_coordinates(vec3 d) {
 void main() {
   vec2 uv = material_uv * uv_scale + uv_offset;
   vec3 n = shading_normal(uv);
-  if (method == 10) { radiance = vec4(material_uv, 0.0, 1.0); return; }
-  if (method == 11) { radiance = vec4(lightmap_uv, 0.0, 1.0); return; }
-  if (method == 12) { radiance = vec4(world_normal, 1.0); return; }
-  if (method == 13) { radiance = world_tangent; return; }
-  if (method == 14) { radiance = vec4(n, 1.0); return; }
-  if (method == 15) { radiance = vec4(float(material_index), 0.0, 0.0, 1.0); return; }
+  if (method == METHOD_UV0) { radiance = vec4(material_uv, 0.0, 1.0); return; }
+  if (method == METHOD_UV1) { radiance = vec4(lightmap_uv, 0.0, 1.0); return; }
+  if (method == METHOD_NORMAL) { radiance = vec4(world_normal, 1.0); return; }
+  if (method == METHOD_TANGENT) { radiance = world_tangent; return; }
+  if (method == METHOD_SHADING_NORMAL) { radiance = vec4(n, 1.0); return; }
+  if (method == METHOD_MATERIAL) { radiance = vec4(float(material_index), 0.0, 0.0, 1.0); return; }
 
-  if (method == 16) { radiance = vec4(world_position, 1.0); return; }
-  if (method == 18) {
+  if (method == METHOD_POSITION) { radiance = vec4(world_position, 1.0); return; }
+  if (method == METHOD_FACE_NORMAL) {
     // the triangle's own normal: exact for a planar triangle (derivatives within one
     // primitive), turned to the side of the interpolated normal
     vec3 face = normalize(cross(dFdx(world_position), dFdy(world_position)));
@@ -153,18 +152,18 @@ void main() {
   }
   vec3 rho = albedo_colour.rgb;
   if (has_albedo_map) rho *= sample_material(albedo_map, uv).rgb;
-  if (method == 17) { radiance = vec4(rho, 1.0); return; }
+  if (method == METHOD_ALBEDO) { radiance = vec4(rho, 1.0); return; }
   vec3 result = vec3(0.0);
-  if (method == 0 || method == 4) {
+  if (method == METHOD_RAW || method == METHOD_CLASSIC_PRT) {
     // classic PRT looks the table up with the interpolated geometric normal: no normal map
-    vec2 lh_uv = lh_coordinates(method == 4 ? normalize(world_normal) : n);
+    vec2 lh_uv = lh_coordinates(method == METHOD_CLASSIC_PRT ? normalize(world_normal) : n);
     for (int g = 0; g < lh_layers; ++g) {
       vec4 v = texture(visibility, vec3(lightmap_uv, float(g)));
       result.r += dot(v, texture(lh_table, vec3(lh_uv, float(g))));
       result.g += dot(v, texture(lh_table, vec3(lh_uv, float(lh_layers + g))));
       result.b += dot(v, texture(lh_table, vec3(lh_uv, float(2 * lh_layers + g))));
     }
-  } else if (method == 1 && cosine_order == 3) {
+  } else if (method == METHOD_PCA && cosine_order == 3) {
     float h[9];
     cosine_basis(n, h);
     for (int k = 0; k < 9; ++k) result += pca_vectors[k].rgb * h[k];
@@ -176,7 +175,7 @@ void main() {
         result += w[c] * sum;
       }
     }
-  } else if (method == 1) {
+  } else if (method == METHOD_PCA) {
     float h[49];
     int terms = cosine_order * cosine_order;
     cosine_basis_any(n, cosine_order, h);
@@ -193,7 +192,7 @@ void main() {
     float h[9];
     cosine_basis(n, h);
     for (int k = 0; k < 9; ++k) result += irradiance_light[k] * h[k];
-    if (method == 3) {
+    if (method == METHOD_AMBIENT_OCCLUSION) {
       // cosine-weighted ambient occlusion about the geometric normal from the baked
       // visibility's first three bands (the order-3 cosine has no higher ones)
       float hg[9];

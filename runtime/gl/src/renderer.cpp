@@ -3,6 +3,7 @@
 #include <glad/gl.h>
 
 #include "prt/clamped_cosine.h"
+#include "prt/limits.h"
 
 #include <algorithm>
 #include <chrono>
@@ -20,7 +21,6 @@ extern const char* const fragment;
 namespace {
 
 constexpr int kLhResolution = 32;  // per hemisphere tile; enough for N_H = 3, 5, 7 (docs/runtime.md)
-constexpr int kMaxCosineOrder = 7;
 
 // Per coefficient of the clamped cosine rotated to n, the factor that turns the shader's
 // unnormalised product P~_l^|m|(z) (C or S)_|m|(x, y) into h_lm(n): h_lm = z_l sqrt(4 pi /
@@ -43,9 +43,14 @@ double microseconds_since(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - start).count();
 }
 
-unsigned compile(GLenum stage, const char* source) {
+// `source` starts with its #version line; `defines` go right after it.
+unsigned compile(GLenum stage, const char* source, const std::string& defines = "") {
+  const char* body = std::strchr(source, '\n');
+  body = body ? body + 1 : source + std::strlen(source);
+  const std::string version(source, std::size_t(body - source));
+  const char* parts[] = {version.c_str(), defines.c_str(), body};
   const unsigned shader = glCreateShader(stage);
-  glShaderSource(shader, 1, &source, nullptr);
+  glShaderSource(shader, 3, parts, nullptr);
   glCompileShader(shader);
   GLint ok = 0;
   glGetShaderiv(shader, GL_COMPILE_STATUS, &ok);
@@ -106,7 +111,7 @@ Renderer::Renderer(int width, int height) : width_(width), height_(height) {
   if (width < 1 || height < 1 || width > 8192 || height > 8192)
     throw std::invalid_argument("renderer size must be 1..8192 per side");
   if (!GLAD_GL_VERSION_4_5) throw std::runtime_error("the renderer needs an OpenGL 4.5 core context made current first");
-  const unsigned vs = compile(GL_VERTEX_SHADER, shaders::vertex), fs = compile(GL_FRAGMENT_SHADER, shaders::fragment);
+  const unsigned vs = compile(GL_VERTEX_SHADER, shaders::vertex), fs = compile(GL_FRAGMENT_SHADER, shaders::fragment, render_method_glsl_defines());
   program_ = glCreateProgram();
   glAttachShader(program_, vs);
   glAttachShader(program_, fs);
@@ -257,7 +262,7 @@ void Renderer::build_lh_table() {
 }
 
 void Renderer::set_cosine_order(int cosine_order) {
-  if (cosine_order != 3 && cosine_order != 5 && cosine_order != 7)
+  if (!is_cosine_order(cosine_order))
     throw std::invalid_argument("cosine order must be 3, 5 or 7, got " + std::to_string(cosine_order));
   if (cosine_order == cosine_order_) return;
   cosine_order_ = cosine_order;
@@ -327,8 +332,7 @@ void Renderer::render(RenderMethod method) {
   glClear(GL_DEPTH_BUFFER_BIT);
   glUseProgram(program_);
   glBindVertexArray(vertex_array_);
-  static const int codes[] = {0, 1, 2, 10, 11, 12, 13, 14, 15, 16, 17, 3, 4, 18};
-  glUniform1i(glGetUniformLocation(program_, "method"), codes[int(method)]);
+  glUniform1i(glGetUniformLocation(program_, "method"), int(method));
   glUniformMatrix4fv(glGetUniformLocation(program_, "view_projection"), 1, GL_FALSE, view_projection_);
   glUniform1i(glGetUniformLocation(program_, "visibility_order"), visibility_order_);
   glUniform1i(glGetUniformLocation(program_, "pca_components"), pca_components_);

@@ -7,14 +7,17 @@
 #include "lh_kernels.h"
 #include "prt/clamped_cosine.h"
 #include "prt/gaunt.h"
+#include "prt/limits.h"
 #include "prt/sh.h"
 
 namespace prt {
 namespace {
 
 void check_orders(int visibility_order, int cosine_order) {
-  if (visibility_order < 2 || visibility_order > 8) throw std::invalid_argument("LH table: visibility order must be 2..8");
-  if (cosine_order != 3 && cosine_order != 5 && cosine_order != 7)
+  if (visibility_order < kMinVisibilityOrder || visibility_order > kMaxVisibilityOrder)
+    throw std::invalid_argument("LH table: visibility order must be " + std::to_string(kMinVisibilityOrder) + ".." +
+                                std::to_string(kMaxVisibilityOrder));
+  if (!is_cosine_order(cosine_order))
     throw std::invalid_argument("LH table: cosine order must be 3, 5 or 7");
 }
 
@@ -53,6 +56,12 @@ const char* lh_path_name(LhPath path) {
     case LhPath::best: return "best";
   }
   return "unknown";
+}
+
+std::optional<LhPath> parse_lh_path(std::string_view name) {
+  for (LhPath path : {LhPath::scalar, LhPath::sse, LhPath::avx2, LhPath::avx512, LhPath::best})
+    if (name == lh_path_name(path)) return path;
+  return std::nullopt;
 }
 
 bool lh_path_available(LhPath path) {

@@ -161,11 +161,11 @@ std::vector<double> sky_lighting(const SkySettings& settings, int order, int hei
     for (int c = 0; c < 3; ++c) disc[i * 3 + std::size_t(c)] = kSunSolidAngle * radiance[c] * delta[i];
   std::vector<double> weights(std::size_t(order), 1.0);
   switch (settings.sun_window) {
-    case SunWindow::none: break;
-    case SunWindow::hann: weights = sh_window_weights(ShWindowKind::hann, order); break;
-    case SunWindow::lanczos: weights = sh_window_weights(ShWindowKind::lanczos, order); break;
-    case SunWindow::sinc4: weights = sh_window_weights(ShWindowKind::sinc4, order); break;
-    case SunWindow::nonnegative: {
+    case ShWindowKind::none: break;
+    case ShWindowKind::hann:
+    case ShWindowKind::lanczos:
+    case ShWindowKind::sinc4: weights = sh_window_weights(settings.sun_window, order); break;
+    case ShWindowKind::nonnegative: {
       // The widest Hann window that keeps the sky-plus-sun radiance (luminance channel) >= 0.
       std::vector<double> green(std::size_t(order) * order);
       for (std::size_t i = 0; i < green.size(); ++i) green[i] = sky[i * 3 + 1] + disc[i * 3 + 1];

@@ -101,8 +101,28 @@ ShMinimum refine(const double* coefficients, int order, const double start[3], s
 
 }  // namespace
 
+const char* sh_window_name(ShWindowKind kind) {
+  switch (kind) {
+    case ShWindowKind::none: return "none";
+    case ShWindowKind::hann: return "hann";
+    case ShWindowKind::lanczos: return "lanczos";
+    case ShWindowKind::sinc4: return "sinc4";
+    case ShWindowKind::nonnegative: return "nonnegative";
+  }
+  return "unknown";
+}
+
+std::optional<ShWindowKind> parse_sh_window(std::string_view name) {
+  for (ShWindowKind kind : {ShWindowKind::none, ShWindowKind::hann, ShWindowKind::lanczos, ShWindowKind::sinc4,
+                            ShWindowKind::nonnegative})
+    if (name == sh_window_name(kind)) return kind;
+  return std::nullopt;
+}
+
 std::vector<double> sh_window_weights(ShWindowKind kind, int order, double width) {
   check_sh_order(order, "sh_window_weights");
+  if (kind == ShWindowKind::nonnegative)
+    throw std::invalid_argument("sh_window_weights: the nonnegative window depends on the function (nonnegative_window)");
   if (std::isnan(width)) throw std::invalid_argument("sh_window_weights: width is NaN");
   if (width <= 0.0) width = order;
   std::vector<double> weights(order, 1.0);
@@ -118,7 +138,8 @@ std::vector<double> sh_window_weights(ShWindowKind kind, int order, double width
       case ShWindowKind::hann: weights[l] = 0.5 * (1.0 + std::cos(x)); break;
       case ShWindowKind::lanczos: weights[l] = sinc; break;
       case ShWindowKind::sinc4: weights[l] = sinc * sinc * sinc * sinc; break;
-      case ShWindowKind::none: break;
+      case ShWindowKind::none:
+      case ShWindowKind::nonnegative: break;
     }
   }
   return weights;

@@ -8,6 +8,8 @@
 #include <cstddef>
 #include <cstdint>
 
+#include "prt/limits.h"  // visibility orders, texture size
+
 namespace prt {
 
 static_assert(__BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__, "the bundle reader maps little-endian data directly");
@@ -21,8 +23,6 @@ inline constexpr std::uint64_t kChunkAlignment = 64;
 inline constexpr std::uint32_t kMaxChunks = 4096;
 inline constexpr std::uint32_t kRequiredFlagsMask = 0x0000FFFFu;  // unknown required bits: refuse
 inline constexpr std::uint32_t kKnownRequiredFlags = 0;
-inline constexpr std::uint32_t kMaxTextureSize = 16384;
-inline constexpr int kMinVisibilityOrder = 2, kMaxVisibilityOrder = 8;
 
 enum class ElementType : std::uint16_t {
   u8 = 1, u16 = 2, u32 = 3, i32 = 4, f16 = 5, f32 = 6, f64 = 7, text = 8, record = 9,

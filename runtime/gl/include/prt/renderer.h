@@ -1,10 +1,6 @@
 // The OpenGL 4.5 renderer of PRT bundles: normal-mapped surfaces with precomputed
-// visibility, drawn by every method from the same shaders (runtime/gl/shaders/prt.frag):
-//
-//   raw         ours: I = albedo/pi Σ_i v_i(uv1) LH_i(n), LH from the per-frame table
-//   pca         ours-PCA: c_m = M_L^T b_m per frame, evaluated with h(n) in the shader
-//   unshadowed  baseline: order-3 irradiance with the normal maps, no visibility
-//   uv0, uv1, normal, tangent, shading_normal, material   debug: interpolated attributes, material index
+// visibility, drawn by every method of render_method.h (ours raw and PCA, the baselines,
+// the debug outputs) from the same shaders (runtime/gl/shaders/prt.frag).
 //
 // Linear radiance goes to an RGBA32F framebuffer; read it back as float rows, top first.
 // A GL context must be current (gl_context.h) for every call, the destructor included.
@@ -18,15 +14,10 @@
 
 #include "prt/bundle_reader.h"
 #include "prt/lh_table.h"
+#include "prt/render_method.h"
 
 namespace prt {
 
-// ours (raw), ours-PCA, the baselines (unshadowed order-3 irradiance, ambient occlusion x
-// unshadowed, classic PRT with the geometric normal), then the debug outputs.
-enum class RenderMethod {
-  raw, pca, unshadowed, uv0, uv1, normal, tangent, shading_normal, material, position, albedo,
-  ambient_occlusion, classic_prt, face_normal
-};
 
 struct Camera {
   std::array<float, 3> eye{0, 1.5f, 4}, target{0, 0.5f, 0}, up{0, 1, 0};

@@ -18,6 +18,8 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <optional>
+#include <string_view>
 #include <string>
 #include <vector>
 
@@ -27,7 +29,8 @@ namespace prt {
 
 enum class LhPath { scalar, sse, avx2, avx512, best };
 
-const char* lh_path_name(LhPath path);
+const char* lh_path_name(LhPath path);  // "scalar", "sse", "avx2", "avx512", "best"
+std::optional<LhPath> parse_lh_path(std::string_view name);
 bool lh_path_available(LhPath path);  // scalar and sse always; avx2 needs AVX2+FMA; avx512 needs AVX-512F
 
 // Expanded Gaunt entries of M_L for one (N, N_H): M[i][k] += value * L[j].

@@ -24,9 +24,9 @@
 #include <string>
 #include <vector>
 
-namespace prt {
+#include "prt/sh_window.h"
 
-enum class SunWindow { none, hann, lanczos, sinc4, nonnegative };
+namespace prt {
 
 struct SkySettings {
   double hour = 12.0;            // solar time, hours
@@ -34,7 +34,7 @@ struct SkySettings {
   double latitude_degrees = 45.0;
   double turbidity = 3.0;        // 2 (clear) .. 10 (hazy); the model is fitted for 2..10
   double ground[3] = {0.05, 0.05, 0.05};
-  SunWindow sun_window = SunWindow::hann;
+  ShWindowKind sun_window = ShWindowKind::hann;  // sh_window.h; nonnegative: of the sky plus the sun
 };
 
 constexpr double kSunSolidAngle = 6.87e-5;  // steradians (0.53 degree disc)

@@ -18,13 +18,23 @@
 // keeping the feasible end.
 #pragma once
 
+#include <optional>
+#include <string_view>
 #include <vector>
 
 namespace prt {
 
-enum class ShWindowKind { none, hann, lanczos, sinc4 };
+// The fixed windows, and `nonnegative`: the widest Hann window that keeps a given function
+// >= 0 (nonnegative_window below), which depends on the function, so sh_window_weights
+// refuses it. The sky's sun window (sky.h) is one of these.
+enum class ShWindowKind { none, hann, lanczos, sinc4, nonnegative };
 
-// w_0 .. w_{order-1}. width <= 0 means width = order.
+const char* sh_window_name(ShWindowKind kind);  // "none", "hann", ...
+std::optional<ShWindowKind> parse_sh_window(std::string_view name);
+inline constexpr const char* kShWindowNames = "none, hann, lanczos, sinc4, nonnegative";
+
+// w_0 .. w_{order-1}. width <= 0 means width = order. Throws std::invalid_argument for
+// `nonnegative` (use nonnegative_window).
 std::vector<double> sh_window_weights(ShWindowKind kind, int order, double width = 0.0);
 
 // out (order^2 x channels) = w_l in; in and out may alias.
