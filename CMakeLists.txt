@@ -39,7 +39,7 @@ if(PRT_BUILD_PYTHON)
   file(GLOB PRT_SCENES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/assets/scenes/*.toml")
   file(GLOB_RECURSE PRT_COOKER_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/pipeline/prt/*.py")
   prt_cook_assets(TARGET cook-assets OUTPUT_DIR "${CMAKE_CURRENT_BINARY_DIR}/assets"
-                  COOKER "${Python_EXECUTABLE}" -m prt.cook_cli SCENES ${PRT_SCENES}
+                  COOKER "${Python_EXECUTABLE}" -m prt.cli.cook SCENES ${PRT_SCENES}
                   TOOL_DEPENDS ${PRT_COOKER_SOURCES} _baker _runtime)
 endif()
 

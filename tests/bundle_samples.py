@@ -1,6 +1,9 @@
-"""Small but complete bundles for the tests: every chunk type, chosen dtypes."""
+"""Small but complete bundles for the tests (every chunk type, chosen dtypes), and helpers
+that compare bundles and rewrite a bundle's header."""
 
 from __future__ import annotations
+
+import zlib
 
 import numpy as np
 
@@ -86,6 +89,39 @@ def write_fuzz_seeds(directory) -> list:
         write_bundle(path, bundle)
         paths.append(path)
     return paths
+
+
+def assert_same(a, b):
+    """Every array and record of two Bundles is equal (bit for bit)."""
+    for name in ("positions", "normals", "tangents", "uv0", "uv1", "indices", "submeshes", "materials", "validity"):
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
+    assert a.visibility_order == b.visibility_order
+    if a.visibility is None:
+        assert b.visibility is None
+    else:
+        assert a.visibility.dtype == b.visibility.dtype
+        np.testing.assert_array_equal(a.visibility, b.visibility)
+    if a.pca is None:
+        assert b.pca is None
+    else:
+        for name in ("mean", "basis", "weights"):
+            np.testing.assert_array_equal(getattr(a.pca, name), getattr(b.pca, name), err_msg=name)
+    assert len(a.textures) == len(b.textures)
+    for ta, tb in zip(a.textures, b.textures):
+        assert ta.format == tb.format and len(ta.levels) == len(tb.levels)
+        for la, lb in zip(ta.levels, tb.levels):
+            np.testing.assert_array_equal(la, lb)
+
+
+def rewrite_header(data: bytearray, **fields):
+    """Set header fields of an encoded bundle in place and refresh the header CRC."""
+    header = np.frombuffer(bytes(data[:64]), dtype=fmt.HEADER).copy()
+    for key, value in fields.items():
+        header[key] = value
+    header["header_crc"] = 0
+    header["header_crc"] = zlib.crc32(header.tobytes())
+    data[:64] = header.tobytes()
+    return data
 
 
 if __name__ == "__main__":

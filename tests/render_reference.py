@@ -1,7 +1,8 @@
 """CPU (float64) evaluation of what the renderer draws, from the same bundle data and the
 renderer's debug attributes: the same bilinear visibility weights, the same normal-map
-texel (mip level 0, bilinear, repeat), the same LH-table lookup. Used by test_render.py;
-the open plane with its tolerance also by test_ground_truth.py."""
+texel (mip level 0, bilinear, repeat), the same LH-table lookup; the render tests' size,
+lighting and view. Used by test_render.py; the open plane (conftest.py's open_plane) with
+its tolerance also by test_ground_truth.py."""
 
 from __future__ import annotations
 
@@ -152,3 +153,26 @@ def open_plane_tolerance(albedo: float) -> float:
     of K terms in the four coefficients (DC and band 1) the plane's shading depends on, with
     10% margin."""
     return albedo / np.pi * (2.0 ** -11 * 2 * np.pi + OPEN_PLANE_RAYS * 2.0 ** -24 * 2 * np.pi * 1.1 * 4) + 1e-5
+
+
+# The render tests' image size and view (tests/test_render.py).
+RENDER_SIZE = (160, 120)
+
+
+def sun_lighting(order, seed=0):
+    """A positive sky with a Hann-windowed sun, order `order` RGB."""
+    rng = np.random.default_rng(seed)
+    sun = np.array([0.5, 0.75, 0.3])
+    sun /= np.linalg.norm(sun)
+    window = np.repeat(prt.sh_window_weights("hann", order), 2 * np.arange(order) + 1)
+    lighting = np.outer(window * prt.sh_evaluate(order, sun[None])[0], [2.5, 2.3, 2.0])
+    lighting[0] += np.sqrt(4 * np.pi) * np.array([0.3, 0.35, 0.45])
+    lighting[1:4] += 0.05 * rng.normal(size=(3, 3))
+    return lighting.astype(np.float32)
+
+
+def setup_view(renderer, bundle_path, lighting):
+    """Load the bundle, look at the render scene from its test camera, set the lighting."""
+    renderer.load_bundle(str(bundle_path))
+    renderer.set_camera(eye=(3.0, 2.4, 3.4), target=(0.0, 0.5, 0.0))
+    renderer.set_lighting(lighting)

@@ -20,7 +20,7 @@ from numpy.polynomial import Legendre
 
 import prt
 from prt.baker import bake_visibility
-from bake_scenes import MeshBuilder, floor
+from prt.bench.analytic_scenes import MeshBuilder, floor
 from reference import real_sh_reference
 
 RAYS = 256

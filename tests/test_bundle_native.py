@@ -13,8 +13,7 @@ import prt
 from prt.bundle import BundleError, encode_bundle, parse_bundle, write_bundle
 from prt.bundle import format as fmt
 from prt.bundle.native import read_bundle_native
-from bundle_samples import sample_bundle
-from test_bundle_python import assert_same, rewrite_header
+from bundle_samples import assert_same, rewrite_header, sample_bundle
 
 
 @pytest.mark.parametrize("order", [2, 3, 6, 8])

@@ -12,28 +12,7 @@ from prt.bundle import (BundleError, build_mip_chain, encode_bundle, parse_bundl
                         write_bundle)
 from prt.bundle import format as fmt
 from prt.bundle.writer import to_layers
-from bundle_samples import sample_bundle
-
-
-def assert_same(a, b):
-    for name in ("positions", "normals", "tangents", "uv0", "uv1", "indices", "submeshes", "materials", "validity"):
-        np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
-    assert a.visibility_order == b.visibility_order
-    if a.visibility is None:
-        assert b.visibility is None
-    else:
-        assert a.visibility.dtype == b.visibility.dtype
-        np.testing.assert_array_equal(a.visibility, b.visibility)
-    if a.pca is None:
-        assert b.pca is None
-    else:
-        for name in ("mean", "basis", "weights"):
-            np.testing.assert_array_equal(getattr(a.pca, name), getattr(b.pca, name), err_msg=name)
-    assert len(a.textures) == len(b.textures)
-    for ta, tb in zip(a.textures, b.textures):
-        assert ta.format == tb.format and len(ta.levels) == len(tb.levels)
-        for la, lb in zip(ta.levels, tb.levels):
-            np.testing.assert_array_equal(la, lb)
+from bundle_samples import assert_same, rewrite_header, sample_bundle
 
 
 @pytest.mark.parametrize("order", [2, 3, 6, 8])
@@ -102,16 +81,6 @@ def test_writer_refuses_bad_bundles(tmp_path, mutate, message):
     with pytest.raises(BundleError, match=message):
         write_bundle(tmp_path / "bad.prtb", bundle)
     assert list(tmp_path.iterdir()) == []
-
-
-def rewrite_header(data: bytearray, **fields):
-    header = np.frombuffer(bytes(data[:64]), dtype=fmt.HEADER).copy()
-    for key, value in fields.items():
-        header[key] = value
-    header["header_crc"] = 0
-    header["header_crc"] = zlib.crc32(header.tobytes())
-    data[:64] = header.tobytes()
-    return data
 
 
 def test_newer_major_version_is_refused_with_a_clear_message(tmp_path):

@@ -31,7 +31,7 @@ CORNER = ROOT / "assets" / "scenes" / "corner.toml"
 
 
 def run_cook(*arguments):
-    return subprocess.run([sys.executable, "-m", "prt.cook_cli", *map(str, arguments)], capture_output=True,
+    return subprocess.run([sys.executable, "-m", "prt.cli.cook", *map(str, arguments)], capture_output=True,
                           text=True, timeout=600)
 
 
@@ -261,7 +261,7 @@ def test_cook_assets_rebuilds_only_what_changed(tmp_path):
         f'include("{ROOT / "cmake" / "PrtCookAssets.cmake"}")\n'
         f'file(GLOB scenes "{scenes}/*.toml")\n'
         f'prt_cook_assets(TARGET cook-assets OUTPUT_DIR "${{CMAKE_BINARY_DIR}}/assets" '
-        f'COOKER "{sys.executable}" -m prt.cook_cli SCENES ${{scenes}})\n')
+        f'COOKER "{sys.executable}" -m prt.cli.cook SCENES ${{scenes}})\n')
     cmake = str(Path(sys.executable).parent / "cmake")
     build = tmp_path / "build"
     run = lambda *args: subprocess.run([cmake, *args], capture_output=True, text=True, timeout=600)  # noqa: E731

@@ -9,12 +9,11 @@ import sys
 import pytest
 
 from prt.bundle import encode_bundle, write_bundle
-from bundle_samples import sample_bundle
-from test_bundle_python import rewrite_header
+from bundle_samples import rewrite_header, sample_bundle
 
 
 def run_info(*arguments):
-    return subprocess.run([sys.executable, "-m", "prt.cook_cli", "info", *map(str, arguments)],
+    return subprocess.run([sys.executable, "-m", "prt.cli.cook", "info", *map(str, arguments)],
                           capture_output=True, text=True, timeout=60)
 
 
@@ -65,5 +64,5 @@ def test_bad_bundles_give_one_line_and_exit_1(tmp_path, damage):
 
 
 def test_usage_error_without_command():
-    completed = subprocess.run([sys.executable, "-m", "prt.cook_cli"], capture_output=True, text=True, timeout=60)
+    completed = subprocess.run([sys.executable, "-m", "prt.cli.cook"], capture_output=True, text=True, timeout=60)
     assert completed.returncode == 2 and "usage: prt-cook" in completed.stderr

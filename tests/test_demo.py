@@ -19,7 +19,7 @@ from PIL import Image
 
 import prt
 from prt.bundle import read_bundle, write_bundle
-from prt.contact_sheet import tone_map
+from prt.render import tone_map
 from prt.cook import cook
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -110,7 +110,7 @@ def with_camera(bundle, path, camera):
     return path
 
 
-def test_headless_looks_through_the_bundle_camera_under_the_sky(bundle, tmp_path):
+def test_headless_looks_through_the_bundle_camera_under_the_sky(bundle, tmp_path, make_renderer):
     camera = {"eye": [2.6, 1.7, 3.1], "target": [-0.6, 0.7, -0.8], "fov": 40.0}
     hinted = with_camera(bundle, tmp_path / "hinted.prtb", camera)
     out = tmp_path / "hinted.png"
@@ -119,14 +119,14 @@ def test_headless_looks_through_the_bundle_camera_under_the_sky(bundle, tmp_path
     assert completed.returncode == 0 and completed.stdout.count("\n") == 1, completed.stdout + completed.stderr
     demo = np.asarray(Image.open(out)).astype(int)
 
-    renderer = prt.Renderer(width=size[0], height=size[1])
+    renderer = make_renderer(*size)
     renderer.load_bundle(str(hinted))
     distance = float(np.linalg.norm(np.subtract(camera["eye"], camera["target"])))
     renderer.set_camera(eye=camera["eye"], target=camera["target"], fov=camera["fov"], near=0.01 * distance,
                         far=100 * distance)  # the demo's planes (runtime/demo/scene_view.cpp)
     lighting = prt.sky_lighting(renderer.lighting_order, hour=15.5, height=64)
     renderer.set_lighting(lighting.astype(np.float32))
-    expected = tone_map(renderer.render("raw"), 1.0).astype(int)
+    expected = tone_map(renderer.render_image("raw"), 1.0).astype(int)
     difference = np.abs(demo - expected).max(axis=-1)
     assert np.mean(difference <= 1) > 0.999, np.mean(difference <= 1)
 

@@ -18,6 +18,7 @@ import pytest
 
 import prt
 from prt import ground_truth as gt
+from render_reference import open_plane_tolerance
 
 PLANE = (np.array([[-200, 0, -200], [200, 0, -200], [200, 0, 200], [-200, 0, 200]], np.float32),
          np.array([[0, 2, 1], [0, 3, 2]], np.uint32))
@@ -169,16 +170,14 @@ def test_sky_lighting_matches_the_runtime_sky():
     np.testing.assert_allclose(lighting.sun_irradiance, prt.SUN_SOLID_ANGLE * prt.sun_radiance(hour=9.0))
 
 
-def test_reference_image_of_an_open_plane_is_its_albedo(tmp_path):
+def test_reference_image_of_an_open_plane_is_its_albedo(open_plane, make_renderer):
     """Pixel for pixel through the renderer's debug passes: under L = 1 an unoccluded flat
     plane gives I = albedo exactly, so the reference image equals the albedo within its
     own noise, and the runtime (which is exact here up to float16 storage and the bake's
     noise, tests/test_render.py) agrees with it."""
-    from render_reference import cook_open_plane, open_plane_tolerance
-
     rho = 0.6
-    bundle = cook_open_plane(tmp_path, rho, order=3, pca_components=0)
-    renderer = prt.Renderer(width=96, height=64)
+    bundle = open_plane(rho, order=3, pca_components=0)
+    renderer = make_renderer(96, 64)
     renderer.load_bundle(str(bundle))
     renderer.set_camera(eye=(0.0, 3.0, 4.0), target=(0.0, 0.0, 0.0))
     lighting = np.zeros((25, 3), np.float32)
@@ -187,12 +186,12 @@ def test_reference_image_of_an_open_plane_is_its_albedo(tmp_path):
     reference = gt.render(renderer, bundle, gt.Lighting(np.ones((16, 32, 3), np.float32)), samples=512)
     drawn = reference["drawn"]
     assert drawn.sum() > 2000
-    assert np.abs(renderer.render("position", alpha=True)[..., 1][drawn]).max() < 1e-4  # the plane is y = 0
-    np.testing.assert_allclose(renderer.render("face_normal")[drawn], np.tile([0.0, 1.0, 0.0], (drawn.sum(), 1)),
+    assert np.abs(renderer.render_image("position", alpha=True)[..., 1][drawn]).max() < 1e-4  # the plane is y = 0
+    np.testing.assert_allclose(renderer.render_image("face_normal")[drawn], np.tile([0.0, 1.0, 0.0], (drawn.sum(), 1)),
                                atol=1e-3)  # from screen-space derivatives of the position
     image, error = reference["image"][drawn], reference["standard_error"][drawn]
     assert within(image, rho, error)
-    runtime = renderer.render("raw")[drawn]
+    runtime = renderer.render_image("raw")[drawn]
     tolerance = open_plane_tolerance(rho)
     assert np.all(np.abs(runtime - image) <= 5 * error + tolerance)
 
@@ -203,7 +202,7 @@ def test_accuracy_benchmark_ranks_ours_above_unshadowed(tmp_path):
     the reference's noise (the technique's reason to exist)."""
     import json
 
-    from prt.bench_accuracy import main
+    from prt.bench.accuracy import main
 
     assert main(["--size", "64x36", "--time-size", "64x36", "--hours", "17", "--samples", "32", "--frames", "1",
                  "--json", str(tmp_path / "accuracy.json"), "--chart", str(tmp_path / "accuracy.png")]) == 0
@@ -220,7 +219,7 @@ def test_accuracy_sweep_shows_where_pca_fails(tmp_path):
     'tiny PCA M' failure), sixteen (= N² at order 4) reproduce raw; the error stays finite."""
     import json
 
-    from prt.bench_accuracy import main
+    from prt.bench.accuracy import main
 
     assert main(["--sweep", "pca", "--size", "64x36", "--time-size", "32x18", "--hours", "7", "--samples", "32",
                  "--frames", "1", "--json", str(tmp_path / "pca.json")]) == 0
@@ -236,7 +235,7 @@ def test_accuracy_sweep_of_normal_strength_stays_bounded(tmp_path):
     than half (measured on the full-size figures: +17% at most, docs/accuracy.md)."""
     import json
 
-    from prt.bench_accuracy import main
+    from prt.bench.accuracy import main
 
     assert main(["--sweep", "normals", "--size", "64x36", "--time-size", "32x18", "--hours", "7", "--samples", "64",
                  "--frames", "1", "--json", str(tmp_path / "normals.json")]) == 0

@@ -8,9 +8,10 @@
 - rotating the probe's SH equals projecting the rotated probe; blends are linear and the
   day cycle interpolates between neighbouring keys, wrapping at midnight;
 - a missing file, a non-EXR file and a non-2:1 image fail with the file named;
-- the tools' reader (prt.probe_file, OpenEXR package) returns exactly the C++ loader's
-  image, repair counts, warning and errors, for float/half, scanline/tiled, lossless/lossy
-  compression, offset data windows and every kind of bad texel;
+- the C++ loader (prt.lighting.read_probe, prt.load_probe) returns exactly what OpenEXR's
+  own Python decoder reads, repaired by a NumPy reference, with the file's pixel type and
+  compression, for float/half, scanline/tiled, lossless/lossy compression, offset data
+  windows and every kind of bad texel;
 - prt-probe reports a synthetic probe's mean radiance (exact solid-angle sum), its
   brightest texel's and dominant light's altitude and azimuth, and its SH;
 - sun alignment turns a probe about the vertical so that its light (the luminance moment,
@@ -27,9 +28,8 @@ import pytest
 
 import prt
 from prt import lighting
-from prt.probe_cli import altitude_azimuth
-from prt.probe_cli import main as probe_main
-from prt.probe_file import read_probe
+from prt.cli.probe import main as probe_main
+from prt.lighting import altitude_azimuth
 from reference import real_sh_reference
 
 
@@ -140,6 +140,11 @@ def test_bad_files_name_the_file(tmp_path):
     write_exr(tmp_path / "square.exr", np.ones((8, 8, 3)))
     with pytest.raises(ValueError, match="square.exr: .*twice as wide"):
         prt.load_probe(str(tmp_path / "square.exr"))
+    with OpenEXR.File({"type": OpenEXR.scanlineimage}, {"Y": np.ones((8, 16), np.float32)}) as file:
+        file.write(str(tmp_path / "grey.exr"))
+    for read in (prt.load_probe, lighting.read_probe):
+        with pytest.raises(ValueError, match="grey.exr: no R channel"):
+            read(str(tmp_path / "grey.exr"))
 
 
 def bad_texels(height):
@@ -158,39 +163,49 @@ READER_CASES = {
 }
 
 
+def reference_repair(image):
+    """probe.h's repair rules, in NumPy: NaN, negative and -Inf texels become 0, +Inf the
+    channel's largest finite value (at least 0); returns the counts."""
+    finite = np.isfinite(image)
+    largest = np.where(finite, image, 0.0).max(axis=(0, 1)).clip(min=0.0).astype(np.float32)
+    nan, infinite = np.isnan(image), np.isinf(image)
+    negative = finite & (image < 0)
+    positive_infinite = infinite & (image > 0)
+    image[nan | negative | (infinite & ~positive_infinite)] = 0.0
+    image[positive_infinite] = np.broadcast_to(largest, image.shape)[positive_infinite]
+    return {"nan": int(nan.sum()), "infinite": int(infinite.sum()), "negative": int(negative.sum())}
+
+
 @pytest.mark.parametrize("case", READER_CASES)
 @pytest.mark.parametrize("texels", ["clean", "bad"])
-def test_tool_reader_matches_the_cpp_loader(tmp_path, case, texels):
+def test_loader_matches_the_openexr_package(tmp_path, case, texels):
+    """The C++ loader (prt.lighting.read_probe) returns what OpenEXR's own Python decoder reads
+    from the file, repaired by the NumPy reference, with the file's pixel type and compression
+    and one warning naming the file when it repaired anything."""
     height = 16
     rgb = bad_texels(height) if texels == "bad" else np.random.default_rng(5).random((height, 2 * height, 3)) * 4
     path = write_exr(tmp_path / "probe.exr", rgb, **READER_CASES[case])
-    with warnings.catch_warnings(record=True) as cpp_warnings:
+    with OpenEXR.File(str(path), separate_channels=True) as exr:
+        expected = np.stack([np.asarray(exr.channels()[c].pixels, np.float32) for c in "RGB"], axis=-1)
+        compression = exr.header()["compression"].name
+    expected_repairs = reference_repair(expected)
+    with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        cpp_image, cpp_repairs = prt.load_probe(str(path))
-    with warnings.catch_warnings(record=True) as tool_warnings:
-        warnings.simplefilter("always")
-        probe = read_probe(path)
-    assert probe.image.dtype == np.float32 and np.array_equal(probe.image, cpp_image)
-    assert probe.repairs == cpp_repairs
-    assert [str(w.message) for w in tool_warnings] == [str(w.message) for w in cpp_warnings]
+        probe = lighting.read_probe(path)
+    assert probe.image.dtype == np.float32 and np.array_equal(probe.image, expected)
+    assert probe.repairs == expected_repairs
+    assert [str(w.message) for w in caught] == ([] if sum(expected_repairs.values()) == 0 else [
+        f"{path}: repaired {expected_repairs['nan']} NaN, {expected_repairs['infinite']} infinite and "
+        f"{expected_repairs['negative']} negative texel values"])
     if texels == "bad" and READER_CASES[case].get("compression") is not OpenEXR.DWAB_COMPRESSION:
-        assert cpp_repairs == {"nan": 1, "infinite": 3, "negative": 1 + height * 2 * height - 2}
+        assert probe.repairs == {"nan": 1, "infinite": 3, "negative": 1 + height * 2 * height - 2}
         assert probe.image[1, 2, 1] == probe.image[..., 1].max() and probe.image[4, 4, 2] == 0.0
     assert probe.pixel_type == ("half" if READER_CASES[case].get("pixel_type") is np.float16 else "float")
-
-
-def test_tool_reader_errors_match_the_cpp_loader(tmp_path):
-    (tmp_path / "text.exr").write_text("not an image")
-    write_exr(tmp_path / "square.exr", np.ones((8, 8, 3)))
-    with OpenEXR.File({"type": OpenEXR.scanlineimage}, {"Y": np.ones((8, 16), np.float32)}) as file:
-        file.write(str(tmp_path / "grey.exr"))
-    for name in ("missing.exr", "text.exr", "square.exr", "grey.exr"):
-        with pytest.raises(ValueError) as cpp_error:
-            prt.load_probe(str(tmp_path / name))
-        with pytest.raises(ValueError) as tool_error:
-            read_probe(tmp_path / name)
-        assert str(tool_error.value) == str(cpp_error.value)
-        assert str(tool_error.value).startswith(str(tmp_path / name) + ": ")
+    assert probe.compression == compression
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)
+        image, repairs = prt.load_probe(str(path))
+    assert np.array_equal(image, probe.image) and repairs == probe.repairs
 
 
 def spot_probe(height, altitude, azimuth):
@@ -265,3 +280,22 @@ def test_sun_alignment_leaves_night_alone(tmp_path):
     with pytest.raises(ValueError, match="not both"):
         lighting.probe_lighting(path, 3, rotation=np.eye(3), align_to_sun={"hour": 12.0})
     np.testing.assert_array_equal(prt.probe_light_moment(np.zeros((8, 16, 3), np.float32)), np.zeros(3))
+
+
+def test_day_cycle_of_probes_is_the_blend_of_sun_aligned_probes(tmp_path):
+    """DayCycle (day_cycle.h, shared by prt-demo and prt-contact-sheet) at any hour is the
+    day_cycle blend of each key probe's SH turned by sun_alignment at its key hour."""
+    hours = [hour for hour, _ in lighting.DAY_CYCLE_KEYS]
+    assert len(hours) == 6 and hours == sorted(hours) and all(0 <= h < 24 for h in hours)
+    order = 4
+    images = [spot_probe(16, altitude, azimuth)[0].astype(np.float32)
+              for altitude, azimuth in [(10, 80), (40, 120), (60, 180), (40, 240), (10, 290), (30, 0)]]
+    cycle = lighting.DayCycle(images, order, day_of_year=100.0, latitude=30.0)
+    keyed = {}
+    for (hour, _), image in zip(lighting.DAY_CYCLE_KEYS, images):
+        rotation = lighting.sun_alignment(image, hour, day_of_year=100.0, latitude=30.0)
+        keyed[hour] = prt.sh_rotate(np.ascontiguousarray(prt.project_latlong(image, order, frame="y_up")), rotation)
+    for hour in (0.0, 6.5, 8.0, 12.0, 17.2, 21.0, 23.9):
+        np.testing.assert_allclose(cycle.lighting(hour), lighting.day_cycle(keyed, hour), rtol=0, atol=1e-9)
+    with pytest.raises(ValueError, match="one per key"):
+        lighting.DayCycle(images[:5], order)

@@ -19,10 +19,9 @@ import pytest
 import prt
 from prt.bundle import BundleError, read_bundle
 from prt.cook import cook
-from render_reference import Evaluation, cook_open_plane, open_plane_tolerance
-from test_bundle_python import rewrite_header
-
-SIZE = (160, 120)
+from render_reference import RENDER_SIZE as SIZE
+from render_reference import Evaluation, open_plane_tolerance, setup_view, sun_lighting
+from bundle_samples import rewrite_header
 
 # Filtering precision of 8-bit textures on llvmpipe: a filtered unorm8 (or sRGB8) value is
 # delivered to within one 8-bit step. For the sRGB albedo that step is at most
@@ -61,21 +60,9 @@ material = "brick"
 """
 
 
-def sun_lighting(order, seed=0):
-    """A positive sky with a Hann-windowed sun, order `order` RGB."""
-    rng = np.random.default_rng(seed)
-    sun = np.array([0.5, 0.75, 0.3])
-    sun /= np.linalg.norm(sun)
-    window = np.repeat(prt.sh_window_weights("hann", order), 2 * np.arange(order) + 1)
-    lighting = np.outer(window * prt.sh_evaluate(sun[None], order)[0], [2.5, 2.3, 2.0])
-    lighting[0] += np.sqrt(4 * np.pi) * np.array([0.3, 0.35, 0.45])
-    lighting[1:4] += 0.05 * rng.normal(size=(3, 3))
-    return lighting.astype(np.float32)
-
-
-@pytest.fixture(scope="module")
-def renderer():
-    r = prt.Renderer(width=SIZE[0], height=SIZE[1])
+@pytest.fixture
+def renderer(make_renderer):
+    r = make_renderer(*SIZE)
     r.base_level_only = True
     return r
 
@@ -92,8 +79,8 @@ def scene(request, tmp_path_factory):
 
 def interior_pixels(renderer, count=400, seed=0):
     """Pixels whose 3x3 neighbourhood lies on one material away from lightmap chart edges."""
-    material = renderer.render("material", alpha=True)
-    uv1 = renderer.render("uv1")
+    material = renderer.render_image("material", alpha=True)
+    uv1 = renderer.render_image("uv1")
     drawn = material[..., 3] > 0.5
     ok = drawn.copy()
     for dy in (-1, 0, 1):
@@ -109,13 +96,7 @@ def interior_pixels(renderer, count=400, seed=0):
 
 
 def attributes_at(renderer, rows, columns):
-    return {name: renderer.render(name, alpha=True)[rows, columns] for name in ("material", "uv0", "uv1", "normal", "tangent")}
-
-
-def setup_view(renderer, bundle_path, lighting):
-    renderer.load_bundle(str(bundle_path))
-    renderer.set_camera(eye=(3.0, 2.4, 3.4), target=(0.0, 0.5, 0.0))
-    renderer.set_lighting(lighting)
+    return {name: renderer.render_image(name, alpha=True)[rows, columns] for name in ("material", "uv0", "uv1", "normal", "tangent")}
 
 
 def test_methods_match_cpu_evaluation(renderer, scene):
@@ -135,7 +116,7 @@ def test_methods_match_cpu_evaluation(renderer, scene):
         shading = cpu / np.maximum(evaluation.albedo, 1e-12)
         bound = (ALBEDO_STEP * evaluation.textured[:, None] * np.abs(shading) + tilt
                  + 1e-5 * np.abs(cpu) + 1e-6)  # float32 arithmetic in the shader
-        gpu = renderer.render(method)[rows, columns].astype(np.float64)
+        gpu = renderer.render_image(method)[rows, columns].astype(np.float64)
         error = np.abs(gpu - cpu)
         assert np.all(error <= bound), (method, float(error.max()), float((error / bound).max()))
 
@@ -160,13 +141,13 @@ def test_higher_cosine_orders_match_cpu_evaluation(renderer, scene, cosine_order
             tilt = np.max([np.abs(formula(other) - cpu) for other in evaluation.perturbed(NORMAL_TILT)], axis=0)
             shading = cpu / np.maximum(evaluation.albedo, 1e-12)
             bound = ALBEDO_STEP * evaluation.textured[:, None] * np.abs(shading) + tilt + 1e-5 * np.abs(cpu) + 1e-6
-            gpu = renderer.render(method)[rows, columns].astype(np.float64)
+            gpu = renderer.render_image(method)[rows, columns].astype(np.float64)
             error = np.abs(gpu - cpu)
             assert np.all(error <= bound), (method, float(error.max()), float((error / bound).max()))
         # the higher-order cosine changes the picture (its l = 4, 6 terms are not zero)
-        with_higher = renderer.render("raw")
+        with_higher = renderer.render_image("raw")
         renderer.cosine_order = 3
-        assert np.abs(renderer.render("raw") - with_higher).max() > 1e-3
+        assert np.abs(renderer.render_image("raw") - with_higher).max() > 1e-3
     finally:
         renderer.cosine_order = 3
     with pytest.raises(ValueError, match="3, 5 or 7"):
@@ -198,25 +179,25 @@ def test_pca_with_all_components_matches_raw(renderer, scene):
                                                                     np.abs(exact_lh)))
     tilt = np.max([np.abs(other.raw(renderer, table) - raw_cpu) for other in evaluation.perturbed(NORMAL_TILT)], axis=0)
     filtering = 2 * (ALBEDO_STEP * np.abs(raw_cpu) / np.maximum(evaluation.albedo, 1e-12) + tilt)
-    raw = renderer.render("raw")[rows, columns].astype(np.float64)
-    pca = renderer.render("pca")[rows, columns].astype(np.float64)
+    raw = renderer.render_image("raw")[rows, columns].astype(np.float64)
+    pca = renderer.render_image("pca")[rows, columns].astype(np.float64)
     assert np.all(np.abs(pca - raw) <= table_error + storage + filtering + 1e-5 * np.abs(raw) + 1e-6)
 
 
-def test_white_environment_on_an_open_plane_gives_the_albedo(renderer, tmp_path):
+def test_white_environment_on_an_open_plane_gives_the_albedo(renderer, open_plane):
     """L = 1 everywhere, V = the upper hemisphere, flat normal: ∫ V H₃ = π exactly (the
     truncated cosine's integral over the hemisphere), so I = ρ. Tolerance: float16 storage
     of v (2^-11 relative on the terms, Σ|v_i LH_i| <= 2π) and the bake's own sampling error
     of the DC and band-1 terms on a plane (float32 accumulation of K terms)."""
     rho = 0.6
-    renderer.load_bundle(str(cook_open_plane(tmp_path, rho, order=4, pca_components=16)))
+    renderer.load_bundle(str(open_plane(rho, order=4, pca_components=16)))
     renderer.set_camera(eye=(0.0, 3.0, 4.0), target=(0.0, 0.0, 0.0))
     lighting = np.zeros((36, 3), np.float32)
     lighting[0] = np.sqrt(4 * np.pi)
     renderer.set_lighting(lighting)
     tolerance = open_plane_tolerance(rho)
     for method in ("raw", "pca", "unshadowed"):
-        image = renderer.render(method, alpha=True)
+        image = renderer.render_image(method, alpha=True)
         drawn = image[..., 3] > 0.5
         assert drawn.sum() > 1000
         assert np.abs(image[..., :3][drawn] - rho).max() <= tolerance, method
@@ -228,14 +209,14 @@ def test_rotated_lighting_renders_like_the_rotated_source(renderer, scene):
     coefficients = sun_lighting(lighting_order, seed=2).astype(np.float64)
     rotation = prt.rotation_about_axis(np.array([0.2, 1.0, -0.3]), 0.9)
     directions, weights = prt.sphere_quadrature(2 * (lighting_order - 1))
-    source = prt.sh_evaluate(directions @ rotation, lighting_order) @ coefficients  # f(Rᵀω)
+    source = prt.sh_evaluate(lighting_order, directions @ rotation) @ coefficients  # f(Rᵀω)
     projected = prt.project_samples(directions, source, weights, lighting_order)
     renderer.load_bundle(str(path))
     renderer.set_camera(eye=(3.0, 2.4, 3.4), target=(0.0, 0.5, 0.0))
     renderer.set_lighting(prt.sh_rotate(coefficients, rotation).astype(np.float32))
-    rotated = renderer.render("raw")
+    rotated = renderer.render_image("raw")
     renderer.set_lighting(projected.astype(np.float32))
-    from_source = renderer.render("raw")
+    from_source = renderer.render_image("raw")
     assert np.abs(rotated - from_source).max() <= 1e-4 * np.abs(from_source).max()
 
 
@@ -252,7 +233,7 @@ def test_bad_bundles_raise_with_the_reason(renderer, scene, tmp_path):
     with pytest.raises(BundleError, match="corrupt.prtb: .*(CRC|invalid)"):
         renderer.load_bundle(str(corrupt))
     with pytest.raises(ValueError, match="method"):
-        renderer.render("phong")
+        renderer.render_image("phong")
 
 
 def test_osmesa_backend_renders_like_egl(renderer, scene, tmp_path):
@@ -262,16 +243,16 @@ def test_osmesa_backend_renders_like_egl(renderer, scene, tmp_path):
     script = f"""
 import numpy as np, prt, sys
 sys.path.insert(0, {str(Path(__file__).parent)!r})
-from test_render import SIZE, setup_view, sun_lighting
+from render_reference import RENDER_SIZE as SIZE, setup_view, sun_lighting
 r = prt.Renderer(width=SIZE[0], height=SIZE[1], backend="osmesa")
 assert r.context_description.startswith("OSMesa"), r.context_description
 r.base_level_only = True
 setup_view(r, {str(path)!r}, sun_lighting({order + 2}))
-np.save({str(tmp_path / "osmesa.npy")!r}, r.render("raw"))
+np.save({str(tmp_path / "osmesa.npy")!r}, r.render_image("raw"))
 """
     completed = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=300)
     assert completed.returncode == 0, completed.stderr
     setup_view(renderer, path, sun_lighting(order + 2))
-    egl = renderer.render("raw")
+    egl = renderer.render_image("raw")
     osmesa = np.load(tmp_path / "osmesa.npy")
     assert np.abs(egl - osmesa).max() <= 1e-5 * np.abs(egl).max()

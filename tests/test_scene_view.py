@@ -1,4 +1,4 @@
-"""prt.bundle_view (runtime/gl/include/prt/scene_view.h), the camera prt-demo and
+"""prt.render.bundle_view (runtime/gl/include/prt/scene_view.h), the camera prt-demo and
 prt-contact-sheet look through:
 - a bundle's camera hint (metadata "camera": eye, target, fov) is used as given, to float
   rounding of its orbit form, and turning it keeps the distance to the target;
@@ -49,15 +49,20 @@ def test_camera_hint_is_used(tmp_path):
     camera = {"eye": [6.0, 4.0, 9.0], "target": [0.5, 1.0, 2.0], "fov": 35.0}
     path, _ = box_bundle(tmp_path / "hinted.prtb", camera)
     view = prt.bundle_view(str(path))
-    assert view["source"] == "bundle camera" and view["note"] == ""
-    np.testing.assert_allclose(view["eye"], camera["eye"], rtol=1e-6)
-    np.testing.assert_allclose(view["target"], camera["target"], rtol=1e-6)
-    assert view["fov"] == pytest.approx(35.0)
+    assert isinstance(view, prt.render.OrbitView)
+    assert view.source == "bundle camera" and view.note == ""
+    seen = view.camera()
+    assert isinstance(seen, prt.render.Camera)
+    np.testing.assert_allclose(seen.eye, camera["eye"], rtol=1e-6)
+    np.testing.assert_allclose(seen.target, camera["target"], rtol=1e-6)
+    assert seen.vertical_fov_degrees == pytest.approx(35.0) == view.vertical_fov_degrees
     distance = np.linalg.norm(np.subtract(camera["eye"], camera["target"]))
-    turned = prt.bundle_view(str(path), yaw_offset=1.0)
-    assert np.linalg.norm(np.subtract(turned["eye"], turned["target"])) == pytest.approx(distance, rel=1e-6)
-    assert turned["eye"][1] == pytest.approx(camera["eye"][1], rel=1e-6)  # an orbit about the vertical
-    assert 0 < view["near"] < distance < view["far"]
+    assert view.distance == pytest.approx(distance, rel=1e-6)
+    turned = view.camera(yaw=view.yaw + 1.0)
+    assert np.linalg.norm(np.subtract(turned.eye, turned.target)) == pytest.approx(distance, rel=1e-6)
+    assert turned.eye[1] == pytest.approx(camera["eye"][1], rel=1e-6)  # an orbit about the vertical
+    np.testing.assert_allclose(prt.render.orbit_camera(view, view.yaw + 1.0, view.pitch).eye, turned.eye)
+    assert 0 < seen.near_plane < distance < seen.far_plane
 
 
 @pytest.mark.parametrize("aspect", [16 / 9, 1.0, 0.5])
@@ -70,15 +75,17 @@ def test_camera_hint_is_used(tmp_path):
 def test_geometry_is_framed_tightly(tmp_path, aspect, camera, note):
     path, positions = box_bundle(tmp_path / "box.prtb", camera)
     view = prt.bundle_view(str(path), aspect=aspect)
-    assert view["source"] == "framed bounds" and view["note"] == note
+    assert view.source == "framed bounds" and view.note == note
+    camera = view.camera()
     low, high = positions.min(axis=0), positions.max(axis=0)
-    np.testing.assert_allclose(view["target"], (low + high) / 2, rtol=1e-6)
+    np.testing.assert_allclose(camera.target, (low + high) / 2, rtol=1e-6)
     corners = np.array([[(high if (c >> a) & 1 else low)[a] for a in range(3)] for c in range(8)])
-    x, y = look_at_ndc(corners, view["eye"], view["target"], view["fov"], aspect)
+    x, y = look_at_ndc(corners, camera.eye, camera.target, camera.vertical_fov_degrees, aspect)
     extent = np.maximum(np.abs(x), np.abs(y)) / 0.9
     assert extent.max() == pytest.approx(1.0, abs=1e-5)  # the nearest distance that fits: one corner on the border
-    distance = np.linalg.norm(np.subtract(view["eye"], view["target"]))
-    assert view["near"] < np.min(np.linalg.norm(corners - np.asarray(view["eye"]), axis=1)) and view["far"] > 2 * distance
+    distance = np.linalg.norm(np.subtract(camera.eye, camera.target))
+    assert camera.near_plane < np.min(np.linalg.norm(corners - np.asarray(camera.eye), axis=1))
+    assert camera.far_plane > 2 * distance
 
 
 def test_errors(tmp_path):
@@ -90,3 +97,15 @@ def test_errors(tmp_path):
         prt.bundle_view(str(tmp_path / "short.prtb"))
     with pytest.raises(ValueError, match="aspect"):
         prt.bundle_view(str(path), aspect=0.0)
+
+
+def test_renderer_takes_a_camera_or_its_fields(make_renderer, sample_bundle_path):
+    """Renderer.set_camera(Camera) draws what set_camera(eye=..., target=..., ...) draws."""
+    renderer = make_renderer(48, 32)
+    renderer.load_bundle(str(sample_bundle_path))
+    camera = prt.render.Camera(eye=(0.5, 2.0, 2.5), target=(0.5, 0.0, 0.5), vertical_fov_degrees=45.0)
+    renderer.set_camera(camera)
+    through_camera = renderer.render_image("uv0")
+    renderer.set_camera(eye=camera.eye, target=camera.target, fov=45.0)
+    np.testing.assert_array_equal(renderer.render_image("uv0"), through_camera)
+    assert "eye=(0.5, 2.0, 2.5)" in repr(camera)

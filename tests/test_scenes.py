@@ -51,7 +51,7 @@ def test_contact_sheet(tmp_path):
     bundle = tmp_path / "house.prtb"
     cook(ROOT / "assets" / "scenes" / "house.toml", bundle)
     sheet = tmp_path / "sheet.png"
-    completed = subprocess.run([sys.executable, "-m", "prt.contact_sheet", str(bundle), "-o", str(sheet),
+    completed = subprocess.run([sys.executable, "-m", "prt.cli.contact_sheet", str(bundle), "-o", str(sheet),
                                 "--probes", str(probes), "--size", "160x90", "--lighting", "probes"],
                                capture_output=True, text=True, timeout=300)
     assert completed.returncode == 0, completed.stderr
@@ -61,24 +61,24 @@ def test_contact_sheet(tmp_path):
     assert all(tile.mean() > 10 for tile in tiles)
     # brighter probes, brighter tiles: the day cycle's noon tile outshines its 06:30 one
     assert tiles[2].mean() > tiles[0].mean()
-    sky = subprocess.run([sys.executable, "-m", "prt.contact_sheet", str(bundle), "-o", str(tmp_path / "sky.png"),
+    sky = subprocess.run([sys.executable, "-m", "prt.cli.contact_sheet", str(bundle), "-o", str(tmp_path / "sky.png"),
                           "--probes", str(probes), "--size", "160x90"], capture_output=True, text=True, timeout=300)
     assert sky.returncode == 0, sky.stderr
     sky_tiles = np.asarray(Image.open(tmp_path / "sky.png"))
     noon, dawn = sky_tiles[:90, 320:480], sky_tiles[:90, 0:160]  # 10:30 against 06:00
     assert noon.mean() > dawn.mean()
     # a northern winter morning is darker than the default midsummer one at the same hour
-    winter = subprocess.run([sys.executable, "-m", "prt.contact_sheet", str(bundle), "-o", str(tmp_path / "winter.png"),
+    winter = subprocess.run([sys.executable, "-m", "prt.cli.contact_sheet", str(bundle), "-o", str(tmp_path / "winter.png"),
                              "--probes", str(probes), "--size", "160x90", "--latitude", "60", "--day", "355"],
                             capture_output=True, text=True, timeout=300)
     assert winter.returncode == 0, winter.stderr
     winter_tiles = np.asarray(Image.open(tmp_path / "winter.png"))
     assert winter_tiles[:90, 160:320].mean() < sky_tiles[:90, 160:320].mean()  # 08:00
-    missing = subprocess.run([sys.executable, "-m", "prt.contact_sheet", str(bundle), "-o", str(sheet),
+    missing = subprocess.run([sys.executable, "-m", "prt.cli.contact_sheet", str(bundle), "-o", str(sheet),
                               "--probes", str(tmp_path / "none")], capture_output=True, text=True, timeout=60)
     assert missing.returncode == 1 and "fetch-probes.sh" in missing.stderr
     # the windows sheet needs no probes: every window, ours and unshadowed, with its lowest radiance
-    windows = subprocess.run([sys.executable, "-m", "prt.contact_sheet", str(bundle), "-o", str(tmp_path / "w.png"),
+    windows = subprocess.run([sys.executable, "-m", "prt.cli.contact_sheet", str(bundle), "-o", str(tmp_path / "w.png"),
                               "--probes", str(tmp_path / "none"), "--size", "160x90", "--lighting", "windows"],
                              capture_output=True, text=True, timeout=300)
     assert windows.returncode == 0, windows.stderr
@@ -87,6 +87,6 @@ def test_contact_sheet(tmp_path):
     assert len(reports) == 10 and all("nan" not in line for line in reports)
     for option, message in ((("--turbidity", "50"), "turbidity must be in 1.7..12"),
                             (("--size", "3x"), "--size must look like 480x270")):
-        bad = subprocess.run([sys.executable, "-m", "prt.contact_sheet", str(bundle), "-o", str(tmp_path / "bad.png"),
+        bad = subprocess.run([sys.executable, "-m", "prt.cli.contact_sheet", str(bundle), "-o", str(tmp_path / "bad.png"),
                               "--probes", str(probes), *option], capture_output=True, text=True, timeout=60)
         assert bad.returncode == 2 and message in bad.stderr and not (tmp_path / "bad.png").exists()

@@ -3,7 +3,7 @@ counts, the window search and the rotation check; bad arguments exit with a usag
 
 import pytest
 
-from prt import sh_demo
+from prt.cli import sh_demo
 
 
 def test_demo_runs(capsys):

@@ -43,8 +43,8 @@ def test_rotate_then_evaluate(angle):
     coefficients = np.random.default_rng(1).normal(size=(order * order, 2))
     rotated = prt.sh_rotate(coefficients, r)
     directions = random_directions(200, seed=13)
-    np.testing.assert_allclose(prt.sh_evaluate(directions @ r.T, order) @ rotated,
-                               prt.sh_evaluate(directions, order) @ coefficients, atol=1e-10, rtol=0)
+    np.testing.assert_allclose(prt.sh_evaluate(order, directions @ r.T) @ rotated,
+                               prt.sh_evaluate(order, directions) @ coefficients, atol=1e-10, rtol=0)
 
 
 @pytest.mark.parametrize("angle", ANGLES)

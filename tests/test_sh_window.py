@@ -16,7 +16,7 @@ from reference import global_minimum_on_sphere, random_directions, real_sh_refer
 
 
 def delta_coefficients(order, direction):
-    return prt.sh_evaluate(np.asarray(direction, dtype=np.float64), order)
+    return prt.sh_evaluate(order, np.asarray(direction, dtype=np.float64))
 
 
 def zonal_minimum_to_peak(order, weights):

@@ -93,7 +93,7 @@ def test_nonnegative_window_keeps_radiance_positive():
     raw = prt.sky_lighting(order, hour=16.0, sun_window="none")[:, 1]
     windowed = prt.sky_lighting(order, hour=16.0, sun_window="nonnegative")[:, 1]
     # prt.sh_evaluate is checked against SciPy in test_sh_eval.py; it keeps the search fast
-    evaluate = lambda c: lambda d: prt.sh_evaluate(np.ascontiguousarray(d), order) @ c  # noqa: E731
+    evaluate = lambda c: lambda d: prt.sh_evaluate(order, np.ascontiguousarray(d)) @ c  # noqa: E731
     assert global_minimum_on_sphere(evaluate(raw)) < 0  # the truncated sun rings
     peak = float(np.max(real_sh_reference(order, prt.latlong_directions(32, 64).reshape(-1, 3)) @ windowed))
     assert global_minimum_on_sphere(evaluate(windowed)) >= -1e-9 * peak

@@ -1,4 +1,4 @@
-"""Monte Carlo ground truth for the whole pipeline (DESIGN.md section 4).
+"""Monte Carlo ground truth for the whole pipeline (docs/design.md, "Ground truth").
 
 What the runtime approximates, computed without SH: at each surface point,
 
@@ -23,7 +23,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import _ground_truth, _runtime
+from . import _ground_truth
+from .bundle import BundleReader
+from .lighting import SUN_SOLID_ANGLE, sky_radiance, sun_direction, sun_radiance
+from .sh import latlong_directions
 
 
 @dataclass
@@ -38,12 +41,11 @@ class Lighting:
 def sky(hour: float = 10.5, day_of_year: float = 172.0, latitude: float = 45.0, turbidity: float = 3.0,
         ground=(0.05, 0.05, 0.05), height: int = 256) -> Lighting:
     """The Preetham sky of prt.sky_lighting as an image, with its sun as a disc."""
-    directions = _runtime.latlong_directions(height, 2 * height, frame="y_up")
-    radiance = _runtime.sky_radiance(directions.reshape(-1, 3), hour=hour, day_of_year=day_of_year, latitude=latitude,
+    directions = latlong_directions(height, 2 * height, frame="y_up")
+    radiance = sky_radiance(directions.reshape(-1, 3), hour=hour, day_of_year=day_of_year, latitude=latitude,
                                      turbidity=turbidity, ground=ground)
-    sun = _runtime.sun_direction(hour=hour, day_of_year=day_of_year, latitude=latitude)
-    disc = _runtime.SUN_SOLID_ANGLE * _runtime.sun_radiance(hour=hour, day_of_year=day_of_year, latitude=latitude,
-                                                             turbidity=turbidity)
+    sun = sun_direction(hour=hour, day_of_year=day_of_year, latitude=latitude)
+    disc = SUN_SOLID_ANGLE * sun_radiance(hour=hour, day_of_year=day_of_year, latitude=latitude, turbidity=turbidity)
     return Lighting(radiance.reshape(height, 2 * height, 3).astype(np.float32), sun, disc)
 
 
@@ -85,13 +87,14 @@ class Surface:
 
 def surface(renderer, bundle_path: str | os.PathLike) -> Surface:
     """The Surface of the renderer's current camera and bundle (loaded from `bundle_path`)."""
-    reader = _runtime.BundleReader(os.fspath(bundle_path))
-    position = renderer.render("position", alpha=True)
+    reader = BundleReader(os.fspath(bundle_path))
+    position = renderer.render_image("position", alpha=True)
     drawn = position[..., 3] > 0.5
     return Surface(positions=np.asarray(reader.array("VPOS"), np.float32),
                    indices=np.asarray(reader.array("INDX"), np.uint32), drawn=drawn,
-                   points=position[..., :3][drawn], geometric_normals=renderer.render("face_normal")[drawn],
-                   shading_normals=renderer.render("shading_normal")[drawn], albedo=renderer.render("albedo")[drawn])
+                   points=position[..., :3][drawn], geometric_normals=renderer.render_image("face_normal")[drawn],
+                   shading_normals=renderer.render_image("shading_normal")[drawn],
+                   albedo=renderer.render_image("albedo")[drawn])
 
 
 def render_surface(pixels: Surface, lighting: Lighting, samples: int = 256, seed: int = 0, threads: int = 0) -> dict:

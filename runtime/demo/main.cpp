@@ -33,6 +33,7 @@
 #include <vector>
 
 #include "prt/gl_context.h"
+#include "prt/day_cycle.h"
 #include "prt/probe.h"
 #include "prt/sh_rotation.h"
 #include "prt/sky.h"
@@ -137,47 +138,32 @@ std::vector<float> daylight(int order, prt::SkySettings sky, double hour) {
 struct DemoLighting {
   std::vector<std::string> names;                 // probe names, in load order
   std::vector<std::vector<double>> probes;        // SH per probe (order^2 x 3)
-  std::vector<std::array<double, 3>> moments;     // each probe's light moment (probe_light_moment)
-  std::vector<std::size_t> day_probes;            // indices of the day cycle's probes, in key order
-  std::vector<std::vector<double>> day_keys;      // their SH, turned to the sun's azimuth at the key hour
+  std::unique_ptr<prt::DayCycle> day_cycle;       // when all of the day's probes loaded (day_cycle.h)
   int mode = 0;                                   // 0 sky, 1..n probe n-1, n+1 day cycle
 
-  int mode_count() const { return 1 + int(probes.size()) + (day_probes.empty() ? 0 : 1); }
-
-  static constexpr double kKeyHours[6] = {6.5, 10.0, 13.0, 16.0, 18.5, 22.0};  // the contact sheet's keys
+  int mode_count() const { return 1 + int(probes.size()) + (day_cycle ? 1 : 0); }
 
   static DemoLighting load(const std::string& directory, int order, const prt::SkySettings& sky) {
     DemoLighting d;
     if (directory.empty()) return d;
-    for (const char* name : {"sunrise", "courtyard", "city", "forest", "sunset", "night", "studio", "interior"}) {
+    std::vector<std::string> names;
+    for (const prt::DayCycleKey& key : prt::kDayCycleKeys) names.push_back(key.probe);
+    names.insert(names.end(), {"studio", "interior"});
+    std::vector<prt::LatLongImage> day_images;
+    for (const std::string& name : names) {
       const std::string path = directory + "/" + name + ".exr";
       try {
         prt::ProbeRepairs repairs;
-        const prt::LatLongImage image = prt::load_exr_probe(path, &repairs);
+        prt::LatLongImage image = prt::load_exr_probe(path, &repairs);
         d.probes.push_back(prt::project_probe(image, order));
-        d.moments.push_back(prt::probe_light_moment(image));
         d.names.push_back(name);
+        if (day_images.size() < prt::kDayCycleKeyCount && name == prt::kDayCycleKeys[day_images.size()].probe)
+          day_images.push_back(std::move(image));
       } catch (const std::exception& error) {
         std::fprintf(stderr, "prt-demo: skipping probe: %s\n", error.what());
       }
     }
-    for (const char* name : {"sunrise", "courtyard", "city", "forest", "sunset", "night"})
-      for (std::size_t i = 0; i < d.names.size(); ++i)
-        if (d.names[i] == name) d.day_probes.push_back(i);
-    if (d.day_probes.size() != 6) d.day_probes.clear();
-    for (std::size_t k = 0; k < d.day_probes.size(); ++k) {
-      // turn the probe about +Y so its light comes from the sky's sun azimuth (not at night)
-      prt::SkySettings at_key = sky;
-      at_key.hour = kKeyHours[k];
-      double sun[3];
-      prt::sun_direction(at_key, sun);
-      const std::size_t p = d.day_probes[k];
-      const double up[3] = {0.0, 1.0, 0.0};
-      const double turn = sun[1] > 0.0 ? prt::azimuth_turn(d.moments[p].data(), sun) : 0.0;
-      std::vector<double> turned(d.probes[p].size());
-      prt::sh_rotation(prt::rotation_about_axis(up, turn), order).apply(d.probes[p].data(), 3, turned.data());
-      d.day_keys.push_back(std::move(turned));
-    }
+    if (day_images.size() == prt::kDayCycleKeyCount) d.day_cycle = std::make_unique<prt::DayCycle>(day_images, order, sky);
     return d;
   }
 
@@ -191,16 +177,7 @@ struct DemoLighting {
 
   std::vector<float> at(int order, const prt::SkySettings& sky, double hour) const {
     if (mode == 0) return daylight(order, sky, hour);
-    std::vector<double> c;
-    if (mode <= int(probes.size())) {
-      c = probes[std::size_t(mode - 1)];
-    } else {
-      const std::vector<double> keys(std::begin(kKeyHours), std::end(kKeyHours));
-      const std::vector<double> w = prt::day_blend_weights(keys, hour);
-      c.assign(probes[0].size(), 0.0);
-      for (std::size_t k = 0; k < keys.size(); ++k)
-        for (std::size_t i = 0; i < c.size(); ++i) c[i] += w[k] * day_keys[k][i];
-    }
+    const std::vector<double> c = mode <= int(probes.size()) ? probes[std::size_t(mode - 1)] : day_cycle->lighting(hour);
     return std::vector<float>(c.begin(), c.end());
   }
 };

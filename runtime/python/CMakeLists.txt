@@ -13,6 +13,7 @@ pybind11_add_module(_runtime
   renderer_binding.cpp
   probe_binding.cpp
   sky_binding.cpp
+  day_cycle_binding.cpp
   scene_view_binding.cpp
 )
 target_link_libraries(_runtime PRIVATE prt_gl prt_lighting)

@@ -10,6 +10,10 @@
 #include <string>
 #include <vector>
 
+namespace prt {
+struct LatLongImage;
+}
+
 namespace prt::python {
 
 namespace py = pybind11;
@@ -60,6 +64,9 @@ py::ssize_t check_directions(const Array<Real>& directions, const char* what) {
 }
 
 void bind_limits(py::module_& m);
+// A (height, 2 height, 3) float32 lat-long array as the lighting library's image (probe_binding.cpp).
+LatLongImage latlong_image(const Array<float>& image, const char* what);
+
 void bind_sh(py::module_& m);
 void bind_quadrature(py::module_& m);
 void bind_sh_projection(py::module_& m);
@@ -69,9 +76,11 @@ void bind_sh_rotation(py::module_& m);
 void bind_sh_window(py::module_& m);
 void bind_bundle_reader(py::module_& m);
 void bind_lh_table(py::module_& m);
+void bind_camera(py::module_& m);
 void bind_renderer(py::module_& m);
 void bind_probe(py::module_& m);
 void bind_sky(py::module_& m);
+void bind_day_cycle(py::module_& m);
 void bind_scene_view(py::module_& m);
 
 }  // namespace prt::python

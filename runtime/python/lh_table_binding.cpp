@@ -14,8 +14,7 @@ LhPath parse_path(const std::string& name) {
 }
 
 LhParameterization parse_parameterization(const std::string& name) {
-  if (name == "dual_paraboloid") return LhParameterization::dual_paraboloid;
-  if (name == "octahedral") return LhParameterization::octahedral;
+  if (const auto parameterization = parse_lh_parameterization(name)) return *parameterization;
   throw py::value_error("parameterization must be 'dual_paraboloid' or 'octahedral', got '" + name + "'");
 }
 
@@ -25,6 +24,13 @@ const float* check_lighting(const LhTable& table, const Array<float>& lighting) 
     throw py::value_error("lighting must have shape (" + std::to_string(count) + ", 3): order " +
                           std::to_string(table.lighting_order()) + " = visibility + cosine - 1, RGB");
   return lighting.data();
+}
+
+py::array_t<float> product_matrix(const LhTable& table, const Array<float>& lighting) {
+  const float* light = check_lighting(table, lighting);
+  py::array_t<float> out({py::ssize_t(table.cosine_order()) * table.cosine_order(), py::ssize_t(table.row_stride())});
+  table.build_product_matrix(light, out.mutable_data());
+  return out;
 }
 
 }  // namespace
@@ -59,12 +65,9 @@ void bind_lh_table(py::module_& m) {
         std::copy(t.cosine_basis().begin(), t.cosine_basis().end(), out.mutable_data());
         return out;
       }, "h(n) of every texel, (texels, cosine_order^2).")
-      .def("product_matrix", [](const LhTable& t, const Array<float>& lighting) {
-        const float* light = check_lighting(t, lighting);
-        py::array_t<float> out({py::ssize_t(t.cosine_order()) * t.cosine_order(), py::ssize_t(t.row_stride())});
-        t.build_product_matrix(light, out.mutable_data());
-        return out;
-      }, py::arg("lighting"), "M_L as the kernel's right-hand side, (cosine_order^2, row_stride).")
+      .def("build_product_matrix", &product_matrix, py::arg("lighting"),
+           "M_L as the kernel's right-hand side, (cosine_order^2, row_stride).")
+      .def("product_matrix", &product_matrix, py::arg("lighting"), "Alias of build_product_matrix (kept for one release).")
       .def("update", [](const LhTable& t, const Array<float>& lighting, const std::string& path, int threads) {
         const float* light = check_lighting(t, lighting);
         std::vector<float> rows(t.texel_count() * t.row_stride());

@@ -14,8 +14,10 @@ PYBIND11_MODULE(_runtime, m) {
   prt::python::bind_sh_window(m);
   prt::python::bind_bundle_reader(m);
   prt::python::bind_lh_table(m);
+  prt::python::bind_camera(m);
   prt::python::bind_renderer(m);
   prt::python::bind_probe(m);
   prt::python::bind_sky(m);
+  prt::python::bind_day_cycle(m);
   prt::python::bind_scene_view(m);
 }

@@ -37,9 +37,56 @@ struct PyRenderer {
   }
 };
 
+py::array_t<float> read_pixels(const Renderer& r, bool alpha) {
+  std::vector<float> rgba(std::size_t(r.width()) * r.height() * 4);
+  r.read_pixels(rgba.data());
+  const py::ssize_t channels = alpha ? 4 : 3;
+  py::array_t<float> out({py::ssize_t(r.height()), py::ssize_t(r.width()), channels});
+  float* o = out.mutable_data();
+  for (std::size_t p = 0; p < std::size_t(r.width()) * r.height(); ++p)
+    for (py::ssize_t c = 0; c < channels; ++c) o[p * std::size_t(channels) + std::size_t(c)] = rgba[p * 4 + std::size_t(c)];
+  return out;
+}
+
+std::string format_vector(const std::array<float, 3>& v) {
+  return "(" + py::repr(py::float_(v[0])).cast<std::string>() + ", " + py::repr(py::float_(v[1])).cast<std::string>() +
+         ", " + py::repr(py::float_(v[2])).cast<std::string>() + ")";
+}
+
 }  // namespace
 
+void bind_camera(py::module_& m) {
+  py::class_<Camera>(m, "Camera", "A perspective camera (renderer.h): eye, target, up, vertical field of view, clip planes.")
+      .def(py::init([](std::array<float, 3> eye, std::array<float, 3> target, std::array<float, 3> up, float fov,
+                       float near_plane, float far_plane) {
+             Camera camera;
+             camera.eye = eye;
+             camera.target = target;
+             camera.up = up;
+             camera.vertical_fov_degrees = fov;
+             camera.near_plane = near_plane;
+             camera.far_plane = far_plane;
+             return camera;
+           }),
+           py::kw_only(), py::arg("eye") = Camera{}.eye, py::arg("target") = Camera{}.target,
+           py::arg("up") = Camera{}.up, py::arg("vertical_fov_degrees") = Camera{}.vertical_fov_degrees,
+           py::arg("near_plane") = Camera{}.near_plane, py::arg("far_plane") = Camera{}.far_plane)
+      .def_readwrite("eye", &Camera::eye)
+      .def_readwrite("target", &Camera::target)
+      .def_readwrite("up", &Camera::up)
+      .def_readwrite("vertical_fov_degrees", &Camera::vertical_fov_degrees)
+      .def_readwrite("near_plane", &Camera::near_plane)
+      .def_readwrite("far_plane", &Camera::far_plane)
+      .def("__repr__", [](const Camera& c) {
+        return "Camera(eye=" + format_vector(c.eye) + ", target=" + format_vector(c.target) + ", up=" + format_vector(c.up) +
+               ", vertical_fov_degrees=" + py::repr(py::float_(c.vertical_fov_degrees)).cast<std::string>() + ")";
+      });
+}
+
 void bind_renderer(py::module_& m) {
+  py::tuple names(std::size(kRenderMethods));
+  for (std::size_t i = 0; i < std::size(kRenderMethods); ++i) names[i] = kRenderMethods[i].name;
+  m.attr("RENDER_METHODS") = names;
   py::class_<PyRenderer>(m, "Renderer",
                          "Headless OpenGL 4.5 renderer of PRT bundles (runtime/gl/include/prt/renderer.h).")
       .def(py::init([](int width, int height, const std::string& backend) {
@@ -68,6 +115,8 @@ void bind_renderer(py::module_& m) {
         self.current().load_bundle(*reader);
         self.bundle = std::move(reader);
       }, py::arg("path"), "Open, validate and upload a bundle (raises prt.bundle.BundleError).")
+      .def("set_camera", [](PyRenderer& self, const Camera& camera) { self.current().set_camera(camera); },
+           py::arg("camera"))
       .def("set_camera", [](PyRenderer& self, std::array<float, 3> eye, std::array<float, 3> target,
                             std::array<float, 3> up, float fov, float near_plane, float far_plane) {
         Camera camera;
@@ -87,21 +136,18 @@ void bind_renderer(py::module_& m) {
         self.current().set_lighting(coefficients.data(), order, update_tables);
       }, py::arg("coefficients"), py::kw_only(), py::arg("update_tables") = true,
          "RGB SH lighting (order^2, 3); rebuilds the LH table and PCA vectors unless update_tables=False.")
-      .def("render", [](PyRenderer& self, const std::string& method, bool alpha) {
+      .def("render", [](PyRenderer& self, const std::string& method) { self.current().render(parse_method(method)); },
+           py::arg("method") = "raw", "Draw one frame with a method of RENDER_METHODS, as Renderer::render in C++.")
+      .def("read_pixels", [](PyRenderer& self, bool alpha) { return read_pixels(self.current(), alpha); },
+           py::kw_only(), py::arg("alpha") = false,
+           "The last frame's linear radiance (height, width, 3), top row first (alpha=True: 4 channels).")
+      .def("render_image", [](PyRenderer& self, const std::string& method, bool alpha) {
         Renderer& r = self.current();
         r.render(parse_method(method));
-        std::vector<float> rgba(std::size_t(r.width()) * r.height() * 4);
-        r.read_pixels(rgba.data());
-        const py::ssize_t channels = alpha ? 4 : 3;
-        py::array_t<float> out({py::ssize_t(r.height()), py::ssize_t(r.width()), channels});
-        float* o = out.mutable_data();
-        for (std::size_t p = 0; p < std::size_t(r.width()) * r.height(); ++p)
-          for (py::ssize_t c = 0; c < channels; ++c) o[p * std::size_t(channels) + std::size_t(c)] = rgba[p * 4 + std::size_t(c)];
-        return out;
-      }, py::arg("method") = "raw", py::kw_only(), py::arg("alpha") = false,
-         "Draw and read back linear radiance (height, width, 3), top row first (alpha=True: 4 channels).")
+        return read_pixels(r, alpha);
+      }, py::arg("method") = "raw", py::kw_only(), py::arg("alpha") = false, "render(method), then read_pixels(alpha=alpha).")
       .def("draw", [](PyRenderer& self, const std::string& method) { self.current().render(parse_method(method)); },
-           py::arg("method") = "raw", "Draw without reading back (frame timing).")
+           py::arg("method") = "raw", "Alias of render (kept for one release).")
       .def_property("base_level_only", [](PyRenderer& self) { return self.renderer->base_level_only(); },
                     [](PyRenderer& self, bool value) { self.current().set_base_level_only(value); },
                     "Sample material textures at mip level 0 (tests compare against a CPU evaluation).")

@@ -1,5 +1,7 @@
-"""The .prtb asset bundle (docs/bundle-format.md): data model, writer and reader."""
+"""The .prtb asset bundle (docs/bundle-format.md): data model, writer, the Python reader and
+the C++ mmap reader (BundleReader, runtime/bundle)."""
 
+from .._runtime import BundleReader
 from .format import VERSION_MAJOR, VERSION_MINOR
 from .mips import build_mip_chain
 from .model import Bundle, BundleError, PcaVisibility, Texture, material_record, submesh_records
@@ -7,6 +9,7 @@ from .reader import parse_bundle, parse_layout, read_bundle
 from .writer import encode_bundle, write_bundle
 
 __all__ = [
+    "BundleReader",
     "VERSION_MAJOR",
     "VERSION_MINOR",
     "Bundle",

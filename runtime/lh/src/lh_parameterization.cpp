@@ -75,6 +75,20 @@ LhLayout make_lh_layout(LhParameterization parameterization, int resolution) {
   return layout;
 }
 
+const char* lh_parameterization_name(LhParameterization parameterization) {
+  switch (parameterization) {
+    case LhParameterization::dual_paraboloid: return "dual_paraboloid";
+    case LhParameterization::octahedral: return "octahedral";
+  }
+  return "unknown";
+}
+
+std::optional<LhParameterization> parse_lh_parameterization(std::string_view name) {
+  for (LhParameterization p : {LhParameterization::dual_paraboloid, LhParameterization::octahedral})
+    if (name == lh_parameterization_name(p)) return p;
+  return std::nullopt;
+}
+
 std::vector<float> lh_texel_directions(const LhLayout& layout) {
   std::vector<float> directions(layout.texel_count() * 3);
   const int r = layout.resolution;

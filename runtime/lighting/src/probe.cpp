@@ -14,7 +14,37 @@
 
 namespace prt {
 
-LatLongImage load_exr_probe(const std::string& path, ProbeRepairs* repairs) {
+namespace {
+
+// The names the OpenEXR Python package and exrheader use.
+const char* compression_name(Imf::Compression compression) {
+  switch (compression) {
+    case Imf::NO_COMPRESSION: return "NO_COMPRESSION";
+    case Imf::RLE_COMPRESSION: return "RLE_COMPRESSION";
+    case Imf::ZIPS_COMPRESSION: return "ZIPS_COMPRESSION";
+    case Imf::ZIP_COMPRESSION: return "ZIP_COMPRESSION";
+    case Imf::PIZ_COMPRESSION: return "PIZ_COMPRESSION";
+    case Imf::PXR24_COMPRESSION: return "PXR24_COMPRESSION";
+    case Imf::B44_COMPRESSION: return "B44_COMPRESSION";
+    case Imf::B44A_COMPRESSION: return "B44A_COMPRESSION";
+    case Imf::DWAA_COMPRESSION: return "DWAA_COMPRESSION";
+    case Imf::DWAB_COMPRESSION: return "DWAB_COMPRESSION";
+    default: return "UNKNOWN_COMPRESSION";
+  }
+}
+
+const char* pixel_type_name(Imf::PixelType type) {
+  switch (type) {
+    case Imf::HALF: return "half";
+    case Imf::FLOAT: return "float";
+    case Imf::UINT: return "uint";
+    default: return "other";
+  }
+}
+
+}  // namespace
+
+LatLongImage load_exr_probe(const std::string& path, ProbeRepairs* repairs, ProbeFormat* format) {
   if (!std::ifstream(path).good()) throw std::runtime_error(path + ": probe file not found");
   if (!Imf::isOpenExrFile(path.c_str())) throw std::runtime_error(path + ": not an OpenEXR file");
   LatLongImage image;
@@ -26,6 +56,12 @@ LatLongImage load_exr_probe(const std::string& path, ProbeRepairs* repairs) {
     const Imf::ChannelList& channels = file.header().channels();
     for (const char* name : {"R", "G", "B"})
       if (!channels.findChannel(name)) throw std::runtime_error(std::string("no ") + name + " channel");
+    if (format) {
+      const Imf::PixelType type = channels.findChannel("R")->type;
+      const bool same = channels.findChannel("G")->type == type && channels.findChannel("B")->type == type;
+      format->pixel_type = same ? pixel_type_name(type) : "mixed";
+      format->compression = compression_name(file.header().compression());
+    }
     if (image.width != 2 * image.height)
       throw std::runtime_error("image is " + std::to_string(image.width) + "x" + std::to_string(image.height) +
                                ", a lat-long probe is twice as wide as it is high");

@@ -17,11 +17,16 @@
 #pragma once
 
 #include <cstddef>
+#include <optional>
+#include <string_view>
 #include <vector>
 
 namespace prt {
 
 enum class LhParameterization { dual_paraboloid, octahedral };
+
+const char* lh_parameterization_name(LhParameterization parameterization);  // "dual_paraboloid", "octahedral"
+std::optional<LhParameterization> parse_lh_parameterization(std::string_view name);
 
 struct LhLayout {
   LhParameterization parameterization = LhParameterization::dual_paraboloid;

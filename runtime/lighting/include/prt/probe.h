@@ -27,10 +27,17 @@ struct ProbeRepairs {
   std::size_t total() const { return nan + infinite + negative; }
 };
 
-// Reads the R, G and B channels of an OpenEXR file (half or float, any compression) as
-// float. Throws std::runtime_error naming the file and the problem (missing file, not an
-// EXR, no RGB channels, not a 2:1 lat-long image).
-LatLongImage load_exr_probe(const std::string& path, ProbeRepairs* repairs);
+// What the file held, for tools that report it (prt-probe).
+struct ProbeFormat {
+  std::string pixel_type;   // of the R, G and B channels: "half", "float", "uint", or "mixed"
+  std::string compression;  // OpenEXR's name for it: "NO_COMPRESSION", "ZIP_COMPRESSION", "PIZ_COMPRESSION", ...
+};
+
+// Reads the R, G and B channels of an OpenEXR file (half or float, any compression,
+// scanline or tiled, over its data window) as float. Throws std::runtime_error naming the
+// file and the problem (missing file, not an EXR, no RGB channels, not a 2:1 lat-long
+// image). `format`, when given, receives the channels' pixel type and the compression.
+LatLongImage load_exr_probe(const std::string& path, ProbeRepairs* repairs, ProbeFormat* format = nullptr);
 
 // In place; returns what was repaired.
 ProbeRepairs repair_probe(LatLongImage& image);

@@ -15,8 +15,8 @@ import json
 import sys
 import warnings
 
-from .bundle import BundleError
-from .bundle.summary import format_summary, summarize
+from ..bundle import BundleError
+from ..bundle.summary import format_summary, summarize
 
 
 def info(arguments: argparse.Namespace) -> int:
@@ -36,7 +36,7 @@ def info(arguments: argparse.Namespace) -> int:
 
 
 def cook_command(arguments: argparse.Namespace) -> int:
-    from .cook import CookError, cook
+    from ..cook import CookError, cook
 
     def show_warning(message, category, filename, lineno, file=None, line=None):
         if not arguments.quiet:

@@ -4,13 +4,14 @@
 sun (latitude 45°N, midsummer, turbidity 3 unless --latitude, --day, --turbidity say
 otherwise; prt.sky_lighting) and two real probes (courtyard, sunset). --lighting probes:
 six times of day from the real probes blended through the day (sunrise 06:30, courtyard
-10:00, city 13:00, forest 16:00, sunset 18:30, night 22:00; prt.lighting.day_cycle), each
+10:00, city 13:00, forest 16:00, sunset 18:30, night 22:00; prt.lighting.DayCycle, the
+day cycle prt-demo shows), each
 turned about the vertical so its light comes from the sky's sun azimuth at its key hour
 (prt.lighting.sun_alignment; night is left as it is), and the studio and interior probes. --lighting windows: the sky at --hour (default 07:00, a low,
 strong sun) with each sun window (none, hann, lanczos, sinc4, nonnegative), ours (raw)
 above and unshadowed below, printing each tile's lowest radiance and its share of negative
 pixels (where SH ringing goes below zero). Tiles are labelled; the camera is prt-demo's
-(prt.bundle_view: the manifest's [camera], else the geometry framed). Probes come from
+(prt.render.bundle_view: the manifest's [camera], else the geometry framed). Probes come from
 scripts/fetch-probes.sh (assets/probes)."""
 
 from __future__ import annotations
@@ -23,23 +24,15 @@ from pathlib import Path
 
 import numpy as np
 
-from . import _runtime
-from .atomic import atomic_write_bytes
-from .bundle import BundleError
-from .lighting import day_cycle, probe_lighting
+from ..atomic import atomic_write_bytes
+from ..bundle import BundleError
+from ..lighting import DAY_CYCLE_KEYS, probe_day_cycle, probe_lighting, sky_lighting
+from ..render import Renderer, bundle_view, tone_map
 
-DAY_KEYS = {6.5: "sunrise", 10.0: "courtyard", 13.0: "city", 16.0: "forest", 18.5: "sunset", 22.0: "night"}
 HOURS = (6.5, 9.0, 12.0, 15.0, 18.0, 21.0)
 SKY_HOURS = (6.0, 8.0, 10.5, 13.0, 16.5, 19.0)
 SINGLE = {"probes": ("studio", "interior"), "sky": ("courtyard", "sunset"), "windows": ()}
 WINDOWS = ("none", "hann", "lanczos", "sinc4", "nonnegative")
-
-
-def tone_map(image: np.ndarray, exposure: float) -> np.ndarray:
-    x = np.maximum(image * exposure, 0.0)
-    x = x / (1.0 + x)
-    x = np.where(x <= 0.0031308, 12.92 * x, 1.055 * np.power(x, 1 / 2.4) - 0.055)
-    return np.round(np.clip(x, 0, 1) * 255).astype(np.uint8)
 
 
 def clock(hour: float) -> str:
@@ -51,7 +44,7 @@ def sky_settings(args) -> dict:
 
 
 def parse_arguments(argv):
-    root = Path(__file__).resolve().parents[2]
+    root = Path(__file__).resolve().parents[3]
     parser = argparse.ArgumentParser(prog="prt-contact-sheet", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("bundle", type=Path)
@@ -73,7 +66,7 @@ def parse_arguments(argv):
     except (ValueError, AssertionError):
         parser.error(f"--size must look like 480x270, got '{args.size}'")
     try:
-        _runtime.sky_lighting(1, hour=args.hour, height=4, **sky_settings(args))
+        sky_lighting(1, hour=args.hour, height=4, **sky_settings(args))
     except ValueError as error:
         parser.error(str(error))
     return args
@@ -86,17 +79,15 @@ def tiles_for(args, order: int) -> list[tuple[str, np.ndarray, str]]:
         singles = {name: probe_lighting(args.probes / f"{name}.exr", order) for name in SINGLE[args.lighting]}
         if args.lighting == "probes":
             # each probe turned so its light comes from the sky's sun azimuth at its key hour
-            keyed = {hour: probe_lighting(args.probes / f"{name}.exr", order,
-                                          align_to_sun={"hour": hour, "day_of_year": args.day, "latitude": args.latitude})
-                     for hour, name in DAY_KEYS.items()}
-            tiles = [(f"{clock(h)}  probe day cycle", day_cycle(keyed, h), args.method) for h in HOURS]
+            cycle = probe_day_cycle(args.probes, order, day_of_year=args.day, latitude=args.latitude)
+            tiles = [(f"{clock(h)}  probe day cycle", cycle.lighting(h), args.method) for h in HOURS]
         elif args.lighting == "sky":
             where = f"{abs(args.latitude):g}{'N' if args.latitude >= 0 else 'S'}, day {args.day:g}, T {args.turbidity:g}"
-            tiles = [(f"{clock(h)}  sky, {where}", _runtime.sky_lighting(order, hour=h, **sky_settings(args)), args.method)
+            tiles = [(f"{clock(h)}  sky, {where}", sky_lighting(order, hour=h, **sky_settings(args)), args.method)
                      for h in SKY_HOURS]
         else:
             tiles = [(f"{clock(args.hour)} {method}, sun window {window}",
-                      _runtime.sky_lighting(order, hour=args.hour, sun_window=window, **sky_settings(args)), method)
+                      sky_lighting(order, hour=args.hour, sun_window=window, **sky_settings(args)), method)
                      for method in ("raw", "unshadowed") for window in WINDOWS]
     return tiles + [(f"probe: {name}", lighting, args.method) for name, lighting in singles.items()]
 
@@ -105,7 +96,7 @@ def main(argv: list[str] | None = None) -> int:
     from PIL import Image, ImageDraw
 
     args = parse_arguments(argv)
-    needed = list(SINGLE[args.lighting]) + (list(DAY_KEYS.values()) if args.lighting == "probes" else [])
+    needed = list(SINGLE[args.lighting]) + ([name for _, name in DAY_CYCLE_KEYS] if args.lighting == "probes" else [])
     missing = [name for name in needed if not (args.probes / f"{name}.exr").is_file()]
     if missing:
         print(f"prt-contact-sheet: {args.probes}: missing probes {', '.join(missing)} (run scripts/fetch-probes.sh)",
@@ -113,23 +104,22 @@ def main(argv: list[str] | None = None) -> int:
         return 1
     width, height = args.width, args.height
     try:
-        renderer = _runtime.Renderer(width=width, height=height)
+        renderer = Renderer(width=width, height=height)
         renderer.load_bundle(str(args.bundle))
-        camera = _runtime.bundle_view(str(args.bundle), aspect=width / height)
+        view = bundle_view(str(args.bundle), aspect=width / height)
     except (BundleError, RuntimeError) as error:
         print(f"prt-contact-sheet: {error}", file=sys.stderr)
         return 1
-    if camera["note"]:
-        print(f"prt-contact-sheet: {args.bundle}: {camera['note']}; framing the geometry")
-    renderer.set_camera(eye=camera["eye"], target=camera["target"], fov=camera["fov"], near=camera["near"],
-                        far=camera["far"])
-    drawn = renderer.render("material", alpha=True)[..., 3] > 0.5
+    if view.note:
+        print(f"prt-contact-sheet: {args.bundle}: {view.note}; framing the geometry")
+    renderer.set_camera(view.camera())
+    drawn = renderer.render_image("material", alpha=True)[..., 3] > 0.5
     tiles = tiles_for(args, renderer.lighting_order)
     columns = len(WINDOWS) if args.lighting == "windows" else 4
     sheet = Image.new("RGB", (columns * width, -(-len(tiles) // columns) * height))
     for index, (label, lighting, method) in enumerate(tiles):
         renderer.set_lighting(np.ascontiguousarray(lighting, dtype=np.float32))
-        radiance = renderer.render(method)
+        radiance = renderer.render_image(method)
         if args.lighting == "windows":
             pixels = radiance[drawn]
             print(f"prt-contact-sheet: {label}: lowest radiance {pixels.min():+.4f} (mean {pixels.mean():.4f}), "

@@ -1,4 +1,4 @@
-"""prt-bench-accuracy: error against the Monte Carlo ground truth versus frame cost and memory.
+"""prt-bench accuracy: error against the Monte Carlo ground truth versus frame cost and memory.
 
 The house (or --scene) is cooked at raw visibility orders 3, 4 and 6 and PCA 12 and 24
 (order 6); each is drawn at --size from the scene's camera under the Preetham sky at
@@ -35,11 +35,14 @@ from pathlib import Path
 
 import numpy as np
 
-from . import _runtime
-from . import ground_truth as gt
-from .bench_common import write_json
-from .bench_frame import variant_manifest
-from .cook import cook
+from .. import ground_truth as gt
+from ..bundle import BundleReader
+from ..lighting import read_probe, sky_lighting
+from ..render import Renderer, bundle_view, frame_ms
+from ..sh import project_latlong
+from .common import REPOSITORY, write_json
+from ..cook.variants import variant_manifest
+from ..cook import cook
 
 # (label, visibility order, PCA components, variant_manifest options) per --sweep
 VARIANTS = {
@@ -79,27 +82,13 @@ def errors(image: np.ndarray, truth: np.ndarray, error: np.ndarray) -> dict:
             "reference_relative_noise": float(np.sqrt((error ** 2).sum() / (truth ** 2).sum()))}
 
 
-def frame_ms(renderer, method: str, frames: int) -> tuple[float, float]:
-    """Medians of `method` and of unshadowed, drawn alternately so drift hits both alike."""
-    timed = {method: [], "unshadowed": []}
-    for name in timed:
-        renderer.draw(name)  # warm-up: shader variants, caches
-    for _ in range(frames):
-        for name in timed:
-            renderer.draw(name)
-            timed[name].append(renderer.timings["draw_us"] / 1000.0)
-    return statistics.median(timed[method]), statistics.median(timed["unshadowed"])
-
-
 def view(renderer, path: Path, width: int, height: int) -> None:
-    camera = _runtime.bundle_view(str(path), aspect=width / height)
-    renderer.set_camera(eye=camera["eye"], target=camera["target"], fov=camera["fov"], near=camera["near"],
-                        far=camera["far"])
+    renderer.set_camera(bundle_view(str(path), aspect=width / height).camera())
 
 
 def set_sky(renderer, hour: float, cosine_order: int, window: str) -> None:
     renderer.cosine_order = cosine_order
-    renderer.set_lighting(_runtime.sky_lighting(renderer.lighting_order, hour=hour, sun_window=window)
+    renderer.set_lighting(sky_lighting(renderer.lighting_order, hour=hour, sun_window=window)
                           .astype(np.float32))
 
 
@@ -107,15 +96,13 @@ class ProbeSource:
     """A light probe as both the runtime's SH (its exact projection) and the reference's image."""
 
     def __init__(self, path: Path):
-        from .probe_file import read_probe
-
         self.name = f"probe {path.stem}"
         self.image = read_probe(path, warn=False).image
         self.lighting = gt.Lighting(self.image)
 
     def set(self, renderer, cosine_order: int) -> None:
         renderer.cosine_order = cosine_order
-        renderer.set_lighting(_runtime.project_latlong(self.image, renderer.lighting_order, frame="y_up")
+        renderer.set_lighting(project_latlong(self.image, renderer.lighting_order, frame="y_up")
                               .astype(np.float32))
 
 
@@ -174,8 +161,8 @@ def chart(path: Path, rows: list[dict]) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    root = Path(__file__).resolve().parents[2]
-    parser = argparse.ArgumentParser(prog="prt-bench-accuracy", description=__doc__,
+    root = REPOSITORY
+    parser = argparse.ArgumentParser(prog="prt-bench accuracy", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--scene", type=Path, default=root / "assets" / "scenes" / "house.toml")
     parser.add_argument("--size", default="320x180", help="compared image size")
@@ -195,8 +182,8 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     width, height = (int(v) for v in args.size.split("x"))
     time_width, time_height = (int(v) for v in args.time_size.split("x"))
-    renderer = _runtime.Renderer(width=width, height=height)
-    timer = _runtime.Renderer(width=time_width, height=time_height)
+    renderer = Renderer(width=width, height=height)
+    timer = Renderer(width=time_width, height=time_height)
     rows = []
     try:
         probes = [ProbeSource(path) for path in args.probe]
@@ -208,7 +195,7 @@ def main(argv: list[str] | None = None) -> int:
             manifest = variant_manifest(args.scene, Path(scratch), order, components, **options)
             bundle = manifest.with_suffix(".prtb")
             cook(manifest, bundle, quiet=True)
-            reader = _runtime.BundleReader(str(bundle))
+            reader = BundleReader(str(bundle))
             texels = reader.array("VMSK").size
             bytes_per_texel = reader.array("PCAW" if components else "VISR").nbytes / texels
             renderer.load_bundle(str(bundle))
@@ -232,10 +219,11 @@ def main(argv: list[str] | None = None) -> int:
                     else:
                         set_sky(renderer, float(key[:-1]), cosine_order, window)
                     drawn = reference["drawn"]
-                    per_hour[key] = errors(renderer.render(method)[drawn], reference["image"][drawn],
+                    per_hour[key] = errors(renderer.render_image(method)[drawn], reference["image"][drawn],
                                             reference["standard_error"][drawn])
                 set_sky(timer, 12.0, cosine_order, window)
-                ms, unshadowed_ms = frame_ms(timer, method, args.frames)
+                medians = frame_ms(timer, [method, "unshadowed"], args.frames)
+                ms, unshadowed_ms = medians[method], medians["unshadowed"]
                 row = {"label": label, "method": method, "visibility_order": order, "pca_components": components,
                        "rays_per_texel": options.get("rays_per_texel", 128),
                        "storage": options.get("storage", "float16"), "normal_strength": options.get("normal_strength"),

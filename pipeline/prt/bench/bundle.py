@@ -20,10 +20,10 @@ from pathlib import Path
 
 import numpy as np
 
-from . import _runtime
-from .bench_common import median_seconds, write_json
-from .bundle import Bundle, material_record, read_bundle, submesh_records, write_bundle
-from .bundle import format as fmt
+from .. import _runtime
+from .common import median_seconds, write_json
+from ..bundle import Bundle, material_record, read_bundle, submesh_records, write_bundle
+from ..bundle import format as fmt
 
 
 def resident_kib(field: str) -> int:
@@ -51,7 +51,7 @@ def crc_floor_seconds(data: bytes, repeats: int) -> float:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="prt-bench-bundle", description=__doc__,
+    parser = argparse.ArgumentParser(prog="prt-bench bundle", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--side", type=int, default=1024, help="lightmap side in texels (default 1024: 256 MiB)")
     parser.add_argument("--repeats", type=int, default=7)

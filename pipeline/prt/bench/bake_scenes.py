@@ -1,13 +1,13 @@
-"""Invalid-texel and seam figures of the baker on the analytic test scenes of
-tests/test_baker.py (run with the project's venv: .venv/bin/python scripts/bake-test-scenes.py)."""
+"""Invalid-texel and seam figures of the baker on the analytic scenes the baker tests use
+(prt.bench.analytic_scenes): covered, invalid, pushed and unfilled texels, seam edges and
+constraints, and the seam mismatch before and after stitching (docs/baker.md)."""
 
-import sys
-from pathlib import Path
+from __future__ import annotations
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+import argparse
 
-from bake_scenes import MeshBuilder, floor  # noqa: E402
-from prt.baker import bake_visibility  # noqa: E402
+from ..baker import bake_visibility
+from .analytic_scenes import MeshBuilder, floor
 
 
 def scenes():
@@ -28,7 +28,8 @@ def scenes():
     yield "block on ground, split charts", split, (96, 96)
 
 
-def main():
+def main(argv: list[str] | None = None) -> int:
+    argparse.ArgumentParser(prog="prt-bench bake-scenes", description=__doc__).parse_args(argv)
     print(f"{'scene':34s} {'covered':>8s} {'invalid':>8s} {'pushed':>7s} {'unfilled':>8s} "
           f"{'seams':>6s} {'constr.':>7s} {'mismatch before':>16s} {'after':>10s}")
     for name, builder, lightmap in scenes():
@@ -38,7 +39,8 @@ def main():
         print(f"{name:34s} {stats['covered_texels']:8d} {stats['invalid_texels']:8d} {stats['pushed_samples']:7d} "
               f"{stats['unfilled_texels']:8d} {stats['seam_edges']:6d} {stats['seam_constraints']:7d} "
               f"{stats['seam_mismatch_before']:16.5f} {stats['seam_mismatch_after']:10.6f}")
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())

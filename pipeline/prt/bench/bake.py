@@ -22,8 +22,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .baker import bake_visibility, raw_occlusion_throughput
-from .bench_common import write_json
+from ..baker import bake_visibility, raw_occlusion_throughput
+from .common import write_json
 
 
 def terrain(quads_per_side: int, size: float = 20.0):
@@ -76,7 +76,7 @@ def trimesh_throughput(positions, indices, result, texels: int, rays_per_texel: 
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="prt-bench-bake", description=__doc__,
+    parser = argparse.ArgumentParser(prog="prt-bench bake", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--quads", type=int, default=230, help="terrain quads per side (230: 105,800 triangles)")
     parser.add_argument("--lightmap", type=int, default=256, help="lightmap side in texels")

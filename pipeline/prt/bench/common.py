@@ -1,4 +1,4 @@
-"""Helpers shared by the benchmarks: median timing and atomic JSON output."""
+"""Helpers shared by the benchmarks: the repository's assets, median timing and atomic JSON output."""
 
 from __future__ import annotations
 
@@ -7,7 +7,10 @@ import statistics
 import time
 from pathlib import Path
 
-from .atomic import atomic_write_text
+from ..atomic import atomic_write_text
+
+# The checkout the package runs from (editable install): the benchmarks default to its assets/.
+REPOSITORY = Path(__file__).resolve().parents[3]
 
 
 def median_seconds(function, repeats: int, warm_up: bool = True) -> float:

@@ -18,14 +18,14 @@ from pathlib import Path
 import numpy as np
 from threadpoolctl import threadpool_info, threadpool_limits
 
-from . import _runtime
-from .bench_common import median_seconds, write_json
+from .. import _runtime
+from .common import median_seconds, write_json
 
 PATHS = ("scalar", "sse", "avx2", "avx512")
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="prt-bench-lh", description=__doc__,
+    parser = argparse.ArgumentParser(prog="prt-bench lh", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--resolution", type=int, default=32, help="texels per hemisphere tile side")
     parser.add_argument("--repeats", type=int, default=400, help="timed updates per figure (median reported)")

@@ -10,7 +10,7 @@ import time
 
 import numpy as np
 
-from . import _runtime as sh
+from .. import __version__, sh
 
 
 def synthetic_sky(height: int, width: int, sun_elevation_deg: float) -> tuple[np.ndarray, np.ndarray]:
@@ -43,7 +43,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.size < 4:
         parser.error("--size must be at least 4")
 
-    print(f"prt {sh.__version__}: SH core demonstration (orders 1..{sh.MAX_SH_ORDER})")
+    print(f"prt {__version__}: SH core demonstration (orders 1..{sh.MAX_SH_ORDER})")
     image, directions = synthetic_sky(args.size, 2 * args.size, args.sun_elevation)
     start = time.perf_counter()
     lighting = sh.project_latlong(image, 3, frame="y_up")

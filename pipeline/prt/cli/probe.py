@@ -11,36 +11,21 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import sys
-import warnings
 from pathlib import Path
 
 import numpy as np
 
-from . import _runtime
-from .atomic import atomic_write_bytes
-from .probe_file import read_probe
-
-# Rec. 709 / sRGB luminance weights: the probes' primaries
-LUMINANCE = np.array([0.2126, 0.7152, 0.0722])
-
-
-def altitude_azimuth(direction: np.ndarray) -> tuple[float, float]:
-    """Degrees above the horizon and compass azimuth (north 0, east 90) of a unit vector."""
-    x, y, z = (float(v) for v in direction)
-    altitude = math.degrees(math.asin(max(-1.0, min(1.0, y))))
-    azimuth = math.degrees(math.atan2(x, -z)) % 360.0
-    return altitude, azimuth
+from ..atomic import atomic_write_bytes
+from ..lighting import LUMINANCE, altitude_azimuth, probe_light_moment, read_probe
+from ..sh import MAX_SH_ORDER, latlong_directions, latlong_row_solid_angles, project_latlong
 
 
 def describe(path: Path, order: int | None) -> dict:
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", UserWarning)  # the repairs are reported below instead
-        probe = read_probe(path)
+    probe = read_probe(path, warn=False)  # the repairs are reported below instead
     image = probe.image.astype(np.float64)
-    directions = _runtime.latlong_directions(probe.height, probe.width, frame="y_up")
-    solid_angle = _runtime.latlong_row_solid_angles(probe.height, probe.width)[:, None]
+    directions = latlong_directions(probe.height, probe.width, frame="y_up")
+    solid_angle = latlong_row_solid_angles(probe.height, probe.width)[:, None]
     luminance = image @ LUMINANCE
     total_solid_angle = solid_angle.sum() * probe.width
     mean_radiance = (image * solid_angle[..., None]).sum(axis=(0, 1)) / total_solid_angle
@@ -57,13 +42,13 @@ def describe(path: Path, order: int | None) -> dict:
         "brightest_direction": [float(v) for v in directions[brightest]],
     }
     # ∫ Y ω dω / ∫ Y dω: its direction is the dominant light's, its length the directionality
-    moment = _runtime.probe_light_moment(probe.image)
+    moment = probe_light_moment(probe.image)
     norm = float(np.linalg.norm(moment))
     info["directionality"] = norm
     info["dominant_direction"] = [float(v) for v in moment / norm] if norm > 0 else None
     if order is not None:
         info["sh_order"] = order
-        info["sh"] = _runtime.project_latlong(probe.image, order, frame="y_up").tolist()
+        info["sh"] = project_latlong(probe.image, order, frame="y_up").tolist()
     return info
 
 
@@ -90,8 +75,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--order", type=int, default=None, help="add RGB SH coefficients of this order to the JSON")
     parser.add_argument("--json", type=Path, default=None, help="write the figures as JSON here ('-': stdout)")
     args = parser.parse_args(argv)
-    if args.order is not None and not 1 <= args.order <= _runtime.MAX_SH_ORDER:
-        parser.error(f"--order must be in 1..{_runtime.MAX_SH_ORDER}")
+    if args.order is not None and not 1 <= args.order <= MAX_SH_ORDER:
+        parser.error(f"--order must be in 1..{MAX_SH_ORDER}")
     infos = []
     for path in args.probes:
         try:

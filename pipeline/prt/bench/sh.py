@@ -21,9 +21,9 @@ from pathlib import Path
 
 import numpy as np
 
-from . import _runtime as sh
-from .bench_common import median_seconds, write_json
-from .scipy_reference import real_sh_reference
+from .. import sh
+from .common import median_seconds, write_json
+from ..scipy_reference import real_sh_reference
 
 
 def bench_evaluation(count: int, repeats: int) -> list[dict]:
@@ -36,8 +36,8 @@ def bench_evaluation(count: int, repeats: int) -> list[dict]:
     for order in (3, 6, 8, 15):
         out = np.empty((count, order * order), dtype=np.float32)
         source = np.ones_like(out)
-        t32 = median_seconds(lambda: sh.sh_evaluate(directions32, order), repeats)
-        t64 = median_seconds(lambda: sh.sh_evaluate(directions, order), repeats)
+        t32 = median_seconds(lambda: sh.sh_evaluate(order, directions32), repeats)
+        t64 = median_seconds(lambda: sh.sh_evaluate(order, directions), repeats)
         floor = median_seconds(lambda: np.copyto(out, source), repeats)
         t_scipy = median_seconds(lambda: real_sh_reference(order, directions[:baseline_count]), max(3, repeats // 3))
         rows.append({
@@ -61,7 +61,7 @@ def bench_projection(height: int, repeats: int) -> list[dict]:
     rows = []
     for order in (3, 8, 15):
         ours = median_seconds(lambda: sh.project_latlong(image, order, frame="y_up"), repeats)
-        basis = sh.sh_evaluate(directions, order)  # precomputed: the baseline's best case
+        basis = sh.sh_evaluate(order, directions)  # precomputed: the baseline's best case
         weighted = image.reshape(-1, 3).astype(np.float64) * solid[:, None]
         numpy_time = median_seconds(lambda: basis.T @ weighted, repeats)
         rows.append({"order": order, "image": f"{height}x{width}x3", "exact_texel_integrals_ms": ours * 1e3,
@@ -88,7 +88,7 @@ def bench_matrices(repeats: int) -> dict:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="prt-bench-sh", description=__doc__,
+    parser = argparse.ArgumentParser(prog="prt-bench sh", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--directions", type=int, default=200_000, help="directions per evaluation run")
     parser.add_argument("--image-height", type=int, default=512, help="lat-long height (width is twice)")

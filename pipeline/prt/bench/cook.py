@@ -1,28 +1,34 @@
 """Cook times (cold and cached) and bundle sizes per texel for the shipped corner scene at
-raw orders 3/4/6 and PCA 12/16/24 (order 6): .venv/bin/python scripts/cook-figures.py"""
+raw orders 3/4/6 and PCA 12/16/24 (order 6), PCA variants storing no raw visibility."""
 
+from __future__ import annotations
+
+import argparse
 import sys
 import tempfile
 import time
 from pathlib import Path
 
-from prt.bench_frame import variant_manifest
-from prt.bundle import parse_layout
-from prt.cook import cook
+from ..cook.variants import variant_manifest
+from ..bundle import parse_layout
+from ..cook import cook
 
-ROOT = Path(__file__).resolve().parents[1]
-SCENE = ROOT / "assets" / "scenes" / "corner.toml"
+from .common import REPOSITORY
+
 # (name, visibility order, PCA components); PCA variants store no raw visibility
 VARIANTS = [("raw order 3", 3, 0), ("raw order 4", 4, 0), ("raw order 6", 6, 0),
             ("PCA 12 (order 6)", 6, 12), ("PCA 16 (order 6)", 6, 16), ("PCA 24 (order 6)", 6, 24)]
 
 
-def main():
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="prt-bench cook", description=__doc__)
+    parser.add_argument("--scene", type=Path, default=REPOSITORY / "assets" / "scenes" / "corner.toml")
+    args = parser.parse_args(argv)
     print(f"{'variant':18s} {'cold s':>7s} {'cached s':>8s} {'bundle bytes':>13s} {'visibility B/texel':>19s}")
     with tempfile.TemporaryDirectory() as scratch:
         scratch = Path(scratch)
         for name, order, components in VARIANTS:
-            manifest = variant_manifest(SCENE, scratch, order, components)
+            manifest = variant_manifest(args.scene, scratch, order, components)
             output = scratch / f"{manifest.stem}.prtb"
             start = time.perf_counter()
             summary = cook(manifest, output, cache_dir=scratch / f"cache-{manifest.stem}")  # cold: empty cache
@@ -35,7 +41,8 @@ def main():
             visibility = sum(layout.chunks[f].size for f in (b"VISR", b"PCAW") if f in layout.chunks)
             print(f"{name:18s} {cold:7.2f} {cached:8.2f} {summary.bundle_bytes:13,d} {visibility / texels:19.1f}")
     sys.stdout.flush()
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())
