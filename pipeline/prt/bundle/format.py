@@ -8,8 +8,11 @@ from __future__ import annotations
 
 import numpy as np
 
-# The limits shared with the C++ reader, the baker and the renderer (runtime/sh/include/prt/limits.h).
-from .._runtime import MAX_TEXTURE_SIZE, MAX_VISIBILITY_ORDER, MIN_VISIBILITY_ORDER
+# The limits shared with the C++ reader, the baker and the renderer (runtime/sh/include/prt/limits.h),
+# re-exported as part of the format's constants.
+from .._runtime import MAX_TEXTURE_SIZE as MAX_TEXTURE_SIZE
+from .._runtime import MAX_VISIBILITY_ORDER as MAX_VISIBILITY_ORDER
+from .._runtime import MIN_VISIBILITY_ORDER as MIN_VISIBILITY_ORDER
 
 MAGIC = b"PRTB\r\n\x1a\n"
 VERSION_MAJOR = 1

@@ -1,5 +1,7 @@
 """The cook: manifest -> import -> unwrap -> bake -> PCA -> textures -> bundle, each stage
-cached by its inputs (cache.py). See docs/cooker.md."""
+cached by its inputs (cache.py). Stages hand typed records (ImportedMesh, UnwrappedMesh,
+BakedLightmap, CompressedVisibility) forward, never back; assemble_bundle builds the
+Bundle from them. See docs/cooker.md."""
 
 from __future__ import annotations
 
@@ -73,7 +75,67 @@ def estimated_bake_bytes(width: int, height: int, order: int, supersamples: int)
     return texels * (order * order * (4 + 4 + 8 + 8) + supersamples * supersamples * 64 + 64)
 
 
-def _import_stage(manifest: Manifest, cache: StageCache, hashes: dict) -> dict:
+@dataclass(frozen=True)
+class ImportedMesh:
+    """Stage 1: every mesh entry loaded, transformed and concatenated, in manifest order."""
+
+    key: str  # the stage's cache key, part of the next stage's
+    positions: np.ndarray  # (V, 3)
+    normals: np.ndarray  # (V, 3)
+    uv0: np.ndarray  # (V, 2) material UVs (zeros where a mesh has none)
+    uv1: np.ndarray | None  # (V, 2) authored lightmap UVs, when every mesh has them
+    tangents: np.ndarray  # (V, 4)
+    indices: np.ndarray  # (T, 3)
+    material: np.ndarray  # (T,) material index of each triangle
+    degenerate_triangles: int
+
+    @classmethod
+    def from_arrays(cls, key: str, data: dict) -> ImportedMesh:
+        return cls(key=key, positions=data["positions"], normals=data["normals"], uv0=data["uv0"],
+                   uv1=data["uv1"] if len(data["uv1"]) else None, tangents=data["tangents"],
+                   indices=data["indices"], material=data["material"],
+                   degenerate_triangles=int(data["degenerate"]))
+
+
+@dataclass(frozen=True)
+class UnwrappedMesh:
+    """Stage 2: the mesh with its lightmap UVs, vertices split where the charts need it and
+    triangles sorted by material (stable) so that each material is one submesh range."""
+
+    key: str
+    positions: np.ndarray
+    normals: np.ndarray
+    tangents: np.ndarray
+    uv0: np.ndarray
+    uv1: np.ndarray  # (V, 2) lightmap UVs in [0, 1]
+    indices: np.ndarray  # (T, 3), material-sorted
+    triangle_material: np.ndarray  # (T,)
+    resolution: tuple[int, int]  # lightmap (width, height)
+    uv_source: str  # where uv1 came from (docs/cooker.md)
+
+
+@dataclass(frozen=True)
+class BakedLightmap:
+    """Stage 3: SH visibility per lightmap texel."""
+
+    key: str
+    coefficients: np.ndarray  # (H, W, N^2) float32
+    validity: np.ndarray  # (H, W)
+    stats: dict  # BAKE_STATS and the seam mismatches
+    rays_per_second: float  # 0 when the stage came from the cache
+
+
+@dataclass(frozen=True)
+class CompressedVisibility:
+    """Stage 4 (optional): the PCA of the baked visibility."""
+
+    mean: np.ndarray
+    basis: np.ndarray
+    weights: np.ndarray
+    report: dict  # captured variance and reconstruction RMSE
+
+
+def _import_stage(manifest: Manifest, cache: StageCache, hashes: dict) -> ImportedMesh:
     materials = list(manifest.materials)
     key = cache.key("import", {"meshes": [
         {"file": hashes.get(str(entry.file)) if entry.file else None, "primitive": entry.primitive,
@@ -81,7 +143,7 @@ def _import_stage(manifest: Manifest, cache: StageCache, hashes: dict) -> dict:
          "rotation": entry.rotation, "scale": entry.scale} for entry in manifest.meshes]})
     cached = cache.load("import", key)
     if cached is not None:
-        return {**cached, "key": key}
+        return ImportedMesh.from_arrays(key, cached)
     parts, material_ids = [], []
     for entry in manifest.meshes:
         for mesh in load_entry(entry):
@@ -103,7 +165,7 @@ def _import_stage(manifest: Manifest, cache: StageCache, hashes: dict) -> dict:
         "degenerate": np.array(sum(m.degenerate_triangles for m, _, _ in parts)),
     }
     cache.store("import", key, data)
-    return {**data, "key": key}
+    return ImportedMesh.from_arrays(key, data)
 
 
 def _check_memory(width, height, manifest: Manifest, where: str):
@@ -115,31 +177,34 @@ def _check_memory(width, height, manifest: Manifest, where: str):
                         "lower lightmap.texels_per_metre or lightmap.resolution")
 
 
-def _unwrap_stage(manifest: Manifest, cache: StageCache, imported: dict, quiet: bool) -> dict:
+def _unwrap_stage(manifest: Manifest, cache: StageCache, imported: ImportedMesh, quiet: bool) -> UnwrappedMesh:
     from tqdm import tqdm
 
-    key = cache.key("unwrap", {"import": imported["key"], "density": manifest.texels_per_metre,
+    key = cache.key("unwrap", {"import": imported.key, "density": manifest.texels_per_metre,
                                "resolution": manifest.resolution, "padding": manifest.padding,
                                "uv_source": manifest.uv_source})
-    cached = cache.load("unwrap", key)
-    if cached is not None:
-        return {**cached, "key": key}
-    positions, indices = imported["positions"], imported["indices"]
-    if manifest.texels_per_metre is not None:
-        p = positions[indices]
-        area = 0.5 * np.linalg.norm(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), axis=1).sum()
-        side = int(np.sqrt(area / 0.5) * manifest.texels_per_metre) + 1  # xatlas packs ~50% or better
-        _check_memory(side, side, manifest, str(manifest.path))
-    uv1 = imported["uv1"] if len(imported["uv1"]) else None
-    with tqdm(total=len(indices), unit="tri", desc="unwrap", disable=quiet, leave=False) as bar:
-        unwrapped = lightmap_uvs(positions, imported["normals"], indices, uv1, uv_source=manifest.uv_source,
-                                 density=manifest.texels_per_metre, resolution=manifest.resolution,
-                                 padding=manifest.padding, where=str(manifest.path))
-        bar.update(len(indices))
-    data = {"vertex_map": unwrapped.vertex_map, "indices": unwrapped.indices, "uv1": unwrapped.uv1,
-            "resolution": np.array(unwrapped.resolution), "source": np.array(unwrapped.source)}
-    cache.store("unwrap", key, data)
-    return {**data, "key": key}
+    data = cache.load("unwrap", key)
+    if data is None:
+        positions, indices = imported.positions, imported.indices
+        if manifest.texels_per_metre is not None:
+            p = positions[indices]
+            area = 0.5 * np.linalg.norm(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), axis=1).sum()
+            side = int(np.sqrt(area / 0.5) * manifest.texels_per_metre) + 1  # xatlas packs ~50% or better
+            _check_memory(side, side, manifest, str(manifest.path))
+        with tqdm(total=len(indices), unit="tri", desc="unwrap", disable=quiet, leave=False) as bar:
+            unwrapped = lightmap_uvs(positions, imported.normals, indices, imported.uv1, uv_source=manifest.uv_source,
+                                     density=manifest.texels_per_metre, resolution=manifest.resolution,
+                                     padding=manifest.padding, where=str(manifest.path))
+            bar.update(len(indices))
+        data = {"vertex_map": unwrapped.vertex_map, "indices": unwrapped.indices, "uv1": unwrapped.uv1,
+                "resolution": np.array(unwrapped.resolution), "source": np.array(unwrapped.source)}
+        cache.store("unwrap", key, data)
+    vertex_map = data["vertex_map"]
+    order = np.argsort(imported.material, kind="stable")
+    return UnwrappedMesh(key=key, positions=imported.positions[vertex_map], normals=imported.normals[vertex_map],
+                         tangents=imported.tangents[vertex_map], uv0=imported.uv0[vertex_map], uv1=data["uv1"],
+                         indices=data["indices"][order], triangle_material=imported.material[order],
+                         resolution=tuple(int(v) for v in data["resolution"]), uv_source=str(data["source"]))
 
 
 BAKE_STATS = ("covered_texels", "valid_texels", "invalid_texels", "unfilled_texels", "samples", "pushed_samples",
@@ -147,17 +212,19 @@ BAKE_STATS = ("covered_texels", "valid_texels", "invalid_texels", "unfilled_texe
               "seam_constraints")
 
 
-def _bake_stage(manifest, cache, unwrapped, mesh, jobs, quiet) -> dict:
+def _bake_stage(manifest: Manifest, cache: StageCache, unwrapped: UnwrappedMesh, jobs: int,
+                quiet: bool) -> BakedLightmap:
     from tqdm import tqdm
 
     from ..baker import bake_visibility
 
-    key = cache.key("bake", {"unwrap": unwrapped["key"], "order": manifest.visibility_order,
+    key = cache.key("bake", {"unwrap": unwrapped.key, "order": manifest.visibility_order,
                              "rays": manifest.rays_per_texel, "seed": manifest.seed, "baker": manifest.baker})
     cached = cache.load("bake", key)
     if cached is not None:
-        return {**cached, "key": key, "rays_per_second": 0.0}
-    width, height = (int(v) for v in unwrapped["resolution"])
+        return BakedLightmap(key=key, coefficients=cached["coefficients"], validity=cached["validity"],
+                             stats=from_json_array(cached["stats"]), rays_per_second=0.0)
+    width, height = unwrapped.resolution
     _check_memory(width, height, manifest, str(manifest.path))
     with tqdm(total=3 * width * height, unit="texel", unit_scale=True, desc="bake", disable=quiet,
               leave=False) as bar:
@@ -165,32 +232,34 @@ def _bake_stage(manifest, cache, unwrapped, mesh, jobs, quiet) -> dict:
             bar.set_postfix_str(phase, refresh=False)
             bar.update(done - bar.n)
 
-        result = bake_visibility(mesh["positions"].astype(np.float32), mesh["normals"].astype(np.float32),
-                                 unwrapped["uv1"].astype(np.float32), mesh["indices"].astype(np.uint32),
+        result = bake_visibility(unwrapped.positions.astype(np.float32), unwrapped.normals.astype(np.float32),
+                                 unwrapped.uv1.astype(np.float32), unwrapped.indices.astype(np.uint32),
                                  lightmap_size=(width, height), order=manifest.visibility_order,
                                  rays_per_texel=manifest.rays_per_texel, seed=manifest.seed, threads=jobs,
                                  progress=progress, **manifest.baker)
     stats = {name: int(result["stats"][name]) for name in BAKE_STATS}
     stats["seam_mismatch_before"] = float(result["stats"]["seam_mismatch_before"])
     stats["seam_mismatch_after"] = float(result["stats"]["seam_mismatch_after"])
-    data = {"coefficients": result["coefficients"], "validity": result["validity"], "stats": json_array(stats)}
-    cache.store("bake", key, data)
-    return {**data, "key": key, "rays_per_second": result["stats"]["occlusion_rays_per_second"]}
+    cache.store("bake", key, {"coefficients": result["coefficients"], "validity": result["validity"],
+                              "stats": json_array(stats)})
+    return BakedLightmap(key=key, coefficients=result["coefficients"], validity=result["validity"],
+                         stats=from_json_array(json_array(stats)),
+                         rays_per_second=result["stats"]["occlusion_rays_per_second"])
 
 
-def _pca_stage(manifest, cache, baked) -> dict | None:
+def _pca_stage(manifest: Manifest, cache: StageCache, baked: BakedLightmap) -> CompressedVisibility | None:
     if manifest.pca_components == 0:
         return None
-    key = cache.key("pca", {"bake": baked["key"], "components": manifest.pca_components})
-    cached = cache.load("pca", key)
-    if cached is not None:
-        return cached
-    result = visibility_pca(baked["coefficients"], baked["validity"], manifest.pca_components)
-    data = {"mean": result.mean, "basis": result.basis, "weights": result.weights,
-            "report": json_array({"captured_variance": result.captured_variance,
-                                  "reconstruction_rmse": result.reconstruction_rmse})}
-    cache.store("pca", key, data)
-    return data
+    key = cache.key("pca", {"bake": baked.key, "components": manifest.pca_components})
+    data = cache.load("pca", key)
+    if data is None:
+        result = visibility_pca(baked.coefficients, baked.validity, manifest.pca_components)
+        data = {"mean": result.mean, "basis": result.basis, "weights": result.weights,
+                "report": json_array({"captured_variance": result.captured_variance,
+                                      "reconstruction_rmse": result.reconstruction_rmse})}
+        cache.store("pca", key, data)
+    return CompressedVisibility(mean=data["mean"], basis=data["basis"], weights=data["weights"],
+                                report=from_json_array(data["report"]))
 
 
 def _textures_stage(manifest, cache) -> tuple[list, dict]:
@@ -215,6 +284,49 @@ def _textures_stage(manifest, cache) -> tuple[list, dict]:
             slots[(name, slot)] = len(textures)
             textures.append(texture)
     return textures, slots
+
+
+def assemble_bundle(manifest: Manifest, unwrapped: UnwrappedMesh, baked: BakedLightmap,
+                    compressed: CompressedVisibility | None, textures: list, slots: dict,
+                    provenance: dict) -> Bundle:
+    """The Bundle of the cooked stages: materials and submeshes in manifest order, visibility
+    raw and/or PCA as the manifest stores it, and the metadata (settings, bake statistics,
+    PCA report, camera hint, provenance)."""
+    materials = []
+    for name, material in manifest.materials.items():
+        materials.append(material_record(albedo=material.albedo, uv_scale=material.uv_scale,
+                                         albedo_texture=slots.get((name, "albedo"), -1),
+                                         normal_texture=slots.get((name, "normal"), -1),
+                                         normal_strength=material.normal_strength))
+    submeshes = []
+    for index in range(len(manifest.materials)):
+        hits = np.flatnonzero(unwrapped.triangle_material == index)
+        if len(hits):
+            submeshes.append((int(hits[0]), int(len(hits)), index))
+    dtype = np.float16 if manifest.storage == "float16" else np.float32
+    metadata = {
+        "scene": manifest.name,
+        "settings": manifest.settings(),
+        "lightmap_uv_source": unwrapped.uv_source,
+        "bake": baked.stats,
+        "provenance": provenance,
+    }
+    if compressed is not None:
+        metadata["pca"] = compressed.report
+    if manifest.camera is not None:
+        metadata["camera"] = manifest.camera
+    pca = None
+    if compressed is not None:
+        pca = PcaVisibility(compressed.mean.astype(np.float32), compressed.basis.astype(np.float32),
+                            compressed.weights.astype(np.float16))
+    return Bundle(
+        metadata=metadata,
+        positions=unwrapped.positions.astype(np.float32), normals=unwrapped.normals.astype(np.float32),
+        tangents=unwrapped.tangents.astype(np.float32), uv0=unwrapped.uv0.astype(np.float32),
+        uv1=unwrapped.uv1.astype(np.float32), indices=unwrapped.indices.astype(np.uint32),
+        submeshes=submesh_records(submeshes), materials=np.array(materials, dtype=fmt.MATERIAL_RECORD),
+        visibility_order=manifest.visibility_order, validity=baked.validity.astype(bool),
+        visibility=baked.coefficients.astype(dtype) if manifest.store_raw else None, pca=pca, textures=textures)
 
 
 def write_depfile(depfile: Path, output: Path, inputs: list[Path]) -> None:
@@ -243,63 +355,21 @@ def cook(manifest_path, output, *, jobs: int = 0, force: bool = False, quiet: bo
 
     imported = _import_stage(manifest, cache, hashes)
     unwrapped = _unwrap_stage(manifest, cache, imported, quiet)
-    vertex_map = unwrapped["vertex_map"]
-    # Triangles sorted by material (stable) so that each material is one submesh range.
-    order = np.argsort(imported["material"], kind="stable")
-    indices = unwrapped["indices"][order]
-    triangle_material = imported["material"][order]
-    mesh = {"positions": imported["positions"][vertex_map], "normals": imported["normals"][vertex_map],
-            "indices": indices}
-    baked = _bake_stage(manifest, cache, unwrapped, mesh, jobs, quiet)
-    pca = _pca_stage(manifest, cache, baked)
+    baked = _bake_stage(manifest, cache, unwrapped, jobs, quiet)
+    compressed = _pca_stage(manifest, cache, baked)
     textures, slots = _textures_stage(manifest, cache)
-
-    materials = []
-    for name, material in manifest.materials.items():
-        materials.append(material_record(albedo=material.albedo, uv_scale=material.uv_scale,
-                                         albedo_texture=slots.get((name, "albedo"), -1),
-                                         normal_texture=slots.get((name, "normal"), -1),
-                                         normal_strength=material.normal_strength))
-    submeshes = []
-    for index in range(len(manifest.materials)):
-        hits = np.flatnonzero(triangle_material == index)
-        if len(hits):
-            submeshes.append((int(hits[0]), int(len(hits)), index))
-    bake_stats = from_json_array(baked["stats"])
-    dtype = np.float16 if manifest.storage == "float16" else np.float32
-    metadata = {
-        "scene": manifest.name,
-        "settings": manifest.settings(),
-        "lightmap_uv_source": str(unwrapped["source"]),
-        "bake": bake_stats,
-        "provenance": {"inputs": {_relative(Path(p), root): h for p, h in hashes.items()},
-                       "tools": {"prt": __version__, "numpy": np.__version__}},
-    }
-    if pca is not None:
-        metadata["pca"] = from_json_array(pca["report"])
-    if manifest.camera is not None:
-        metadata["camera"] = manifest.camera
-    bundle = Bundle(
-        metadata=metadata,
-        positions=mesh["positions"].astype(np.float32), normals=mesh["normals"].astype(np.float32),
-        tangents=imported["tangents"][vertex_map].astype(np.float32),
-        uv0=imported["uv0"][vertex_map].astype(np.float32), uv1=unwrapped["uv1"].astype(np.float32),
-        indices=indices.astype(np.uint32), submeshes=submesh_records(submeshes),
-        materials=np.array(materials, dtype=fmt.MATERIAL_RECORD), visibility_order=manifest.visibility_order,
-        validity=baked["validity"].astype(bool),
-        visibility=baked["coefficients"].astype(dtype) if manifest.store_raw else None,
-        pca=None if pca is None else PcaVisibility(pca["mean"].astype(np.float32), pca["basis"].astype(np.float32),
-                                                    pca["weights"].astype(np.float16)),
-        textures=textures)
+    provenance = {"inputs": {_relative(Path(p), root): h for p, h in hashes.items()},
+                  "tools": {"prt": __version__, "numpy": np.__version__}}
+    bundle = assemble_bundle(manifest, unwrapped, baked, compressed, textures, slots, provenance)
     try:
         contents = encode_bundle(bundle)
     except BundleError as error:
         raise CookError(f"{output}: {error}") from None
 
-    summary = CookSummary(output=output, texels=bake_stats["covered_texels"],
-                          invalid_texels=bake_stats["invalid_texels"], rays_per_second=baked["rays_per_second"],
-                          bundle_bytes=len(contents), lightmap=tuple(int(v) for v in unwrapped["resolution"]),
-                          degenerate_triangles=int(imported["degenerate"]))
+    summary = CookSummary(output=output, texels=baked.stats["covered_texels"],
+                          invalid_texels=baked.stats["invalid_texels"], rays_per_second=baked.rays_per_second,
+                          bundle_bytes=len(contents), lightmap=unwrapped.resolution,
+                          degenerate_triangles=imported.degenerate_triangles)
     digest = "sha256:" + hashlib.sha256(contents).hexdigest()
     if output.is_file() and not force and file_hash(output) == digest:
         summary.wrote = False  # the identical bundle is already there: leave it (and its timestamp) alone
