@@ -108,7 +108,8 @@ class _Reader:
             if not isinstance(value, bool):
                 self.fail(f"{where}.{key}", "must be true or false")
             return value
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or (kind is int and not isinstance(value, int)):
+        wrong_kind = kind is int and not isinstance(value, int)
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or wrong_kind:
             self.fail(f"{where}.{key}", f"must be {'an integer' if kind is int else 'a number'}, not {value!r}")
         if (low is not None and value < low) or (high is not None and value > high):
             self.fail(f"{where}.{key}", f"{value} is outside {low}..{high}")
@@ -173,8 +174,11 @@ def load_manifest(path: str | Path) -> Manifest:
     resolution = None
     if "resolution" in lightmap:
         value = lightmap["resolution"]
-        if not (isinstance(value, list) and len(value) == 2 and all(isinstance(v, int) and 8 <= v <= MAX_TEXTURE_SIZE for v in value)):
-            r.fail("lightmap.resolution", f"must be [width, height] with integers in 8..{MAX_TEXTURE_SIZE}, not {value!r}")
+        sides_ok = isinstance(value, list) and len(value) == 2 and all(
+            isinstance(v, int) and 8 <= v <= MAX_TEXTURE_SIZE for v in value)
+        if not sides_ok:
+            r.fail("lightmap.resolution",
+                   f"must be [width, height] with integers in 8..{MAX_TEXTURE_SIZE}, not {value!r}")
         resolution = (int(value[0]), int(value[1]))
     if "texels_per_metre" in lightmap and resolution is not None:
         r.fail("lightmap", "give texels_per_metre or resolution, not both")
@@ -215,8 +219,10 @@ def load_manifest(path: str | Path) -> Manifest:
         albedo = r.vector(entry, "albedo", where, (0.8, 0.8, 0.8), 3, low=0.0)
         materials[material_name] = Material(
             name=material_name, albedo=(*albedo, 1.0),
-            albedo_texture=r.texture(entry["albedo_texture"], f"{where}.albedo_texture") if "albedo_texture" in entry else None,
-            normal_texture=r.texture(entry["normal_texture"], f"{where}.normal_texture") if "normal_texture" in entry else None,
+            albedo_texture=(r.texture(entry["albedo_texture"], f"{where}.albedo_texture")
+                            if "albedo_texture" in entry else None),
+            normal_texture=(r.texture(entry["normal_texture"], f"{where}.normal_texture")
+                            if "normal_texture" in entry else None),
             normal_strength=r.number(entry, "normal_strength", where, 1.0, float, 0.0, 10.0),
             uv_scale=r.vector(entry, "uv_scale", where, (1.0, 1.0), 2))
 

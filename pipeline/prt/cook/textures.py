@@ -62,7 +62,8 @@ def height_field(generator: str, size: int, seed: int) -> np.ndarray:
         return np.clip(joint * (0.92 + 0.04 * rough) + 0.01 * noise, 0, 1)
     if generator == "tiles":
         u, v = (x * 4) % 1.0, (y * 4) % 1.0
-        joint = np.minimum(_smoothstep(0.0, 0.08, np.minimum(u, 1 - u) * 2), _smoothstep(0.0, 0.08, np.minimum(v, 1 - v) * 2))
+        joint = np.minimum(_smoothstep(0.0, 0.08, np.minimum(u, 1 - u) * 2),
+                           _smoothstep(0.0, 0.08, np.minimum(v, 1 - v) * 2))
         return np.clip(joint * (0.95 + 0.03 * rough) + 0.005 * noise, 0, 1)
     if generator == "planks":
         boards = 6
@@ -70,7 +71,8 @@ def height_field(generator: str, size: int, seed: int) -> np.ndarray:
         v = (y * boards) % 1.0
         offsets = rng.uniform(0, 1, size=boards)
         u = (x + offsets[board.astype(int)]) % 1.0
-        joint = np.minimum(_smoothstep(0.0, 0.08, np.minimum(v, 1 - v) * 2), _smoothstep(0.0, 0.02, np.minimum(u, 1 - u) * 2))
+        joint = np.minimum(_smoothstep(0.0, 0.08, np.minimum(v, 1 - v) * 2),
+                           _smoothstep(0.0, 0.02, np.minimum(u, 1 - u) * 2))
         grain = 0.03 * np.sin(2 * np.pi * (40 * y + 3 * rough))
         return np.clip(joint * (0.94 + grain) + 0.005 * noise, 0, 1)
     raise CookError(f"unknown texture generator {generator!r}")
