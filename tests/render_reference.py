@@ -70,7 +70,7 @@ class Evaluation:
         self.lightmap_uv = attributes["uv1"][:, :2].astype(np.float64)
         self.tangent, self.bitangent = t, b
 
-    def perturbed(self, angle: float) -> list["Evaluation"]:
+    def perturbed(self, angle: float) -> list[Evaluation]:
         """Copies with the shading normal tilted by `angle` towards +-tangent and +-bitangent."""
         copies = []
         for axis in (self.tangent, -self.tangent, self.bitangent, -self.bitangent):

@@ -30,8 +30,8 @@ ROUNDING = RAYS * 2.0 ** -24 * 2 * np.pi * 1.1
 
 def hemisphere_coefficients(order, normal):
     """∫_{n·ω > 0} y(ω) dω: zonal a_l = 2π sqrt((2l+1)/4π) ∫_0^1 P_l, rotated to n."""
-    zonal = np.array([2 * np.pi * np.sqrt((2 * l + 1) / (4 * np.pi)) * Legendre.basis(l).integ(lbnd=0.0)(1.0)
-                      for l in range(order)])
+    zonal = np.array([2 * np.pi * np.sqrt((2 * band + 1) / (4 * np.pi)) * Legendre.basis(band).integ(lbnd=0.0)(1.0)
+                      for band in range(order)])
     return prt.zonal_rotate(zonal, np.asarray(normal, float))
 
 
@@ -149,8 +149,13 @@ def bilinear(image, u, v):
     px, py = u * width - 0.5, v * height - 0.5
     x0, y0 = np.floor(px).astype(int), np.floor(py).astype(int)
     fx, fy = (px - x0)[..., None], (py - y0)[..., None]
-    cx = lambda x: np.clip(x, 0, width - 1)
-    cy = lambda y: np.clip(y, 0, height - 1)
+
+    def cx(x):
+        return np.clip(x, 0, width - 1)
+
+    def cy(y):
+        return np.clip(y, 0, height - 1)
+
     return ((1 - fx) * (1 - fy) * image[cy(y0), cx(x0)] + fx * (1 - fy) * image[cy(y0), cx(x0 + 1)]
             + (1 - fx) * fy * image[cy(y0 + 1), cx(x0)] + fx * fy * image[cy(y0 + 1), cx(x0 + 1)])
 

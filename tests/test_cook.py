@@ -128,7 +128,8 @@ def test_overlapping_texcoord1_warns_and_unwraps_or_fails_when_forced(tmp_path):
     with pytest.warns(UserWarning, match="TEXCOORD_1 is overlapping"):
         cook(manifest, tmp_path / "auto.prtb")
     assert read_bundle(tmp_path / "auto.prtb").metadata["lightmap_uv_source"] == "xatlas"
-    forced = write_manifest(tmp_path, body.replace("texels_per_metre = 8", 'texels_per_metre = 8\nuv_source = "texcoord1"'),
+    forced = write_manifest(tmp_path,
+                            body.replace("texels_per_metre = 8", 'texels_per_metre = 8\nuv_source = "texcoord1"'),
                             "forced.toml")
     completed = run_cook(forced, "-o", tmp_path / "forced.prtb")
     assert completed.returncode == 1 and "TEXCOORD_1 is overlapping" in completed.stderr

@@ -46,7 +46,8 @@ def test_headless_png(bundle, tmp_path):
     image = np.asarray(Image.open(out))
     assert image.shape == (180, 320, 3)
     drawn = image.max(axis=-1) > 0  # the background is black
-    assert drawn.mean() > 0.2 and image[drawn].mean() > 60 and image[drawn].std() > 10, (drawn.mean(), image[drawn].mean())
+    assert drawn.mean() > 0.2 and image[drawn].mean() > 60 and image[drawn].std() > 10, (
+        drawn.mean(), image[drawn].mean())
 
 
 def test_window_under_xvfb(bundle, tmp_path):
@@ -132,7 +133,8 @@ def test_headless_looks_through_the_bundle_camera_under_the_sky(bundle, tmp_path
 
     # the same bundle without the hint is framed from its bounds: a different picture
     framed = tmp_path / "framed.png"
-    assert run(DEMO, bundle, "--headless", "--out", framed, "--size", f"{size[0]}x{size[1]}", "--hour", "15.5").returncode == 0
+    assert run(DEMO, bundle, "--headless", "--out", framed, "--size", f"{size[0]}x{size[1]}",
+               "--hour", "15.5").returncode == 0
     assert np.mean(np.abs(np.asarray(Image.open(framed)).astype(int) - expected).max(axis=-1) <= 1) < 0.5
 
 

@@ -55,7 +55,8 @@ def test_sparse_tensor_equals_independent_dense_tensor():
     assert np.abs(sparse - dense).max() < 1e-12
 
 
-@pytest.mark.parametrize("order_f,order_g,out_order", [(3, 3, 5), (6, 4, 9), (8, 8, 15), (15, 1, 15), (4, 12, 15), (8, 8, 8), (2, 3, 1)])
+@pytest.mark.parametrize("order_f,order_g,out_order",
+                         [(3, 3, 5), (6, 4, 9), (8, 8, 15), (15, 1, 15), (4, 12, 15), (8, 8, 8), (2, 3, 1)])
 def test_product_equals_pointwise_reprojection(order_f, order_g, out_order):
     rng = np.random.default_rng(order_f * 100 + order_g)
     f = rng.normal(size=order_f ** 2)

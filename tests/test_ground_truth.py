@@ -72,8 +72,8 @@ def test_square_roof_removes_its_form_factor(half_width, height):
     form_factor = 4 * corner  # the square seen from the point below its centre
     points = np.zeros((4, 3), np.float32)
     normals = np.tile(UP, (4, 1))
-    mean, error = gt.shading(positions, indices, points, normals, normals, gt.Lighting(np.ones((16, 32, 3), np.float32)),
-                             samples=4096)
+    mean, error = gt.shading(positions, indices, points, normals, normals,
+                             gt.Lighting(np.ones((16, 32, 3), np.float32)), samples=4096)
     assert within(mean, 1 - form_factor, error)
 
 
@@ -116,7 +116,8 @@ def test_sun_adds_its_cosine_unless_blocked():
     lighting = gt.Lighting(np.zeros((8, 16, 3), np.float32), sun, irradiance)
     mean, _ = gt.shading(*PLANE, points, normals, normals, lighting, samples=16)
     np.testing.assert_allclose(mean, np.tile(irradiance * math.cos(zenith) / math.pi, (4, 1)), rtol=1e-6)
-    wall = np.array([[1.5, -1, -5], [1.5, 5, -5], [1.5, 5, 5], [1.5, -1, 5]], np.float32)  # between the points and the sun
+    # between the points and the sun
+    wall = np.array([[1.5, -1, -5], [1.5, 5, -5], [1.5, 5, 5], [1.5, -1, 5]], np.float32)
     positions = np.concatenate([PLANE[0], wall])
     indices = np.concatenate([PLANE[1], np.array([[4, 5, 6], [4, 6, 7]], np.uint32)])
     shadowed, _ = gt.shading(positions, indices, points, normals, normals, lighting, samples=16)

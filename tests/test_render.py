@@ -85,7 +85,8 @@ def interior_pixels(renderer, count=400, seed=0):
     ok = drawn.copy()
     for dy in (-1, 0, 1):
         for dx in (-1, 0, 1):
-            shifted = np.roll(np.roll(drawn, dy, 0), dx, 1) & (np.roll(np.roll(material[..., 0], dy, 0), dx, 1) == material[..., 0])
+            shifted = np.roll(np.roll(drawn, dy, 0), dx, 1) & (
+                np.roll(np.roll(material[..., 0], dy, 0), dx, 1) == material[..., 0])
             jump = np.abs(np.roll(np.roll(uv1, dy, 0), dx, 1) - uv1).max(axis=-1) < 0.02
             ok &= shifted & jump
     ok[[0, -1], :] = False
@@ -96,7 +97,8 @@ def interior_pixels(renderer, count=400, seed=0):
 
 
 def attributes_at(renderer, rows, columns):
-    return {name: renderer.render_image(name, alpha=True)[rows, columns] for name in ("material", "uv0", "uv1", "normal", "tangent")}
+    return {name: renderer.render_image(name, alpha=True)[rows, columns]
+            for name in ("material", "uv0", "uv1", "normal", "tangent")}
 
 
 def test_methods_match_cpu_evaluation(renderer, scene):
@@ -167,7 +169,8 @@ def test_pca_with_all_components_matches_raw(renderer, scene):
     raw_cpu = evaluation.raw(renderer, table)
     exact_lh = np.einsum("pk,cik->pic", evaluation.cosine_basis(), np.stack(
         [prt.sh_product_matrix(lighting[:, c].astype(np.float64), order, 3) for c in range(3)]))
-    table_error = np.abs(evaluation.albedo / np.pi * np.einsum("pi,pic->pc", evaluation.visibility(), exact_lh) - raw_cpu)
+    table_error = np.abs(
+        evaluation.albedo / np.pi * np.einsum("pi,pic->pc", evaluation.visibility(), exact_lh) - raw_cpu)
     # float16 weights and visibility: relative step 2^-11 of each stored value
     weights = np.abs(evaluation.pca_weights())
     c = prt.pca_lighting_vectors(lighting, np.concatenate([bundle.pca.mean[None], bundle.pca.basis]).astype(np.float32),

@@ -68,8 +68,9 @@ def test_contact_sheet(tmp_path):
     noon, dawn = sky_tiles[:90, 320:480], sky_tiles[:90, 0:160]  # 10:30 against 06:00
     assert noon.mean() > dawn.mean()
     # a northern winter morning is darker than the default midsummer one at the same hour
-    winter = subprocess.run([sys.executable, "-m", "prt.cli.contact_sheet", str(bundle), "-o", str(tmp_path / "winter.png"),
-                             "--probes", str(probes), "--size", "160x90", "--latitude", "60", "--day", "355"],
+    winter = subprocess.run([sys.executable, "-m", "prt.cli.contact_sheet", str(bundle),
+                             "-o", str(tmp_path / "winter.png"), "--probes", str(probes), "--size", "160x90",
+                             "--latitude", "60", "--day", "355"],
                             capture_output=True, text=True, timeout=300)
     assert winter.returncode == 0, winter.stderr
     winter_tiles = np.asarray(Image.open(tmp_path / "winter.png"))
@@ -87,6 +88,7 @@ def test_contact_sheet(tmp_path):
     assert len(reports) == 10 and all("nan" not in line for line in reports)
     for option, message in ((("--turbidity", "50"), "turbidity must be in 1.7..12"),
                             (("--size", "3x"), "--size must look like 480x270")):
-        bad = subprocess.run([sys.executable, "-m", "prt.cli.contact_sheet", str(bundle), "-o", str(tmp_path / "bad.png"),
-                              "--probes", str(probes), *option], capture_output=True, text=True, timeout=60)
+        bad = subprocess.run([sys.executable, "-m", "prt.cli.contact_sheet", str(bundle),
+                              "-o", str(tmp_path / "bad.png"), "--probes", str(probes), *option],
+                             capture_output=True, text=True, timeout=60)
         assert bad.returncode == 2 and message in bad.stderr and not (tmp_path / "bad.png").exists()

@@ -70,7 +70,8 @@ def test_sun_dims_and_reddens_low_and_hazy():
 
 
 def test_ground_below_the_horizon():
-    np.testing.assert_allclose(prt.sky_radiance(np.array([[0.0, -1.0, 0.0]]), ground=(0.1, 0.2, 0.3))[0], [0.1, 0.2, 0.3])
+    np.testing.assert_allclose(prt.sky_radiance(np.array([[0.0, -1.0, 0.0]]), ground=(0.1, 0.2, 0.3))[0],
+                               [0.1, 0.2, 0.3])
 
 
 def test_lighting_is_sky_projection_plus_the_sun():
@@ -160,7 +161,8 @@ def hour_of_elevation(elevation_degrees, day_of_year=172, latitude=45.0):
     low, high = 12.0, 24.0  # elevation falls monotonically from noon to midnight
     for _ in range(80):
         middle = 0.5 * (low + high)
-        if altitude_degrees(prt.sun_direction(hour=middle, day_of_year=day_of_year, latitude=latitude)) > elevation_degrees:
+        sun = prt.sun_direction(hour=middle, day_of_year=day_of_year, latitude=latitude)
+        if altitude_degrees(sun) > elevation_degrees:
             low = middle
         else:
             high = middle

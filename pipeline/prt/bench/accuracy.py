@@ -29,7 +29,6 @@ against memory)."""
 from __future__ import annotations
 
 import argparse
-import statistics
 import tempfile
 from pathlib import Path
 
@@ -245,8 +244,8 @@ def main(argv: list[str] | None = None) -> int:
     print(f"(columns per lighting: relative RMSE / PSNR / p99 of |error| over the mean; reference noise at most "
           f"{noise:.4f} relative RMS)")
     result = {"scene": str(args.scene), "size": [width, height], "time_size": [time_width, time_height],
-              "sweep": args.sweep, "samples": args.samples, "hours": args.hours, "probes": [str(p) for p in args.probe], "rows": rows,
-              "reference_relative_noise_max": noise}
+              "sweep": args.sweep, "samples": args.samples, "hours": args.hours,
+              "probes": [str(p) for p in args.probe], "rows": rows, "reference_relative_noise_max": noise}
     if args.json:
         write_json(args.json, result)
     if args.chart:

@@ -132,9 +132,11 @@ def main(argv: list[str] | None = None) -> int:
           f"{100 * figures['baker_over_raw']:.0f}% of raw, target >= 80%)")
     print(f"  baker classification pass      {classification_rate / 1e6:7.2f} M rays/s  "
           f"({stats['classification_seconds']:.2f} s, {stats['classification_rays']:,} intersect rays)")
-    print(f"  sample placement               {stats['placement_seconds']:7.2f} s; raster {stats['raster_seconds']:.2f} s; "
+    print(f"  sample placement               {stats['placement_seconds']:7.2f} s; "
+          f"raster {stats['raster_seconds']:.2f} s; "
           f"filters {stats['filter_seconds']:.2f} s; bake total {stats['total_seconds']:.2f} s")
-    print(f"  trimesh intersects_any (embreex) {python['rays_per_second'] / 1e6:5.2f} M rays/s  ({python['rays']:,} rays; "
+    print(f"  trimesh intersects_any (embreex) {python['rays_per_second'] / 1e6:5.2f} M rays/s  "
+          f"({python['rays']:,} rays; "
           f"baker is {figures['baker_over_trimesh']:.1f}x, target >= 5x)")
     if args.json:
         write_json(args.json, figures)

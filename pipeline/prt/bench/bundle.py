@@ -90,7 +90,8 @@ def main(argv: list[str] | None = None) -> int:
         "cpp_open_median_us": open_seconds * 1e6,
         "cpp_first_access_visibility_ms": first_access_seconds * 1e3,
         "cpp_first_access_GBps": size / first_access_seconds / 1e9,
-        "anonymous_rss_growth_kib": {"open": anon_after_open - anon_before, "first_access": anon_after_access - anon_before},
+        "anonymous_rss_growth_kib": {"open": anon_after_open - anon_before,
+                                     "first_access": anon_after_access - anon_before},
         "zero_copy_view": zero_copy,
         "baseline_read_file_ms": read_seconds * 1e3,
         "baseline_zlib_crc32_in_memory_ms": crc_seconds * 1e3,
@@ -100,7 +101,8 @@ def main(argv: list[str] | None = None) -> int:
     }
     print(f"bundle: {size / 2**20:.0f} MiB (raw float32 order-8 visibility, {args.side}x{args.side} lightmap), "
           f"written in {write_seconds:.2f} s")
-    print(f"  C++ open (mmap + layout validation)   {result['cpp_open_median_us']:10.1f} us  (median of {args.repeats})")
+    print(f"  C++ open (mmap + layout validation)   {result['cpp_open_median_us']:10.1f} us  "
+          f"(median of {args.repeats})")
     print(f"  C++ first access of VISR (CRC+finite) {result['cpp_first_access_visibility_ms']:10.1f} ms  "
           f"({result['cpp_first_access_GBps']:.2f} GB/s)")
     print(f"  floor: zlib CRC-32 of the bytes        {result['baseline_zlib_crc32_in_memory_ms']:10.1f} ms  "

@@ -8,7 +8,6 @@ uncompressed order 6."""
 from __future__ import annotations
 
 import argparse
-import statistics
 import tempfile
 from pathlib import Path
 
@@ -61,7 +60,8 @@ def main(argv: list[str] | None = None) -> int:
     print(f"frame cost at {width}x{height}, {renderer.context_description}, median of {args.frames} frames")
     print(f"  {'variant':12s} {'ms':>9s} {'unshadowed ms':>14s} {'ratio':>7s}")
     for row in rows:
-        print(f"  {row['variant']:12s} {row['frame_ms']:9.1f} {row['unshadowed_ms']:14.1f} {row['ratio_to_unshadowed']:7.2f}")
+        print(f"  {row['variant']:12s} {row['frame_ms']:9.1f} {row['unshadowed_ms']:14.1f} "
+              f"{row['ratio_to_unshadowed']:7.2f}")
     order6 = next(r for r in rows if r["variant"] == "raw order 6")
     pca12 = next(r for r in rows if r["variant"] == "PCA 12")
     print(f"  PCA 12 vs raw order 6: {order6['frame_ms'] / pca12['frame_ms']:.2f}x faster (talk: 3.5x on a 2008 GPU)")

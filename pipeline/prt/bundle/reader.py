@@ -103,7 +103,7 @@ def parse_layout(data: bytes | memoryview) -> Layout:
         chunks[entry.fourcc] = entry
         spans.append((entry.offset, entry.offset + entry.size))
     spans.sort()
-    for (start_a, end_a), (start_b, _end_b) in zip(spans, spans[1:]):
+    for (_start_a, end_a), (start_b, _end_b) in zip(spans, spans[1:]):
         if start_b < end_a:
             _fail("chunks overlap each other or the header")
     unknown = tuple(f for f in chunks if f not in fmt.CHUNKS)

@@ -75,7 +75,8 @@ def validate(bundle: Bundle) -> None:
     for number, submesh in enumerate(bundle.submeshes):
         end = int(submesh["first_triangle"]) + int(submesh["triangle_count"])
         _require(end <= triangles, f"submesh {number} ends at triangle {end} of {triangles}")
-        _require(int(submesh["material"]) < len(bundle.materials), f"submesh {number}: no material {submesh['material']}")
+        _require(int(submesh["material"]) < len(bundle.materials),
+                 f"submesh {number}: no material {submesh['material']}")
 
     for number, texture in enumerate(bundle.textures):
         _require(texture.format in (fmt.TEXTURE_FORMAT_ALBEDO_SRGB8, fmt.TEXTURE_FORMAT_NORMAL_RGBA8),
@@ -95,10 +96,12 @@ def validate(bundle: Bundle) -> None:
         for slot, wanted in (("albedo_texture", fmt.TEXTURE_FORMAT_ALBEDO_SRGB8),
                              ("normal_texture", fmt.TEXTURE_FORMAT_NORMAL_RGBA8)):
             index = int(material[slot])
-            _require(index == -1 or 0 <= index < len(bundle.textures), f"material {number}: {slot} {index} does not exist")
+            _require(index == -1 or 0 <= index < len(bundle.textures),
+                     f"material {number}: {slot} {index} does not exist")
             if index >= 0:
                 _require(bundle.textures[index].format == wanted,
-                         f"material {number}: {slot} {index} has format {bundle.textures[index].format}, needs {wanted}")
+                         f"material {number}: {slot} {index} has format {bundle.textures[index].format}, "
+                         f"needs {wanted}")
 
     order = bundle.visibility_order
     _require(isinstance(order, (int, np.integer)) and fmt.MIN_VISIBILITY_ORDER <= order <= fmt.MAX_VISIBILITY_ORDER,
@@ -148,7 +151,8 @@ def build_chunks(bundle: Bundle) -> list[tuple[bytes, int, int, int, bytes]]:
         chunks.append((fourcc, fmt.F32, array.shape[1], array.shape[0], np.ascontiguousarray(array, "<f4").tobytes()))
     chunks.append((b"INDX", fmt.U32, 3, len(bundle.indices), np.ascontiguousarray(bundle.indices, "<u4").tobytes()))
     chunks.append((b"SUBM", fmt.RECORD, fmt.SUBMESH_RECORD.itemsize, len(bundle.submeshes), bundle.submeshes.tobytes()))
-    chunks.append((b"MATL", fmt.RECORD, fmt.MATERIAL_RECORD.itemsize, len(bundle.materials), bundle.materials.tobytes()))
+    chunks.append((b"MATL", fmt.RECORD, fmt.MATERIAL_RECORD.itemsize, len(bundle.materials),
+                   bundle.materials.tobytes()))
     if bundle.textures:
         records = np.zeros(len(bundle.textures), dtype=fmt.TEXTURE_RECORD)
         data = bytearray()
@@ -196,7 +200,8 @@ def encode_bundle(bundle: Bundle) -> bytes:
     table_end = fmt.HEADER_SIZE + len(table_bytes)
     header = np.zeros(1, dtype=fmt.HEADER)
     header["magic"], header["major"], header["minor"] = fmt.MAGIC, fmt.VERSION_MAJOR, fmt.VERSION_MINOR
-    header["header_size"], header["chunk_count"], header["chunk_table_offset"] = fmt.HEADER_SIZE, len(chunks), fmt.HEADER_SIZE
+    header["header_size"], header["chunk_count"], header["chunk_table_offset"] = (
+        fmt.HEADER_SIZE, len(chunks), fmt.HEADER_SIZE)
     header["file_size"] = fmt.align(table_end) + len(body)
     header["chunk_table_crc"] = zlib.crc32(table_bytes)
     header["header_crc"] = zlib.crc32(header.tobytes())

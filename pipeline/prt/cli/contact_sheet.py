@@ -5,9 +5,9 @@ sun (latitude 45°N, midsummer, turbidity 3 unless --latitude, --day, --turbidit
 otherwise; prt.sky_lighting) and two real probes (courtyard, sunset). --lighting probes:
 six times of day from the real probes blended through the day (sunrise 06:30, courtyard
 10:00, city 13:00, forest 16:00, sunset 18:30, night 22:00; prt.lighting.DayCycle, the
-day cycle prt-demo shows), each
-turned about the vertical so its light comes from the sky's sun azimuth at its key hour
-(prt.lighting.sun_alignment; night is left as it is), and the studio and interior probes. --lighting windows: the sky at --hour (default 07:00, a low,
+day cycle prt-demo shows), each turned about the vertical so its light comes from the sky's
+sun azimuth at its key hour (prt.lighting.sun_alignment; night is left as it is), and the
+studio and interior probes. --lighting windows: the sky at --hour (default 07:00, a low,
 strong sun) with each sun window (none, hann, lanczos, sinc4, nonnegative), ours (raw)
 above and unshadowed below, printing each tile's lowest radiance and its share of negative
 pixels (where SH ringing goes below zero). Tiles are labelled; the camera is prt-demo's
@@ -82,7 +82,8 @@ def tiles_for(args, order: int) -> list[tuple[str, np.ndarray, str]]:
             cycle = probe_day_cycle(args.probes, order, day_of_year=args.day, latitude=args.latitude)
             tiles = [(f"{clock(h)}  probe day cycle", cycle.lighting(h), args.method) for h in HOURS]
         elif args.lighting == "sky":
-            where = f"{abs(args.latitude):g}{'N' if args.latitude >= 0 else 'S'}, day {args.day:g}, T {args.turbidity:g}"
+            hemisphere = "N" if args.latitude >= 0 else "S"
+            where = f"{abs(args.latitude):g}{hemisphere}, day {args.day:g}, T {args.turbidity:g}"
             tiles = [(f"{clock(h)}  sky, {where}", sky_lighting(order, hour=h, **sky_settings(args)), args.method)
                      for h in SKY_HOURS]
         else:

@@ -57,9 +57,11 @@ def format_text(info: dict) -> str:
     altitude, azimuth = altitude_azimuth(np.array(info["brightest_direction"]))
     lines = [
         f"{info['file']}: {info['width']}x{info['height']} {info['pixel_type']}, {info['compression']}",
-        f"  repaired texel values: {repaired['nan']} NaN, {repaired['infinite']} infinite, {repaired['negative']} negative",
+        f"  repaired texel values: {repaired['nan']} NaN, {repaired['infinite']} infinite, "
+        f"{repaired['negative']} negative",
         "  mean radiance (RGB): " + " ".join(f"{v:.4g}" for v in info["mean_radiance"]),
-        f"  brightest texel: luminance {info['peak_luminance']:.4g} at altitude {altitude:.1f}°, azimuth {azimuth:.1f}°",
+        f"  brightest texel: luminance {info['peak_luminance']:.4g} at altitude {altitude:.1f}°, "
+        f"azimuth {azimuth:.1f}°",
     ]
     if info["dominant_direction"] is not None:
         altitude, azimuth = altitude_azimuth(np.array(info["dominant_direction"]))
