@@ -35,6 +35,7 @@ def run_cook(*arguments):
                           text=True, timeout=600)
 
 
+@pytest.mark.slow
 def test_shipped_scene_cooks_and_recooks_from_cache(tmp_path):
     output = tmp_path / "corner.prtb"
     cold = run_cook(CORNER, "-o", output, "--depfile", tmp_path / "corner.d")

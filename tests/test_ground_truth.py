@@ -197,6 +197,7 @@ def test_reference_image_of_an_open_plane_is_its_albedo(open_plane, make_rendere
     assert np.all(np.abs(runtime - image) <= 5 * error + tolerance)
 
 
+@pytest.mark.slow
 def test_accuracy_benchmark_ranks_ours_above_unshadowed(tmp_path):
     """prt-bench-accuracy end to end on a small image: every variant is compared with the
     reference, and precomputed visibility beats the unshadowed baseline by far more than
@@ -215,6 +216,7 @@ def test_accuracy_benchmark_ranks_ours_above_unshadowed(tmp_path):
     assert errors["PCA 24"] + 5 * noise < errors["unshadowed"]
 
 
+@pytest.mark.slow
 def test_accuracy_sweep_shows_where_pca_fails(tmp_path):
     """--sweep pca: one or two components cannot hold a low sun's shadows (DESIGN.md's
     'tiny PCA M' failure), sixteen (= N² at order 4) reproduce raw; the error stays finite."""
@@ -230,6 +232,7 @@ def test_accuracy_sweep_shows_where_pca_fails(tmp_path):
     assert errors[1] > errors[16] + 5 * result["reference_relative_noise_max"]
 
 
+@pytest.mark.slow
 def test_accuracy_sweep_of_normal_strength_stays_bounded(tmp_path):
     """--sweep normals: normal maps at 0..4 times their strength push shading normals past
     the geometric horizon; the error against the reference stays finite and grows by less

@@ -30,6 +30,7 @@ def test_generator_reproduces_the_committed_scenes(tmp_path):
     assert (copy / "meshes" / "gable.obj").read_text() == (ROOT / "assets" / "meshes" / "gable.obj").read_text()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("scene", ["house", "courtyard"])
 def test_default_scenes_cook(tmp_path, scene):
     summary = cook(ROOT / "assets" / "scenes" / f"{scene}.toml", tmp_path / f"{scene}.prtb")
@@ -39,6 +40,7 @@ def test_default_scenes_cook(tmp_path, scene):
     assert bundle.metadata["camera"]["fov"] > 0
 
 
+@pytest.mark.slow
 def test_contact_sheet(tmp_path):
     probes = tmp_path / "probes"
     probes.mkdir()
