@@ -199,7 +199,7 @@ def test_reference_image_of_an_open_plane_is_its_albedo(open_plane, make_rendere
 
 @pytest.mark.slow
 def test_accuracy_benchmark_ranks_ours_above_unshadowed(tmp_path):
-    """prt-bench-accuracy end to end on a small image: every variant is compared with the
+    """prt-bench accuracy end to end on a small image: every variant is compared with the
     reference, and precomputed visibility beats the unshadowed baseline by far more than
     the reference's noise (the technique's reason to exist)."""
     import json
@@ -218,8 +218,8 @@ def test_accuracy_benchmark_ranks_ours_above_unshadowed(tmp_path):
 
 @pytest.mark.slow
 def test_accuracy_sweep_shows_where_pca_fails(tmp_path):
-    """--sweep pca: one or two components cannot hold a low sun's shadows (DESIGN.md's
-    'tiny PCA M' failure), sixteen (= N² at order 4) reproduce raw; the error stays finite."""
+    """--sweep pca: one or two components cannot hold a low sun's shadows (the
+    'tiny PCA M' failure, docs/accuracy.md), sixteen (= N² at order 4) reproduce raw; the error stays finite."""
     import json
 
     from prt.bench.accuracy import main

@@ -1,4 +1,4 @@
-"""SH evaluation must follow DESIGN.md's convention exactly:
+"""SH evaluation must follow the convention of docs/sh-conventions.md exactly:
 - orthonormal: |∫ y_i y_j - δ_ij| < 1e-12 up to order 15 by a quadrature exact for the degree;
 - equal to SciPy's sph_harm_y made real (with the Condon-Shortley phase) to 1e-12 at random
   directions and at the poles;

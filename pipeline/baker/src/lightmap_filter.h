@@ -1,4 +1,4 @@
-// Post-process of baked visibility, in DESIGN.md's order: dilate -> seams -> dilate.
+// Post-process of baked visibility, in this order: dilate -> seams -> dilate (docs/baker.md).
 //
 // Dilation (Jacobi passes, so the result does not depend on visiting order): an
 // invalid covered texel takes the average of its filled 8-neighbours of the same chart,

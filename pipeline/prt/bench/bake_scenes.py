@@ -5,9 +5,11 @@ constraints, and the seam mismatch before and after stitching (docs/baker.md).""
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 
 from ..baker import bake_visibility
 from .analytic_scenes import MeshBuilder, floor
+from .common import write_json
 
 
 def scenes():
@@ -29,7 +31,10 @@ def scenes():
 
 
 def main(argv: list[str] | None = None) -> int:
-    argparse.ArgumentParser(prog="prt-bench bake-scenes", description=__doc__).parse_args(argv)
+    parser = argparse.ArgumentParser(prog="prt-bench bake-scenes", description=__doc__)
+    parser.add_argument("--json", type=Path, default=None)
+    args = parser.parse_args(argv)
+    rows = []
     print(f"{'scene':34s} {'covered':>8s} {'invalid':>8s} {'pushed':>7s} {'unfilled':>8s} "
           f"{'seams':>6s} {'constr.':>7s} {'mismatch before':>16s} {'after':>10s}")
     for name, builder, lightmap in scenes():
@@ -39,6 +44,11 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{name:34s} {stats['covered_texels']:8d} {stats['invalid_texels']:8d} {stats['pushed_samples']:7d} "
               f"{stats['unfilled_texels']:8d} {stats['seam_edges']:6d} {stats['seam_constraints']:7d} "
               f"{stats['seam_mismatch_before']:16.5f} {stats['seam_mismatch_after']:10.6f}")
+        rows.append({"scene": name, "lightmap": list(lightmap), **{key: stats[key] for key in (
+            "covered_texels", "invalid_texels", "pushed_samples", "unfilled_texels", "seam_edges", "seam_constraints",
+            "seam_mismatch_before", "seam_mismatch_after")}})
+    if args.json:
+        write_json(args.json, {"rows": rows})
     return 0
 
 

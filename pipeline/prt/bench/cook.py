@@ -13,7 +13,7 @@ from ..cook.variants import variant_manifest
 from ..bundle import parse_layout
 from ..cook import cook
 
-from .common import REPOSITORY
+from .common import REPOSITORY, write_json
 
 # (name, visibility order, PCA components); PCA variants store no raw visibility
 VARIANTS = [("raw order 3", 3, 0), ("raw order 4", 4, 0), ("raw order 6", 6, 0),
@@ -23,7 +23,9 @@ VARIANTS = [("raw order 3", 3, 0), ("raw order 4", 4, 0), ("raw order 6", 6, 0),
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="prt-bench cook", description=__doc__)
     parser.add_argument("--scene", type=Path, default=REPOSITORY / "assets" / "scenes" / "corner.toml")
+    parser.add_argument("--json", type=Path, default=None)
     args = parser.parse_args(argv)
+    rows = []
     print(f"{'variant':18s} {'cold s':>7s} {'cached s':>8s} {'bundle bytes':>13s} {'visibility B/texel':>19s}")
     with tempfile.TemporaryDirectory() as scratch:
         scratch = Path(scratch)
@@ -40,7 +42,12 @@ def main(argv: list[str] | None = None) -> int:
             texels = summary.lightmap[0] * summary.lightmap[1]
             visibility = sum(layout.chunks[f].size for f in (b"VISR", b"PCAW") if f in layout.chunks)
             print(f"{name:18s} {cold:7.2f} {cached:8.2f} {summary.bundle_bytes:13,d} {visibility / texels:19.1f}")
+            rows.append({"variant": name, "visibility_order": order, "pca_components": components,
+                         "cold_seconds": cold, "cached_seconds": cached, "bundle_bytes": summary.bundle_bytes,
+                         "visibility_bytes_per_texel": visibility / texels})
     sys.stdout.flush()
+    if args.json:
+        write_json(args.json, {"scene": str(args.scene), "rows": rows})
     return 0
 
 

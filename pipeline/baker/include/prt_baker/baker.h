@@ -1,14 +1,15 @@
 // The visibility baker: per lightmap texel, the SH projection of binary visibility of the
-// distant environment, traced with Embree 3 (DESIGN.md section 2, "Baker").
+// distant environment, traced with Embree 3 (docs/baker.md).
 //
-// Phases, each in its own file:
+// Phases (src/), on the Embree scene and ray queries of pipeline/raytrace:
 //   texel_raster      conservative raster of every triangle in lightmap space; each
 //                     covered texel gets a sample at the centroid of the covered part of
 //                     the triangle that covers most of it (optionally s x s sub-samples)
-//   sample_placement  push samples out of geometry (short tangent-plane rays over the
-//                     texel footprint; a back-face hit moves the sample in front of it)
-//   visibility_bake   classification (intersect rays: texels whose rays mostly hit back
-//                     faces are invalid) and occlusion rays projected onto SH
+//   visibility_bake   sample placement (place_samples: short tangent-plane rays over the
+//                     texel footprint push samples out of geometry; a back-face hit moves
+//                     the sample in front of it), classification (intersect rays: texels
+//                     whose rays mostly hit back faces are invalid) and occlusion rays in
+//                     16-wide packets projected onto SH
 //   lightmap_filter   charts, dilation of invalid texels and gutters, seam stitching
 //
 // Conventions: lightmap texel (x, y) is row-major with y = 0 first and covers
@@ -81,8 +82,8 @@ struct BakeProgress {
 BakeResult bake_visibility(const TriangleMesh& mesh, const BakeSettings& settings, BakeProgress* progress = nullptr);
 
 // Raw throughput reference for the benchmark: the same rays as the occlusion pass
-// (same samples, directions, offsets and tiles), each traced by rtcOccluded1 and
-// counted, nothing else. Returns rays per second; `rays` receives the count.
+// (same samples, directions, offsets and tiles, in the same 16-wide rtcOccluded16
+// packets), traced and counted, nothing else. Returns rays per second; `rays` receives the count.
 double raw_occlusion_throughput(const TriangleMesh& mesh, const BakeSettings& settings, std::uint64_t* rays);
 
 }  // namespace prt::baker

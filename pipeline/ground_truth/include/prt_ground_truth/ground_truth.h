@@ -1,4 +1,4 @@
-// Monte Carlo ground truth of what the runtime approximates (DESIGN.md section 4): at a
+// Monte Carlo ground truth of what the runtime approximates (docs/design.md, section 3 and docs/accuracy.md): at a
 // surface point x with geometric normal n_g and normal-mapped shading normal n_s,
 //
 //   S(x) = 1/pi ∫ L(w) V(x, w) [n_g . w > 0] max(n_s . w, 0) dw,    I = albedo * S,

@@ -2,7 +2,7 @@
 //
 // Both use a corner-sampled grid: texel centres lie on each tile's boundary, so a value
 // on a tile edge is stored exactly once per side and bilinear lookups clamped inside a
-// tile are C0 across the seams (DESIGN.md, "The LH table").
+// tile are C0 across the seams (docs/design.md, "The lighting × cosine table").
 //
 // Dual paraboloid (the talk's choice): two R x R tiles side by side, tile 0 for the
 // hemisphere n.y >= 0 (world up), tile 1 for n.y < 0. A tile's square [-1, 1]^2 maps to

@@ -1,4 +1,4 @@
-// The per-frame lighting x clamped-cosine table ("LHn texture", DESIGN.md section 1).
+// The per-frame lighting x clamped-cosine table ("LHn texture", docs/design.md section 1).
 //
 //     LH_i(n) = Σ_k M_L[i][k] h_k(n),   M_L[i][k] = Σ_j Γ_ijk L_j
 //

@@ -4,7 +4,7 @@
 //     z_l = 2 pi sqrt((2l + 1) / (4 pi)) ∫_0^1 t P_l(t) dt
 // with ∫_0^1 t P_0 = 1/2, ∫_0^1 t P_1 = 1/3, zero for odd l >= 3, and for even l >= 2
 //     ∫_0^1 t P_l(t) dt = (-1)^(l/2 + 1) (l - 2)! / (2^l (l/2 - 1)! (l/2 + 1)!)
-// (Ramamoorthi & Hanrahan 2001; DESIGN.md section 1): z_0 = sqrt(pi)/2,
+// (Ramamoorthi & Hanrahan 2001; docs/design.md section 1): z_0 = sqrt(pi)/2,
 // z_1 = sqrt(pi/3), z_2 = sqrt(5 pi)/8, z_4 = -sqrt(pi)/16, z_6 = sqrt(13 pi)/128.
 //
 // A zonal function with coefficients z_l rotated to point along n has

@@ -1,0 +1,40 @@
+"""prt-bench NAME: one entry point for every benchmark. Its help lists exactly the
+benchmarks it dispatches to, each benchmark answers --help under its `prt-bench NAME`
+name, an unknown name fails with the list, and a benchmark writes its figures as JSON."""
+
+import importlib
+import json
+
+import pytest
+
+from prt.bench import main as bench
+
+
+def test_help_lists_every_benchmark(capsys):
+    assert bench.main(["--help"]) == 0
+    listed = [line.split()[0] for line in capsys.readouterr().out.splitlines()[2:] if line.strip()]
+    assert listed == list(bench.BENCHMARKS)
+
+
+def test_no_name_or_an_unknown_name_fails(capsys):
+    assert bench.main([]) == 2
+    assert bench.main(["nope"]) == 2
+    assert "unknown benchmark 'nope'" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("name", list(bench.BENCHMARKS))
+def test_every_benchmark_answers_help_under_its_name(name, capsys):
+    module = importlib.import_module(f"prt.bench.{bench.BENCHMARKS[name]}")
+    assert callable(module.main)
+    with pytest.raises(SystemExit) as exit_info:
+        bench.main([name, "--help"])
+    assert exit_info.value.code == 0
+    assert f"prt-bench {name}" in capsys.readouterr().out
+
+
+def test_bake_scenes_writes_its_table_as_json(tmp_path, capsys):
+    assert bench.main(["bake-scenes", "--json", str(tmp_path / "scenes.json")]) == 0
+    rows = json.loads((tmp_path / "scenes.json").read_text())["rows"]
+    printed = capsys.readouterr().out
+    assert len(rows) == 4 and all(row["scene"] in printed for row in rows)
+    assert all(row["covered_texels"] > 0 and row["unfilled_texels"] == 0 for row in rows)
