@@ -13,8 +13,8 @@
 // alpha = 1.3, over Kasten's relative optical mass; ozone, water and mixed-gas absorption
 // are left out (they are small in the visible except ozone's Chappuis band). The disc
 // (6.87e-5 sr) becomes a delta in SH, windowed by the setting.
-// Units: 1 = 10 kcd/m^2 of luminance (so a T = 3 sky with the sun 21 degrees from the
-// zenith has a zenith of 1.36). Below the horizon: a constant ground radiance.
+// Units: 1 = 10 kcd/m^2 of luminance (so a T = 3 sky with the sun 21.6 degrees from the
+// zenith, 45N at midsummer noon, has a zenith luminance of 1.30). Below the horizon: a constant ground radiance.
 // Sun below the horizon (outside the paper's model): the sky of a sun on the horizon,
 // dimmed by the clear-sky twilight falloff of horizontal illuminance (AMS Glossary: about
 // 500 lux at sunset, 2.75 at -6 degrees, 0.008 at -12, 6e-4 at -18; log-linear between, held
