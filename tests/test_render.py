@@ -259,3 +259,20 @@ np.save({str(tmp_path / "osmesa.npy")!r}, r.render_image("raw"))
     egl = renderer.render_image("raw")
     osmesa = np.load(tmp_path / "osmesa.npy")
     assert np.abs(egl - osmesa).max() <= 1e-5 * np.abs(egl).max()
+
+
+def test_every_render_method_draws(renderer, scene):
+    """Each name of prt.render.RENDER_METHODS (the C++ table the shader's defines come from)
+    draws a finite image, the shading methods light the scene, and render + read_pixels is
+    render_image."""
+    order, path, _ = scene
+    setup_view(renderer, path, sun_lighting(order + 2))
+    assert prt.render.RENDER_METHODS[:5] == ("raw", "pca", "unshadowed", "ambient_occlusion", "classic_prt")
+    drawn = renderer.render_image("material", alpha=True)[..., 3] > 0.5
+    for method in prt.render.RENDER_METHODS:
+        renderer.render(method)
+        image = renderer.read_pixels()
+        assert np.isfinite(image).all(), method
+        np.testing.assert_array_equal(image, renderer.render_image(method), err_msg=method)
+        if method in prt.render.RENDER_METHODS[:5]:
+            assert image[drawn].mean() > 0.01, method

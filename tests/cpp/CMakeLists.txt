@@ -17,6 +17,12 @@ target_link_libraries(prt_runtime_tests PRIVATE prt_lh prt_bundle ZLIB::ZLIB GTe
 target_compile_options(prt_runtime_tests PRIVATE -Wall -Wextra)
 gtest_discover_tests(prt_runtime_tests)
 
+# The GL layer's contracts that need no context (render_method.h).
+add_executable(prt_gl_tests test_render_method.cpp)
+target_link_libraries(prt_gl_tests PRIVATE prt_gl GTest::gtest GTest::gtest_main)
+target_compile_options(prt_gl_tests PRIVATE -Wall -Wextra)
+gtest_discover_tests(prt_gl_tests)
+
 # Structure-aware fuzzer of the bundle reader; pytest runs a short session on seeds it
 # writes (tests/test_bundle_fuzz.py), scripts/fuzz-bundle.sh a long one under sanitizers.
 add_executable(prt_bundle_fuzz fuzz_bundle.cpp)

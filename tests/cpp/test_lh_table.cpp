@@ -48,3 +48,16 @@ TEST(LhParameterization, TexelDirectionsMapBackToTheirTexels) {
 
 }  // namespace
 }  // namespace prt
+
+namespace prt {
+
+TEST(LhTable, PathAndParameterizationNamesParseBack) {
+  for (LhPath path : {LhPath::scalar, LhPath::sse, LhPath::avx2, LhPath::avx512, LhPath::best})
+    EXPECT_EQ(parse_lh_path(lh_path_name(path)), path);
+  EXPECT_FALSE(parse_lh_path("neon").has_value());
+  for (LhParameterization p : {LhParameterization::dual_paraboloid, LhParameterization::octahedral})
+    EXPECT_EQ(parse_lh_parameterization(lh_parameterization_name(p)), p);
+  EXPECT_FALSE(parse_lh_parameterization("cube").has_value());
+}
+
+}  // namespace prt

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <stdexcept>
 
 #include "prt/clamped_cosine.h"
 #include "prt/sh.h"
@@ -78,4 +79,16 @@ TEST(NonNegativeWindow, MakesSunDominatedIrradianceNonNegative) {
 }
 
 }  // namespace
+}  // namespace prt
+
+namespace prt {
+
+TEST(ShWindow, NamesParseBackAndNonnegativeHasNoFixedWeights) {
+  for (ShWindowKind kind :
+       {ShWindowKind::none, ShWindowKind::hann, ShWindowKind::lanczos, ShWindowKind::sinc4, ShWindowKind::nonnegative})
+    EXPECT_EQ(parse_sh_window(sh_window_name(kind)), kind);
+  EXPECT_FALSE(parse_sh_window("gauss").has_value());
+  EXPECT_THROW(sh_window_weights(ShWindowKind::nonnegative, 4), std::invalid_argument);
+}
+
 }  // namespace prt

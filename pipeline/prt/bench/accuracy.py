@@ -179,6 +179,11 @@ def main(argv: list[str] | None = None) -> int:
                              "visibility at orders 4 and 6; normals: normal maps at 0..4 times their strength; "
                              "density: the lightmap at 3..24 texels per metre")
     args = parser.parse_args(argv)
+    if args.chart:
+        try:
+            import matplotlib  # noqa: F401
+        except ImportError:
+            parser.error("--chart needs matplotlib: pip install 'prt-normalmap[bench]'")
     width, height = (int(v) for v in args.size.split("x"))
     time_width, time_height = (int(v) for v in args.time_size.split("x"))
     renderer = Renderer(width=width, height=height)
