@@ -1,7 +1,7 @@
 cmake_minimum_required(VERSION 3.18)
 project(prt_normalmap VERSION 0.1.0 LANGUAGES C CXX)
 
-# Release unless told otherwise: the SH kernels and (later) the baker are useless at -O0.
+# Release unless told otherwise: the SH kernels, the LH update and the baker are useless at -O0.
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()

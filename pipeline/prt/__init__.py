@@ -12,98 +12,20 @@ Library submodules, one per concept (docs/design.md):
     prt.ground_truth  the Monte Carlo reference
 
 prt.cli holds the command-line tools and prt.bench the benchmarks (prt-bench NAME). The C++
-runtime is the private extension prt._runtime; the names below are re-exported flat for
-one release, as aliases of the submodules' names.
+runtime is the private extension prt._runtime. The public names of prt.sh, prt.lh,
+prt.lighting and prt.render (and prt.bundle.BundleReader) are re-exported here flat, as
+aliases kept for one release: new code should use the submodules.
 """
 
 from . import bundle, lh, lighting, render, sh
 from ._runtime import __version__
-from .lh import LhTable, lh_measure_fma_peak, lh_path_available, pca_lighting_vectors
-from .lighting import (
-    SUN_SOLID_ANGLE,
-    azimuth_turn,
-    day_blend_weights,
-    load_probe,
-    probe_light_moment,
-    sky_lighting,
-    sky_radiance,
-    sun_direction,
-    sun_radiance,
-)
-from .render import Renderer, bundle_view
 from .bundle import BundleReader
-from .sh import (
-    MAX_SH_ORDER,
-    apply_band_weights,
-    clamped_cosine_zonal,
-    gauss_legendre,
-    gaunt_entry_count,
-    gaunt_tensor,
-    latlong_directions,
-    latlong_row_solid_angles,
-    nonnegative_window,
-    project_latlong,
-    project_samples,
-    rotation_about_axis,
-    sh_coefficient_count,
-    sh_evaluate,
-    sh_index,
-    sh_minimum,
-    sh_product,
-    sh_product_matrix,
-    sh_rotate,
-    sh_rotation_bands,
-    sh_rotation_matrix,
-    sh_window_weights,
-    sphere_quadrature,
-    zonal_rotate,
-)
 
-__all__ = [
-    "MAX_SH_ORDER",
-    "SUN_SOLID_ANGLE",
-    "BundleReader",
-    "LhTable",
-    "Renderer",
-    "__version__",
-    "apply_band_weights",
-    "azimuth_turn",
-    "bundle",
-    "bundle_view",
-    "clamped_cosine_zonal",
-    "day_blend_weights",
-    "gauss_legendre",
-    "gaunt_entry_count",
-    "gaunt_tensor",
-    "latlong_directions",
-    "latlong_row_solid_angles",
-    "lh",
-    "lh_measure_fma_peak",
-    "lh_path_available",
-    "lighting",
-    "load_probe",
-    "nonnegative_window",
-    "pca_lighting_vectors",
-    "probe_light_moment",
-    "project_latlong",
-    "project_samples",
-    "render",
-    "rotation_about_axis",
-    "sh",
-    "sh_coefficient_count",
-    "sh_evaluate",
-    "sh_index",
-    "sh_minimum",
-    "sh_product",
-    "sh_product_matrix",
-    "sh_rotate",
-    "sh_rotation_bands",
-    "sh_rotation_matrix",
-    "sh_window_weights",
-    "sky_lighting",
-    "sky_radiance",
-    "sphere_quadrature",
-    "sun_direction",
-    "sun_radiance",
-    "zonal_rotate",
-]
+# The flat aliases: each submodule's __all__.
+from .lh import *  # noqa: F403
+from .lighting import *  # noqa: F403
+from .render import *  # noqa: F403
+from .sh import *  # noqa: F403
+
+__all__ = ["BundleReader", "__version__", "bundle", "lh", "lighting", "render", "sh",
+           *lh.__all__, *lighting.__all__, *render.__all__, *sh.__all__]

@@ -2,7 +2,8 @@
 #include "bindings.h"
 
 PYBIND11_MODULE(_runtime, m) {
-  m.doc() = "C++ runtime of the PRT normal-mapping toolkit: SH core, bundle reader, LH table";
+  m.doc() = "C++ runtime of the PRT normal-mapping toolkit: SH core, LH table, bundle reader, lighting, renderer "
+            "(re-exported by prt.sh, prt.lh, prt.bundle, prt.lighting and prt.render)";
   m.attr("__version__") = PRT_VERSION;
   prt::python::bind_limits(m);
   prt::python::bind_sh(m);

@@ -48,6 +48,18 @@ py::array_t<float> read_pixels(const Renderer& r, bool alpha) {
   return out;
 }
 
+Camera make_camera(std::array<float, 3> eye, std::array<float, 3> target, std::array<float, 3> up, float fov,
+                   float near_plane, float far_plane) {
+  Camera camera;
+  camera.eye = eye;
+  camera.target = target;
+  camera.up = up;
+  camera.vertical_fov_degrees = fov;
+  camera.near_plane = near_plane;
+  camera.far_plane = far_plane;
+  return camera;
+}
+
 std::string format_vector(const std::array<float, 3>& v) {
   return "(" + py::repr(py::float_(v[0])).cast<std::string>() + ", " + py::repr(py::float_(v[1])).cast<std::string>() +
          ", " + py::repr(py::float_(v[2])).cast<std::string>() + ")";
@@ -57,17 +69,7 @@ std::string format_vector(const std::array<float, 3>& v) {
 
 void bind_camera(py::module_& m) {
   py::class_<Camera>(m, "Camera", "A perspective camera (renderer.h): eye, target, up, vertical field of view, clip planes.")
-      .def(py::init([](std::array<float, 3> eye, std::array<float, 3> target, std::array<float, 3> up, float fov,
-                       float near_plane, float far_plane) {
-             Camera camera;
-             camera.eye = eye;
-             camera.target = target;
-             camera.up = up;
-             camera.vertical_fov_degrees = fov;
-             camera.near_plane = near_plane;
-             camera.far_plane = far_plane;
-             return camera;
-           }),
+      .def(py::init(&make_camera),
            py::kw_only(), py::arg("eye") = Camera{}.eye, py::arg("target") = Camera{}.target,
            py::arg("up") = Camera{}.up, py::arg("vertical_fov_degrees") = Camera{}.vertical_fov_degrees,
            py::arg("near_plane") = Camera{}.near_plane, py::arg("far_plane") = Camera{}.far_plane)
@@ -119,14 +121,7 @@ void bind_renderer(py::module_& m) {
            py::arg("camera"))
       .def("set_camera", [](PyRenderer& self, std::array<float, 3> eye, std::array<float, 3> target,
                             std::array<float, 3> up, float fov, float near_plane, float far_plane) {
-        Camera camera;
-        camera.eye = eye;
-        camera.target = target;
-        camera.up = up;
-        camera.vertical_fov_degrees = fov;
-        camera.near_plane = near_plane;
-        camera.far_plane = far_plane;
-        self.current().set_camera(camera);
+        self.current().set_camera(make_camera(eye, target, up, fov, near_plane, far_plane));
       }, py::kw_only(), py::arg("eye"), py::arg("target"), py::arg("up") = std::array<float, 3>{0, 1, 0},
          py::arg("fov") = 50.0f, py::arg("near") = 0.05f, py::arg("far") = 200.0f)
       .def("set_lighting", [](PyRenderer& self, const Array<float>& coefficients, bool update_tables) {

@@ -1,3 +1,5 @@
+# C++ unit tests (GoogleTest, run by ctest): prt_runtime_tests for the SH core, LH table and
+# bundle reader; prt_gl_tests for the GL layer's context-free contracts; the bundle fuzzer.
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
