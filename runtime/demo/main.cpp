@@ -34,6 +34,7 @@
 
 #include "prt/gl_context.h"
 #include "prt/day_cycle.h"
+#include "prt/limits.h"
 #include "prt/probe.h"
 #include "prt/sh_rotation.h"
 #include "prt/sky.h"
@@ -98,7 +99,7 @@ Options parse(int argc, char** argv) {
     else if (a == "--sun-window") o.sky.sun_window = sun_window_of(value());
     else if (a == "--cosine-order") {
       const double n = number(value(), a);
-      if (n != 3 && n != 5 && n != 7) usage("--cosine-order must be 3, 5 or 7");
+      if (!prt::is_cosine_order(int(n)) || n != std::floor(n)) usage("--cosine-order must be 3, 5 or 7");
       o.cosine_order = int(n);
     }
     else if (a == "--frames") o.frames = std::max(1, std::atoi(value().c_str())), o.frames_given = true;
@@ -111,6 +112,8 @@ Options parse(int argc, char** argv) {
     else usage("only one bundle");
   }
   if (o.bundle.empty()) usage("no bundle given");
+  if (!o.probes.empty() && (o.headless || o.bench))
+    usage("--probes lights the window only (key P); --headless and --bench render the sky at --hour");
   try {
     double direction[3];
     prt::sun_direction(o.sky, direction);  // checks the sky settings

@@ -114,7 +114,11 @@ void bind_renderer(py::module_& m) {
         std::unique_ptr<BundleReader> reader = BundleReader::open(path, &result);
         if (!reader) raise_bundle_error(path + ": " + result.message);
         if (BundleResult all = reader->validate_all(); !all) raise_bundle_error(path + ": " + all.message);
-        self.current().load_bundle(*reader);
+        try {
+          self.current().load_bundle(*reader);
+        } catch (const std::invalid_argument& error) {
+          raise_bundle_error(path + ": " + error.what());
+        }
         self.bundle = std::move(reader);
       }, py::arg("path"), "Open, validate and upload a bundle (raises prt.bundle.BundleError).")
       .def("set_camera", [](PyRenderer& self, const Camera& camera) { self.current().set_camera(camera); },

@@ -3,6 +3,7 @@
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 
+#include <atomic>
 #include <chrono>
 #include <exception>
 #include <thread>
@@ -91,7 +92,10 @@ py::dict bake(Array<float> positions, Array<float> normals, Array<float> lightma
   const TriangleMesh mesh = arrays.mesh();
   BakeProgress progress;
   BakeResult result;
+  // The worker stores its exception, then raises `failed` (release); this thread reads
+  // `failure` only after seeing `failed` (acquire) or after joining.
   std::exception_ptr failure;
+  std::atomic<bool> failed{false};
   bool finished = false;
   {
     // The bake runs on its own thread without the GIL; this thread reports progress
@@ -102,11 +106,12 @@ py::dict bake(Array<float> positions, Array<float> normals, Array<float> lightma
         result = bake_visibility(mesh, settings, &progress);
       } catch (...) {
         failure = std::current_exception();
+        failed.store(true, std::memory_order_release);
       }
     });
     while (!finished) {
       std::this_thread::sleep_for(std::chrono::milliseconds(50));
-      finished = progress.phase.load() == 5 || failure != nullptr;
+      finished = progress.phase.load() == 5 || failed.load(std::memory_order_acquire);
       py::gil_scoped_acquire acquire;
       if (PyErr_CheckSignals() != 0) {
         progress.cancel = true;

@@ -19,6 +19,7 @@
 #include "prt/sh.h"
 #include "prt_baker/baker.h"
 #include "prt_raytrace/sample_sequence.h"
+#include "prt_raytrace/threads.h"
 #include "texel_raster.h"
 
 namespace prt::baker {
@@ -55,7 +56,8 @@ void validate(const TriangleMesh& mesh, const BakeSettings& s) {
   require(s.invalid_threshold >= 0.0f && s.invalid_threshold <= 1.0f, "invalid threshold must be in [0, 1]");
   require(std::isfinite(s.bias_scale) && s.bias_scale > 0.0f, "bias scale must be a positive number");
   require(s.gutter >= 0 && s.gutter <= 64, "gutter must be 0..64 texels");
-  require(s.threads >= 0, "threads must be >= 0");
+  require(s.threads >= 0 && s.threads <= kMaxThreads,
+          "threads must be 0 (every core) to " + std::to_string(kMaxThreads));
   require(std::isfinite(s.seam_regularization) && s.seam_regularization > 0.0f, "seam regularization must be > 0");
 }
 
@@ -207,7 +209,7 @@ BakeResult bake_visibility(const TriangleMesh& mesh, const BakeSettings& setting
   const EmbreeDevice device(settings.embree_config);
   const EmbreeScene scene(device, mesh);
   const Tracer tracer{scene.get(), mesh};
-  tbb::task_arena arena(settings.threads > 0 ? settings.threads : tbb::task_arena::automatic);
+  tbb::task_arena arena(arena_concurrency(settings.threads));
 
   result.coefficients.assign(texels * count, 0.0f);
   result.validity.assign(texels, 0);
@@ -307,7 +309,7 @@ double raw_occlusion_throughput(const TriangleMesh& mesh, const BakeSettings& se
   const EmbreeDevice device(settings.embree_config);
   const EmbreeScene scene(device, mesh);
   const Tracer tracer{scene.get(), mesh};
-  tbb::task_arena arena(settings.threads > 0 ? settings.threads : tbb::task_arena::automatic);
+  tbb::task_arena arena(arena_concurrency(settings.threads));
   std::vector<std::uint8_t> pushed(raster.samples.size(), 0);
   place_samples(tracer, settings, arena, nullptr, raster, pushed);  // the same sample positions, untimed
   std::atomic<std::uint64_t> traced{0}, blocked_total{0};

@@ -4,6 +4,10 @@
 #include <pybind11/stl.h>
 
 #include <array>
+#include <atomic>
+#include <chrono>
+#include <exception>
+#include <thread>
 #include <optional>
 #include <stdexcept>
 
@@ -55,13 +59,43 @@ py::dict ground_truth(Array<float> positions, Array<std::uint32_t> indices, Arra
   settings.seed = seed;
   settings.bias_scale = bias_scale;
   settings.threads = threads;
+  // The estimate runs on its own thread without the GIL; this thread turns Ctrl-C into a
+  // cancel. The worker stores its result or exception, then raises `done` (release).
+  std::atomic<bool> cancel{false}, done{false};
+  settings.cancel = &cancel;
   GroundTruthResult result;
-  try {
+  std::exception_ptr failure;
+  {
     py::gil_scoped_release release;
-    result = ground_truth_shading(mesh, points.data(), geometric_normals.data(), shading_normals.data(), std::size_t(count),
-                                  env, settings);
-  } catch (const std::invalid_argument& error) {
-    throw py::value_error(error.what());
+    std::thread worker([&] {
+      try {
+        result = ground_truth_shading(mesh, points.data(), geometric_normals.data(), shading_normals.data(),
+                                      std::size_t(count), env, settings);
+      } catch (...) {
+        failure = std::current_exception();
+      }
+      done.store(true, std::memory_order_release);
+    });
+    while (!done.load(std::memory_order_acquire)) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+      py::gil_scoped_acquire acquire;
+      if (PyErr_CheckSignals() != 0) {
+        cancel = true;
+        {
+          py::gil_scoped_release again;
+          worker.join();
+        }
+        throw py::error_already_set();
+      }
+    }
+    worker.join();
+  }
+  if (failure) {
+    try {
+      std::rethrow_exception(failure);
+    } catch (const std::invalid_argument& error) {
+      throw py::value_error(error.what());
+    }
   }
   auto to_array = [&](const std::vector<float>& values) {
     py::array_t<float> out({count, py::ssize_t(3)});

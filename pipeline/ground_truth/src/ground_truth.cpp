@@ -15,6 +15,7 @@
 #include "prt_raytrace/geometry.h"
 #include "prt_raytrace/ray_tracer.h"
 #include "prt_raytrace/sample_sequence.h"
+#include "prt_raytrace/threads.h"
 
 namespace prt::ground_truth {
 
@@ -135,7 +136,8 @@ void validate(const TriangleMesh& mesh, const float* positions, const float* geo
               "the sun must be finite and non-negative");
   require(s.samples >= 1 && s.samples <= (1 << 24), "samples must be 1..2^24");
   require(std::isfinite(s.bias_scale) && s.bias_scale > 0.0f, "bias scale must be a positive number");
-  require(s.threads >= 0, "threads must be >= 0");
+  require(s.threads >= 0 && s.threads <= kMaxThreads,
+          "threads must be 0 (every core) to " + std::to_string(kMaxThreads));
 }
 
 }  // namespace
@@ -155,10 +157,11 @@ GroundTruthResult ground_truth_shading(const TriangleMesh& mesh, const float* po
   GroundTruthResult result;
   result.mean.assign(count * 3, 0.0f);
   result.standard_error.assign(count * 3, 0.0f);
-  tbb::task_arena arena(settings.threads > 0 ? settings.threads : tbb::task_arena::automatic);
+  tbb::task_arena arena(arena_concurrency(settings.threads));
   arena.execute([&] {
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, count, 64), [&](const tbb::blocked_range<std::size_t>& range) {
       for (std::size_t p = range.begin(); p != range.end(); ++p) {
+        if (settings.cancel && settings.cancel->load(std::memory_order_relaxed)) return;
         const Vec3 x = load3(positions + 3 * p);
         const Vec3 ng = normalize(load3(geometric_normals + 3 * p)), ns = normalize(load3(shading_normals + 3 * p));
         const Vec3 origin = offset_ray_origin(x, ng, settings.bias_scale);
@@ -206,6 +209,7 @@ GroundTruthResult ground_truth_shading(const TriangleMesh& mesh, const float* po
       }
     });
   });
+  if (settings.cancel && settings.cancel->load()) throw std::runtime_error("ground truth cancelled");
   device.check("ground truth rays");
   result.rays = std::uint64_t(count) * (2 * std::uint64_t(settings.samples) + (environment.has_sun ? 1 : 0));
   result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import os
+import stat
 import zlib
 from dataclasses import dataclass
 from pathlib import Path
@@ -263,12 +264,22 @@ def _read_texture(number: int, record, texel_data: np.ndarray) -> Texture:
     return Texture(texture_format, images)
 
 
-def read_bundle(path: str | os.PathLike) -> Bundle:
+def read_bundle_bytes(path: str | os.PathLike) -> bytes:
+    """The bytes of the bundle file `path`; BundleError (naming it) for anything that is not a
+    readable regular file: a FIFO or a device would block or never end."""
     path = Path(path)
     try:
-        data = path.read_bytes()
+        if not stat.S_ISREG(os.stat(path).st_mode):
+            raise BundleError(f"{path}: not a regular file")
+        with open(path, "rb") as stream:
+            return stream.read()
     except OSError as error:
         raise BundleError(f"{path}: cannot read ({error.strerror or error})") from None
+
+
+def read_bundle(path: str | os.PathLike) -> Bundle:
+    path = Path(path)
+    data = read_bundle_bytes(path)
     try:
         return parse_bundle(memoryview(data))
     except BundleError as error:

@@ -7,13 +7,13 @@ from pathlib import Path
 
 from . import format as fmt
 from .model import BundleError
-from .reader import parse_bundle, parse_layout
+from .reader import parse_bundle, parse_layout, read_bundle_bytes
 
 
 def summarize(path: str | os.PathLike) -> dict:
     """Validate the whole bundle (every CRC and cross-reference) and describe it."""
     path = Path(path)
-    data = memoryview(path.read_bytes())
+    data = memoryview(read_bundle_bytes(path))
     try:
         layout = parse_layout(data)
         bundle = parse_bundle(data)

@@ -134,7 +134,8 @@ std::string fourcc_name(std::uint32_t fourcc) {
 }
 
 std::unique_ptr<BundleReader> BundleReader::open(const std::string& path, BundleResult* result) {
-  const int descriptor = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  // O_NONBLOCK: opening a FIFO must not wait for a writer (fstat then refuses it).
+  const int descriptor = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK);
   if (descriptor < 0) {
     *result = fail(BundleStatus::io_error, "cannot open: " + std::string(std::strerror(errno)));
     return nullptr;

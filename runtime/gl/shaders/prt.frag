@@ -44,7 +44,7 @@ layout(binding = 4) uniform sampler2DArray pca_weights;  // layer g holds compon
 // c_m = M_L^T b_m, (m, k): rgb of c_m[k]; m = 0 is the mean. N_H = 3 reads a uniform block
 // (fast on llvmpipe), N_H = 5 and 7 a storage buffer (65 x 49 vec4 outgrow a uniform block).
 layout(std140, binding = 0) uniform PcaLighting {
-  vec4 pca_vectors[65 * 9];
+  vec4 pca_vectors[(MAX_PCA_COMPONENTS + 1) * 9];
 };
 layout(std430, binding = 1) readonly buffer PcaLightingHigh {
   vec4 pca_vectors_high[];

@@ -71,8 +71,48 @@ void check_gl(const char* during) {
 ChunkView require(const BundleReader& bundle, std::uint32_t fourcc) {
   ChunkView view;
   const BundleResult result = bundle.chunk(fourcc, &view);
-  if (!result) throw std::runtime_error(result.message);
+  if (!result) throw std::invalid_argument(result.message);
   return view;
+}
+
+// Everything load_bundle needs of the bundle and of this GL implementation, checked before
+// any GL object changes, so that a refused bundle leaves the renderer as it was.
+void check_drawable(const BundleReader& bundle) {
+  for (std::uint32_t fourcc : {chunk::positions, chunk::normals, chunk::tangents, chunk::uv0, chunk::uv1, chunk::indices,
+                               chunk::submeshes, chunk::materials})
+    require(bundle, fourcc);
+  GLint max_size = 0, max_layers = 0;
+  glGetIntegerv(GL_MAX_TEXTURE_SIZE, &max_size);
+  glGetIntegerv(GL_MAX_ARRAY_TEXTURE_LAYERS, &max_layers);
+  auto fits = [&](std::uint64_t width, std::uint64_t height, std::uint64_t layers, const std::string& what) {
+    if (width > std::uint64_t(max_size) || height > std::uint64_t(max_size) || layers > std::uint64_t(max_layers))
+      throw std::invalid_argument(what + " is " + std::to_string(width) + "x" + std::to_string(height) + " x " +
+                                  std::to_string(layers) + " layers, beyond this GL's limits (" +
+                                  std::to_string(max_size) + " texels per side, " + std::to_string(max_layers) +
+                                  " layers)");
+  };
+  if (bundle.has(chunk::textures)) {
+    const ChunkView records = require(bundle, chunk::textures);
+    require(bundle, chunk::texel_data);
+    for (std::uint64_t t = 0; t < records.rows; ++t) {
+      const TextureRecord& r = records.as<TextureRecord>()[t];
+      fits(r.width, r.height, 1, "texture " + std::to_string(t));
+    }
+  }
+  const LightmapRecord& lightmap = bundle.lightmap();
+  const std::uint64_t coefficients = std::uint64_t(lightmap.visibility_order) * lightmap.visibility_order;
+  if (bundle.has(chunk::visibility_raw))
+    fits(lightmap.width, lightmap.height, layer_count(coefficients), "the raw visibility");
+  if (bundle.has(chunk::pca_mean)) {
+    require(bundle, chunk::pca_mean);
+    const ChunkView basis = require(bundle, chunk::pca_basis);
+    if (basis.rows > std::uint64_t(kMaxPcaComponents))
+      throw std::invalid_argument("the renderer draws at most " + std::to_string(kMaxPcaComponents) +
+                                  " PCA components, this bundle has " + std::to_string(basis.rows));
+    require(bundle, chunk::pca_weights);
+    fits(lightmap.width, lightmap.height, layer_count(basis.rows), "the PCA weights");
+  }
+  fits(1, 1, 3 * layer_count(coefficients), "the LH table");
 }
 
 // Column-major 4x4 perspective x look-at, as GL expects.
@@ -111,7 +151,9 @@ Renderer::Renderer(int width, int height) : width_(width), height_(height) {
   if (width < 1 || height < 1 || width > 8192 || height > 8192)
     throw std::invalid_argument("renderer size must be 1..8192 per side");
   if (!GLAD_GL_VERSION_4_5) throw std::runtime_error("the renderer needs an OpenGL 4.5 core context made current first");
-  const unsigned vs = compile(GL_VERTEX_SHADER, shaders::vertex), fs = compile(GL_FRAGMENT_SHADER, shaders::fragment, render_method_glsl_defines());
+  const unsigned vs = compile(GL_VERTEX_SHADER, shaders::vertex), fs = compile(GL_FRAGMENT_SHADER, shaders::fragment,
+                                                                 render_method_glsl_defines() + "#define MAX_PCA_COMPONENTS " +
+                                                                     std::to_string(kMaxPcaComponents) + "\n");
   program_ = glCreateProgram();
   glAttachShader(program_, vs);
   glAttachShader(program_, fs);
@@ -152,6 +194,7 @@ Renderer::~Renderer() {
 }
 
 void Renderer::load_bundle(const BundleReader& bundle) {
+  check_drawable(bundle);
   const LightmapRecord& lightmap = bundle.lightmap();
   visibility_order_ = int(lightmap.visibility_order);
   const std::uint32_t attributes[5] = {chunk::positions, chunk::normals, chunk::tangents, chunk::uv0, chunk::uv1};
@@ -221,7 +264,6 @@ void Renderer::load_bundle(const BundleReader& bundle) {
   if (bundle.has(chunk::pca_mean)) {
     const ChunkView mean = require(bundle, chunk::pca_mean), basis = require(bundle, chunk::pca_basis);
     pca_components_ = int(basis.rows);
-    if (pca_components_ > 64) throw std::runtime_error("the renderer draws at most 64 PCA components");
     make_array(pca_texture_, require(bundle, chunk::pca_weights), int(layer_count(basis.rows)));
     pca_vectors_input_.assign(mean.as<float>(), mean.as<float>() + coefficients);
     pca_vectors_input_.insert(pca_vectors_input_.end(), basis.as<float>(), basis.as<float>() + basis.rows * coefficients);
@@ -249,8 +291,8 @@ void Renderer::build_lh_table() {
   cosine_scales_ = cosine_scales(cosine_order_);
   if (pca_components_ > 0) {
     if (!pca_buffer_) glCreateBuffers(1, &pca_buffer_);
-    // N_H = 3: the shader's uniform block of 65 x 9 vec4; higher orders: a storage buffer
-    const GLsizeiptr bytes = cosine_order_ == 3 ? 65 * 9 * 16 : GLsizeiptr((pca_components_ + 1) * cosine_order_ * cosine_order_ * 16);
+    // N_H = 3: the shader's uniform block of (kMaxPcaComponents + 1) x 9 vec4; higher orders: a storage buffer
+    const GLsizeiptr bytes = cosine_order_ == 3 ? (kMaxPcaComponents + 1) * 9 * 16 : GLsizeiptr((pca_components_ + 1) * cosine_order_ * cosine_order_ * 16);
     glNamedBufferData(pca_buffer_, bytes, nullptr, GL_DYNAMIC_DRAW);
   }
   if (previous.empty()) {

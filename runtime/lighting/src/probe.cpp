@@ -5,10 +5,11 @@
 #include <ImfHeader.h>
 #include <ImfInputFile.h>
 #include <ImfTestFile.h>
+#include <Iex.h>
+#include <sys/stat.h>
 
 #include <algorithm>
 #include <cmath>
-#include <fstream>
 #include <limits>
 #include <stdexcept>
 
@@ -45,7 +46,9 @@ const char* pixel_type_name(Imf::PixelType type) {
 }  // namespace
 
 LatLongImage load_exr_probe(const std::string& path, ProbeRepairs* repairs, ProbeFormat* format) {
-  if (!std::ifstream(path).good()) throw std::runtime_error(path + ": probe file not found");
+  struct stat status {};
+  if (::stat(path.c_str(), &status) != 0) throw std::runtime_error(path + ": probe file not found");
+  if (!S_ISREG(status.st_mode)) throw std::runtime_error(path + ": not a regular file");  // a FIFO would block
   if (!Imf::isOpenExrFile(path.c_str())) throw std::runtime_error(path + ": not an OpenEXR file");
   LatLongImage image;
   try {
@@ -65,6 +68,11 @@ LatLongImage load_exr_probe(const std::string& path, ProbeRepairs* repairs, Prob
     if (image.width != 2 * image.height)
       throw std::runtime_error("image is " + std::to_string(image.width) + "x" + std::to_string(image.height) +
                                ", a lat-long probe is twice as wide as it is high");
+    // The header's size is checked before anything is allocated: a small file can declare
+    // a huge image.
+    if (image.width > kMaxProbeWidth)
+      throw std::runtime_error("image is " + std::to_string(image.width) + "x" + std::to_string(image.height) +
+                               ", wider than the " + std::to_string(kMaxProbeWidth) + " texels a probe may have");
     image.rgb.assign(std::size_t(image.width) * image.height * 3, 0.0f);
     Imf::FrameBuffer frame;
     char* base = reinterpret_cast<char*>(image.rgb.data()) -
@@ -75,6 +83,9 @@ LatLongImage load_exr_probe(const std::string& path, ProbeRepairs* repairs, Prob
                                         std::size_t(image.width) * 3 * sizeof(float)));
     file.setFrameBuffer(frame);
     file.readPixels(window.min.y, window.max.y);
+  } catch (const Iex::BaseExc& error) {
+    throw std::runtime_error(path + ": cannot decode the OpenEXR data, the file is truncated or corrupt (OpenEXR: " +
+                             error.what() + ")");
   } catch (const std::exception& error) {
     throw std::runtime_error(path + ": " + error.what());
   }

@@ -17,6 +17,7 @@
 // the standard error is the iid one: sqrt(sample variance of the iterations / N).
 #pragma once
 
+#include <atomic>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -39,8 +40,11 @@ struct GroundTruthSettings {
   int samples = 256;          // iterations per point (two rays each)
   std::uint32_t seed = 0;
   float bias_scale = 1.0f;    // ray-origin offset, as in the bake
-  int threads = 0;            // 0: all cores
+  int threads = 0;            // 0: all cores (at most raytrace::kMaxThreads)
   std::string embree_config;
+  // Checked before each point; when set, ground_truth_shading throws
+  // std::runtime_error("ground truth cancelled").
+  const std::atomic<bool>* cancel = nullptr;
 };
 
 struct GroundTruthResult {

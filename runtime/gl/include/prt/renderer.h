@@ -19,6 +19,10 @@
 namespace prt {
 
 
+// PCA components the renderer draws: with N_H = 3 the shader's uniform block holds the mean
+// and up to 64 basis vectors (65 x 9 RGB vectors).
+inline constexpr int kMaxPcaComponents = 64;
+
 struct Camera {
   std::array<float, 3> eye{0, 1.5f, 4}, target{0, 0.5f, 0}, up{0, 1, 0};
   float vertical_fov_degrees = 50.0f, near_plane = 0.05f, far_plane = 200.0f;
@@ -35,7 +39,10 @@ class Renderer {
   Renderer(const Renderer&) = delete;
   Renderer& operator=(const Renderer&) = delete;
 
-  // Uploads everything the methods need. Throws std::runtime_error naming the problem.
+  // Uploads everything the methods need. A bundle this renderer cannot draw (a missing
+  // chunk, more than kMaxPcaComponents components, textures beyond the GL's limits) throws
+  // std::invalid_argument naming the problem before anything changes: the renderer keeps
+  // the bundle it had. GL failures during the upload throw std::runtime_error.
   void load_bundle(const BundleReader& bundle);
   void set_camera(const Camera& camera);
   // RGB SH lighting, `order` bands (any order; coefficients past what the table needs are

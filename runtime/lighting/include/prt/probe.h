@@ -27,6 +27,10 @@ struct ProbeRepairs {
   std::size_t total() const { return nan + infinite + negative; }
 };
 
+// The widest probe the loader decodes (height: half of it): 16384 x 8192 texels, 1.5 GiB
+// as float RGB. Larger images are refused from the header, before any allocation.
+inline constexpr int kMaxProbeWidth = 16384;
+
 // What the file held, for tools that report it (prt-probe).
 struct ProbeFormat {
   std::string pixel_type;   // of the R, G and B channels: "half", "float", "uint", or "mixed"
@@ -35,8 +39,9 @@ struct ProbeFormat {
 
 // Reads the R, G and B channels of an OpenEXR file (half or float, any compression,
 // scanline or tiled, over its data window) as float. Throws std::runtime_error naming the
-// file and the problem (missing file, not an EXR, no RGB channels, not a 2:1 lat-long
-// image). `format`, when given, receives the channels' pixel type and the compression.
+// file and the problem (missing file, not a regular file, not an EXR, no RGB channels, not
+// a 2:1 lat-long image, wider than kMaxProbeWidth, truncated or corrupt data). `format`,
+// when given, receives the channels' pixel type and the compression.
 LatLongImage load_exr_probe(const std::string& path, ProbeRepairs* repairs, ProbeFormat* format = nullptr);
 
 // In place; returns what was repaired.
