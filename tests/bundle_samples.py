@@ -124,6 +124,19 @@ def rewrite_header(data: bytearray, **fields):
     return data
 
 
+def fix_chunk_crc(data: bytearray, fourcc: bytes) -> None:
+    """Recompute the CRC of chunk `fourcc` in the table, then the table's and the header's."""
+    header = np.frombuffer(bytes(data[:64]), dtype=fmt.HEADER)[0]
+    count = int(header["chunk_count"])
+    table = np.frombuffer(bytes(data[64:64 + 48 * count]), dtype=fmt.CHUNK_ENTRY).copy()
+    for entry in table:
+        if bytes(entry["fourcc"]) == fourcc:
+            start, size = int(entry["offset"]), int(entry["size"])
+            entry["crc"] = zlib.crc32(bytes(data[start:start + size]))
+    data[64:64 + 48 * count] = table.tobytes()
+    rewrite_header(data, chunk_table_crc=zlib.crc32(table.tobytes()))
+
+
 if __name__ == "__main__":
     import sys
 

@@ -4,7 +4,6 @@ and refuse corrupt, truncated and wrong-version files with prt.bundle.BundleErro
 the file and the reason — the same verdict as the Python reader. NaN or infinite values in
 any float chunk (vertex attributes, visibility, PCA) are refused by both, by chunk name."""
 
-import zlib
 
 import numpy as np
 import pytest
@@ -13,7 +12,7 @@ import prt
 from prt.bundle import BundleError, encode_bundle, parse_bundle, write_bundle
 from prt.bundle import format as fmt
 from prt.bundle.native import read_bundle_native
-from bundle_samples import assert_same, rewrite_header, sample_bundle
+from bundle_samples import assert_same, fix_chunk_crc, rewrite_header, sample_bundle
 
 
 @pytest.mark.parametrize("order", [2, 3, 6, 8])
@@ -76,52 +75,6 @@ def test_truncated_files(tmp_path, length):
 def test_missing_file(tmp_path):
     with pytest.raises(BundleError, match="cannot open"):
         prt.BundleReader(str(tmp_path / "nope.prtb"))
-
-
-def test_both_readers_agree_on_random_corruption():
-    """Flip bytes (fixing CRCs half the time, so content checks run): the C++ and Python
-    readers accept or refuse the same files, and accepted files read back identically."""
-    bundle = sample_bundle()
-    data = encode_bundle(bundle)
-    layout = prt.bundle.parse_layout(memoryview(data))
-    rng = np.random.default_rng(11)
-    refused = 0
-    for case in range(400):
-        corrupted = bytearray(data)
-        entry = list(layout.chunks.values())[int(rng.integers(len(layout.chunks)))]
-        if entry.size == 0:
-            continue
-        position = entry.offset + int(rng.integers(entry.size))
-        corrupted[position] ^= int(rng.integers(1, 256))
-        if case % 2:
-            fix_chunk_crc(corrupted, entry.fourcc)
-        python_error = cpp_error = None
-        try:
-            python_bundle = parse_bundle(memoryview(bytes(corrupted)))
-        except BundleError as error:
-            python_error = error
-        try:
-            reader = prt.BundleReader.from_bytes(bytes(corrupted))
-            reader.validate_all()
-        except BundleError as error:
-            cpp_error = error
-        assert (python_error is None) == (cpp_error is None), (entry.fourcc, python_error, cpp_error)
-        refused += python_error is not None
-        if python_error is None:
-            assert python_bundle.indices.max() < len(python_bundle.positions)
-    assert refused > 100
-
-
-def fix_chunk_crc(data: bytearray, fourcc: bytes) -> None:
-    header = np.frombuffer(bytes(data[:64]), dtype=fmt.HEADER)[0]
-    count = int(header["chunk_count"])
-    table = np.frombuffer(bytes(data[64:64 + 48 * count]), dtype=fmt.CHUNK_ENTRY).copy()
-    for entry in table:
-        if bytes(entry["fourcc"]) == fourcc:
-            start, size = int(entry["offset"]), int(entry["size"])
-            entry["crc"] = zlib.crc32(bytes(data[start:start + size]))
-    data[64:64 + 48 * count] = table.tobytes()
-    rewrite_header(data, chunk_table_crc=zlib.crc32(table.tobytes()))
 
 
 @pytest.mark.parametrize("fourcc", [b"VPOS", b"VNRM", b"VTAN", b"VUV0", b"VUV1", b"VISR", b"PCAM", b"PCAB", b"PCAW"])

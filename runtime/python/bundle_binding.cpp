@@ -84,6 +84,8 @@ class PyBundleReader {
 }  // namespace
 
 void bind_bundle_reader(py::module_& m) {
+  m.attr("BUNDLE_MAX_METADATA_NESTING") = kMaxMetadataNesting;
+  m.attr("BUNDLE_UNIT_TOLERANCE") = kUnitTolerance;
   py::class_<PyBundleReader, std::shared_ptr<PyBundleReader>>(
       m, "BundleReader",
       "C++ bundle reader over a memory mapping (docs/bundle-format.md). Opening validates the\n"

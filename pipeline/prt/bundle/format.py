@@ -14,6 +14,10 @@ from .._runtime import MAX_TEXTURE_SIZE as MAX_TEXTURE_SIZE
 from .._runtime import MAX_VISIBILITY_ORDER as MAX_VISIBILITY_ORDER
 from .._runtime import MIN_VISIBILITY_ORDER as MIN_VISIBILITY_ORDER
 
+# Content rules shared with the C++ reader (runtime/bundle/include/prt/bundle_format.h).
+from .._runtime import BUNDLE_MAX_METADATA_NESTING as MAX_METADATA_NESTING  # noqa: F401
+from .._runtime import BUNDLE_UNIT_TOLERANCE as UNIT_TOLERANCE  # noqa: F401
+
 MAGIC = b"PRTB\r\n\x1a\n"
 VERSION_MAJOR = 1
 VERSION_MINOR = 0

@@ -15,7 +15,12 @@ from .reader import from_layers
 
 
 def read_bundle_native(path: str | os.PathLike) -> Bundle:
-    reader = _runtime.BundleReader(os.fspath(path))
+    return bundle_from_reader(_runtime.BundleReader(os.fspath(path)))
+
+
+def bundle_from_reader(reader) -> Bundle:
+    """The Bundle a prt.bundle.BundleReader holds, after validate_all (BundleError if any
+    chunk is refused)."""
     reader.validate_all()
     lightmap = reader.lightmap
     width, height, order = lightmap["width"], lightmap["height"], lightmap["visibility_order"]

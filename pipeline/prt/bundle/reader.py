@@ -45,6 +45,74 @@ def _fail(message: str):
     raise BundleError(message)
 
 
+def _check_zero(data, start: int, end: int, message: str) -> None:
+    if end > start and np.frombuffer(data[start:end], dtype=np.uint8).any():
+        _fail(message)
+
+
+def metadata_nesting(text: str) -> int:
+    """The deepest nesting of JSON arrays and objects in `text` (outside strings): both
+    readers refuse more than fmt.MAX_METADATA_NESTING."""
+    depth = deepest = 0
+    in_string = escaped = False
+    for character in text:
+        if in_string:
+            if escaped:
+                escaped = False
+            elif character == "\\":
+                escaped = True
+            elif character == '"':
+                in_string = False
+        elif character == '"':
+            in_string = True
+        elif character in "[{":
+            depth += 1
+            deepest = max(deepest, depth)
+        elif character in "]}":
+            depth -= 1
+    return deepest
+
+
+def _refuse_constant(name: str):
+    raise ValueError(f"{name} is not JSON")
+
+
+def _finite_float(text: str) -> float:
+    value = float(text)
+    if not np.isfinite(value):
+        raise ValueError(f"number {text} overflows")
+    return value
+
+
+def _finite_int(text: str) -> int:
+    value = int(text)
+    float(value)  # OverflowError beyond the double range, as the C++ parser refuses it
+    return value
+
+
+def parse_metadata(raw: bytes) -> dict:
+    """META's contents: UTF-8 without a byte-order mark, strict JSON (no NaN or Infinity,
+    no overflowing numbers, no lone surrogates), an object nested at most
+    fmt.MAX_METADATA_NESTING deep: the rules the C++ reader applies."""
+    if raw.startswith(b"\xef\xbb\xbf"):
+        _fail("metadata starts with a byte-order mark")
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError:
+        _fail("metadata is not valid UTF-8")
+    if metadata_nesting(text) > fmt.MAX_METADATA_NESTING:
+        _fail(f"metadata nests deeper than {fmt.MAX_METADATA_NESTING} levels")
+    try:
+        metadata = json.loads(text, parse_constant=_refuse_constant, parse_float=_finite_float,
+                              parse_int=_finite_int)
+        json.dumps(metadata, ensure_ascii=False).encode("utf-8")  # lone surrogates from \u escapes
+    except (ValueError, OverflowError, UnicodeEncodeError) as error:
+        _fail(f"metadata is not valid JSON ({error})")
+    if not isinstance(metadata, dict):
+        _fail("metadata is not a JSON object")
+    return metadata
+
+
 def parse_layout(data: bytes | memoryview) -> Layout:
     """Header and chunk table: every rule of docs/bundle-format.md except chunk contents."""
     if len(data) < fmt.HEADER_SIZE:
@@ -62,6 +130,8 @@ def parse_layout(data: bytes | memoryview) -> Layout:
     check[44:48] = bytes(4)
     if zlib.crc32(check) != int(header["header_crc"]):
         _fail("header CRC mismatch (corrupt header)")
+    if bytes(header["reserved"]).strip(b"\0"):
+        _fail("header reserved bytes are not zero")
     flags = int(header["flags"])
     if flags & fmt.REQUIRED_FLAGS_MASK & ~fmt.KNOWN_REQUIRED_FLAGS:
         _fail(f"header requires unknown features (flags 0x{flags:08x})")
@@ -89,6 +159,8 @@ def parse_layout(data: bytes | memoryview) -> Layout:
         entry = ChunkEntry(bytes(raw["fourcc"]), int(raw["element_type"]), int(raw["columns"]), int(raw["rows"]),
                            int(raw["offset"]), int(raw["size"]), int(raw["crc"]))
         name = entry.name
+        if int(raw["reserved0"]) or int(raw["reserved1"]):
+            _fail(f"chunk {name} reserved fields are not zero")
         if entry.fourcc in chunks:
             _fail(f"chunk {name} appears twice")
         if entry.offset % fmt.ALIGNMENT:
@@ -107,6 +179,12 @@ def parse_layout(data: bytes | memoryview) -> Layout:
     for (_start_a, end_a), (start_b, _end_b) in zip(spans, spans[1:]):
         if start_b < end_a:
             _fail("chunks overlap each other or the header")
+    for (_start_a, end_a), (start_b, _end_b) in zip(spans, spans[1:]):
+        _check_zero(data, end_a, start_b, "bytes between chunks are not zero")
+    last_end = max(end for _, end in spans)
+    if len(data) - last_end >= fmt.ALIGNMENT:
+        _fail(f"file has {len(data) - last_end} bytes after its last chunk")
+    _check_zero(data, last_end, len(data), "bytes between chunks are not zero")
     unknown = tuple(f for f in chunks if f not in fmt.CHUNKS)
     return Layout(major, minor, flags, file_size, chunks, unknown)
 
@@ -160,16 +238,13 @@ def parse_bundle(data: bytes | memoryview) -> Bundle:
         if not contents.has(fourcc):
             _fail(f"required chunk {fourcc.decode()} is missing")
 
-    try:
-        metadata = json.loads(contents.array(b"META").tobytes().decode("utf-8"))
-    except (UnicodeDecodeError, json.JSONDecodeError) as error:
-        _fail(f"metadata is not valid UTF-8 JSON ({error})")
-    if not isinstance(metadata, dict):
-        _fail("metadata is not a JSON object")
+    metadata = parse_metadata(contents.array(b"META").tobytes())
 
     lightmap = contents.array(b"LMAP", fmt.LIGHTMAP_RECORD)
     if len(lightmap) != 1:
         _fail("chunk LMAP must hold exactly one record")
+    if int(lightmap[0]["reserved"]):
+        _fail("chunk LMAP reserved field is not zero")
     width, height, order = (int(lightmap[0][k]) for k in ("width", "height", "visibility_order"))
     if not (fmt.MIN_VISIBILITY_ORDER <= order <= fmt.MAX_VISIBILITY_ORDER):
         _fail(f"visibility order {order} outside {fmt.MIN_VISIBILITY_ORDER}..{fmt.MAX_VISIBILITY_ORDER}")
@@ -182,6 +257,7 @@ def parse_bundle(data: bytes | memoryview) -> Bundle:
     for fourcc, values in attributes.items():
         if len(values) != vertices:
             _fail(f"chunk {fourcc.decode()} has {len(values)} vertices, VPOS has {vertices}")
+    _check_vertex_attributes(attributes)
     indices = contents.array(b"INDX")
     if len(indices) == 0 or vertices == 0:
         _fail("bundle has no triangles or no vertices")
@@ -192,7 +268,16 @@ def parse_bundle(data: bytes | memoryview) -> Bundle:
     submeshes = contents.array(b"SUBM", fmt.SUBMESH_RECORD)
     if len(materials) == 0 or len(submeshes) == 0:
         _fail("bundle needs at least one material and one submesh")
+    for number, material in enumerate(materials):
+        values = np.concatenate([material["albedo"], material["uv_scale"], material["uv_offset"],
+                                 [material["normal_strength"]]])
+        if not np.isfinite(values).all():
+            _fail(f"material {number} has non-finite values")
+        if int(material["reserved"]):
+            _fail(f"material {number} reserved field is not zero")
     for number, submesh in enumerate(submeshes):
+        if int(submesh["reserved"]):
+            _fail(f"submesh {number} reserved field is not zero")
         if int(submesh["first_triangle"]) + int(submesh["triangle_count"]) > len(indices):
             _fail(f"submesh {number} runs past the last triangle")
         if int(submesh["material"]) >= len(materials):
@@ -245,6 +330,21 @@ def parse_bundle(data: bytes | memoryview) -> Bundle:
                   uv0=attributes[b"VUV0"], uv1=attributes[b"VUV1"], indices=indices, submeshes=submeshes,
                   materials=materials, visibility_order=order, validity=validity, visibility=visibility, pca=pca,
                   textures=textures)
+
+
+def _check_vertex_attributes(attributes: dict) -> None:
+    """Unit normals and tangents (squared length within fmt.UNIT_TOLERANCE of 1), tangent
+    handedness exactly +1 or -1, lightmap UVs inside [0, 1]."""
+    normals, tangents = attributes[b"VNRM"].astype(np.float64), attributes[b"VTAN"].astype(np.float64)
+    if len(normals) and np.abs((normals ** 2).sum(axis=1) - 1.0).max() > fmt.UNIT_TOLERANCE:
+        _fail("chunk VNRM has normals that are not unit length")
+    if len(tangents) and np.abs((tangents[:, :3] ** 2).sum(axis=1) - 1.0).max() > fmt.UNIT_TOLERANCE:
+        _fail("chunk VTAN has tangents that are not unit length")
+    if len(tangents) and not np.isin(tangents[:, 3], (-1.0, 1.0)).all():
+        _fail("chunk VTAN has a handedness other than +1 or -1")
+    uv1 = attributes[b"VUV1"]
+    if len(uv1) and (uv1.min() < 0.0 or uv1.max() > 1.0):
+        _fail("chunk VUV1 has lightmap UVs outside [0, 1]")
 
 
 def _read_texture(number: int, record, texel_data: np.ndarray) -> Texture:

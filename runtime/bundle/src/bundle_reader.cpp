@@ -6,6 +6,8 @@
 #include <unistd.h>
 #include <zlib.h>
 
+#include <nlohmann/json.hpp>
+
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
@@ -59,6 +61,51 @@ const KnownChunk* known_chunk(std::uint32_t fourcc) {
   for (const KnownChunk& known : kKnownChunks)
     if (known.fourcc == fourcc) return &known;
   return nullptr;
+}
+
+bool valid_utf8(const std::uint8_t* s, std::uint64_t n);
+
+bool all_zero(const std::uint8_t* s, std::uint64_t n) {
+  std::uint8_t any = 0;
+  for (std::uint64_t i = 0; i < n; ++i) any |= s[i];
+  return any == 0;
+}
+
+// The deepest nesting of arrays and objects outside strings (docs/bundle-format.md caps it).
+int json_nesting(const std::uint8_t* s, std::uint64_t n) {
+  int depth = 0, deepest = 0;
+  bool in_string = false, escaped = false;
+  for (std::uint64_t i = 0; i < n; ++i) {
+    const std::uint8_t c = s[i];
+    if (in_string) {
+      if (escaped) escaped = false;
+      else if (c == '\\') escaped = true;
+      else if (c == '"') in_string = false;
+    } else if (c == '"') {
+      in_string = true;
+    } else if (c == '[' || c == '{') {
+      deepest = std::max(deepest, ++depth);
+    } else if (c == ']' || c == '}') {
+      --depth;
+    }
+  }
+  return deepest;
+}
+
+// META: UTF-8 without a byte-order mark, a strict JSON object (nlohmann's parser: no NaN,
+// no overflowing numbers, no lone surrogates), nested at most kMaxMetadataNesting deep.
+BundleResult check_metadata(const std::uint8_t* s, std::uint64_t n) {
+  if (n >= 3 && s[0] == 0xEF && s[1] == 0xBB && s[2] == 0xBF)
+    return fail(BundleStatus::invalid_contents, "metadata starts with a byte-order mark");
+  if (!valid_utf8(s, n)) return fail(BundleStatus::invalid_contents, "metadata is not valid UTF-8");
+  if (json_nesting(s, n) > kMaxMetadataNesting)
+    return fail(BundleStatus::invalid_contents,
+                "metadata nests deeper than " + std::to_string(kMaxMetadataNesting) + " levels");
+  if (!nlohmann::json::accept(s, s + n)) return fail(BundleStatus::invalid_contents, "metadata is not valid JSON");
+  std::uint64_t first = 0;
+  while (first < n && (s[first] == ' ' || s[first] == '\t' || s[first] == '\n' || s[first] == '\r')) ++first;
+  if (first == n || s[first] != '{') return fail(BundleStatus::invalid_contents, "metadata is not a JSON object");
+  return BundleResult{};
 }
 
 bool valid_utf8(const std::uint8_t* s, std::uint64_t n) {
@@ -216,6 +263,8 @@ BundleResult BundleReader::validate_layout() {
   std::memset(header_bytes + offsetof(BundleHeader, header_crc), 0, sizeof(std::uint32_t));
   if (crc_of(header_bytes, kBundleHeaderSize) != header_.header_crc)
     return fail(BundleStatus::corrupt_header, "header CRC mismatch (corrupt header)");
+  if (!all_zero(header_.reserved, sizeof(header_.reserved)))
+    return fail(BundleStatus::corrupt_header, "header reserved bytes are not zero");
   if (header_.flags & kRequiredFlagsMask & ~kKnownRequiredFlags)
     return fail(BundleStatus::unsupported_version, "bundle requires features this reader does not know (flags)");
   if (header_.header_size < kBundleHeaderSize)
@@ -241,6 +290,7 @@ BundleResult BundleReader::validate_layout() {
     ChunkEntry& e = entries_[i];
     std::memcpy(&e, table + std::uint64_t(i) * kChunkEntrySize, sizeof(e));
     const std::string name = "chunk " + fourcc_name(e.fourcc);
+    if (e.reserved0 != 0 || e.reserved1 != 0) return fail(BundleStatus::corrupt_table, name + " reserved fields are not zero");
     if (e.offset % kChunkAlignment) return fail(BundleStatus::corrupt_table, name + " offset is not a multiple of 64");
     if (!fits(e.offset, e.size, size_)) return fail(BundleStatus::corrupt_table, name + " extends past the end of the file");
     const std::size_t element = element_size(e.element_type);
@@ -271,6 +321,17 @@ BundleResult BundleReader::validate_layout() {
   for (std::size_t i = 1; i < spans.size(); ++i)
     if (spans[i].first < spans[i - 1].second)
       return fail(BundleStatus::corrupt_table, "chunks overlap each other or the header");
+  // Gaps are alignment padding: zero, and the file ends within 64 bytes of its last chunk.
+  std::uint64_t last_end = 0;
+  for (std::size_t i = 0; i < spans.size(); ++i) {
+    if (i > 0 && !all_zero(data_ + spans[i - 1].second, spans[i].first - spans[i - 1].second))
+      return fail(BundleStatus::corrupt_table, "bytes between chunks are not zero");
+    last_end = std::max(last_end, spans[i].second);
+  }
+  if (size_ - last_end >= kChunkAlignment)
+    return fail(BundleStatus::corrupt_table, "file has " + std::to_string(size_ - last_end) + " bytes after its last chunk");
+  if (!all_zero(data_ + last_end, size_ - last_end))
+    return fail(BundleStatus::corrupt_table, "bytes between chunks are not zero");
   for (const KnownChunk& known : kKnownChunks)
     if (known.required && find(known.fourcc) < 0)
       return fail(BundleStatus::missing_chunk, "required chunk " + fourcc_name(known.fourcc) + " is missing");
@@ -284,6 +345,7 @@ BundleResult BundleReader::validate_layout() {
   ChunkView view;
   if (BundleResult r = chunk(chunk::lightmap, &view); !r) return r;
   std::memcpy(&lightmap_, view.data, sizeof(lightmap_));
+  if (lightmap_.reserved != 0) return fail(BundleStatus::invalid_contents, "chunk LMAP reserved field is not zero");
   const int order = int(lightmap_.visibility_order);
   if (lightmap_.visibility_order < std::uint32_t(kMinVisibilityOrder) || order > kMaxVisibilityOrder)
     return fail(BundleStatus::invalid_contents, "visibility order " + std::to_string(lightmap_.visibility_order) +
@@ -357,6 +419,38 @@ bool all_finite(const std::uint8_t* data, std::uint64_t size, std::uint16_t type
 
 }  // namespace
 
+namespace {
+
+// Unit normals and tangents (squared length within kUnitTolerance of 1), tangent
+// handedness exactly +1 or -1, lightmap UVs inside [0, 1].
+BundleResult check_vertex_attribute(std::uint32_t fourcc, const std::uint8_t* data, std::uint64_t rows) {
+  const int columns = fourcc == chunk::tangents ? 4 : fourcc == chunk::normals ? 3 : 2;
+  for (std::uint64_t v = 0; v < rows; ++v) {
+    float x[4] = {0, 0, 0, 0};
+    std::memcpy(x, data + v * std::uint64_t(columns) * sizeof(float), std::size_t(columns) * sizeof(float));
+    if (fourcc == chunk::uv1) {
+      if (!(x[0] >= 0.0f && x[0] <= 1.0f && x[1] >= 0.0f && x[1] <= 1.0f))
+        return fail(BundleStatus::invalid_contents, "chunk VUV1 has lightmap UVs outside [0, 1]");
+      continue;
+    }
+    const double length2 = double(x[0]) * x[0] + double(x[1]) * x[1] + double(x[2]) * x[2];
+    if (!(std::fabs(length2 - 1.0) <= kUnitTolerance))
+      return fail(BundleStatus::invalid_contents, fourcc == chunk::normals
+                                                      ? "chunk VNRM has normals that are not unit length"
+                                                      : "chunk VTAN has tangents that are not unit length");
+  }
+  if (fourcc == chunk::tangents)
+    for (std::uint64_t v = 0; v < rows; ++v) {
+      float w;
+      std::memcpy(&w, data + (v * 4 + 3) * sizeof(float), sizeof(float));
+      if (w != 1.0f && w != -1.0f)
+        return fail(BundleStatus::invalid_contents, "chunk VTAN has a handedness other than +1 or -1");
+    }
+  return BundleResult{};
+}
+
+}  // namespace
+
 BundleResult BundleReader::check_contents(std::size_t index) const {
   const ChunkEntry& e = entries_[index];
   const std::string name = "chunk " + fourcc_name(e.fourcc);
@@ -365,7 +459,7 @@ BundleResult BundleReader::check_contents(std::size_t index) const {
 
   switch (e.fourcc) {
     case chunk::metadata:
-      if (!valid_utf8(data, e.size)) return fail(BundleStatus::invalid_contents, "metadata is not valid UTF-8");
+      if (BundleResult r = check_metadata(data, e.size); !r) return r;
       break;
     case chunk::indices: {
       for (std::uint64_t i = 0; i < e.rows * 3; ++i) {
@@ -386,6 +480,8 @@ BundleResult BundleReader::check_contents(std::size_t index) const {
           return fail(BundleStatus::invalid_contents, "submesh " + std::to_string(i) + " runs past the last triangle");
         if (s.material >= materials)
           return fail(BundleStatus::invalid_contents, "submesh " + std::to_string(i) + " uses a missing material");
+        if (s.reserved != 0)
+          return fail(BundleStatus::invalid_contents, "submesh " + std::to_string(i) + " reserved field is not zero");
       }
       break;
     }
@@ -421,6 +517,7 @@ BundleResult BundleReader::check_contents(std::size_t index) const {
                                 m.uv_offset[0], m.uv_offset[1], m.normal_strength};
         for (float v : values)
           if (!std::isfinite(v)) return fail(BundleStatus::invalid_contents, which + " has non-finite values");
+        if (m.reserved != 0) return fail(BundleStatus::invalid_contents, which + " reserved field is not zero");
         const std::pair<std::int32_t, TextureFormat> slots[] = {{m.albedo_texture, TextureFormat::albedo_srgb8},
                                                                {m.normal_texture, TextureFormat::normal_rgba8}};
         for (const auto& [texture, format] : slots) {
@@ -435,11 +532,13 @@ BundleResult BundleReader::check_contents(std::size_t index) const {
       }
       break;
     }
-    case chunk::positions:
     case chunk::normals:
     case chunk::tangents:
-    case chunk::uv0:
     case chunk::uv1:
+      if (!all_finite(data, e.size, e.element_type)) return fail(BundleStatus::invalid_contents, name + " has non-finite values");
+      return check_vertex_attribute(e.fourcc, data, e.rows);
+    case chunk::positions:
+    case chunk::uv0:
     case chunk::visibility_raw:
     case chunk::pca_mean:
     case chunk::pca_basis:

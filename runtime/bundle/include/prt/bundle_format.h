@@ -23,6 +23,10 @@ inline constexpr std::uint64_t kChunkAlignment = 64;
 inline constexpr std::uint32_t kMaxChunks = 4096;
 inline constexpr std::uint32_t kRequiredFlagsMask = 0x0000FFFFu;  // unknown required bits: refuse
 inline constexpr std::uint32_t kKnownRequiredFlags = 0;
+// Content rules (docs/bundle-format.md): META nests arrays and objects at most this deep;
+// normals and tangent xyz have a squared length within this of 1.
+inline constexpr int kMaxMetadataNesting = 64;
+inline constexpr double kUnitTolerance = 1e-3;
 
 enum class ElementType : std::uint16_t {
   u8 = 1, u16 = 2, u32 = 3, i32 = 4, f16 = 5, f32 = 6, f64 = 7, text = 8, record = 9,

@@ -1,0 +1,255 @@
+"""The C++ reader (prt.bundle.BundleReader) and the Python reader (prt.bundle.parse_bundle)
+give the same verdict on every file, and read accepted files to identical Bundles:
+- over many seeds of byte flips in every chunk (CRCs fixed half the time, so the content
+  rules run), and of structural mutations of header, chunk-table and record fields with
+  the CRCs recomputed;
+- on each rule of docs/bundle-format.md that the two readers once disagreed on or both
+  ignored (zero reserved fields and padding, no trailing bytes, finite materials, META a
+  strict JSON object without a byte-order mark, unit normals and tangents, handedness +-1,
+  lightmap UVs in [0, 1]), with the same message;
+- harmless changes (an unknown chunk, optional flag bits, a newer minor version, a finite
+  vertex moved) are still accepted by both."""
+
+from __future__ import annotations
+
+import json
+import zlib
+
+import numpy as np
+import pytest
+
+import prt
+from bundle_samples import assert_same, fix_chunk_crc, rewrite_header, sample_bundle
+from prt.bundle import BundleError, encode_bundle, parse_bundle, parse_layout
+from prt.bundle import format as fmt
+from prt.bundle.native import bundle_from_reader
+
+
+def verdicts(data: bytes):
+    """(Python bundle or error, C++ bundle or error)."""
+    results = []
+    for read in (lambda d: parse_bundle(memoryview(d)), lambda d: bundle_from_reader(prt.BundleReader.from_bytes(d))):
+        try:
+            results.append(read(bytes(data)))
+        except BundleError as error:
+            results.append(error)
+    return results
+
+
+def assert_agree(data: bytes, what: str = "") -> bool:
+    """Both readers accept (identical Bundles) or both refuse; returns whether they accepted."""
+    python, cpp = verdicts(data)
+    python_refused, cpp_refused = isinstance(python, BundleError), isinstance(cpp, BundleError)
+    assert python_refused == cpp_refused, (what, python, cpp)
+    if not python_refused:
+        assert_same(python, cpp)
+        assert python.metadata == cpp.metadata
+    return not python_refused
+
+
+def table_of(data: bytes) -> np.ndarray:
+    header = np.frombuffer(bytes(data[:64]), dtype=fmt.HEADER)[0]
+    return np.frombuffer(bytes(data[64:64 + 48 * int(header["chunk_count"])]), dtype=fmt.CHUNK_ENTRY).copy()
+
+
+def write_table(data: bytearray, table: np.ndarray) -> None:
+    data[64:64 + table.nbytes] = table.tobytes()
+    rewrite_header(data, chunk_table_crc=zlib.crc32(table.tobytes()))
+
+
+SAMPLES = {"raw16 + PCA": dict(), "raw32, order 6": dict(order=6, visibility_dtype=np.float32, pca_components=0),
+           "PCA only": dict(raw=False, pca_components=3)}
+
+
+@pytest.mark.parametrize("sample", SAMPLES)
+@pytest.mark.parametrize("seed", range(12))
+def test_byte_flips_get_the_same_verdict(sample, seed):
+    data = encode_bundle(sample_bundle(**SAMPLES[sample]))
+    layout = parse_layout(memoryview(data))
+    entries = list(layout.chunks.values())
+    rng = np.random.default_rng(seed)
+    accepted = 0
+    for case in range(60):
+        corrupted = bytearray(data)
+        entry = entries[int(rng.integers(len(entries)))]
+        for _ in range(int(rng.integers(1, 4))):
+            position = entry.offset + int(rng.integers(entry.size))
+            corrupted[position] ^= int(rng.integers(1, 256))
+        if case % 2:
+            fix_chunk_crc(corrupted, entry.fourcc)
+        accepted += assert_agree(corrupted, f"seed {seed} case {case} {entry.fourcc}")
+    assert accepted < 60  # the flips do break things
+
+
+HEADER_FIELDS = ["major", "minor", "flags", "header_size", "chunk_count", "chunk_table_offset", "file_size"]
+ENTRY_FIELDS = ["element_type", "reserved0", "columns", "rows", "offset", "size", "reserved1"]
+
+
+def interesting(rng, old: int, bits: int) -> int:
+    choices = [0, 1, old + 1, old - 1, old * 2, old + 64, (1 << bits) - 1, 1 << (bits - 1),
+               int(rng.integers(0, 1 << 31))]
+    return int(choices[int(rng.integers(len(choices)))]) % (1 << bits)
+
+
+@pytest.mark.parametrize("seed", range(25))
+def test_structural_mutations_get_the_same_verdict(seed):
+    """Header and chunk-table fields set to edge values with every CRC recomputed, so that the
+    checks behind the CRCs run: the fuzzer's moves, here through both readers."""
+    data = encode_bundle(sample_bundle())
+    rng = np.random.default_rng(1000 + seed)
+    for case in range(40):
+        corrupted = bytearray(data)
+        if rng.random() < 0.3:
+            header = np.frombuffer(bytes(corrupted[:64]), dtype=fmt.HEADER).copy()
+            field = HEADER_FIELDS[int(rng.integers(len(HEADER_FIELDS)))]
+            bits = header.dtype[field].itemsize * 8
+            rewrite_header(corrupted, **{field: interesting(rng, int(header[field][0]), bits)})
+        else:
+            table = table_of(corrupted)
+            row = int(rng.integers(len(table)))
+            field = ENTRY_FIELDS[int(rng.integers(len(ENTRY_FIELDS)))]
+            bits = table.dtype[field].itemsize * 8
+            table[row][field] = interesting(rng, int(table[row][field]), bits)
+            write_table(corrupted, table)
+        assert_agree(corrupted, f"seed {seed} case {case}")
+
+
+def patched(fourcc: bytes, offset: int, value: bytes) -> bytes:
+    """The encoded sample bundle with `value` written at `offset` in chunk `fourcc`, CRCs fixed."""
+    data = bytearray(encode_bundle(sample_bundle()))
+    at = parse_layout(memoryview(bytes(data))).chunks[fourcc].offset + offset
+    data[at:at + len(value)] = value
+    fix_chunk_crc(data, fourcc)
+    return bytes(data)
+
+
+def float32(*values) -> bytes:
+    return np.array(values, "<f4").tobytes()
+
+
+def with_metadata(text: bytes) -> bytes:
+    bundle = sample_bundle()
+    data = bytearray(encode_bundle(bundle))
+    layout = parse_layout(memoryview(bytes(data)))
+    entry = layout.chunks[b"META"]
+    # rebuild the file with a META chunk of the new size: encode an unknown-free bundle
+    # through the table, moving nothing else (META is the first chunk)
+    original = bytes(data[entry.offset:entry.offset + entry.size])
+    padded = fmt.align(len(original))
+    if len(text) > padded:
+        raise ValueError("the test's metadata must fit the original chunk's padding")
+    data[entry.offset:entry.offset + padded] = text + bytes(padded - len(text))
+    table = table_of(data)
+    for row in table:
+        if bytes(row["fourcc"]) == b"META":
+            row["rows"], row["size"], row["crc"] = len(text), len(text), zlib.crc32(text)
+    write_table(data, table)
+    return bytes(data)
+
+
+RULES = {
+    "header reserved": (lambda: bytes(rewrite_header(bytearray(encode_bundle(sample_bundle())), reserved=b"\1" * 16)),
+                        "header reserved bytes are not zero"),
+    "entry reserved": (lambda: _entry_reserved(), "chunk META reserved fields are not zero"),
+    "gap not zero": (lambda: _gap(b"\1"), "bytes between chunks are not zero"),
+    "trailing bytes": (lambda: _trailing(64), "file has 64 bytes after its last chunk"),
+    "LMAP reserved": (lambda: patched(b"LMAP", 12, b"\1\0\0\0"),
+                      "chunk LMAP reserved field is not zero"),
+    "SUBM reserved": (lambda: patched(b"SUBM", 12, b"\1\0\0\0"),
+                      "submesh 0 reserved field is not zero"),
+    "MATL reserved": (lambda: patched(b"MATL", 44, b"\1\0\0\0"),
+                      "material 0 reserved field is not zero"),
+    "MATL NaN": (lambda: patched(b"MATL", 0, float32(np.nan)),
+                 "material 0 has non-finite values"),
+    "MATL infinite strength": (lambda: patched(b"MATL", 40, float32(np.inf)),
+                               "material 0 has non-finite values"),
+    "zero normal": (lambda: patched(b"VNRM", 0, float32(0, 0, 0)),
+                    "chunk VNRM has normals that are not unit length"),
+    "long tangent": (lambda: patched(b"VTAN", 0, float32(2, 0, 0)),
+                     "chunk VTAN has tangents that are not unit length"),
+    "handedness 0.5": (lambda: patched(b"VTAN", 12, float32(0.5)),
+                       "chunk VTAN has a handedness other than"),
+    "lightmap UV 1.5": (lambda: patched(b"VUV1", 0, float32(1.5)),
+                        r"chunk VUV1 has lightmap UVs outside \[0, 1\]"),
+    "lightmap UV -0.01": (lambda: patched(b"VUV1", 4, float32(-0.01)),
+                          r"chunk VUV1 has lightmap UVs outside \[0, 1\]"),
+    "empty META": (lambda: with_metadata(b""), "metadata is not valid JSON"),
+    "META not JSON": (lambda: with_metadata(b"{settings"), "metadata is not valid JSON"),
+    "META with a byte-order mark": (lambda: with_metadata(b"\xef\xbb\xbf{}"), "metadata starts with a byte-order mark"),
+    "META an array": (lambda: with_metadata(b"[1, 2]"), "metadata is not a JSON object"),
+    "META NaN": (lambda: with_metadata(b'{"a": NaN}'), "metadata is not valid JSON"),
+    "META overflowing number": (lambda: with_metadata(b'{"a": 1e400}'), "metadata is not valid JSON"),
+    "META lone surrogate": (lambda: with_metadata(b'{"a": "\\ud800"}'), "metadata is not valid JSON"),
+    "META nested 65 deep": (lambda: with_metadata(b'{"a": ' + b"[" * 64 + b"]" * 64 + b"}"),
+                            "metadata nests deeper than 64 levels"),
+}
+
+
+def _entry_reserved() -> bytes:
+    data = bytearray(encode_bundle(sample_bundle()))
+    table = table_of(data)
+    table[0]["reserved1"] = 5
+    write_table(data, table)
+    return bytes(data)
+
+
+def _gap(value: bytes) -> bytes:
+    data = bytearray(encode_bundle(sample_bundle()))
+    entry = parse_layout(memoryview(bytes(data))).chunks[b"META"]
+    end = entry.offset + entry.size
+    assert fmt.align(end) > end, "the sample's META needs padding after it"
+    data[end:end + 1] = value
+    return bytes(data)
+
+
+def _trailing(count: int) -> bytes:
+    data = bytearray(encode_bundle(sample_bundle())) + bytes(count)
+    return bytes(rewrite_header(data, file_size=len(data)))
+
+
+@pytest.mark.parametrize("rule", RULES)
+def test_both_readers_refuse_what_the_format_forbids(rule):
+    make, message = RULES[rule]
+    data = make()
+    with pytest.raises(BundleError, match=message):
+        parse_bundle(memoryview(data))
+    with pytest.raises(BundleError, match=message):
+        bundle_from_reader(prt.BundleReader.from_bytes(data))
+
+
+def _unknown_chunk() -> bytes:
+    bundle = sample_bundle()
+    data = bytearray(encode_bundle(bundle))
+    table = table_of(data)
+    extra = np.zeros(1, dtype=fmt.CHUNK_ENTRY)
+    payload = b"future data"
+    extra[0]["fourcc"], extra[0]["element_type"], extra[0]["columns"] = b"XTRA", fmt.U8, 1
+    extra[0]["rows"], extra[0]["size"], extra[0]["crc"] = len(payload), len(payload), zlib.crc32(payload)
+    # the table grows by one entry: rebuild the file with the chunks moved by 64 bytes
+    old_start = int(table["offset"].min())
+    body = bytes(data[old_start:])
+    new_start = fmt.align(64 + 48 * (len(table) + 1))
+    shift = new_start - old_start
+    table["offset"] += shift
+    extra[0]["offset"] = new_start + len(body)
+    table = np.concatenate([table, extra])
+    out = bytearray(bytes(new_start)) + body + payload + bytes(fmt.align(len(payload)) - len(payload))
+    out[:64] = data[:64]
+    out[64:64 + table.nbytes] = table.tobytes()
+    rewrite_header(out, chunk_count=len(table), file_size=len(out), chunk_table_crc=zlib.crc32(table.tobytes()))
+    return bytes(out)
+
+
+HARMLESS = {
+    "an unknown chunk": _unknown_chunk,
+    "an optional flag bit": lambda: bytes(rewrite_header(bytearray(encode_bundle(sample_bundle())), flags=1 << 20)),
+    "a newer minor version": lambda: bytes(rewrite_header(bytearray(encode_bundle(sample_bundle())), minor=7)),
+    "a vertex moved": lambda: patched(b"VPOS", 0, float32(0.25, -3.0, 7.5)),
+    "another finite albedo": lambda: patched(b"MATL", 0, float32(0.1, 0.2, 0.3)),
+    "pretty-printed META": lambda: with_metadata(json.dumps({"settings": {"visibility_order": 3}}, indent=1).encode()),
+}
+
+
+@pytest.mark.parametrize("change", HARMLESS)
+def test_harmless_changes_are_still_accepted(change):
+    assert assert_agree(HARMLESS[change](), change)
