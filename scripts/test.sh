@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
-# Runs every test: set-up (idempotent), the C++ unit tests through ctest, then pytest.
-# Extra arguments go to pytest.
+# Runs every test: set-up (idempotent), the C++ unit tests through ctest, a short fuzz
+# session of the C++ bundle reader under AddressSanitizer and UBSan (its own build in
+# build/sanitize, where the C++ unit tests run again), then pytest. Extra arguments go to
+# pytest; PRT_SKIP_SANITIZE=1 skips the sanitizer build (a quick local run).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 venv="${PRT_VENV:-$root/.venv}"
@@ -9,6 +11,11 @@ bash "$root/scripts/bootstrap.sh"
 
 echo "[test] C++ unit tests (ctest)"
 "$venv/bin/ctest" --test-dir "$root/build/python" --output-on-failure -j 2
+
+if [[ "${PRT_SKIP_SANITIZE:-0}" != 1 ]]; then
+  echo "[test] bundle reader fuzz under ASan + UBSan"
+  bash "$root/scripts/fuzz-bundle.sh" 100000 1
+fi
 
 echo "[test] Python tests (pytest)"
 cd "$root"

@@ -1,7 +1,8 @@
 """A short session of the structure-aware fuzzer (tests/cpp/fuzz_bundle.cpp) on real
 bundles: thousands of truncations, byte flips, and hostile header, table and record
 fields (with CRCs fixed so that the deeper checks run). It must finish without a crash,
-refuse the broken files and still accept the harmless ones (flips in padding)."""
+refuse the broken files (padding and reserved fields included) and still accept the
+harmless ones (finite values changed with their CRC fixed)."""
 
 import os
 import re
@@ -25,6 +26,7 @@ def test_fuzz_session(tmp_path):
     assert total == 50000, completed.stdout
     refused = total - int(counts.get("ok", 0))
     assert refused > 40000, completed.stdout  # nearly every mutation breaks a rule
+    assert int(counts.get("ok", 0)) > 0, completed.stdout  # and the harmless ones are read
     # every refusal family is exercised
     for status in ("not_a_bundle", "corrupt_header", "corrupt_table", "crc_mismatch", "invalid_contents"):
         assert int(counts.get(status, 0)) > 0, (status, completed.stdout)
