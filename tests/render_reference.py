@@ -1,8 +1,10 @@
 """CPU (float64) evaluation of what the renderer draws, from the same bundle data and the
 renderer's debug attributes: the same bilinear visibility weights, the same normal-map
-texel (mip level 0, bilinear, repeat), the same LH-table lookup; the render tests' size,
-lighting and view. Used by test_render.py; the open plane (conftest.py's open_plane) with
-its tolerance also by test_ground_truth.py."""
+texel (mip level 0, bilinear, repeat), the same LH-table lookup, but of an LH table built
+here in float64 from SciPy's SH and NumPy's Gauss-Legendre (IndependentLhTable), not of
+the renderer's own texture; the render tests' size, lighting and view. Used by
+test_render.py; the open plane (conftest.py's open_plane) with its tolerance also by
+test_ground_truth.py."""
 
 from __future__ import annotations
 
@@ -12,6 +14,9 @@ import numpy as np
 
 import prt
 from prt.bundle.mips import srgb_to_linear
+from reference import product_rule, real_sh_reference
+
+U32 = 2.0 ** -24  # unit roundoff of float32
 
 
 def bilinear(image, x, y, wrap):
@@ -32,6 +37,66 @@ def bilinear(image, x, y, wrap):
 def uv_lookup(image, uv, wrap):
     height, width = image.shape[:2]
     return bilinear(image, uv[:, 0] * width - 0.5, uv[:, 1] * height - 0.5, wrap)
+
+
+def clamped_cosine_coefficients(cosine_order, directions):
+    """h_lm(n) = 2π ∫_0^1 t P_l(t) dt · y_lm(n) (= z_l √(4π/(2l+1)) y_lm, docs/sh-conventions.md),
+    l < cosine_order, from NumPy's Legendre polynomials and SciPy's SH: (n, cosine_order²)."""
+    t = np.polynomial.Polynomial([0.0, 1.0])
+    moments = [2 * np.pi * (t * np.polynomial.Legendre.basis(band).convert(kind=np.polynomial.Polynomial)).integ(
+        lbnd=0.0)(1.0) for band in range(cosine_order)]
+    return real_sh_reference(cosine_order, directions) * np.repeat(moments, 2 * np.arange(cosine_order) + 1)
+
+
+class IndependentLhTable:
+    """LH(n) = M_L h(n) at the texel directions of the renderer's table layout (dual
+    paraboloid, R = 32), in float64 and without the C++ SH, Gaunt or LH code:
+    Γ_ikj = ∫ y_i y_k y_j by NumPy's Gauss-Legendre product rule, exact for the degree
+    (N-1) + (N_H-1) + (N_L-1) of the product (values below 1e-10 are quadrature rounding of
+    exact zeros; the smallest non-zero Gaunt coefficient to order 14 is 9.5e-5), with SciPy's
+    SH; M_L[i][k] = Σ_j Γ_ikj L_j; h(n) from clamped_cosine_coefficients.
+
+    values, bound: (height, width, N², 3). bound is the float32 rounding bound of the
+    renderer's computation of each entry: M_L is a float32 sum of at most N_L² products
+    Γ L and LH a float32 sum of N_H² products M_L h, with Γ and h rounded to float32 once:
+    (N_L² + N_H² + 2) u Σ_k |h_k| Σ_j |Γ_ikj| |L_j|, u = 2^-24 (first order in u; the
+    lighting is float32 on both sides, so it adds nothing)."""
+
+    def __init__(self, visibility_order, cosine_order, lighting, resolution=32):
+        self.table = prt.LhTable(resolution=resolution, visibility_order=visibility_order, cosine_order=cosine_order)
+        n, nh, nl = visibility_order, cosine_order, visibility_order + cosine_order - 1
+        lighting = np.asarray(lighting, np.float64)
+        assert lighting.shape == (nl * nl, 3), lighting.shape
+        directions, weights = product_rule((n - 1) + (nh - 1) + (nl - 1))
+        y = real_sh_reference(nl, directions)
+        gaunt = np.tensordot((weights[:, None] * y[:, :n * n])[:, :, None] * y[:, None, :nh * nh], y, axes=(0, 0))
+        gaunt[np.abs(gaunt) < 1e-10] = 0.0
+        matrices = np.einsum("ikj,jc->cik", gaunt, lighting)
+        absolute = np.einsum("ikj,jc->cik", np.abs(gaunt), np.abs(lighting))
+        texels = self.table.texel_directions().reshape(-1, 3).astype(np.float64)
+        texels /= np.linalg.norm(texels, axis=1, keepdims=True)
+        h = clamped_cosine_coefficients(nh, texels)
+        shape = (self.table.height, self.table.width, n * n, 3)
+        self.values = np.einsum("tk,cik->tic", h, matrices).reshape(shape)
+        self.bound = ((nl * nl + nh * nh + 2) * U32 * np.einsum("tk,cik->tic", np.abs(h), absolute)).reshape(shape)
+
+    def texture_layers(self, array=None):
+        """`values` (or `array`) in the renderer's texture layout: (3 ceil(N²/4), H, W, 4),
+        layer colour · ceil(N²/4) + i // 4, lane i % 4, unused lanes zero (docs/design.md)."""
+        array = self.values if array is None else array
+        height, width, count, _ = array.shape
+        group = -(-count // 4)
+        padded = np.zeros((height, width, 4 * group, 3))
+        padded[:, :, :count] = array
+        return padded.reshape(height, width, group, 4, 3).transpose(4, 2, 0, 1, 3).reshape(3 * group, height, width, 4)
+
+    def lookup(self, normals, array=None):
+        """Bilinear lookup of `values` (or `array`) at the table coordinates of `normals`,
+        as the shader filters: (pixels, N², 3)."""
+        array = self.values if array is None else array
+        xy = self.table.lookup_coordinates(np.asarray(normals, np.float32)).astype(np.float64)
+        flat = array.reshape(*array.shape[:2], -1)
+        return bilinear(flat, xy[:, 0], xy[:, 1], wrap=False).reshape(len(xy), *array.shape[2:])
 
 
 class Evaluation:
@@ -86,23 +151,23 @@ class Evaluation:
     def pca_weights(self):
         return uv_lookup(self.bundle.pca.weights.astype(np.float64), self.lightmap_uv, wrap=False)
 
-    def lh_table(self, renderer, table, normals=None):
-        """LH at the shading normals (or `normals`) from the uploaded texture (height, width, N², 3)."""
-        layers = renderer.lh_texture().astype(np.float64)  # (3 L, H, W, 4)
-        count = table.visibility_order ** 2
-        group = layers.shape[0] // 3
-        per_colour = layers.reshape(3, group, *layers.shape[1:3], 4).transpose(2, 3, 1, 4, 0)
-        values = per_colour.reshape(*layers.shape[1:3], group * 4, 3)[:, :, :count]
-        normals = self.shading if normals is None else normals
-        xy = table.lookup_coordinates(normals.astype(np.float32)).astype(np.float64)
-        flat = values.reshape(*values.shape[:2], -1)
-        return bilinear(flat, xy[:, 0], xy[:, 1], wrap=False).reshape(-1, count, 3)
+    def lh_table(self, lh, normals=None):
+        """LH at the shading normals (or `normals`), bilinear from the independent float64
+        table `lh` (IndependentLhTable): (pixels, N², 3)."""
+        return lh.lookup(self.shading if normals is None else normals)
+
+    def lh_rounding(self, lh, normals=None):
+        """What the renderer's float32 table may add to raw (or classic PRT with `normals`):
+        ρ/π Σ_i |v_i| · (bilinear of the per-texel rounding bound); the bilinear weights are
+        in [0, 1] and sum to 1, so they filter the bound as they filter the error."""
+        bound = lh.lookup(self.shading if normals is None else normals, lh.bound)
+        return self.albedo / np.pi * np.einsum("pi,pic->pc", np.abs(self.visibility()), bound)
 
     def cosine_basis(self, cosine_order=3):
         return prt.zonal_rotate(prt.clamped_cosine_zonal(cosine_order), self.shading)
 
-    def raw(self, renderer, table):
-        return self.albedo / np.pi * np.einsum("pi,pic->pc", self.visibility(), self.lh_table(renderer, table))
+    def raw(self, lh):
+        return self.albedo / np.pi * np.einsum("pi,pic->pc", self.visibility(), self.lh_table(lh))
 
     def pca(self, lighting, order, cosine_order=3):
         vectors = np.concatenate([self.bundle.pca.mean[None], self.bundle.pca.basis]).astype(np.float32)
@@ -123,10 +188,10 @@ class Evaluation:
         occlusion = np.clip(np.einsum("pk,pk->p", v[:, :terms], h[:, :terms]) / np.pi, 0.0, 1.0)
         return occlusion[:, None] * self.unshadowed(lighting)
 
-    def classic_prt(self, renderer, table):
+    def classic_prt(self, lh):
         """Ours with the geometric normal: the per-texel PRT the talk improves on."""
-        lh = self.lh_table(renderer, table, normals=self.geometric)
-        return self.albedo / np.pi * np.einsum("pi,pic->pc", self.visibility(), lh)
+        values = self.lh_table(lh, normals=self.geometric)
+        return self.albedo / np.pi * np.einsum("pi,pic->pc", self.visibility(), values)
 
 
 OPEN_PLANE_RAYS = 256  # K of the open plane's bake

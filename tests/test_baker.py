@@ -2,7 +2,10 @@
 
 - Plane: every texel sees its upper hemisphere; coefficients equal its closed-form
   projection within 5 standard errors of the sampling bound (scrambled Sobol: variance
-  <= 3 σ²/K, Owen 1997).
+  <= 3 σ²/K, Owen 1997). That bound is loose for l >= 2, so per band: the norm of the
+  coefficients averaged over ~16,000 texels with K = 1024 is within 2% of the closed form's
+  (and bands whose closed form is zero stay at noise level), orders 2..8.
+- Foot of a 1 km wall: the open quarter-sphere's band norms, within 2% the same way.
 - Foot of a tall wall: half of the hemisphere is open; a quadrature over the open
   quarter-sphere, plus the solid angle the finite wall leaves open, bounds the error.
 - Closed box through a floor: floor texels inside the solid are classified invalid (and
@@ -74,6 +77,139 @@ def test_plane_matches_the_hemisphere(order):
     bound = sampling_bound(order, directions, weights)
     assert result["stats"]["invalid_texels"] == 0
     assert np.all(np.abs(coefficients - reference) <= bound + ROUNDING)
+
+
+BAND_TOLERANCE = 0.02  # relative error allowed in a band's coefficient norm
+NORM_RAYS = 1024       # K of the band-norm tests
+
+
+def bands(order):
+    return np.repeat(np.arange(order), 2 * np.arange(order) + 1)
+
+
+def band_norm_budget(order, reference, directions, weights, rays, texels, leak=0.0):
+    """Per band l, what the norm of the texel-averaged coefficients may differ from the
+    reference's by, from the sampling and rounding bounds alone (the test asserts that this
+    is below the BAND_TOLERANCE it applies, so that a correct baker meets the 2% bound with
+    4 standard errors to spare):
+
+    - sampling: a texel's estimate of the projection onto the reference's unit band
+      direction ĉ_l has variance <= 3 σ²/K (scrambled (0, 2)-sequence, Owen 1997), σ² the
+      variance of 2π V ĉ_l·y_l(ω) under uniform hemisphere sampling, computed by the
+      quadrature (directions, weights) of the open region; texels are scrambled
+      independently, so the average of T has standard error se_l = sqrt(3 σ²/(K T)); the
+      norm moves by the error along ĉ_l plus at most E‖e‖²/(2‖c_l‖) from the rest, with
+      E‖e‖² <= 3 tr Σ_l/(K T); 4 se_l of margin;
+    - float32 accumulation of K terms y(ω_k): per coefficient (K - 1) u Σ_k |y(ω_k)| · 2π/K,
+      and Σ_m (Σ_k |y_lm(ω_k)|)² <= K Σ_k Σ_m y_lm(ω_k)² = K² (2l+1)/4π (addition
+      theorem), so ‖Δc_l‖ <= 2π K u sqrt((2l+1)/4π), plus 2u ‖c_l‖ for the final scaling;
+    - leak: directions the finite scene leaves open beyond the analytic region, solid angle
+      <= leak, move c_l by at most leak · sqrt((2l+1)/4π).
+
+    Returns (norms ‖c_l‖, budget_l for bands with non-zero norm, noise_l for zero bands:
+    4 sqrt(3 tr Σ_l/(K T)) + rounding + leak)."""
+    u = 2.0 ** -24
+    y = real_sh_reference(order, directions)
+    band = bands(order)
+    norms = np.array([np.linalg.norm(reference[band == b]) for b in range(order)])
+    budget, noise = np.zeros(order), np.zeros(order)
+    for b in range(order):
+        mask = band == b
+        spread = np.sqrt((2 * b + 1) / (4 * np.pi))
+        trace = 2 * np.pi * np.sum(weights[:, None] * y[:, mask] ** 2) - norms[b] ** 2
+        rounding = 2 * np.pi * rays * u * spread + 2 * u * norms[b]
+        if norms[b] > 1e-9:
+            along = y[:, mask] @ (reference[mask] / norms[b])
+            variance = 2 * np.pi * np.sum(weights * along ** 2) - norms[b] ** 2
+            se = np.sqrt(3 * variance / (rays * texels))
+            budget[b] = 4 * se + 3 * trace / (rays * texels) / (2 * norms[b]) + rounding + leak * spread
+        else:
+            noise[b] = 4 * np.sqrt(3 * trace / (rays * texels)) + rounding + leak * spread
+    return norms, budget, noise
+
+
+def check_band_norms(order, coefficients, reference, directions, weights, leak=0.0):
+    """The band-norm assertion shared by the plane and the wall (see band_norm_budget)."""
+    norms, budget, noise = band_norm_budget(order, reference, directions, weights, NORM_RAYS, len(coefficients),
+                                            leak=leak)
+    nonzero = norms > 1e-9
+    assert np.all(budget[nonzero] <= BAND_TOLERANCE * norms[nonzero]), (budget / np.maximum(norms, 1e-300))
+    average = coefficients.astype(np.float64).mean(axis=0)
+    band = bands(order)
+    measured = np.array([np.linalg.norm(average[band == b]) for b in range(order)])
+    relative = np.abs(measured - norms) / np.where(nonzero, norms, 1.0)
+    assert np.all(relative[nonzero] <= BAND_TOLERANCE), relative
+    assert np.all(measured[~nonzero] <= noise[~nonzero]), (measured, noise)
+
+
+# Lightmap side per order for the plane: T = (side - 2)² texels, enough that the budget of
+# the order's weakest non-zero band (l = 3, 5, 7: ‖c_l‖ = 0.586, 0.367, 0.268) fits 2%.
+PLANE_SIDE = {2: 64, 3: 64, 4: 64, 5: 96, 6: 96, 7: 128, 8: 128}
+
+
+@pytest.mark.parametrize("order", [2, 3, 4, 5, 6, 7, 8])
+def test_plane_band_norms_are_within_two_percent(order):
+    """Unoccluded plane (V = the upper hemisphere, zonal about +Y): for every band whose
+    closed-form norm ‖c_l‖ = |2π sqrt((2l+1)/4π) ∫_0^1 P_l| is non-zero (l = 0 and odd l),
+    the norm of the coefficients averaged over T texels is within 2% of it, and bands with a
+    zero closed form (even l >= 2) stay below 4 rms of the sampling noise. Expected standard
+    error of the average (band_norm_budget, conservative 3 σ²/K, K = 1024): for the weakest
+    band, 0.26% of ‖c_3‖ (T = 3,844), 0.28% of ‖c_5‖ (T = 8,836), 0.28% of ‖c_7‖
+    (T = 15,876); measured spreads are ~100 times smaller (Sobol on a smooth integrand)."""
+    side = PLANE_SIDE[order]
+    result, _ = bake(MeshBuilder().quad((-4, 0, -4), (0, 0, 8), (8, 0, 0)), lightmap=(side, side), order=order,
+                     seed=11, rays_per_texel=NORM_RAYS)
+    texels = result["coverage"] & result["validity"]
+    assert texels.sum() == (side - 2) ** 2
+    directions, weights = region_rule(order, lambda d: np.ones(len(d), bool))
+    check_band_norms(order, result["coefficients"][texels], hemisphere_coefficients(order, [0, 1, 0]),
+                     directions, weights)
+
+
+def quarter_sphere_rule(nodes=64):
+    """Gauss-Legendre product rule on {x > 0, y > 0} in spherical angles about +Z: polar
+    θ in (0, π), azimuth φ in (0, π/2), weight sin θ dθ dφ. The region's boundary lies on
+    the rule's edges and the SH are trigonometric polynomials in (θ, φ), so it converges
+    exponentially (64 nodes: rounding level for order 8)."""
+    x, w = np.polynomial.legendre.leggauss(nodes)
+    theta, phi = np.pi * (x + 1) / 2, np.pi * (x + 1) / 4
+    tt, pp = np.meshgrid(theta, phi, indexing="ij")
+    directions = np.stack([np.sin(tt) * np.cos(pp), np.sin(tt) * np.sin(pp), np.cos(tt)], axis=-1).reshape(-1, 3)
+    weights = np.outer(w * np.pi / 2 * np.sin(theta), w * np.pi / 4).reshape(-1)
+    return directions, weights
+
+
+@pytest.mark.parametrize("order", [4, 8])
+def test_foot_of_a_wall_band_norms_are_within_two_percent(order):
+    """A floor strip x in [0, 0.05] m at the foot of a wall (the plane x = 0, facing +X, 1 km
+    high and 2 km wide): each texel sees the quarter-sphere {x > 0, y > 0}, whose bands are
+    all non-zero (even ones included). The norm of each band of the coefficients averaged
+    over the T = 14,868 floor texels is within 2% of the quarter-sphere's (by quadrature).
+    Expected standard error of the average (band_norm_budget, conservative 3 σ²/K):
+    at most 0.30% of the norm (l = 7, ‖c_7‖ = 0.19, K = 1024). The wall's edges leave open
+    a solid angle below 2d/H + 2d/(W - |z|) + 2d/(W + |z|) (half-planes beyond an edge at
+    distance D subtend 2 atan(d/D)), 3.0e-4 sr for d <= 0.05 m, a band error of at most
+    0.17% of ‖c_7‖."""
+    strip, height, half_width = 0.05, 1000.0, 1000.0
+    builder = MeshBuilder()
+    builder.quad((0, 0, -0.5), (0, 0, 1.0), (strip, 0, 0))                                  # floor, +Y
+    builder.quad((0, -1, -half_width), (0, height + 1, 0), (0, 0, 2 * half_width))          # wall, +X
+    lightmap = (128, 128)
+    positions, normals, uvs, indices = builder.mesh(lightmap)
+    # the floor's chart: texel rows 1..118 over the full width; the wall's: a 4 x 4 corner
+    for first, (x0, y0, w, h) in ((0, (1, 1, 126, 118)), (4, (1, 122, 4, 4))):
+        uvs[first:first + 4] = np.array([(x0, y0), (x0 + w, y0), (x0 + w, y0 + h), (x0, y0 + h)]) / 128
+    result = bake_visibility(positions, normals, uvs, indices, lightmap_size=lightmap, order=order, seed=12,
+                             rays_per_texel=NORM_RAYS)
+    on_floor = result["coverage"] & result["validity"] & (np.abs(result["sample_normals"][..., 1] - 1) < 1e-6)
+    assert on_floor.sum() == 126 * 118
+    samples = result["sample_positions"][on_floor]
+    d, z = float(samples[:, 0].max()), float(np.abs(samples[:, 2]).max())
+    assert 0 < samples[:, 0].min() and d <= strip
+    leak = 2 * d / height + 2 * d / (half_width - z) + 2 * d / (half_width + z)
+    directions, weights = quarter_sphere_rule()
+    quarter = weights @ real_sh_reference(order, directions)
+    check_band_norms(order, result["coefficients"][on_floor], quarter, directions, weights, leak=leak)
 
 
 def test_foot_of_a_tall_wall_sees_half_the_hemisphere():

@@ -1,8 +1,10 @@
 """Headless renders (EGL on llvmpipe) equal a float64 CPU evaluation of the same formula
 from the same bundle data and the renderer's own debug attributes (tests/render_reference.py):
 ours at orders 3, 4, 6, ours-PCA and the baselines (unshadowed, ambient occlusion x
-unshadowed, classic PRT with the geometric normal). Tolerances come from the
-texture filtering precision (below). Also: PCA with M = N² matches raw within storage
+unshadowed, classic PRT with the geometric normal); the table methods use an LH table
+computed independently in float64, and the renderer's uploaded LH texture equals that table
+within float32 rounding. Tolerances come from the texture filtering precision (below) and
+float32 rounding. Also: PCA with M = N² matches raw within storage
 precision plus the measured table error; a constant white environment on an unoccluded
 flat plane renders as its albedo; SH-rotated lighting renders like lighting projected from
 the rotated source; corrupt or newer bundles raise BundleError with the reason."""
@@ -20,7 +22,7 @@ import prt
 from prt.bundle import BundleError, read_bundle
 from prt.cook import cook
 from render_reference import RENDER_SIZE as SIZE
-from render_reference import Evaluation, open_plane_tolerance, setup_view, sun_lighting
+from render_reference import Evaluation, IndependentLhTable, open_plane_tolerance, setup_view, sun_lighting
 from bundle_samples import rewrite_header
 
 # Filtering precision of 8-bit textures on llvmpipe: a filtered unorm8 (or sRGB8) value is
@@ -102,25 +104,64 @@ def attributes_at(renderer, rows, columns):
 
 
 def test_methods_match_cpu_evaluation(renderer, scene):
+    """Every method's pixels equal the float64 CPU formula (raw and classic PRT from the
+    independent float64 LH table) within 8-bit filtering, float32 shader arithmetic and, for
+    the table methods, the float32 rounding bound of the renderer's LH table."""
     order, path, bundle = scene
     lighting = sun_lighting(order + 2)
     setup_view(renderer, path, lighting)
     rows, columns = interior_pixels(renderer)
     evaluation = Evaluation(bundle, attributes_at(renderer, rows, columns))
-    table = prt.LhTable(resolution=32, visibility_order=order)
-    evaluate = {"raw": lambda e: e.raw(renderer, table), "pca": lambda e: e.pca(lighting, order),
+    lh = IndependentLhTable(order, 3, lighting)
+    evaluate = {"raw": lambda e: e.raw(lh), "pca": lambda e: e.pca(lighting, order),
                 "unshadowed": lambda e: e.unshadowed(lighting),
                 "ambient_occlusion": lambda e: e.ambient_occlusion(lighting),
-                "classic_prt": lambda e: e.classic_prt(renderer, table)}
+                "classic_prt": lambda e: e.classic_prt(lh)}
+    table_rounding = {"raw": evaluation.lh_rounding(lh),
+                      "classic_prt": evaluation.lh_rounding(lh, normals=evaluation.geometric)}
     for method, formula in evaluate.items():
         cpu = formula(evaluation)
         tilt = np.max([np.abs(formula(other) - cpu) for other in evaluation.perturbed(NORMAL_TILT)], axis=0)
         shading = cpu / np.maximum(evaluation.albedo, 1e-12)
-        bound = (ALBEDO_STEP * evaluation.textured[:, None] * np.abs(shading) + tilt
+        bound = (ALBEDO_STEP * evaluation.textured[:, None] * np.abs(shading) + tilt + table_rounding.get(method, 0.0)
                  + 1e-5 * np.abs(cpu) + 1e-6)  # float32 arithmetic in the shader
         gpu = renderer.render_image(method)[rows, columns].astype(np.float64)
         error = np.abs(gpu - cpu)
         assert np.all(error <= bound), (method, float(error.max()), float((error / bound).max()))
+
+
+@pytest.mark.parametrize("cosine_order", [3, 5, 7])
+def test_lh_texture_matches_an_independent_float64_table(renderer, scene, cosine_order):
+    """The LH texture as uploaded (renderer.lh_texture(), layers colour · ceil(N²/4) + i // 4,
+    lane i % 4) equals LH(n) = M_L h(n) computed here in float64 without the C++ SH, Gaunt or
+    LH code (render_reference.IndependentLhTable) at every texel, for visibility orders
+    3, 4, 6 and cosine orders 3, 5, 7: the difference is within the float32 rounding bound
+    of the kernel's two sums, (N_L² + N_H² + 2) 2^-24 Σ_k |h_k| Σ_j |Γ_ikj L_j| per entry, and
+    the padding lanes are exactly zero. The lighting is random in every band up to N + N_H - 2,
+    so a dropped or misplaced lighting band, coefficient, colour or layer shows."""
+    order, path, _ = scene
+    lighting_order = order + cosine_order - 1
+    rng = np.random.default_rng(10 * order + cosine_order)
+    lighting = rng.normal(size=(lighting_order ** 2, 3)).astype(np.float32)
+    lighting[0] += 4.0
+    renderer.load_bundle(str(path))
+    renderer.cosine_order = cosine_order
+    try:
+        assert renderer.lighting_order == lighting_order
+        renderer.set_lighting(lighting)
+        layers = renderer.lh_texture().astype(np.float64)
+    finally:
+        renderer.cosine_order = 3
+    lh = IndependentLhTable(order, cosine_order, lighting)
+    expected, bound = lh.texture_layers(), lh.texture_layers(lh.bound)
+    group = -(-order * order // 4)
+    assert layers.shape == (3 * group, lh.table.height, lh.table.width, 4) == expected.shape
+    # the bound is a few 1e-5 of the table's values at most, so the comparison is sharp
+    assert bound.max() < 1e-4 * np.abs(expected).max()
+    error = np.abs(layers - expected)
+    assert np.all(error <= bound), (float(error.max()), float((error / np.maximum(bound, 1e-300)).max()))
+    coefficient = 4 * (np.arange(3 * group) % group)[:, None] + np.arange(4)  # (layer, lane) -> i
+    assert np.all(layers.transpose(0, 3, 1, 2)[coefficient >= order * order] == 0.0)  # padding lanes
 
 
 @pytest.mark.parametrize("cosine_order", [5, 7])
@@ -136,13 +177,15 @@ def test_higher_cosine_orders_match_cpu_evaluation(renderer, scene, cosine_order
         renderer.set_lighting(lighting)
         rows, columns = interior_pixels(renderer)
         evaluation = Evaluation(bundle, attributes_at(renderer, rows, columns))
-        table = prt.LhTable(resolution=32, visibility_order=order, cosine_order=cosine_order)
-        evaluate = {"raw": lambda e: e.raw(renderer, table), "pca": lambda e: e.pca(lighting, order, cosine_order)}
+        lh = IndependentLhTable(order, cosine_order, lighting)
+        evaluate = {"raw": lambda e: e.raw(lh), "pca": lambda e: e.pca(lighting, order, cosine_order)}
+        table_rounding = {"raw": evaluation.lh_rounding(lh)}
         for method, formula in evaluate.items():
             cpu = formula(evaluation)
             tilt = np.max([np.abs(formula(other) - cpu) for other in evaluation.perturbed(NORMAL_TILT)], axis=0)
             shading = cpu / np.maximum(evaluation.albedo, 1e-12)
-            bound = ALBEDO_STEP * evaluation.textured[:, None] * np.abs(shading) + tilt + 1e-5 * np.abs(cpu) + 1e-6
+            bound = (ALBEDO_STEP * evaluation.textured[:, None] * np.abs(shading) + tilt
+                     + table_rounding.get(method, 0.0) + 1e-5 * np.abs(cpu) + 1e-6)
             gpu = renderer.render_image(method)[rows, columns].astype(np.float64)
             error = np.abs(gpu - cpu)
             assert np.all(error <= bound), (method, float(error.max()), float((error / bound).max()))
@@ -165,8 +208,8 @@ def test_pca_with_all_components_matches_raw(renderer, scene):
     setup_view(renderer, path, lighting)
     rows, columns = interior_pixels(renderer, seed=1)
     evaluation = Evaluation(bundle, attributes_at(renderer, rows, columns))
-    table = prt.LhTable(resolution=32, visibility_order=order)
-    raw_cpu = evaluation.raw(renderer, table)
+    lh = IndependentLhTable(order, 3, lighting)
+    raw_cpu = evaluation.raw(lh)
     exact_lh = np.einsum("pk,cik->pic", evaluation.cosine_basis(), np.stack(
         [prt.sh_product_matrix(lighting[:, c].astype(np.float64), order, 3) for c in range(3)]))
     table_error = np.abs(
@@ -180,8 +223,9 @@ def test_pca_with_all_components_matches_raw(renderer, scene):
     storage = evaluation.albedo / np.pi * (2.0 ** -11 * np.einsum("pm,pmc->pc", weights, per_component)
                                            + 2.0 ** -11 * np.einsum("pi,pic->pc", np.abs(evaluation.visibility()),
                                                                     np.abs(exact_lh)))
-    tilt = np.max([np.abs(other.raw(renderer, table) - raw_cpu) for other in evaluation.perturbed(NORMAL_TILT)], axis=0)
+    tilt = np.max([np.abs(other.raw(lh) - raw_cpu) for other in evaluation.perturbed(NORMAL_TILT)], axis=0)
     filtering = 2 * (ALBEDO_STEP * np.abs(raw_cpu) / np.maximum(evaluation.albedo, 1e-12) + tilt)
+    filtering += evaluation.lh_rounding(lh)  # the GPU's table is float32, raw_cpu's float64
     raw = renderer.render_image("raw")[rows, columns].astype(np.float64)
     pca = renderer.render_image("pca")[rows, columns].astype(np.float64)
     assert np.all(np.abs(pca - raw) <= table_error + storage + filtering + 1e-5 * np.abs(raw) + 1e-6)
