@@ -132,7 +132,11 @@ def main(argv: list[str] | None = None) -> int:
         sheet.paste(tile, ((index % columns) * width, (index // columns) * height))
     buffer = io.BytesIO()
     sheet.save(buffer, format="PNG")
-    atomic_write_bytes(args.output, buffer.getvalue())
+    try:
+        atomic_write_bytes(args.output, buffer.getvalue())
+    except OSError as error:  # a full disk, a read-only folder: the message names the file
+        print(f"prt-contact-sheet: {error}", file=sys.stderr)
+        return 1
     print(f"prt-contact-sheet: wrote {args.output} ({len(tiles)} tiles of {width}x{height})")
     return 0
 

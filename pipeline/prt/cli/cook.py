@@ -6,12 +6,17 @@
       validate a bundle and print a summary
 
 Errors print one line naming the file and the problem and exit with status 1; nothing
-half-written is left behind."""
+half-written is left behind. SIGINT (Ctrl-C) and SIGTERM stop the cook, print one line and
+exit with status 130 and 143 (128 + the signal's number), leaving no output and no
+temporary file."""
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
+import signal
+import stat
 import sys
 import warnings
 
@@ -19,7 +24,75 @@ from ..bundle import BundleError
 from ..bundle.summary import format_summary, summarize
 
 
+class Interrupted(KeyboardInterrupt):
+    """A SIGINT or SIGTERM stopping the cook."""
+
+    def __init__(self, signum: int):
+        super().__init__(signum)
+        self.signum = signum
+
+
+class _Signals:
+    """SIGINT and SIGTERM handlers for the cook: each records the signal and raises
+    Interrupted. Some libraries swallow the exception where it lands (trimesh wraps its
+    optional imports in `except BaseException`), so the cook also calls check() between
+    stages and from the bake's progress callback: a recorded signal is raised again there.
+    Python runs handlers between bytecodes only: during a native call that holds the GIL
+    (xatlas) the signal takes effect when the call returns."""
+
+    SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+    def __init__(self):
+        self.signum: int | None = None
+        self.finishing = False
+        self.previous = {}
+
+    def handler(self, signum, frame):
+        if self.signum is None:
+            self.signum = signum
+        if not self.finishing:
+            raise Interrupted(signum)
+
+    def check(self) -> None:
+        if self.signum is not None and not self.finishing:
+            raise Interrupted(self.signum)
+
+    def __enter__(self):
+        for number in self.SIGNALS:
+            try:
+                self.previous[number] = signal.signal(number, self.handler)
+            except (ValueError, OSError):  # not the main thread
+                pass
+        return self
+
+    def __exit__(self, *exc):
+        self.finishing = True
+        for number, previous in self.previous.items():
+            signal.signal(number, previous)
+        self.previous = {}
+        return False
+
+
+def _not_regular(path: str) -> str | None:
+    """Why `path` is not a regular file to read, or None (missing files are left to the reader)."""
+    try:
+        mode = os.stat(path).st_mode
+    except FileNotFoundError:
+        return None
+    except OSError as error:
+        return f"cannot read ({error.strerror or error})"
+    if stat.S_ISREG(mode):
+        return None
+    from ..cook.files import kind_of
+
+    return f"not a regular file ({kind_of(mode)})"
+
+
 def info(arguments: argparse.Namespace) -> int:
+    problem = _not_regular(arguments.bundle)  # a FIFO would block the read forever
+    if problem is not None:
+        print(f"prt-cook info: {arguments.bundle}: {problem}", file=sys.stderr)
+        return 1
     try:
         summary = summarize(arguments.bundle)
     except BundleError as error:
@@ -35,26 +108,49 @@ def info(arguments: argparse.Namespace) -> int:
     return 0
 
 
+def _interrupted(arguments: argparse.Namespace, signals: _Signals, error: BaseException) -> int:
+    signals.finishing = True
+    number = int(getattr(error, "signum", None) or signals.signum or signal.SIGINT)
+    print(f"prt-cook: {arguments.scene}: interrupted ({signal.Signals(number).name}); the cook stopped",
+          file=sys.stderr)
+    return 128 + number
+
+
 def cook_command(arguments: argparse.Namespace) -> int:
-    from ..cook import CookError, cook
+    signals = _Signals()
+    with signals:  # installed before the cooker's (slow) imports
+        try:
+            from ..cook import CookError, cook
+        except KeyboardInterrupt as error:
+            return _interrupted(arguments, signals, error)
 
-    def show_warning(message, category, filename, lineno, file=None, line=None):
-        if not arguments.quiet:
-            print(f"prt-cook: warning: {message}", file=sys.stderr)
+        def show_warning(message, category, filename, lineno, file=None, line=None):
+            if not arguments.quiet:
+                print(f"prt-cook: warning: {message}", file=sys.stderr)
 
-    warnings.showwarning = show_warning
-    try:
-        summary = cook(arguments.scene, arguments.output, jobs=arguments.jobs, force=arguments.force,
-                       quiet=arguments.quiet, cache_dir=arguments.cache_dir, depfile=arguments.depfile)
-    except CookError as error:
-        print(f"prt-cook: {error}", file=sys.stderr)
-        return 1
-    except OSError as error:
-        print(f"prt-cook: {getattr(error, 'filename', '') or ''}: {error.strerror or error}", file=sys.stderr)
-        return 1
-    except KeyboardInterrupt:
-        print("prt-cook: interrupted; no output written", file=sys.stderr)
-        return 130
+        warnings.showwarning = show_warning
+        try:
+            summary = cook(arguments.scene, arguments.output, jobs=arguments.jobs, force=arguments.force,
+                           quiet=arguments.quiet, cache_dir=arguments.cache_dir, depfile=arguments.depfile,
+                           cancel=signals.check)
+            signals.check()  # a signal some library swallowed after the last check
+        except Exception as error:
+            signals.finishing = True
+            if signals.signum is not None:  # whatever failed, it failed because of the signal
+                return _interrupted(arguments, signals, error)
+            if isinstance(error, CookError):
+                print(f"prt-cook: {error}", file=sys.stderr)
+            elif isinstance(error, OSError):
+                print(f"prt-cook: {getattr(error, 'filename', '') or arguments.scene}: {error.strerror or error}",
+                      file=sys.stderr)
+            elif os.environ.get("PRT_COOK_TRACEBACK"):
+                raise
+            else:  # a failure no check foresaw: still one line (PRT_COOK_TRACEBACK=1 shows the traceback)
+                print(f"prt-cook: {arguments.scene}: unexpected error ({type(error).__name__}: {error})",
+                      file=sys.stderr)
+            return 1
+        except KeyboardInterrupt as error:
+            return _interrupted(arguments, signals, error)
     if not arguments.quiet:
         print(summary.line())
     return 0

@@ -93,7 +93,11 @@ def main(argv: list[str] | None = None) -> int:
         if str(args.json) == "-":
             sys.stdout.write(text)
         else:
-            atomic_write_bytes(args.json, text.encode("utf-8"))
+            try:
+                atomic_write_bytes(args.json, text.encode("utf-8"))
+            except OSError as error:  # the message names the file
+                print(f"prt-probe: {error}", file=sys.stderr)
+                return 1
     return 0
 
 

@@ -2,21 +2,28 @@
 
 A stage's key is the SHA-256 of its inputs' content hashes, its settings and the code
 version of that stage, as canonical JSON; its output is a NumPy .npz (no pickles) written
-atomically. `force` ignores what is cached (and overwrites it)."""
+atomically, with a SHA-256 digest of its arrays (names, dtypes, shapes, bytes) and of its
+stage and key. An entry that cannot be read or whose digest does not match (truncated,
+bit-flipped, edited, copied from another key) is a miss: recomputed and rewritten, with a
+warning naming the file. `force` ignores what is cached (and overwrites it)."""
 
 from __future__ import annotations
 
 import functools
 import hashlib
 import importlib.util
-import json
 import io
+import json
+import warnings
 from pathlib import Path
 
 import numpy as np
 
 from .. import __version__
 from ..atomic import atomic_write_bytes
+from .errors import CookError
+
+DIGEST = "__digest__"  # the entry's own digest, stored beside its arrays
 
 # Bump a stage's revision when its output for the same inputs changes on purpose; the
 # code hash below also changes the keys whenever any of the package's code changes.
@@ -38,6 +45,17 @@ def code_version() -> str:
         digest.update(path.name.encode())
         digest.update(path.read_bytes())
     return digest.hexdigest()
+
+
+def arrays_digest(stage: str, key: str, arrays: dict) -> str:
+    """SHA-256 of a stage entry: its stage and key, then each array (sorted by name) as
+    name, dtype, shape and C-order bytes."""
+    digest = hashlib.sha256(f"prt-cook-cache\0{stage}\0{key}\0".encode())
+    for name in sorted(arrays):
+        array = np.asarray(arrays[name])
+        digest.update(f"{name}\0{array.dtype.str}\0{array.shape}\0".encode())
+        digest.update(np.ascontiguousarray(array).tobytes())
+    return "sha256:" + digest.hexdigest()
 
 
 def file_hash(path: Path) -> str:
@@ -68,21 +86,35 @@ class StageCache:
         if self.force or not path.is_file():
             self.misses.append(stage)
             return None
+        problem = None
         try:
             with np.load(path, allow_pickle=False) as archive:
                 data = {name: archive[name] for name in archive.files}
-        except (OSError, ValueError):
-            self.misses.append(stage)  # a damaged entry is recomputed and overwritten
+            stored = data.pop(DIGEST, None)
+            if stored is None or stored.shape != () or stored.dtype.kind != "U":
+                problem = "no digest"
+            elif str(stored) != arrays_digest(stage, key, data):
+                problem = "digest mismatch"
+        except Exception as error:  # zip, npy-header and decoding errors of every kind
+            problem = f"unreadable: {type(error).__name__}: {error}"
+        if problem is not None:
+            # a damaged entry is recomputed and overwritten
+            warnings.warn(f"{path}: damaged cache entry ({problem}); recomputing it", UserWarning, stacklevel=2)
+            self.misses.append(stage)
             return None
         self.hits.append(stage)
         return data
 
     def store(self, stage: str, key: str, arrays: dict) -> None:
         path = self._path(stage, key)
-        path.parent.mkdir(parents=True, exist_ok=True)
         buffer = io.BytesIO()
-        np.savez(buffer, **arrays)
-        atomic_write_bytes(path, buffer.getvalue())
+        np.savez(buffer, **arrays, **{DIGEST: np.array(arrays_digest(stage, key, arrays))})
+        try:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            atomic_write_bytes(path, buffer.getvalue())
+        except OSError as error:
+            raise CookError(f"{getattr(error, 'filename', None) or path}: cannot write the cache entry "
+                            f"({error.strerror or error})") from None
 
 
 def json_array(value) -> np.ndarray:

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import hashlib
 import os
+import stat
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -20,10 +21,11 @@ from ..bundle import format as fmt
 from ..bundle.model import BundleError
 from .cache import StageCache, file_hash, from_json_array, json_array
 from .errors import CookError
-from .geometry import compute_tangents, load_entry
+from .files import absolute, kind_of, link_chain, resolved
+from .geometry import check_extent, compute_tangents, gltf_external_files, load_entry
 from .manifest import Manifest, load_manifest
 from .pca import visibility_pca
-from .textures import build_texture, source_key
+from .textures import build_texture, source_key, texture_bytes
 from .unwrap import lightmap_uvs
 
 
@@ -57,15 +59,103 @@ def _relative(path: Path, root: Path) -> str:
         return Path(os.path.relpath(path, root)).as_posix()
 
 
-def available_memory() -> int:
+MEMINFO = Path("/proc/meminfo")
+CGROUP_ROOT = Path("/sys/fs/cgroup")  # module constants, so that tests can point them at fake trees
+PROC_SELF_CGROUP = Path("/proc/self/cgroup")
+_UNLIMITED = 1 << 60  # cgroup v1 writes "no limit" as a huge number (PAGE_COUNTER_MAX pages)
+
+
+def _read_number(path: Path) -> int | None:
+    """An integer file of the cgroup tree; None when missing, unreadable or "max"."""
     try:
-        with open("/proc/meminfo") as info:
+        text = path.read_text().strip()
+        return None if text == "max" else int(text)
+    except (OSError, ValueError):
+        return None
+
+
+def _stat_value(path: Path, name: str) -> int:
+    try:
+        for line in path.read_text().splitlines():
+            key, _, value = line.partition(" ")
+            if key == name:
+                return int(value)
+    except (OSError, ValueError):
+        pass
+    return 0
+
+
+def _own_groups(proc_cgroup: Path) -> tuple[str | None, str | None]:
+    """(cgroup v2 path, cgroup v1 memory-controller path) of this process, from /proc/self/cgroup."""
+    v2 = v1 = None
+    try:
+        lines = proc_cgroup.read_text().splitlines()
+    except OSError:
+        return None, None
+    for line in lines:
+        parts = line.split(":", 2)
+        if len(parts) != 3:
+            continue
+        if parts[0] == "0" and parts[1] == "":
+            v2 = parts[2]
+        elif "memory" in parts[1].split(","):
+            v1 = parts[2]
+    return v2, v1
+
+
+def _with_ancestors(base: Path, relative: str | None) -> list[Path]:
+    """base and base/relative with every folder between (a limit anywhere above applies)."""
+    groups = [base]
+    if relative:
+        current = base
+        for part in Path(relative).parts:
+            if part in ("/", "", ".", ".."):
+                continue
+            current = current / part
+            groups.append(current)
+    return [group for group in groups if group.is_dir()]
+
+
+def cgroup_available_memory(root: Path | None = None, proc_cgroup: Path | None = None) -> int | None:
+    """Bytes the cgroup limits leave this process, or None without a limit: for each group
+    of the process and its ancestors, the limit less the usage (less the reclaimable
+    inactive page cache): cgroup v2 memory.max - memory.current, cgroup v1
+    memory/memory.limit_in_bytes - memory.usage_in_bytes; the minimum of those that apply."""
+    root = Path(CGROUP_ROOT if root is None else root)
+    v2_path, v1_path = _own_groups(Path(PROC_SELF_CGROUP if proc_cgroup is None else proc_cgroup))
+    room = []
+    for group in _with_ancestors(root, v2_path):
+        limit = _read_number(group / "memory.max")
+        if limit is None or limit >= _UNLIMITED:
+            continue
+        used = (_read_number(group / "memory.current") or 0) - _stat_value(group / "memory.stat", "inactive_file")
+        room.append(max(limit - max(used, 0), 0))
+    for group in _with_ancestors(root / "memory", v1_path):
+        limit = _read_number(group / "memory.limit_in_bytes")
+        if limit is None or limit >= _UNLIMITED:
+            continue
+        used = ((_read_number(group / "memory.usage_in_bytes") or 0)
+                - _stat_value(group / "memory.stat", "total_inactive_file"))
+        room.append(max(limit - max(used, 0), 0))
+    return min(room) if room else None
+
+
+def available_memory() -> int:
+    """The smaller of the machine's MemAvailable and what the cgroup limits leave (8 GiB
+    when neither can be read)."""
+    candidates = []
+    try:
+        with open(MEMINFO) as info:
             for line in info:
                 if line.startswith("MemAvailable:"):
-                    return int(line.split()[1]) * 1024
-    except OSError:
+                    candidates.append(int(line.split()[1]) * 1024)
+                    break
+    except (OSError, ValueError, IndexError):
         pass
-    return 8 << 30
+    cgroup = cgroup_available_memory()
+    if cgroup is not None:
+        candidates.append(cgroup)
+    return min(candidates) if candidates else 8 << 30
 
 
 def estimated_bake_bytes(width: int, height: int, order: int, supersamples: int) -> int:
@@ -135,23 +225,31 @@ class CompressedVisibility:
     report: dict  # captured variance and reconstruction RMSE
 
 
-def _import_stage(manifest: Manifest, cache: StageCache, hashes: dict) -> ImportedMesh:
+def _import_stage(manifest: Manifest, cache: StageCache, hashes: dict, external: dict) -> ImportedMesh:
+    """`external`: the files each mesh file reads besides itself (glTF buffers), whose
+    content hashes are part of the key."""
     materials = list(manifest.materials)
-    key = cache.key("import", {"meshes": [
-        {"file": hashes.get(str(entry.file)) if entry.file else None, "primitive": entry.primitive,
-         "size": entry.size, "material": materials.index(entry.material), "translation": entry.translation,
-         "rotation": entry.rotation, "scale": entry.scale} for entry in manifest.meshes]})
+    meshes = []
+    for entry in manifest.meshes:
+        record = {"file": hashes.get(str(entry.file)) if entry.file else None, "primitive": entry.primitive,
+                  "size": entry.size, "material": materials.index(entry.material), "translation": entry.translation,
+                  "rotation": entry.rotation, "scale": entry.scale}
+        if external.get(entry.file):
+            record["external"] = [hashes[str(path)] for path in external[entry.file]]
+        meshes.append(record)
+    key = cache.key("import", {"meshes": meshes})
     cached = cache.load("import", key)
     if cached is not None:
         return ImportedMesh.from_arrays(key, cached)
     parts, material_ids = [], []
-    for entry in manifest.meshes:
-        for mesh in load_entry(entry):
+    for number, entry in enumerate(manifest.meshes):
+        for mesh in load_entry(entry, f"{manifest.path}: meshes[{number}] ({entry.primitive} primitive)"):
             uv0 = mesh.uv0 if mesh.uv0 is not None else np.zeros((len(mesh.positions), 2))
             tangents = mesh.tangents if mesh.tangents is not None else compute_tangents(
                 mesh.positions, mesh.normals, uv0, mesh.indices)
             parts.append((mesh, uv0, tangents))
             material_ids.append(materials.index(entry.material))
+    check_extent(np.concatenate([m.positions for m, _, _ in parts]), str(manifest.path))
     offsets = np.cumsum([0] + [len(m.positions) for m, _, _ in parts])
     have_uv1 = all(m.uv1 is not None for m, _, _ in parts)
     data = {
@@ -168,16 +266,31 @@ def _import_stage(manifest: Manifest, cache: StageCache, hashes: dict) -> Import
     return ImportedMesh.from_arrays(key, data)
 
 
-def _check_memory(width, height, manifest: Manifest, where: str):
-    needed = estimated_bake_bytes(width, height, manifest.visibility_order, manifest.baker.get("supersamples", 1))
+def estimated_texture_bytes(manifest: Manifest) -> int:
+    """Decoded RGBA8 plus mips of every material texture, at the size its file's header
+    declares (nothing is decoded) or its generator's size."""
+    return sum(texture_bytes(source) for material in manifest.materials.values()
+               for source in (material.albedo_texture, material.normal_texture) if source is not None)
+
+
+def _check_memory(width, height, manifest: Manifest, where: str, textures: int = 0):
+    """The bake (when width x height > 0) and the textures, which are built while the
+    baked visibility is still held, against the available memory."""
+    bake = estimated_bake_bytes(width, height, manifest.visibility_order, manifest.baker.get("supersamples", 1))
+    needed = bake + textures
     available = available_memory()
     if needed > 0.8 * available:
-        raise CookError(f"{where}: a {width}x{height} lightmap at order {manifest.visibility_order} needs about "
-                        f"{needed / 2**30:.1f} GiB, more than the {available / 2**30:.1f} GiB available; "
-                        "lower lightmap.texels_per_metre or lightmap.resolution")
+        also = f" (with {textures / 2**30:.1f} GiB of textures)" if textures else ""
+        if bake:
+            raise CookError(f"{where}: a {width}x{height} lightmap at order {manifest.visibility_order} needs about "
+                            f"{needed / 2**30:.1f} GiB{also}, more than the {available / 2**30:.1f} GiB available; "
+                            "lower lightmap.texels_per_metre or lightmap.resolution")
+        raise CookError(f"{where}: the textures need about {needed / 2**30:.1f} GiB, more than the "
+                        f"{available / 2**30:.1f} GiB available; use smaller textures")
 
 
-def _unwrap_stage(manifest: Manifest, cache: StageCache, imported: ImportedMesh, quiet: bool) -> UnwrappedMesh:
+def _unwrap_stage(manifest: Manifest, cache: StageCache, imported: ImportedMesh, quiet: bool,
+                  textures: int = 0) -> UnwrappedMesh:
     from tqdm import tqdm
 
     key = cache.key("unwrap", {"import": imported.key, "density": manifest.texels_per_metre,
@@ -190,7 +303,7 @@ def _unwrap_stage(manifest: Manifest, cache: StageCache, imported: ImportedMesh,
             p = positions[indices]
             area = 0.5 * np.linalg.norm(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), axis=1).sum()
             side = int(np.sqrt(area / 0.5) * manifest.texels_per_metre) + 1  # xatlas packs ~50% or better
-            _check_memory(side, side, manifest, str(manifest.path))
+            _check_memory(side, side, manifest, str(manifest.path), textures)
         with tqdm(total=len(indices), unit="tri", desc="unwrap", disable=quiet, leave=False) as bar:
             unwrapped = lightmap_uvs(positions, imported.normals, indices, imported.uv1, uv_source=manifest.uv_source,
                                      density=manifest.texels_per_metre, resolution=manifest.resolution,
@@ -213,7 +326,7 @@ BAKE_STATS = ("covered_texels", "valid_texels", "invalid_texels", "unfilled_texe
 
 
 def _bake_stage(manifest: Manifest, cache: StageCache, unwrapped: UnwrappedMesh, jobs: int,
-                quiet: bool) -> BakedLightmap:
+                quiet: bool, textures: int = 0, cancel=None) -> BakedLightmap:
     from tqdm import tqdm
 
     from ..baker import bake_visibility
@@ -225,10 +338,12 @@ def _bake_stage(manifest: Manifest, cache: StageCache, unwrapped: UnwrappedMesh,
         return BakedLightmap(key=key, coefficients=cached["coefficients"], validity=cached["validity"],
                              stats=from_json_array(cached["stats"]), rays_per_second=0.0)
     width, height = unwrapped.resolution
-    _check_memory(width, height, manifest, str(manifest.path))
+    _check_memory(width, height, manifest, str(manifest.path), textures)
     with tqdm(total=3 * width * height, unit="texel", unit_scale=True, desc="bake", disable=quiet,
               leave=False) as bar:
         def progress(done, total, phase):
+            if cancel is not None:
+                cancel()  # raising here cancels the bake (prt.baker)
             bar.set_postfix_str(phase, refresh=False)
             bar.update(done - bar.n)
 
@@ -262,7 +377,7 @@ def _pca_stage(manifest: Manifest, cache: StageCache, baked: BakedLightmap) -> C
                                 report=from_json_array(data["report"]))
 
 
-def _textures_stage(manifest, cache) -> tuple[list, dict]:
+def _textures_stage(manifest, cache, cancel=None) -> tuple[list, dict]:
     """Textures in material order; returns (textures, {(material, slot): index})."""
     from ..bundle import Texture
 
@@ -272,6 +387,8 @@ def _textures_stage(manifest, cache) -> tuple[list, dict]:
                                    ("normal", material.normal_texture, "normal")):
             if source is None:
                 continue
+            if cancel is not None:
+                cancel()
             key = cache.key("texture", {"source": source_key(source), "kind": kind})
             cached = cache.load("texture", key)
             if cached is None:
@@ -334,30 +451,103 @@ def write_depfile(depfile: Path, output: Path, inputs: list[Path]) -> None:
         return str(path).replace("\\", "\\\\").replace(" ", "\\ ").replace("#", "\\#").replace("$", "$$")
 
     text = f"{escape(output)}: " + " \\\n  ".join(escape(p) for p in inputs) + "\n"
-    depfile.parent.mkdir(parents=True, exist_ok=True)
-    atomic_write_text(depfile, text)
+    try:
+        depfile.parent.mkdir(parents=True, exist_ok=True)
+        atomic_write_text(depfile, text)
+    except OSError as error:
+        raise CookError(f"{getattr(error, 'filename', None) or depfile}: cannot write the depfile "
+                        f"({error.strerror or error})") from None
+
+
+def _inputs(manifest: Manifest, manifest_path) -> tuple[dict[Path, str], dict[Path, list[Path]], list[Path]]:
+    """({resolved input: what it is}, {mesh file: the external files it reads},
+    [every path the depfile names: each input as given, the symlinks it goes through, and
+    its target])."""
+    roles = {manifest.path: "the manifest"}
+    named = link_chain(manifest_path)
+    external: dict[Path, list[Path]] = {}
+    for entry in manifest.meshes:
+        if not entry.file:
+            continue
+        roles.setdefault(entry.file, "a mesh file")
+        named += link_chain(entry.link or entry.file)
+        if entry.file not in external:
+            files = gltf_external_files(entry.file)
+            external[entry.file] = [file for file, _ in files]
+            for file, given in files:
+                roles.setdefault(file, "a glTF buffer file")
+                named += link_chain(given)
+    for material in manifest.materials.values():
+        for source in (material.albedo_texture, material.normal_texture):
+            if source is not None and source.path:
+                roles.setdefault(source.path, "a texture")
+                named += link_chain(source.link or source.path)
+    return roles, external, sorted(set(named) | set(roles))
+
+
+def _check_target(target: Path, option: str, roles: dict[Path, str], identities: dict) -> None:
+    """Refuse to write `target` where that would destroy an input or something that is not
+    a regular file (/dev/null, a directory, a FIFO), before anything is cooked."""
+    if target in roles:
+        raise CookError(f"{target}: {option} is {roles[target]} of this cook; refusing to overwrite it")
+    try:
+        info = os.stat(target)
+    except (FileNotFoundError, NotADirectoryError):
+        return
+    except OSError as error:
+        raise CookError(f"{target}: cannot use as {option} ({error.strerror or error})") from None
+    if not stat.S_ISREG(info.st_mode):
+        raise CookError(f"{target}: {option} exists and is not a regular file ({kind_of(info.st_mode)}); "
+                        "refusing to replace it")
+    same = identities.get((info.st_dev, info.st_ino))
+    if same is not None:
+        raise CookError(f"{target}: {option} is the same file as {roles[same]} of this cook ({same}); "
+                        "refusing to overwrite it")
 
 
 def cook(manifest_path, output, *, jobs: int = 0, force: bool = False, quiet: bool = True,
-         cache_dir=None, depfile=None) -> CookSummary:
+         cache_dir=None, depfile=None, cancel=None) -> CookSummary:
+    """`cancel`, when given, is called between stages and during the bake; it raises (for
+    instance KeyboardInterrupt) to stop the cook, which then writes nothing."""
     start = time.perf_counter()
+    check = cancel if cancel is not None else (lambda: None)
     manifest = load_manifest(manifest_path)
-    output = Path(output).resolve()
+    output = resolved(output, str(absolute(output)))
     if not output.parent.is_dir():
         raise CookError(f"{output}: the output folder does not exist")
-    cache = StageCache(Path(cache_dir) if cache_dir else output.parent / ".prt-cook-cache", force=force)
+    roles, external, named = _inputs(manifest, manifest_path)
+    identities = {}
+    for path in roles:
+        try:
+            info = os.stat(path)
+            identities[(info.st_dev, info.st_ino)] = path
+        except OSError:
+            pass
+    _check_target(output, "the output (-o)", roles, identities)
+    if depfile:
+        depfile = resolved(depfile, str(absolute(depfile)))
+        _check_target(depfile, "the depfile", roles | {output: "the output"}, identities)
+    cache = StageCache(absolute(cache_dir) if cache_dir else output.parent / ".prt-cook-cache", force=force)
     root = manifest.path.parent
-    inputs = [manifest.path] + [entry.file for entry in manifest.meshes if entry.file]
-    for material in manifest.materials.values():
-        inputs += [t.path for t in (material.albedo_texture, material.normal_texture) if t is not None and t.path]
-    inputs = sorted(set(inputs))
-    hashes = {str(path): file_hash(path) for path in inputs}
+    inputs = sorted(roles)
+    try:
+        hashes = {str(path): file_hash(path) for path in inputs}
+    except OSError as error:
+        raise CookError(f"{error.filename}: cannot read ({error.strerror or error})") from None
+    texture_memory = estimated_texture_bytes(manifest)
+    if texture_memory:
+        _check_memory(0, 0, manifest, str(manifest.path), texture_memory)
 
-    imported = _import_stage(manifest, cache, hashes)
-    unwrapped = _unwrap_stage(manifest, cache, imported, quiet)
-    baked = _bake_stage(manifest, cache, unwrapped, jobs, quiet)
+    check()
+    imported = _import_stage(manifest, cache, hashes, external)
+    check()
+    unwrapped = _unwrap_stage(manifest, cache, imported, quiet, texture_memory)
+    check()
+    baked = _bake_stage(manifest, cache, unwrapped, jobs, quiet, texture_memory, check)
+    check()
     compressed = _pca_stage(manifest, cache, baked)
-    textures, slots = _textures_stage(manifest, cache)
+    check()
+    textures, slots = _textures_stage(manifest, cache, check)
     provenance = {"inputs": {_relative(Path(p), root): h for p, h in hashes.items()},
                   "tools": {"prt": __version__, "numpy": np.__version__}}
     bundle = assemble_bundle(manifest, unwrapped, baked, compressed, textures, slots, provenance)
@@ -371,14 +561,19 @@ def cook(manifest_path, output, *, jobs: int = 0, force: bool = False, quiet: bo
                           bundle_bytes=len(contents), lightmap=unwrapped.resolution,
                           degenerate_triangles=imported.degenerate_triangles)
     digest = "sha256:" + hashlib.sha256(contents).hexdigest()
+    check()
     if output.is_file() and not force and file_hash(output) == digest:
         summary.wrote = False  # the identical bundle is already there: leave it (and its timestamp) alone
         cache.hits.append("write")
     else:
         cache.misses.append("write")
-        atomic_write_bytes(output, contents)
+        try:
+            atomic_write_bytes(output, contents)
+        except OSError as error:
+            raise CookError(f"{getattr(error, 'filename', None) or output}: cannot write the bundle "
+                            f"({error.strerror or error})") from None
     if depfile:
-        write_depfile(Path(depfile), output, inputs)
+        write_depfile(Path(depfile), output, named)
     summary.cache_hits, summary.cache_misses = cache.hits, cache.misses
     summary.seconds = time.perf_counter() - start
     return summary

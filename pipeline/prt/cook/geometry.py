@@ -13,13 +13,26 @@ from __future__ import annotations
 
 import base64
 import math
+import urllib.parse
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from .errors import CookError
-from .manifest import MeshEntry
+from .files import absolute, problem, read_regular
+from .manifest import FLOAT32_MAX, MeshEntry
+
+# The unwrap (xatlas) works in float32 and squares areas: a longer edge e overflows e^4 and
+# it loops forever (about 5e9 m); the whole scene must fit in this, in metres.
+MAX_SCENE_EXTENT = 1e9
+
+
+def check_extent(positions: np.ndarray, where: str) -> None:
+    extent = float(np.ptp(positions, axis=0).max()) if len(positions) else 0.0
+    if not extent <= MAX_SCENE_EXTENT:
+        raise CookError(f"{where}: the scene spans {extent:.3g} m, more than the {MAX_SCENE_EXTENT:.0e} m "
+                        "the float32 unwrap and bake can handle; check the transforms and the units")
 
 
 @dataclass
@@ -78,13 +91,13 @@ _COMPONENTS = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4, "MAT4": 16}
 _DTYPES = {5120: np.int8, 5121: np.uint8, 5122: np.int16, 5123: np.uint16, 5125: np.uint32, 5126: np.float32}
 
 
-def _declared_gltf_version(path: Path) -> str:
-    """asset.version as the file states it (pygltflib reports "2.0" whatever the file says)."""
+def gltf_document(path: Path) -> dict:
+    """The glTF's JSON (of a .gltf, or a .glb's JSON chunk), as a dict."""
     import json
     import struct
 
     try:
-        data = path.read_bytes()
+        data = read_regular(path, str(path))
         if data[:4] == b"glTF":
             if len(data) < 20:
                 raise ValueError("truncated GLB header")
@@ -94,9 +107,56 @@ def _declared_gltf_version(path: Path) -> str:
             document = json.loads(data[20:20 + length].decode("utf-8"))
         else:
             document = json.loads(data.decode("utf-8"))
-        return str(document.get("asset", {}).get("version", ""))
-    except (ValueError, UnicodeDecodeError, AttributeError) as error:
-        raise CookError(f"{path}: not a readable glTF file ({error})") from None
+    except (ValueError, UnicodeDecodeError, RecursionError) as error:
+        raise CookError(f"{path}: not a readable glTF file ({type(error).__name__}: {error})") from None
+    except OSError as error:
+        raise CookError(f"{path}: cannot read ({error.strerror or error})") from None
+    if not isinstance(document, dict):
+        raise CookError(f"{path}: not a readable glTF file (the JSON is not an object)")
+    return document
+
+
+def _declared_gltf_version(path: Path) -> str:
+    """asset.version as the file states it (pygltflib reports "2.0" whatever the file says)."""
+    asset = gltf_document(path).get("asset", {})
+    return str(asset.get("version", "")) if isinstance(asset, dict) else ""
+
+
+def _buffer_file(path: Path, uri: str) -> tuple[Path, Path]:
+    """(resolved, as given) path of an external buffer URI, relative to the glTF's folder."""
+    given = absolute(path.parent / urllib.parse.unquote(uri))
+    try:
+        return Path(given).resolve(), given
+    except (OSError, RuntimeError):
+        return given, given  # a symlink loop: problem() reports it
+
+
+def gltf_external_files(path: Path) -> list[tuple[Path, Path]]:
+    """(resolved, as given) path of every external file a glTF reads: its buffers with a
+    URI that is not a data: URI, in buffer order. Each is checked to be a regular file.
+    (Images are not read: materials come from the manifest.)"""
+    if path.suffix.lower() not in (".gltf", ".glb"):
+        return []
+    buffers = gltf_document(path).get("buffers", [])
+    if not isinstance(buffers, list):
+        raise CookError(f"{path}: not a readable glTF file (buffers is not a list)")
+    files = []
+    for index, buffer in enumerate(buffers):
+        uri = buffer.get("uri") if isinstance(buffer, dict) else None
+        if uri is None:
+            continue
+        if not isinstance(uri, str) or "\0" in uri:
+            raise CookError(f"{path}: buffer {index} has a malformed uri")
+        if uri.startswith("data:"):
+            continue
+        file, given = _buffer_file(path, uri)
+        found = problem(given)
+        if found == "file not found":
+            raise CookError(f"{path}: buffer file not found: {uri}")
+        if found is not None:
+            raise CookError(f"{path}: buffer file {uri}: {found}")
+        files.append((file, given))
+    return files
 
 
 class _GltfReader:
@@ -117,37 +177,62 @@ class _GltfReader:
 
     def buffer(self, index: int) -> bytes:
         if index not in self.buffers:
-            buffer = self.gltf.buffers[index]
+            buffers = self.gltf.buffers or []
+            if not isinstance(index, int) or not 0 <= index < len(buffers):
+                raise CookError(f"{self.path}: buffer {index} does not exist")
+            buffer = buffers[index]
             if buffer.uri is None:
                 data = self.gltf.binary_blob()
             elif buffer.uri.startswith("data:"):
-                data = base64.b64decode(buffer.uri.split(",", 1)[1])
+                try:
+                    data = base64.b64decode(buffer.uri.split(",", 1)[1], validate=False)
+                except (IndexError, ValueError) as error:
+                    raise CookError(f"{self.path}: buffer {index} has a malformed data URI ({error})") from None
             else:
-                file = self.path.parent / buffer.uri
-                if not file.is_file():
+                file, _ = _buffer_file(self.path, buffer.uri)
+                found = problem(file)
+                if found == "file not found":
                     raise CookError(f"{self.path}: buffer file not found: {buffer.uri}")
-                data = file.read_bytes()
+                if found is not None:
+                    raise CookError(f"{self.path}: buffer file {buffer.uri}: {found}")
+                try:
+                    data = read_regular(file, f"{self.path}: buffer file {buffer.uri}")
+                except OSError as error:
+                    raise CookError(f"{self.path}: cannot read buffer file {buffer.uri} "
+                                    f"({error.strerror or error})") from None
+            if not isinstance(buffer.byteLength, int) or buffer.byteLength < 0:
+                raise CookError(f"{self.path}: buffer {index} has no valid byteLength")
             if data is None or len(data) < (buffer.byteLength or 0):
                 raise CookError(f"{self.path}: buffer {index} is shorter than its byteLength")
             self.buffers[index] = data
         return self.buffers[index]
 
-    def accessor(self, index: int) -> np.ndarray:
-        try:
-            accessor = self.gltf.accessors[index]
-        except (IndexError, TypeError):
-            raise CookError(f"{self.path}: accessor {index} does not exist") from None
+    def accessor(self, index: int, semantic: str | None = None) -> np.ndarray:
+        accessors = self.gltf.accessors or []
+        if not isinstance(index, int) or isinstance(index, bool) or not 0 <= index < len(accessors):
+            raise CookError(f"{self.path}: accessor {index} does not exist")
+        accessor = accessors[index]
         if accessor.sparse is not None:
             raise CookError(f"{self.path}: sparse accessors are not supported (accessor {index})")
-        dtype = np.dtype(_DTYPES.get(accessor.componentType, None) or np.float32).newbyteorder("<")
         if accessor.componentType not in _DTYPES or accessor.type not in _COMPONENTS:
             raise CookError(f"{self.path}: accessor {index} has an unsupported type")
+        dtype = np.dtype(_DTYPES[accessor.componentType]).newbyteorder("<")
         components = _COMPONENTS[accessor.type]
-        view = self.gltf.bufferViews[accessor.bufferView]
+        if semantic is not None:
+            self._check_semantic(index, accessor, semantic, dtype, components)
+        views = self.gltf.bufferViews or []
+        if not isinstance(accessor.bufferView, int) or not 0 <= accessor.bufferView < len(views):
+            raise CookError(f"{self.path}: accessor {index} has no valid bufferView ({accessor.bufferView})")
+        view = views[accessor.bufferView]
+        count = accessor.count
+        numbers = (count, view.byteLength, view.byteOffset or 0, accessor.byteOffset or 0, view.byteStride or 0)
+        if not all(isinstance(n, int) and not isinstance(n, bool) and n >= 0 for n in numbers):
+            raise CookError(f"{self.path}: accessor {index} has a negative or missing count, offset or length")
         data = self.buffer(view.buffer)
         stride = view.byteStride or dtype.itemsize * components
+        if stride < dtype.itemsize * components:
+            raise CookError(f"{self.path}: accessor {index} has a byteStride smaller than its element")
         offset = (view.byteOffset or 0) + (accessor.byteOffset or 0)
-        count = accessor.count
         end = offset + stride * (count - 1) + dtype.itemsize * components if count else offset
         if end > len(data) or end > (view.byteOffset or 0) + view.byteLength:
             raise CookError(f"{self.path}: accessor {index} reads past its buffer view")
@@ -158,22 +243,52 @@ class _GltfReader:
             array = array / float(np.iinfo(dtype).max)
         return array
 
+    _SEMANTICS = {  # attribute: (types, float, normalized integer types allowed)
+        "POSITION": ({"VEC3"}, True, ()), "NORMAL": ({"VEC3"}, True, ()), "TANGENT": ({"VEC4"}, True, ()),
+        "TEXCOORD_0": ({"VEC2"}, True, (5121, 5123)), "TEXCOORD_1": ({"VEC2"}, True, (5121, 5123)),
+        "indices": ({"SCALAR"}, False, ()),
+    }
+
+    def _check_semantic(self, index, accessor, semantic, dtype, components):
+        types, float_ok, normalized = self._SEMANTICS[semantic]
+        kind = accessor.componentType
+        if semantic == "indices":
+            good = kind in (5121, 5123, 5125) and not accessor.normalized
+        else:
+            good = (float_ok and kind == 5126) or (kind in normalized and accessor.normalized)
+        if accessor.type not in types or not good:
+            raise CookError(f"{self.path}: accessor {index} ({semantic}) has type {accessor.type} with component "
+                            f"type {kind}{' normalized' if accessor.normalized else ''}, which glTF does not allow "
+                            f"for {semantic}")
+
     def node_transforms(self):
         """(mesh index, 4x4 world matrix) for every mesh node of the default scene."""
         gltf = self.gltf
         scene_index = gltf.scene or 0
+        nodes = gltf.nodes or []
         if not gltf.scenes:
-            roots = list(range(len(gltf.nodes)))
+            roots = list(range(len(nodes)))
         else:
+            if not isinstance(scene_index, int) or not 0 <= scene_index < len(gltf.scenes):
+                raise CookError(f"{self.path}: scene {scene_index} does not exist")
             roots = gltf.scenes[scene_index].nodes or []
         out = []
 
-        def local(node):
+        def numbers(value, length, name, index):
+            try:
+                array = np.array(value, float).reshape(-1)
+            except (TypeError, ValueError):
+                array = np.zeros(0)
+            if array.shape != (length,) or not np.isfinite(array).all():
+                raise CookError(f"{self.path}: node {index} has a malformed {name} (need {length} finite numbers)")
+            return array
+
+        def local(node, index):
             if node.matrix:
-                return np.array(node.matrix, float).reshape(4, 4).T  # column-major in glTF
-            t = np.array(node.translation or [0, 0, 0], float)
-            x, y, z, w = node.rotation or [0, 0, 0, 1]
-            s = np.array(node.scale or [1, 1, 1], float)
+                return numbers(node.matrix, 16, "matrix", index).reshape(4, 4).T  # column-major in glTF
+            t = numbers(node.translation or [0, 0, 0], 3, "translation", index)
+            x, y, z, w = numbers(node.rotation or [0, 0, 0, 1], 4, "rotation", index)
+            s = numbers(node.scale or [1, 1, 1], 3, "scale", index)
             rotation = np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
                                  [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
                                  [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
@@ -185,9 +300,13 @@ class _GltfReader:
         def visit(index, parent, depth):
             if depth > 64:
                 raise CookError(f"{self.path}: node hierarchy deeper than 64 (a cycle?)")
-            node = gltf.nodes[index]
-            world = parent @ local(node)
+            if not isinstance(index, int) or not 0 <= index < len(nodes):
+                raise CookError(f"{self.path}: node {index} does not exist")
+            node = nodes[index]
+            world = parent @ local(node, index)
             if node.mesh is not None:
+                if not isinstance(node.mesh, int) or not 0 <= node.mesh < len(gltf.meshes or []):
+                    raise CookError(f"{self.path}: node {index} refers to mesh {node.mesh}, which does not exist")
                 out.append((node.mesh, world))
             for child in node.children or []:
                 visit(child, world, depth + 1)
@@ -199,7 +318,7 @@ class _GltfReader:
     def meshes(self) -> list[tuple[MeshData, np.ndarray]]:
         result = []
         for mesh_index, world in self.node_transforms():
-            for primitive in self.gltf.meshes[mesh_index].primitives:
+            for primitive in self.gltf.meshes[mesh_index].primitives or []:
                 mode = 4 if primitive.mode is None else primitive.mode
                 if mode != 4:
                     raise CookError(f"{self.path}: mesh {mesh_index} has a primitive of mode {mode} "
@@ -207,15 +326,24 @@ class _GltfReader:
                 attributes = primitive.attributes
                 if attributes.POSITION is None:
                     raise CookError(f"{self.path}: mesh {mesh_index} has a primitive without POSITION")
-                positions = self.accessor(attributes.POSITION)
-                indices = (self.accessor(primitive.indices).reshape(-1) if primitive.indices is not None
+                positions = self.accessor(attributes.POSITION, "POSITION")
+                indices = (self.accessor(primitive.indices, "indices").reshape(-1) if primitive.indices is not None
                            else np.arange(len(positions)))
                 if len(indices) % 3:
                     raise CookError(f"{self.path}: mesh {mesh_index} index count is not a multiple of 3")
-                get = lambda index: None if index is None else self.accessor(index)  # noqa: E731
-                data = MeshData(positions=positions, normals=get(attributes.NORMAL), indices=indices.reshape(-1, 3),
-                                uv0=get(attributes.TEXCOORD_0), uv1=get(attributes.TEXCOORD_1),
-                                tangents=get(attributes.TANGENT))
+
+                def get(semantic):
+                    index = getattr(attributes, semantic)
+                    if index is None:
+                        return None
+                    values = self.accessor(index, semantic)
+                    if len(values) != len(positions):
+                        raise CookError(f"{self.path}: mesh {mesh_index}: {semantic} has {len(values)} values for "
+                                        f"{len(positions)} vertices")
+                    return values
+
+                data = MeshData(positions=positions, normals=get("NORMAL"), indices=indices.reshape(-1, 3),
+                                uv0=get("TEXCOORD_0"), uv1=get("TEXCOORD_1"), tangents=get("TANGENT"))
                 result.append((data, world))
         if not result:
             raise CookError(f"{self.path}: the scene has no meshes")
@@ -259,6 +387,8 @@ def _trimesh_meshes(path: Path) -> list[tuple[MeshData, np.ndarray]]:
             geometries.append((loaded.geometry[name], np.asarray(transform, float), authored.get(name)))
     else:
         geometries.append((loaded, np.eye(4), next(iter(authored.values())) if len(authored) == 1 else None))
+    if not geometries:
+        raise CookError(f"{path}: no mesh in the file (empty, or no faces)")
     result = []
     for geometry, transform, file_normals in geometries:
         if isinstance(geometry, trimesh.PointCloud) or not hasattr(geometry, "faces"):
@@ -346,6 +476,9 @@ def transformed(mesh: MeshData, matrix: np.ndarray, where: str) -> MeshData:
     if not np.isfinite(matrix).all() or abs(determinant) < 1e-12:
         raise CookError(f"{where}: transform is singular or not finite")
     positions = mesh.positions @ linear.T + matrix[:3, 3]
+    if not np.isfinite(positions).all() or np.abs(positions).max(initial=0.0) > FLOAT32_MAX:
+        raise CookError(f"{where}: vertex positions after the transform are outside the float32 range "
+                        f"(|p| <= {FLOAT32_MAX:.4g})")
     indices = mesh.indices if determinant > 0 else mesh.indices[:, ::-1]  # mirrors keep faces front
     uv0, uv1, source_tangents = mesh.uv0, mesh.uv1, mesh.tangents
     if mesh.normals is None:
@@ -370,18 +503,30 @@ def transformed(mesh: MeshData, matrix: np.ndarray, where: str) -> MeshData:
     keep = area > 1e-12 * scale * scale
     if not keep.any():
         raise CookError(f"{where}: every triangle is degenerate (zero area)")
+    q = p[indices[keep]].astype(np.float32).astype(np.float64)  # what the unwrap and the bake will see
+    if not np.cross(q[:, 1] - q[:, 0], q[:, 2] - q[:, 0]).any():
+        raise CookError(f"{where}: every triangle has zero area in float32 (the coordinates are too large for "
+                        "the mesh's size; move it nearer the origin)")
     return MeshData(positions, normals, indices[keep], uv0, uv1, tangents, int((~keep).sum()))
 
 
-def load_entry(entry: MeshEntry) -> list[MeshData]:
-    """The entry's meshes in world space, validated."""
+_MALFORMED = (IndexError, KeyError, TypeError, ValueError, AttributeError, OverflowError, RecursionError,
+              ZeroDivisionError)
+
+
+def load_entry(entry: MeshEntry, where: str | None = None) -> list[MeshData]:
+    """The entry's meshes in world space, validated. `where` names a primitive's entry in
+    errors (default: "box primitive")."""
     if entry.primitive:
         return [transformed(primitive_mesh(entry.primitive, entry.size), entry_matrix(entry),
-                            f"{entry.primitive} primitive")]
+                            where or f"{entry.primitive} primitive")]
     path = entry.file
     suffix = path.suffix.lower()
     if suffix in (".gltf", ".glb"):
-        parts = _GltfReader(path).meshes()
+        try:
+            parts = _GltfReader(path).meshes()
+        except _MALFORMED as error:  # a malformed document pygltflib accepted
+            raise CookError(f"{path}: malformed glTF ({type(error).__name__}: {error})") from None
     elif suffix in (".obj", ".ply"):
         parts = _trimesh_meshes(path)
     else:

@@ -5,6 +5,8 @@ file. Paths are relative to the manifest's folder."""
 
 from __future__ import annotations
 
+import math
+import os
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -12,9 +14,12 @@ from typing import Any
 
 from .._runtime import MAX_TEXTURE_SIZE, MAX_VISIBILITY_ORDER, MIN_VISIBILITY_ORDER
 from .errors import CookError
+from .files import absolute, problem, read_regular, resolved
 
 PRIMITIVES = {"box", "plane"}
 GENERATORS = {"bricks", "tiles", "planks", "plaster", "stone", "flat"}
+FLOAT32_MAX = 3.4028234663852886e38  # geometry goes to the baker and the bundle as float32
+MAX_MANIFEST_BYTES = 16 << 20
 
 
 @dataclass(frozen=True)
@@ -26,6 +31,7 @@ class TextureSource:
     size: int = 256
     seed: int = 0
     scale: float = 1.0  # generator: height-field relief (normal maps), contrast (albedo)
+    link: Path | None = field(default=None, compare=False)  # path as given, symlinks kept (for the depfile)
 
 
 @dataclass(frozen=True)
@@ -47,6 +53,7 @@ class MeshEntry:
     translation: tuple[float, float, float] = (0.0, 0.0, 0.0)
     rotation: tuple[float, float, float] = (0.0, 0.0, 0.0)  # degrees about X, then Y, then Z
     scale: tuple[float, float, float] = (1.0, 1.0, 1.0)
+    link: Path | None = field(default=None, compare=False)  # file as given, symlinks kept (for the depfile)
 
 
 @dataclass(frozen=True)
@@ -85,6 +92,16 @@ BAKER_KEYS = {
 }
 
 
+def _show(value) -> str:
+    """A value for an error message: its repr, cut short (one clear line)."""
+    try:
+        text = repr(value)
+    except RecursionError:
+        return "(a value nested too deeply)"
+    text = " ".join(text.split())
+    return text if len(text) <= 80 else text[:77] + "..."
+
+
 class _Reader:
     def __init__(self, path: Path):
         self.path = path
@@ -110,7 +127,9 @@ class _Reader:
             return value
         wrong_kind = kind is int and not isinstance(value, int)
         if isinstance(value, bool) or not isinstance(value, (int, float)) or wrong_kind:
-            self.fail(f"{where}.{key}", f"must be {'an integer' if kind is int else 'a number'}, not {value!r}")
+            self.fail(f"{where}.{key}", f"must be {'an integer' if kind is int else 'a number'}, not {_show(value)}")
+        if isinstance(value, float) and not math.isfinite(value):
+            self.fail(f"{where}.{key}", f"must be a finite number, not {_show(value)}")
         if (low is not None and value < low) or (high is not None and value > high):
             self.fail(f"{where}.{key}", f"{value} is outside {low}..{high}")
         return kind(value)
@@ -121,28 +140,38 @@ class _Reader:
         value = data[key]
         if (not isinstance(value, list) or len(value) != length
                 or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)):
-            self.fail(f"{where}.{key}", f"must be a list of {length} numbers, not {value!r}")
+            self.fail(f"{where}.{key}", f"must be a list of {length} numbers, not {_show(value)}")
+        if any(isinstance(v, float) and not math.isfinite(v) for v in value):
+            self.fail(f"{where}.{key}", f"values must be finite numbers, not {_show(value)}")
+        if any(abs(v) > FLOAT32_MAX for v in value):
+            self.fail(f"{where}.{key}", f"values must be within the float32 range (|v| <= {FLOAT32_MAX:.4g})")
         if low is not None and any(v < low for v in value):
             self.fail(f"{where}.{key}", f"values must be >= {low}")
         return tuple(float(v) for v in value)
 
     def choice(self, data: dict, key: str, where: str, default: str, choices: set[str]) -> str:
         value = data.get(key, default)
-        if value not in choices:
-            self.fail(f"{where}.{key}", f"must be one of {', '.join(sorted(choices))}, not {value!r}")
+        if not isinstance(value, str) or value not in choices:
+            self.fail(f"{where}.{key}", f"must be one of {', '.join(sorted(choices))}, not {_show(value)}")
         return value
 
-    def file(self, value, where: str) -> Path:
-        if not isinstance(value, str) or not value:
+    def file(self, value, where: str) -> tuple[Path, Path]:
+        """(resolved path, path as given): a regular file, checked before anything reads it."""
+        if not isinstance(value, str) or not value or "\0" in value:
             self.fail(where, "must be a file path (relative to the manifest)")
-        path = (self.path.parent / value).resolve()
-        if not path.is_file():
+        given = absolute(self.path.parent / value)
+        path = resolved(given, f"{self.path}: {where}")
+        found = problem(path)
+        if found == "file not found":
             self.fail(where, f"file not found: {value}")
-        return path
+        if found is not None:
+            self.fail(where, f"{value}: {found}")
+        return path, given
 
     def texture(self, value, where: str) -> TextureSource:
         if isinstance(value, str):
-            return TextureSource(path=self.file(value, where))
+            path, given = self.file(value, where)
+            return TextureSource(path=path, link=given)
         table = self.table(value, where, {"generator", "size", "seed", "scale"})
         generator = self.choice(table, "generator", where, "", GENERATORS)
         size = self.number(table, "size", where, 256, int, 4, 4096)
@@ -152,16 +181,28 @@ class _Reader:
                              scale=self.number(table, "scale", where, 1.0, float, 0.0, 100.0))
 
 
-def load_manifest(path: str | Path) -> Manifest:
-    path = Path(path).resolve()
+def _read_manifest(path: Path) -> dict:
+    found = problem(path)
+    if found == "file not found":
+        raise CookError(f"{path}: manifest not found")
+    if found is not None:
+        raise CookError(f"{path}: cannot read the manifest: {found}")
     try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
+        raw = read_regular(path, str(path), MAX_MANIFEST_BYTES)
+        return tomllib.loads(raw.decode("utf-8"))
     except FileNotFoundError:
         raise CookError(f"{path}: manifest not found") from None
     except (OSError, UnicodeDecodeError) as error:
         raise CookError(f"{path}: cannot read the manifest ({error})") from None
     except tomllib.TOMLDecodeError as error:
         raise CookError(f"{path}: not valid TOML ({error})") from None
+    except RecursionError:
+        raise CookError(f"{path}: not valid TOML (nested too deeply)") from None
+
+
+def load_manifest(path: str | Path) -> Manifest:
+    path = resolved(os.fspath(path), str(absolute(path)))
+    data = _read_manifest(path)
     r = _Reader(path)
     r.table(data, "", {"scene", "lightmap", "visibility", "baker", "materials", "meshes", "camera"})
 
@@ -178,7 +219,7 @@ def load_manifest(path: str | Path) -> Manifest:
             isinstance(v, int) and 8 <= v <= MAX_TEXTURE_SIZE for v in value)
         if not sides_ok:
             r.fail("lightmap.resolution",
-                   f"must be [width, height] with integers in 8..{MAX_TEXTURE_SIZE}, not {value!r}")
+                   f"must be [width, height] with integers in 8..{MAX_TEXTURE_SIZE}, not {_show(value)}")
         resolution = (int(value[0]), int(value[1]))
     if "texels_per_metre" in lightmap and resolution is not None:
         r.fail("lightmap", "give texels_per_metre or resolution, not both")
@@ -215,7 +256,7 @@ def load_manifest(path: str | Path) -> Manifest:
         if not isinstance(material_name, str) or not material_name:
             r.fail(f"{where}.name", "must be a non-empty string")
         if material_name in materials:
-            r.fail(f"{where}.name", f"duplicate material {material_name!r}")
+            r.fail(f"{where}.name", f"duplicate material {_show(material_name)}")
         albedo = r.vector(entry, "albedo", where, (0.8, 0.8, 0.8), 3, low=0.0)
         materials[material_name] = Material(
             name=material_name, albedo=(*albedo, 1.0),
@@ -236,8 +277,8 @@ def load_manifest(path: str | Path) -> Manifest:
         if ("file" in entry) == ("primitive" in entry):
             r.fail(where, "needs exactly one of file or primitive")
         material = entry.get("material", next(iter(materials)))
-        if material not in materials:
-            r.fail(f"{where}.material", f"no material named {material!r}")
+        if not isinstance(material, str) or material not in materials:
+            r.fail(f"{where}.material", f"no material named {_show(material)}")
         primitive = r.choice(entry, "primitive", where, "box", PRIMITIVES) if "primitive" in entry else None
         size = ()
         if primitive:
@@ -245,11 +286,12 @@ def load_manifest(path: str | Path) -> Manifest:
                             3 if primitive == "box" else 2, low=1e-6)
         elif "size" in entry:
             r.fail(f"{where}.size", "only applies to primitives")
+        file, link = r.file(entry["file"], f"{where}.file") if "file" in entry else (None, None)
         meshes.append(MeshEntry(
-            file=r.file(entry["file"], f"{where}.file") if "file" in entry else None, primitive=primitive, size=size,
+            file=file, primitive=primitive, size=size,
             material=material, translation=r.vector(entry, "translation", where, (0.0, 0.0, 0.0), 3),
             rotation=r.vector(entry, "rotation", where, (0.0, 0.0, 0.0), 3),
-            scale=r.vector(entry, "scale", where, (1.0, 1.0, 1.0), 3, low=1e-6)))
+            scale=r.vector(entry, "scale", where, (1.0, 1.0, 1.0), 3, low=1e-6), link=link))
 
     camera = None
     if "camera" in data:

@@ -8,7 +8,9 @@ is -row. Generators tile seamlessly (periodic differences)."""
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -16,6 +18,7 @@ import numpy as np
 from ..bundle import Texture, build_mip_chain
 from ..bundle import format as fmt
 from .errors import CookError
+from .files import read_regular
 from .manifest import TextureSource
 
 
@@ -110,18 +113,59 @@ def albedo_from_height(generator: str, height: np.ndarray, scale: float, seed: i
     return rgba
 
 
+@contextlib.contextmanager
+def _open_image(path: Path):
+    """The image, opened (header only) with Pillow's decompression-bomb limit set from
+    MAX_TEXTURE_SIZE rather than Pillow's default (which refuses a 16384² texture, the
+    documented maximum), and its size checked before anything is decoded."""
+    from PIL import Image, UnidentifiedImageError
+
+    limit = fmt.MAX_TEXTURE_SIZE * fmt.MAX_TEXTURE_SIZE
+    previous = Image.MAX_IMAGE_PIXELS
+    Image.MAX_IMAGE_PIXELS = limit
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", Image.DecompressionBombWarning)
+            try:
+                image = Image.open(path)
+            except (Image.DecompressionBombError, Image.DecompressionBombWarning):
+                raise CookError(f"{path}: image larger than {fmt.MAX_TEXTURE_SIZE}x{fmt.MAX_TEXTURE_SIZE}") from None
+            except (OSError, UnidentifiedImageError, ValueError, SyntaxError) as error:
+                raise CookError(f"{path}: cannot read the image ({error})") from None
+            with image:
+                width, height = image.size
+                if width > fmt.MAX_TEXTURE_SIZE or height > fmt.MAX_TEXTURE_SIZE:
+                    raise CookError(f"{path}: image {width}x{height} exceeds {fmt.MAX_TEXTURE_SIZE} per side")
+                if width < 1 or height < 1:
+                    raise CookError(f"{path}: image {width}x{height} is empty")
+                yield image
+    finally:
+        Image.MAX_IMAGE_PIXELS = previous
+
+
+def image_size(path: Path) -> tuple[int, int]:
+    """(width, height) from the image's header, nothing decoded."""
+    with _open_image(path) as image:
+        return image.size
+
+
 def load_png(path: Path) -> np.ndarray:
     from PIL import Image, UnidentifiedImageError
 
-    try:
-        with Image.open(path) as image:
+    with _open_image(path) as image:
+        try:
             rgba = np.asarray(image.convert("RGBA"), dtype=np.uint8)
-    except (OSError, UnidentifiedImageError) as error:
-        raise CookError(f"{path}: cannot read the image ({error})") from None
-    height, width = rgba.shape[:2]
-    if width > fmt.MAX_TEXTURE_SIZE or height > fmt.MAX_TEXTURE_SIZE:
-        raise CookError(f"{path}: image {width}x{height} exceeds {fmt.MAX_TEXTURE_SIZE} per side")
+        except (OSError, UnidentifiedImageError, ValueError, SyntaxError, EOFError, Image.DecompressionBombError,
+                Image.DecompressionBombWarning) as error:
+            raise CookError(f"{path}: cannot read the image ({error})") from None
     return np.ascontiguousarray(rgba)
+
+
+def texture_bytes(source: TextureSource) -> int:
+    """Memory of a decoded texture: RGBA8 and its mips, about 4/3 x 4 bytes per texel of
+    the size its file's header declares (or the generator's size); nothing is decoded."""
+    width, height = image_size(source.path) if source.path is not None else (source.size, source.size)
+    return width * height * 4 * 4 // 3
 
 
 def build_texture(source: TextureSource, kind: str) -> Texture:
@@ -139,5 +183,9 @@ def build_texture(source: TextureSource, kind: str) -> Texture:
 def source_key(source: TextureSource) -> dict:
     """What identifies a texture's content for the cache."""
     if source.path is not None:
-        return {"sha256": hashlib.sha256(source.path.read_bytes()).hexdigest()}
+        try:
+            data = read_regular(source.path, str(source.path))
+        except OSError as error:
+            raise CookError(f"{source.path}: cannot read the image ({error.strerror or error})") from None
+        return {"sha256": hashlib.sha256(data).hexdigest()}
     return {"generator": source.generator, "size": source.size, "seed": source.seed, "scale": source.scale}
