@@ -178,3 +178,14 @@ def test_demo_refuses_probes_with_headless(sample_bundle_path, tmp_path):
                                 "--probes", str(tmp_path)], capture_output=True, text=True, timeout=60)
     assert completed.returncode == 2 and "--probes lights the window only" in completed.stderr
     assert not (tmp_path / "x.png").exists()
+
+
+@pytest.mark.parametrize("jobs", ["-1", "1025", "100000"])
+def test_cook_refuses_absurd_job_counts_at_the_command_line(jobs, tmp_path):
+    manifest = tmp_path / "scene.toml"
+    manifest.write_text('[[materials]]\nname = "m"\n'
+                        '[[meshes]]\nprimitive = "plane"\nsize = [1.0, 1.0]\nmaterial = "m"\n')
+    completed = subprocess.run([sys.executable, "-m", "prt.cli.cook", str(manifest), "-o", str(tmp_path / "x.prtb"),
+                                "--jobs", jobs], capture_output=True, text=True, timeout=60)
+    assert completed.returncode == 2 and f"--jobs must be 0 (every core) to {baker.MAX_THREADS}" in completed.stderr
+    assert not (tmp_path / "x.prtb").exists()

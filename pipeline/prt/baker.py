@@ -16,6 +16,6 @@ bake_visibility(positions, normals, lightmap_uvs, indices, *, lightmap_size=(W, 
     seconds, seam mismatch before/after).
 """
 
-from ._baker import bake_visibility, raw_occlusion_throughput
+from ._baker import MAX_THREADS, bake_visibility, raw_occlusion_throughput
 
-__all__ = ["bake_visibility", "raw_occlusion_throughput"]
+__all__ = ["MAX_THREADS", "bake_visibility", "raw_occlusion_throughput"]

@@ -9,6 +9,7 @@
 #include <thread>
 
 #include "prt_baker/baker.h"
+#include "prt_raytrace/threads.h"
 
 namespace py = pybind11;
 
@@ -195,6 +196,7 @@ py::dict raw_throughput(Array<float> positions, Array<float> normals, Array<floa
 PYBIND11_MODULE(_baker, m) {
   using namespace prt::baker;
   m.doc() = "Embree visibility baker (re-exported by prt.baker)";
+  m.attr("MAX_THREADS") = prt::raytrace::kMaxThreads;
   m.def("bake_visibility", &bake, py::arg("positions"), py::arg("normals"), py::arg("lightmap_uvs"), py::arg("indices"),
         py::kw_only(), py::arg("lightmap_size"), py::arg("order") = 4, py::arg("rays_per_texel") = 256,
         py::arg("seed") = 0, py::arg("supersamples") = 1, py::arg("bias_scale") = 1.0f, py::arg("push_out") = true,

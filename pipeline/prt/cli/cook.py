@@ -179,8 +179,10 @@ def main(argv: list[str] | None = None) -> int:
     if argv[:1] == ["info"]:
         return info(info_parser.parse_args(argv[1:]))
     arguments = cook_parser.parse_args(argv)
-    if arguments.jobs < 0:
-        cook_parser.error("--jobs must be >= 0")
+    from ..baker import MAX_THREADS
+
+    if not 0 <= arguments.jobs <= MAX_THREADS:
+        cook_parser.error(f"--jobs must be 0 (every core) to {MAX_THREADS}")
     return cook_command(arguments)
 
 
