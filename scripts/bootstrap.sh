@@ -15,6 +15,7 @@ say() { printf '[bootstrap] %s\n' "$*"; }
 apt_packages=(
   build-essential pkg-config git
   libembree-dev libtbb-dev            # baker: Embree 3 and its task scheduler
+  libeigen3-dev                       # baker: sparse LDL^T of the seam system (headers)
   libopenexr-dev                      # HDR probes
   libglfw3-dev                        # demo window
   libegl-dev libegl-mesa0 libgl1-mesa-dri libosmesa6-dev  # headless GL: EGL surfaceless, OSMesa
@@ -23,6 +24,7 @@ apt_packages=(
   nlohmann-json3-dev                  # prt-demo reads the bundle's camera hint (JSON metadata)
   xvfb xauth                          # the demo window test runs under xvfb-run
   libgtest-dev                        # C++ unit tests (ctest)
+  assimp-testmodels gltfpack          # third-party mesh corpus (tests/corpus.toml): files; derived glTF cases
 )
 if ! command -v "$python" >/dev/null 2>&1; then
   apt_packages+=(python3 python3-dev python3-venv)

@@ -48,7 +48,7 @@ MeshArrays check_mesh(Array<float> positions, Array<float> normals, Array<float>
 BakeSettings make_settings(std::pair<int, int> lightmap_size, int order, int rays, std::uint32_t seed, int supersamples,
                            float bias_scale, bool push_out, int classification_rays, float invalid_threshold,
                            int gutter, bool stitch_seams, float seam_regularization, int threads,
-                           const std::string& embree_config) {
+                           const std::string& embree_config, const std::string& seam_solver = "direct") {
   BakeSettings s;
   s.lightmap_width = lightmap_size.first;
   s.lightmap_height = lightmap_size.second;
@@ -63,6 +63,9 @@ BakeSettings make_settings(std::pair<int, int> lightmap_size, int order, int ray
   s.gutter = gutter;
   s.stitch_seams = stitch_seams;
   s.seam_regularization = seam_regularization;
+  if (seam_solver == "direct") s.seam_solver = SeamSolver::direct;
+  else if (seam_solver == "cg") s.seam_solver = SeamSolver::conjugate_gradient;
+  else throw py::value_error("bake: seam_solver must be 'direct' or 'cg', got '" + seam_solver + "'");
   s.threads = threads;
   s.embree_config = embree_config;
   return s;
@@ -84,12 +87,13 @@ py::dict bake(Array<float> positions, Array<float> normals, Array<float> lightma
               std::pair<int, int> lightmap_size, int order, int rays_per_texel, std::uint32_t seed, int supersamples,
               float bias_scale, bool push_out, int classification_rays, float invalid_threshold, int gutter,
               bool stitch_seams, float seam_regularization, int threads, const std::string& embree_config,
-              std::function<void(std::uint64_t, std::uint64_t, const char*)> progress_callback) {
+              std::function<void(std::uint64_t, std::uint64_t, const char*)> progress_callback,
+              const std::string& seam_solver) {
   const MeshArrays arrays = check_mesh(positions, normals, lightmap_uvs, indices);
   const BakeSettings settings =
       make_settings(lightmap_size, order, rays_per_texel, seed, supersamples, bias_scale, push_out,
                     classification_rays, invalid_threshold, gutter, stitch_seams, seam_regularization, threads,
-                    embree_config);
+                    embree_config, seam_solver);
   const TriangleMesh mesh = arrays.mesh();
   BakeProgress progress;
   BakeResult result;
@@ -202,7 +206,7 @@ PYBIND11_MODULE(_baker, m) {
         py::arg("seed") = 0, py::arg("supersamples") = 1, py::arg("bias_scale") = 1.0f, py::arg("push_out") = true,
         py::arg("classification_rays") = 64, py::arg("invalid_threshold") = 0.5f, py::arg("gutter") = 2,
         py::arg("stitch_seams") = true, py::arg("seam_regularization") = 1e-3f, py::arg("threads") = 0,
-        py::arg("embree_config") = "", py::arg("progress") = nullptr,
+        py::arg("embree_config") = "", py::arg("progress") = nullptr, py::arg("seam_solver") = "direct",
         "Bake SH visibility per lightmap texel; returns a dict of arrays and stats (see prt.baker).");
   m.def("raw_occlusion_throughput", &raw_throughput, py::arg("positions"), py::arg("normals"), py::arg("lightmap_uvs"),
         py::arg("indices"), py::kw_only(), py::arg("lightmap_size"), py::arg("rays_per_texel") = 256,

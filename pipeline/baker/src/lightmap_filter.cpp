@@ -1,14 +1,22 @@
 #include "lightmap_filter.h"
 
+#include <Eigen/SparseCholesky>
+#include <Eigen/SparseCore>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstring>
 #include <map>
+#include <stdexcept>
 #include <unordered_map>
 #include <utility>
 #include <vector>
 
 #include "prt_raytrace/geometry.h"
+#include "prt_raytrace/threads.h"
 
 namespace prt::baker {
 
@@ -167,6 +175,128 @@ double mismatch_rms(const std::vector<Constraint>& constraints, const std::vecto
   return std::sqrt(sum / (double(constraints.size()) * channels));
 }
 
+// The seam system (C^T C + λ I) x = λ baked: C holds one row per constraint (bilinear
+// weights of the two sides' footprints, a - b), λ keeps stitched texels near their baked
+// values. Solved for every coefficient channel at once; x is n x channels, texel-major.
+
+// The reference: conjugate gradients over all unknowns, per channel, to a 1e-20 relative
+// residual (the solver before the direct one; kept to test it against).
+std::vector<double> solve_seams_cg(const std::vector<Constraint>& constraints, const std::vector<float>& baked,
+                                   std::size_t n, int channels, double lambda) {
+  auto apply = [&](const std::vector<double>& x, std::vector<double>& y) {
+    for (std::size_t i = 0; i < n * channels; ++i) y[i] = lambda * x[i];
+    for (const Constraint& c : constraints)
+      for (int ch = 0; ch < channels; ++ch) {
+        double r = 0.0;
+        for (int i = 0; i < c.count; ++i) r += c.weight[i] * x[std::size_t(c.unknown[i]) * channels + ch];
+        for (int i = 0; i < c.count; ++i) y[std::size_t(c.unknown[i]) * channels + ch] += c.weight[i] * r;
+      }
+  };
+  std::vector<double> x(baked.begin(), baked.end()), r(n * channels), p(n * channels), q(n * channels);
+  apply(x, q);
+  for (std::size_t i = 0; i < n * channels; ++i) r[i] = lambda * baked[i] - q[i];
+  p = r;
+  std::vector<double> rho(channels, 0.0), rho0(channels, 0.0);
+  for (std::size_t i = 0; i < n; ++i)
+    for (int ch = 0; ch < channels; ++ch) rho[ch] += r[i * channels + ch] * r[i * channels + ch];
+  rho0 = rho;
+  for (int iteration = 0; iteration < 2000; ++iteration) {
+    bool converged = true;
+    for (int ch = 0; ch < channels; ++ch) converged = converged && rho[ch] <= 1e-20 * std::max(rho0[ch], 1e-30);
+    if (converged) break;
+    apply(p, q);
+    std::vector<double> pq(channels, 0.0), next(channels, 0.0);
+    for (std::size_t i = 0; i < n; ++i)
+      for (int ch = 0; ch < channels; ++ch) pq[ch] += p[i * channels + ch] * q[i * channels + ch];
+    for (std::size_t i = 0; i < n; ++i)
+      for (int ch = 0; ch < channels; ++ch) {
+        const double alpha = pq[ch] > 0 ? rho[ch] / pq[ch] : 0.0;
+        x[i * channels + ch] += alpha * p[i * channels + ch];
+        r[i * channels + ch] -= alpha * q[i * channels + ch];
+        next[ch] += r[i * channels + ch] * r[i * channels + ch];
+      }
+    for (std::size_t i = 0; i < n; ++i)
+      for (int ch = 0; ch < channels; ++ch)
+        p[i * channels + ch] = r[i * channels + ch] + (rho[ch] > 0 ? next[ch] / rho[ch] : 0.0) * p[i * channels + ch];
+    rho = next;
+  }
+  return x;
+}
+
+// Direct: the constraint graph falls into connected components (one per seam, mostly a few
+// dozen texels); each component's normal matrix is factorised once by sparse LDL^T (Eigen,
+// AMD ordering) and solved for all channels, components in parallel. Components touch
+// disjoint texels, so the result does not depend on the thread count.
+std::vector<double> solve_seams_direct(const std::vector<Constraint>& constraints, const std::vector<float>& baked,
+                                       std::size_t n, int channels, double lambda, int threads) {
+  std::vector<std::int32_t> parent(n);
+  for (std::size_t i = 0; i < n; ++i) parent[i] = std::int32_t(i);
+  auto root = [&](std::int32_t i) {
+    while (parent[std::size_t(i)] != i) i = parent[std::size_t(i)] = parent[std::size_t(parent[std::size_t(i)])];
+    return i;
+  };
+  for (const Constraint& c : constraints)
+    for (int i = 1; i < c.count; ++i) {
+      const std::int32_t a = root(c.unknown[0]), b = root(c.unknown[i]);
+      if (a != b) parent[std::size_t(std::max(a, b))] = std::min(a, b);
+    }
+  // Components in order of their smallest unknown; unknowns and constraints in order.
+  std::vector<std::int32_t> component_of(n, -1), local(n, -1);
+  std::vector<std::vector<std::int32_t>> members;
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::int32_t r = root(std::int32_t(i));
+    if (component_of[std::size_t(r)] < 0) {
+      component_of[std::size_t(r)] = std::int32_t(members.size());
+      members.emplace_back();
+    }
+    const std::int32_t c = component_of[std::size_t(r)];
+    component_of[i] = c;
+    local[i] = std::int32_t(members[std::size_t(c)].size());
+    members[std::size_t(c)].push_back(std::int32_t(i));
+  }
+  std::vector<std::vector<std::size_t>> rows(members.size());
+  for (std::size_t k = 0; k < constraints.size(); ++k)
+    rows[std::size_t(component_of[std::size_t(constraints[k].unknown[0])])].push_back(k);
+
+  std::vector<double> x(baked.begin(), baked.end());
+  std::atomic<bool> failed{false};
+  tbb::task_arena arena(arena_concurrency(threads));
+  arena.execute([&] {
+    tbb::parallel_for(std::size_t(0), members.size(), [&](std::size_t component) {
+      const std::vector<std::int32_t>& unknowns = members[component];
+      const Eigen::Index m = Eigen::Index(unknowns.size());
+      std::vector<Eigen::Triplet<double>> entries;
+      entries.reserve(std::size_t(m) + rows[component].size() * 16);
+      for (Eigen::Index i = 0; i < m; ++i) entries.emplace_back(i, i, lambda);
+      for (std::size_t k : rows[component]) {
+        const Constraint& c = constraints[k];
+        for (int i = 0; i < c.count; ++i)
+          for (int j = 0; j < c.count; ++j)
+            entries.emplace_back(local[std::size_t(c.unknown[i])], local[std::size_t(c.unknown[j])],
+                                 double(c.weight[i]) * double(c.weight[j]));
+      }
+      Eigen::SparseMatrix<double> normal(m, m);
+      normal.setFromTriplets(entries.begin(), entries.end());
+      Eigen::MatrixXd rhs(m, channels);
+      for (Eigen::Index i = 0; i < m; ++i)
+        for (int ch = 0; ch < channels; ++ch)
+          rhs(i, ch) = lambda * double(baked[std::size_t(unknowns[std::size_t(i)]) * std::size_t(channels) + std::size_t(ch)]);
+      Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> factor(normal);
+      if (factor.info() != Eigen::Success) {
+        failed = true;
+        return;
+      }
+      const Eigen::MatrixXd solution = factor.solve(rhs);
+      for (Eigen::Index i = 0; i < m; ++i)
+        for (int ch = 0; ch < channels; ++ch)
+          x[std::size_t(unknowns[std::size_t(i)]) * std::size_t(channels) + std::size_t(ch)] = solution(i, ch);
+    });
+  });
+  // C^T C + λ I is symmetric positive definite for λ > 0, so this does not happen.
+  if (failed) throw std::runtime_error("seam stitching: a component's factorisation failed");
+  return x;
+}
+
 void stitch_seams(const TriangleMesh& mesh, const BakeSettings& settings, Lightmap& map, BakeStats& stats) {
   const std::vector<SeamEdge> seams = find_seams(mesh);
   stats.seam_edges = seams.size();
@@ -220,45 +350,10 @@ void stitch_seams(const TriangleMesh& mesh, const BakeSettings& settings, Lightm
   for (std::size_t i = 0; i < n; ++i) std::copy(map.at(texels[i]), map.at(texels[i]) + channels, &baked[i * channels]);
   stats.seam_mismatch_before = mismatch_rms(constraints, baked, channels);
 
-  // Conjugate gradients on (C^T C + λ I) x = λ baked, per channel, in double.
-  const double lambda = settings.seam_regularization;
-  auto apply = [&](const std::vector<double>& x, std::vector<double>& y) {
-    for (std::size_t i = 0; i < n * channels; ++i) y[i] = lambda * x[i];
-    for (const Constraint& c : constraints)
-      for (int ch = 0; ch < channels; ++ch) {
-        double r = 0.0;
-        for (int i = 0; i < c.count; ++i) r += c.weight[i] * x[std::size_t(c.unknown[i]) * channels + ch];
-        for (int i = 0; i < c.count; ++i) y[std::size_t(c.unknown[i]) * channels + ch] += c.weight[i] * r;
-      }
-  };
-  std::vector<double> x(baked.begin(), baked.end()), r(n * channels), p(n * channels), q(n * channels);
-  apply(x, q);
-  for (std::size_t i = 0; i < n * channels; ++i) r[i] = lambda * baked[i] - q[i];
-  p = r;
-  std::vector<double> rho(channels, 0.0), rho0(channels, 0.0);
-  for (std::size_t i = 0; i < n; ++i)
-    for (int ch = 0; ch < channels; ++ch) rho[ch] += r[i * channels + ch] * r[i * channels + ch];
-  rho0 = rho;
-  for (int iteration = 0; iteration < 2000; ++iteration) {
-    bool converged = true;
-    for (int ch = 0; ch < channels; ++ch) converged = converged && rho[ch] <= 1e-20 * std::max(rho0[ch], 1e-30);
-    if (converged) break;
-    apply(p, q);
-    std::vector<double> pq(channels, 0.0), next(channels, 0.0);
-    for (std::size_t i = 0; i < n; ++i)
-      for (int ch = 0; ch < channels; ++ch) pq[ch] += p[i * channels + ch] * q[i * channels + ch];
-    for (std::size_t i = 0; i < n; ++i)
-      for (int ch = 0; ch < channels; ++ch) {
-        const double alpha = pq[ch] > 0 ? rho[ch] / pq[ch] : 0.0;
-        x[i * channels + ch] += alpha * p[i * channels + ch];
-        r[i * channels + ch] -= alpha * q[i * channels + ch];
-        next[ch] += r[i * channels + ch] * r[i * channels + ch];
-      }
-    for (std::size_t i = 0; i < n; ++i)
-      for (int ch = 0; ch < channels; ++ch)
-        p[i * channels + ch] = r[i * channels + ch] + (rho[ch] > 0 ? next[ch] / rho[ch] : 0.0) * p[i * channels + ch];
-    rho = next;
-  }
+  const std::vector<double> x = settings.seam_solver == SeamSolver::conjugate_gradient
+                                     ? solve_seams_cg(constraints, baked, n, channels, settings.seam_regularization)
+                                     : solve_seams_direct(constraints, baked, n, channels, settings.seam_regularization,
+                                                          settings.threads);
   std::vector<float> stitched(x.begin(), x.end());
   stats.seam_mismatch_after = mismatch_rms(constraints, stitched, channels);
   for (std::size_t i = 0; i < n; ++i) std::copy(&stitched[i * channels], &stitched[(i + 1) * channels], map.at(texels[i]));

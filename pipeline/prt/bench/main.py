@@ -4,6 +4,7 @@
   bundle       load of a 256 MiB bundle vs the CRC floor (docs/bundle-format.md)
   bake         the baker vs raw Embree vs trimesh (docs/baker.md)
   bake-scenes  invalid-texel and seam figures on the analytic scenes (docs/baker.md)
+  seams        seam stitching at scale: direct per-component solve vs conjugate gradients (docs/baker.md)
   lh           LH-table update per SIMD path vs FMA peak and NumPy (docs/runtime.md)
   frame        frame cost of every method vs unshadowed (docs/runtime.md)
   accuracy     error vs the Monte Carlo ground truth, frame cost, memory (docs/accuracy.md)
@@ -16,8 +17,8 @@ import importlib
 import sys
 
 # name -> module of prt.bench with a main(argv) -> int
-BENCHMARKS = {"sh": "sh", "bundle": "bundle", "bake": "bake", "bake-scenes": "bake_scenes", "lh": "lh",
-              "frame": "frame", "accuracy": "accuracy", "cook": "cook"}
+BENCHMARKS = {"sh": "sh", "bundle": "bundle", "bake": "bake", "bake-scenes": "bake_scenes", "seams": "seams",
+              "lh": "lh", "frame": "frame", "accuracy": "accuracy", "cook": "cook"}
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -30,6 +30,10 @@ namespace prt::baker {
 using raytrace::TriangleMesh;
 
 
+// How the seam system is solved (lightmap_filter.cpp): per connected component by sparse
+// LDL^T (the default), or by the earlier whole-system conjugate gradients (a reference).
+enum class SeamSolver { direct, conjugate_gradient };
+
 struct BakeSettings {
   int lightmap_width = 0, lightmap_height = 0;
   int visibility_order = 4;           // 2..8
@@ -43,6 +47,7 @@ struct BakeSettings {
   int gutter = 2;                     // texels of dilation into gutters
   bool stitch_seams = true;
   float seam_regularization = 1e-3f;  // weight keeping stitched texels near their baked values
+  SeamSolver seam_solver = SeamSolver::direct;
   int threads = 0;                    // 0: all cores
   std::string embree_config;          // passed to rtcNewDevice
 };

@@ -1,0 +1,51 @@
+"""The seam system (C^T C + λ I) x = λ baked is solved per connected component by sparse
+LDL^T (the default); the earlier whole-system conjugate gradients stay as the reference.
+Both solve the same symmetric positive definite system, so their results differ only by
+CG's stopping error (relative residual 1e-10, times the condition number, at most
+(λ + 4) / λ ≈ 4,000 for λ = 1e-3 with bilinear weights of unit sum per side) plus the
+float32 rounding of each (2 ulp): 5e-7 of the largest coefficient. The mismatch after
+stitching agrees to the same precision, the direct solve is deterministic whatever the
+thread count, and an unknown solver name is refused."""
+
+import numpy as np
+import pytest
+
+from prt.baker import bake_visibility
+from prt.bench.analytic_scenes import MeshBuilder
+
+
+def split_block():
+    builder = MeshBuilder()
+    builder.quad((-3, 0, -3), (0, 0, 6), (6, 0, 0), split_diagonal=True)
+    builder.quad((-0.5, 0, -0.5), (0, 1.5, 0), (1, 0, 0), split_diagonal=True)
+    builder.quad((-0.5, 0, -0.5), (0, 0, 1), (0, 1.5, 0), split_diagonal=True)
+    builder.quad((0.5, 0, -0.5), (0, 1.5, 0), (0, 0, 1), split_diagonal=True)
+    builder.quad((-0.5, 1.5, -0.5), (0, 0, 1), (1, 0, 0), split_diagonal=True)
+    return builder.mesh((96, 96))
+
+
+@pytest.mark.parametrize("order", [2, 4, 6])
+def test_direct_solve_equals_the_conjugate_gradient_reference(order):
+    positions, normals, uvs, indices = split_block()
+    results = {solver: bake_visibility(positions, normals, uvs, indices, lightmap_size=(96, 96), order=order,
+                                       rays_per_texel=64, seed=3, seam_solver=solver) for solver in ("direct", "cg")}
+    direct, cg = results["direct"], results["cg"]
+    assert direct["stats"]["seam_constraints"] > 100
+    scale = float(np.abs(cg["coefficients"]).max())
+    assert np.abs(direct["coefficients"] - cg["coefficients"]).max() <= 5e-7 * scale
+    before = direct["stats"]["seam_mismatch_before"]
+    assert direct["stats"]["seam_mismatch_after"] < 0.01 * before
+    assert direct["stats"]["seam_mismatch_after"] == pytest.approx(cg["stats"]["seam_mismatch_after"], abs=5e-7 * scale)
+
+
+def test_direct_solve_does_not_depend_on_the_thread_count():
+    positions, normals, uvs, indices = split_block()
+    one, two = (bake_visibility(positions, normals, uvs, indices, lightmap_size=(96, 96), order=4, rays_per_texel=64,
+                                seed=3, threads=threads)["coefficients"] for threads in (1, 2))
+    np.testing.assert_array_equal(one, two)
+
+
+def test_unknown_solver_is_refused():
+    positions, normals, uvs, indices = split_block()
+    with pytest.raises(ValueError, match="seam_solver must be 'direct' or 'cg'"):
+        bake_visibility(positions, normals, uvs, indices, lightmap_size=(96, 96), seam_solver="jacobi")
