@@ -66,3 +66,14 @@ def test_bad_bundles_give_one_line_and_exit_1(tmp_path, damage):
 def test_usage_error_without_command():
     completed = subprocess.run([sys.executable, "-m", "prt.cli.cook"], capture_output=True, text=True, timeout=60)
     assert completed.returncode == 2 and "usage: prt-cook" in completed.stderr
+
+
+def test_output_cut_short_by_its_reader_is_not_a_traceback(tmp_path):
+    """`prt-cook info B | head -1`: the tool stops quietly when its reader has gone (here `true`,
+    which reads nothing)."""
+    path = tmp_path / "sample.prtb"
+    write_bundle(path, sample_bundle())
+    script = (f"{sys.executable} -m prt.cli.cook info {path} | true; "
+              f"{sys.executable} -m prt.bench.main | true")
+    completed = subprocess.run(["bash", "-c", script], capture_output=True, text=True, timeout=120)
+    assert "Traceback" not in completed.stderr and "BrokenPipeError" not in completed.stderr, completed.stderr

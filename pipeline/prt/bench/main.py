@@ -15,12 +15,14 @@ from __future__ import annotations
 
 import importlib
 import sys
+from ..cli import quiet_broken_pipe
 
 # name -> module of prt.bench with a main(argv) -> int
 BENCHMARKS = {"sh": "sh", "bundle": "bundle", "bake": "bake", "bake-scenes": "bake_scenes", "seams": "seams",
               "lh": "lh", "frame": "frame", "accuracy": "accuracy", "cook": "cook"}
 
 
+@quiet_broken_pipe
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     if not argv or argv[0] in ("-h", "--help"):

@@ -28,6 +28,7 @@ from ..atomic import atomic_write_bytes
 from ..bundle import BundleError
 from ..lighting import DAY_CYCLE_KEYS, probe_day_cycle, probe_lighting, sky_lighting
 from ..render import Renderer, bundle_view, tone_map
+from . import quiet_broken_pipe
 
 HOURS = (6.5, 9.0, 12.0, 15.0, 18.0, 21.0)
 SKY_HOURS = (6.0, 8.0, 10.5, 13.0, 16.5, 19.0)
@@ -93,6 +94,7 @@ def tiles_for(args, order: int) -> list[tuple[str, np.ndarray, str]]:
     return tiles + [(f"probe: {name}", lighting, args.method) for name, lighting in singles.items()]
 
 
+@quiet_broken_pipe
 def main(argv: list[str] | None = None) -> int:
     from PIL import Image, ImageDraw
 

@@ -22,6 +22,7 @@ import warnings
 
 from ..bundle import BundleError
 from ..bundle.summary import format_summary, summarize
+from . import quiet_broken_pipe
 
 
 class Interrupted(KeyboardInterrupt):
@@ -173,6 +174,7 @@ def build_parsers() -> tuple[argparse.ArgumentParser, argparse.ArgumentParser]:
     return cook_parser, info_parser
 
 
+@quiet_broken_pipe
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     cook_parser, info_parser = build_parsers()

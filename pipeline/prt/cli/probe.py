@@ -19,6 +19,7 @@ import numpy as np
 from ..atomic import atomic_write_bytes
 from ..lighting import LUMINANCE, altitude_azimuth, probe_light_moment, read_probe
 from ..sh import MAX_SH_ORDER, latlong_directions, latlong_row_solid_angles, project_latlong
+from . import quiet_broken_pipe
 
 
 def describe(path: Path, order: int | None) -> dict:
@@ -70,6 +71,7 @@ def format_text(info: dict) -> str:
     return "\n".join(lines)
 
 
+@quiet_broken_pipe
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="prt-probe", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)

@@ -11,6 +11,7 @@ import time
 import numpy as np
 
 from .. import __version__, sh
+from . import quiet_broken_pipe
 
 
 def synthetic_sky(height: int, width: int, sun_elevation_deg: float) -> tuple[np.ndarray, np.ndarray]:
@@ -35,6 +36,7 @@ def brute_force_irradiance(image: np.ndarray, directions: np.ndarray, normals: n
     return (cosines * solid[:, None]).T @ image.reshape(-1, 3)
 
 
+@quiet_broken_pipe
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="prt-sh-demo", description=__doc__)
     parser.add_argument("--size", type=int, default=256, help="lat-long height in texels (width is twice)")
