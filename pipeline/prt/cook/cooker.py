@@ -9,6 +9,7 @@ import hashlib
 import os
 import stat
 import time
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -23,7 +24,8 @@ from .cache import StageCache, file_hash, from_json_array, json_array
 from .errors import CookError
 from .files import absolute, kind_of, link_chain, resolved
 from .geometry import check_extent, compute_tangents, gltf_external_files, load_entry
-from .manifest import Manifest, load_manifest
+from .manifest import Manifest, Material, load_manifest
+from .materials import ScenePlan, plan_scene
 from .pca import visibility_pca
 from .textures import build_texture, source_key, texture_bytes
 from .unwrap import lightmap_uvs
@@ -42,14 +44,18 @@ class CookSummary:
     lightmap: tuple = (0, 0)
     degenerate_triangles: int = 0
     wrote: bool = True
+    ignored_gltf_extensions: list = field(default_factory=list)  # used (not required) and not implemented
+    ignored_gltf_inputs: list = field(default_factory=list)  # material inputs the bundle has no place for
 
     def line(self) -> str:
         invalid = 100.0 * self.invalid_texels / max(self.texels, 1)
         stages = len(self.cache_hits) + len(self.cache_misses)
         rate = f"{self.rays_per_second / 1e6:.2f} M rays/s" if self.rays_per_second else "bake cached"
+        ignored = "".join(f"; ignored glTF {what}: {', '.join(names)}" for what, names in (
+            ("extensions", self.ignored_gltf_extensions), ("material inputs", self.ignored_gltf_inputs)) if names)
         return (f"{self.output}: {self.lightmap[0]}x{self.lightmap[1]} lightmap, {self.texels:,} texels, "
                 f"{invalid:.1f}% invalid, {rate}, {self.bundle_bytes:,} bytes, "
-                f"cache {len(self.cache_hits)}/{stages} stages hit, {self.seconds:.1f} s")
+                f"cache {len(self.cache_hits)}/{stages} stages hit, {self.seconds:.1f} s{ignored}")
 
 
 def _relative(path: Path, root: Path) -> str:
@@ -225,14 +231,17 @@ class CompressedVisibility:
     report: dict  # captured variance and reconstruction RMSE
 
 
-def _import_stage(manifest: Manifest, cache: StageCache, hashes: dict, external: dict) -> ImportedMesh:
+def _import_stage(manifest: Manifest, cache: StageCache, hashes: dict, external: dict,
+                  plan: ScenePlan | None = None) -> ImportedMesh:
     """`external`: the files each mesh file reads besides itself (glTF buffers), whose
-    content hashes are part of the key."""
-    materials = list(manifest.materials)
+    content hashes are part of the key; `plan`: the material list and what each glTF entry
+    uses (materials.py)."""
+    plan = plan_scene(manifest) if plan is None else plan
     meshes = []
-    for entry in manifest.meshes:
+    for entry, gltf in zip(manifest.meshes, plan.entries):
         record = {"file": hashes.get(str(entry.file)) if entry.file else None, "primitive": entry.primitive,
-                  "size": entry.size, "material": materials.index(entry.material), "translation": entry.translation,
+                  "size": entry.size, "material": gltf.key() if gltf is not None and entry.material is None
+                  else plan.index[entry.material], "translation": entry.translation,
                   "rotation": entry.rotation, "scale": entry.scale}
         if external.get(entry.file):
             record["external"] = [hashes[str(path)] for path in external[entry.file]]
@@ -241,14 +250,20 @@ def _import_stage(manifest: Manifest, cache: StageCache, hashes: dict, external:
     cached = cache.load("import", key)
     if cached is not None:
         return ImportedMesh.from_arrays(key, cached)
-    parts, material_ids = [], []
-    for number, entry in enumerate(manifest.meshes):
-        for mesh in load_entry(entry, f"{manifest.path}: meshes[{number}] ({entry.primitive} primitive)"):
+    parts, material_ids, repaired = [], [], {}
+    for number, (entry, gltf) in enumerate(zip(manifest.meshes, plan.entries)):
+        for mesh in load_entry(entry, f"{manifest.path}: meshes[{number}] ({entry.primitive} primitive)", gltf):
             uv0 = mesh.uv0 if mesh.uv0 is not None else np.zeros((len(mesh.positions), 2))
             tangents = mesh.tangents if mesh.tangents is not None else compute_tangents(
                 mesh.positions, mesh.normals, uv0, mesh.indices)
             parts.append((mesh, uv0, tangents))
-            material_ids.append(materials.index(entry.material))
+            material_ids.append(gltf.materials[mesh.material] if gltf is not None else plan.index[entry.material])
+            if mesh.repaired_normals:
+                repaired[entry.file] = repaired.get(entry.file, 0) + mesh.repaired_normals
+    if repaired:
+        warnings.warn(f"{next(iter(repaired))}: {sum(repaired.values()):,} vertex normals of zero length "
+                      f"(in {', '.join(Path(str(f)).name for f in repaired)}) were recomputed as crease-angle "
+                      "normals", UserWarning, stacklevel=2)
     check_extent(np.concatenate([m.positions for m, _, _ in parts]), str(manifest.path))
     offsets = np.cumsum([0] + [len(m.positions) for m, _, _ in parts])
     have_uv1 = all(m.uv1 is not None for m, _, _ in parts)
@@ -266,11 +281,32 @@ def _import_stage(manifest: Manifest, cache: StageCache, hashes: dict, external:
     return ImportedMesh.from_arrays(key, data)
 
 
-def estimated_texture_bytes(manifest: Manifest) -> int:
-    """Decoded RGBA8 plus mips of every material texture, at the size its file's header
-    declares (nothing is decoded) or its generator's size."""
-    return sum(texture_bytes(source) for material in manifest.materials.values()
-               for source in (material.albedo_texture, material.normal_texture) if source is not None)
+def _texture_list(materials: list[Material], shared_from: int) -> tuple[list, dict]:
+    """([(source, kind)] in bundle order, {(material index, slot): texture index}): every
+    texture of every material, in material order; from material `shared_from` on (the glTF
+    materials) an image used again with the same kind is one texture."""
+    textures, slots, seen = [], {}, {}
+    for number, material in enumerate(materials):
+        for slot, source in (("albedo", material.albedo_texture), ("normal", material.normal_texture)):
+            if source is None:
+                continue
+            if number >= shared_from and (source, slot) in seen:
+                slots[(number, slot)] = seen[(source, slot)]
+                continue
+            slots[(number, slot)] = len(textures)
+            if number >= shared_from:
+                seen[(source, slot)] = len(textures)
+            textures.append((source, slot))
+    return textures, slots
+
+
+def estimated_texture_bytes(manifest: Manifest, plan: ScenePlan | None = None) -> int:
+    """Decoded RGBA8 plus mips of every material texture (the manifest's, and the glTF
+    files' when `plan` is given), at the size its image's header declares (nothing is
+    decoded) or its generator's size."""
+    materials = list(manifest.materials.values()) if plan is None else plan.materials
+    shared_from = len(materials) if plan is None else plan.manifest_count
+    return sum(texture_bytes(source) for source, _ in _texture_list(materials, shared_from)[0])
 
 
 def _check_memory(width, height, manifest: Manifest, where: str, textures: int = 0):
@@ -377,46 +413,60 @@ def _pca_stage(manifest: Manifest, cache: StageCache, baked: BakedLightmap) -> C
                                 report=from_json_array(data["report"]))
 
 
-def _textures_stage(manifest, cache, cancel=None) -> tuple[list, dict]:
-    """Textures in material order; returns (textures, {(material, slot): index})."""
+def _textures_stage(plan: ScenePlan, cache, cancel=None) -> tuple[list, dict]:
+    """Textures in material order; returns (textures, {(material index, slot): index})."""
     from ..bundle import Texture
 
-    textures, slots = [], {}
-    for name, material in manifest.materials.items():
-        for slot, source, kind in (("albedo", material.albedo_texture, "albedo"),
-                                   ("normal", material.normal_texture, "normal")):
-            if source is None:
-                continue
-            if cancel is not None:
-                cancel()
-            key = cache.key("texture", {"source": source_key(source), "kind": kind})
-            cached = cache.load("texture", key)
-            if cached is None:
-                texture = build_texture(source, kind)
-                cache.store("texture", key, {f"level{i}": level for i, level in enumerate(texture.levels)}
-                            | {"format": np.array(texture.format)})
-            else:
-                levels = [cached[f"level{i}"] for i in range(len(cached) - 1)]
-                texture = Texture(int(cached["format"]), levels)
-            slots[(name, slot)] = len(textures)
-            textures.append(texture)
+    sources, slots = _texture_list(plan.materials, plan.manifest_count)
+    textures = []
+    for source, kind in sources:
+        if cancel is not None:
+            cancel()
+        key = cache.key("texture", {"source": source_key(source), "kind": kind})
+        cached = cache.load("texture", key)
+        if cached is None:
+            texture = build_texture(source, kind)
+            cache.store("texture", key, {f"level{i}": level for i, level in enumerate(texture.levels)}
+                        | {"format": np.array(texture.format)})
+        else:
+            levels = [cached[f"level{i}"] for i in range(len(cached) - 1)]
+            texture = Texture(int(cached["format"]), levels)
+        textures.append(texture)
     return textures, slots
+
+
+def gltf_camera(plan: ScenePlan, positions: np.ndarray) -> dict | None:
+    """The bundle's camera hint from the first glTF perspective camera: its eye, fov, and a
+    target along its view direction at the distance of the scene's bounding-box centre."""
+    if plan.camera is None:
+        return None
+    eye, forward = np.array(plan.camera["eye"]), np.array(plan.camera["forward"])
+    low, high = positions.min(axis=0), positions.max(axis=0)
+    distance = float(np.linalg.norm((low + high) / 2 - eye))
+    if not distance > 1e-6:
+        distance = max(float(np.linalg.norm(high - low)) / 2, 1.0)
+    return {"eye": [float(v) for v in eye], "target": [float(v) for v in eye + forward * distance],
+            "fov": float(plan.camera["fov"])}
 
 
 def assemble_bundle(manifest: Manifest, unwrapped: UnwrappedMesh, baked: BakedLightmap,
                     compressed: CompressedVisibility | None, textures: list, slots: dict,
-                    provenance: dict) -> Bundle:
-    """The Bundle of the cooked stages: materials and submeshes in manifest order, visibility
-    raw and/or PCA as the manifest stores it, and the metadata (settings, bake statistics,
-    PCA report, camera hint, provenance)."""
+                    provenance: dict, plan: ScenePlan | None = None, camera: dict | None = None) -> Bundle:
+    """The Bundle of the cooked stages: materials and submeshes in the plan's order (the
+    manifest's, then the glTF files'), visibility raw and/or PCA as the manifest stores it,
+    and the metadata (settings, bake statistics, PCA report, camera hint: the manifest's, or
+    `camera` from a glTF file, provenance; with glTF entries, the ignored glTF extensions
+    and material inputs)."""
+    plan = plan_scene(manifest) if plan is None else plan
     materials = []
-    for name, material in manifest.materials.items():
+    for index, material in enumerate(plan.materials):
         materials.append(material_record(albedo=material.albedo, uv_scale=material.uv_scale,
-                                         albedo_texture=slots.get((name, "albedo"), -1),
-                                         normal_texture=slots.get((name, "normal"), -1),
+                                         uv_offset=material.uv_offset,
+                                         albedo_texture=slots.get((index, "albedo"), -1),
+                                         normal_texture=slots.get((index, "normal"), -1),
                                          normal_strength=material.normal_strength))
     submeshes = []
-    for index in range(len(manifest.materials)):
+    for index in range(len(plan.materials)):
         hits = np.flatnonzero(unwrapped.triangle_material == index)
         if len(hits):
             submeshes.append((int(hits[0]), int(len(hits)), index))
@@ -432,6 +482,11 @@ def assemble_bundle(manifest: Manifest, unwrapped: UnwrappedMesh, baked: BakedLi
         metadata["pca"] = compressed.report
     if manifest.camera is not None:
         metadata["camera"] = manifest.camera
+    elif camera is not None:
+        metadata["camera"] = camera
+    if plan.has_gltf:
+        metadata["gltf"] = {"ignored_extensions": plan.ignored_extensions,
+                            "ignored_material_inputs": plan.ignored_inputs}
     pca = None
     if compressed is not None:
         pca = PcaVisibility(compressed.mean.astype(np.float32), compressed.basis.astype(np.float32),
@@ -459,10 +514,12 @@ def write_depfile(depfile: Path, output: Path, inputs: list[Path]) -> None:
                         f"({error.strerror or error})") from None
 
 
-def _inputs(manifest: Manifest, manifest_path) -> tuple[dict[Path, str], dict[Path, list[Path]], list[Path]]:
+def _inputs(manifest: Manifest, manifest_path,
+            plan: ScenePlan | None = None) -> tuple[dict[Path, str], dict[Path, list[Path]], list[Path]]:
     """({resolved input: what it is}, {mesh file: the external files it reads},
     [every path the depfile names: each input as given, the symlinks it goes through, and
-    its target])."""
+    its target]). The texture files are those of the plan's materials: the manifest's and
+    the external images of the glTF materials used."""
     roles = {manifest.path: "the manifest"}
     named = link_chain(manifest_path)
     external: dict[Path, list[Path]] = {}
@@ -477,10 +534,11 @@ def _inputs(manifest: Manifest, manifest_path) -> tuple[dict[Path, str], dict[Pa
             for file, given in files:
                 roles.setdefault(file, "a glTF buffer file")
                 named += link_chain(given)
-    for material in manifest.materials.values():
+    plan = plan_scene(manifest) if plan is None else plan
+    for number, material in enumerate(plan.materials):
         for source in (material.albedo_texture, material.normal_texture):
             if source is not None and source.path:
-                roles.setdefault(source.path, "a texture")
+                roles.setdefault(source.path, "a glTF image" if plan.imported(number) else "a texture")
                 named += link_chain(source.link or source.path)
     return roles, external, sorted(set(named) | set(roles))
 
@@ -515,7 +573,11 @@ def cook(manifest_path, output, *, jobs: int = 0, force: bool = False, quiet: bo
     output = resolved(output, str(absolute(output)))
     if not output.parent.is_dir():
         raise CookError(f"{output}: the output folder does not exist")
-    roles, external, named = _inputs(manifest, manifest_path)
+    plan = plan_scene(manifest)  # opens the glTF files: unimplemented required extensions are refused here
+    if plan.wrap_notes:
+        warnings.warn(f"glTF samplers that do not repeat: {', '.join(plan.wrap_notes)}; the runtime repeats every "
+                      "texture, so these tile where their UVs leave [0, 1]", UserWarning, stacklevel=2)
+    roles, external, named = _inputs(manifest, manifest_path, plan)
     identities = {}
     for path in roles:
         try:
@@ -534,12 +596,12 @@ def cook(manifest_path, output, *, jobs: int = 0, force: bool = False, quiet: bo
         hashes = {str(path): file_hash(path) for path in inputs}
     except OSError as error:
         raise CookError(f"{error.filename}: cannot read ({error.strerror or error})") from None
-    texture_memory = estimated_texture_bytes(manifest)
+    texture_memory = estimated_texture_bytes(manifest, plan)
     if texture_memory:
         _check_memory(0, 0, manifest, str(manifest.path), texture_memory)
 
     check()
-    imported = _import_stage(manifest, cache, hashes, external)
+    imported = _import_stage(manifest, cache, hashes, external, plan)
     check()
     unwrapped = _unwrap_stage(manifest, cache, imported, quiet, texture_memory)
     check()
@@ -547,10 +609,11 @@ def cook(manifest_path, output, *, jobs: int = 0, force: bool = False, quiet: bo
     check()
     compressed = _pca_stage(manifest, cache, baked)
     check()
-    textures, slots = _textures_stage(manifest, cache, check)
+    textures, slots = _textures_stage(plan, cache, check)
     provenance = {"inputs": {_relative(Path(p), root): h for p, h in hashes.items()},
                   "tools": {"prt": __version__, "numpy": np.__version__}}
-    bundle = assemble_bundle(manifest, unwrapped, baked, compressed, textures, slots, provenance)
+    camera = gltf_camera(plan, imported.positions) if manifest.camera is None else None
+    bundle = assemble_bundle(manifest, unwrapped, baked, compressed, textures, slots, provenance, plan, camera)
     try:
         contents = encode_bundle(bundle)
     except BundleError as error:
@@ -559,7 +622,8 @@ def cook(manifest_path, output, *, jobs: int = 0, force: bool = False, quiet: bo
     summary = CookSummary(output=output, texels=baked.stats["covered_texels"],
                           invalid_texels=baked.stats["invalid_texels"], rays_per_second=baked.rays_per_second,
                           bundle_bytes=len(contents), lightmap=unwrapped.resolution,
-                          degenerate_triangles=imported.degenerate_triangles)
+                          degenerate_triangles=imported.degenerate_triangles,
+                          ignored_gltf_extensions=plan.ignored_extensions, ignored_gltf_inputs=plan.ignored_inputs)
     digest = "sha256:" + hashlib.sha256(contents).hexdigest()
     check()
     if output.is_file() and not force and file_hash(output) == digest:

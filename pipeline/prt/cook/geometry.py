@@ -1,27 +1,30 @@
-"""Mesh import: primitives, glTF (pygltflib accessor reader), OBJ and PLY (trimesh),
+"""Mesh import: primitives, glTF (gltf.py, its own accessor reader), OBJ and PLY (trimesh),
 transforms, validation, tangents.
 
 UV convention (docs/bundle-format.md): glTF's, (0, 0) at the first stored texel, v down
 the image. trimesh presents every format with v up (it flips glTF's), so its UVs are
 flipped back once here; glTF files are read directly and need no flip.
 
-glTF is read entirely through pygltflib rather than trimesh: trimesh drops TEXCOORD_1 and
-TANGENT, and reading those separately would need trimesh's vertex order to match the
-file's, which it does not promise. Node transforms (matrix or TRS) are applied."""
+glTF is read by gltf.py rather than trimesh: trimesh drops TEXCOORD_1 and TANGENT, and
+reading those separately would need trimesh's vertex order to match the file's, which it
+does not promise. Node transforms (matrix or TRS) are applied."""
 
 from __future__ import annotations
 
-import base64
 import math
-import urllib.parse
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from .errors import CookError
-from .files import absolute, problem, read_regular
+from .gltf import GltfReader, _buffer_file, _declared_gltf_version, gltf_document, gltf_external_files
 from .manifest import FLOAT32_MAX, MeshEntry
+from .meshdata import MeshData
+
+_GltfReader = GltfReader  # the names of earlier releases
+__all__ = ["MAX_SCENE_EXTENT", "CREASE_DEGREES", "MeshData", "GltfReader", "check_extent", "compute_tangents",
+           "crease_normals", "entry_matrix", "gltf_document", "gltf_external_files", "load_entry", "primitive_mesh",
+           "transformed", "_buffer_file", "_declared_gltf_version"]
 
 # The unwrap (xatlas) works in float32 and squares areas: a longer edge e overflows e^4 and
 # it loops forever (about 5e9 m); the whole scene must fit in this, in metres.
@@ -33,17 +36,6 @@ def check_extent(positions: np.ndarray, where: str) -> None:
     if not extent <= MAX_SCENE_EXTENT:
         raise CookError(f"{where}: the scene spans {extent:.3g} m, more than the {MAX_SCENE_EXTENT:.0e} m "
                         "the float32 unwrap and bake can handle; check the transforms and the units")
-
-
-@dataclass
-class MeshData:
-    positions: np.ndarray            # (V, 3) float64, world space
-    normals: np.ndarray              # (V, 3) float64, unit
-    indices: np.ndarray              # (T, 3) int64
-    uv0: np.ndarray | None = None    # (V, 2)
-    uv1: np.ndarray | None = None    # (V, 2)
-    tangents: np.ndarray | None = None  # (V, 4)
-    degenerate_triangles: int = 0
 
 
 # ---- primitives -----------------------------------------------------------------
@@ -83,271 +75,6 @@ def primitive_mesh(kind: str, size) -> MeshData:
         uvs.append(uv)
     return MeshData(np.concatenate(positions), np.concatenate(normals).astype(float), np.concatenate(indices),
                     uv0=np.concatenate(uvs))
-
-
-# ---- glTF -----------------------------------------------------------------------
-
-_COMPONENTS = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4, "MAT4": 16}
-_DTYPES = {5120: np.int8, 5121: np.uint8, 5122: np.int16, 5123: np.uint16, 5125: np.uint32, 5126: np.float32}
-
-
-def gltf_document(path: Path) -> dict:
-    """The glTF's JSON (of a .gltf, or a .glb's JSON chunk), as a dict."""
-    import json
-    import struct
-
-    try:
-        data = read_regular(path, str(path))
-        if data[:4] == b"glTF":
-            if len(data) < 20:
-                raise ValueError("truncated GLB header")
-            length, kind = struct.unpack_from("<II", data, 12)
-            if kind != 0x4E4F534A:  # "JSON"
-                raise ValueError("first GLB chunk is not JSON")
-            document = json.loads(data[20:20 + length].decode("utf-8"))
-        else:
-            document = json.loads(data.decode("utf-8"))
-    except (ValueError, UnicodeDecodeError, RecursionError) as error:
-        raise CookError(f"{path}: not a readable glTF file ({type(error).__name__}: {error})") from None
-    except OSError as error:
-        raise CookError(f"{path}: cannot read ({error.strerror or error})") from None
-    if not isinstance(document, dict):
-        raise CookError(f"{path}: not a readable glTF file (the JSON is not an object)")
-    return document
-
-
-def _declared_gltf_version(path: Path) -> str:
-    """asset.version as the file states it (pygltflib reports "2.0" whatever the file says)."""
-    asset = gltf_document(path).get("asset", {})
-    return str(asset.get("version", "")) if isinstance(asset, dict) else ""
-
-
-def _buffer_file(path: Path, uri: str) -> tuple[Path, Path]:
-    """(resolved, as given) path of an external buffer URI, relative to the glTF's folder."""
-    given = absolute(path.parent / urllib.parse.unquote(uri))
-    try:
-        return Path(given).resolve(), given
-    except (OSError, RuntimeError):
-        return given, given  # a symlink loop: problem() reports it
-
-
-def gltf_external_files(path: Path) -> list[tuple[Path, Path]]:
-    """(resolved, as given) path of every external file a glTF reads: its buffers with a
-    URI that is not a data: URI, in buffer order. Each is checked to be a regular file.
-    (Images are not read: materials come from the manifest.)"""
-    if path.suffix.lower() not in (".gltf", ".glb"):
-        return []
-    buffers = gltf_document(path).get("buffers", [])
-    if not isinstance(buffers, list):
-        raise CookError(f"{path}: not a readable glTF file (buffers is not a list)")
-    files = []
-    for index, buffer in enumerate(buffers):
-        uri = buffer.get("uri") if isinstance(buffer, dict) else None
-        if uri is None:
-            continue
-        if not isinstance(uri, str) or "\0" in uri:
-            raise CookError(f"{path}: buffer {index} has a malformed uri")
-        if uri.startswith("data:"):
-            continue
-        file, given = _buffer_file(path, uri)
-        found = problem(given)
-        if found == "file not found":
-            raise CookError(f"{path}: buffer file not found: {uri}")
-        if found is not None:
-            raise CookError(f"{path}: buffer file {uri}: {found}")
-        files.append((file, given))
-    return files
-
-
-class _GltfReader:
-    def __init__(self, path: Path):
-        import pygltflib
-
-        self.path = path
-        version = _declared_gltf_version(path)
-        if not version.startswith("2."):
-            raise CookError(f"{path}: unsupported glTF version {version or '(none)'} (need 2.x)")
-        try:
-            self.gltf = pygltflib.GLTF2().load(str(path))
-        except Exception as error:  # pygltflib raises many types on malformed files
-            raise CookError(f"{path}: not a readable glTF file ({type(error).__name__}: {error})") from None
-        if self.gltf is None:
-            raise CookError(f"{path}: not a readable glTF file")
-        self.buffers = {}
-
-    def buffer(self, index: int) -> bytes:
-        if index not in self.buffers:
-            buffers = self.gltf.buffers or []
-            if not isinstance(index, int) or not 0 <= index < len(buffers):
-                raise CookError(f"{self.path}: buffer {index} does not exist")
-            buffer = buffers[index]
-            if buffer.uri is None:
-                data = self.gltf.binary_blob()
-            elif buffer.uri.startswith("data:"):
-                try:
-                    data = base64.b64decode(buffer.uri.split(",", 1)[1], validate=False)
-                except (IndexError, ValueError) as error:
-                    raise CookError(f"{self.path}: buffer {index} has a malformed data URI ({error})") from None
-            else:
-                file, _ = _buffer_file(self.path, buffer.uri)
-                found = problem(file)
-                if found == "file not found":
-                    raise CookError(f"{self.path}: buffer file not found: {buffer.uri}")
-                if found is not None:
-                    raise CookError(f"{self.path}: buffer file {buffer.uri}: {found}")
-                try:
-                    data = read_regular(file, f"{self.path}: buffer file {buffer.uri}")
-                except OSError as error:
-                    raise CookError(f"{self.path}: cannot read buffer file {buffer.uri} "
-                                    f"({error.strerror or error})") from None
-            if not isinstance(buffer.byteLength, int) or buffer.byteLength < 0:
-                raise CookError(f"{self.path}: buffer {index} has no valid byteLength")
-            if data is None or len(data) < (buffer.byteLength or 0):
-                raise CookError(f"{self.path}: buffer {index} is shorter than its byteLength")
-            self.buffers[index] = data
-        return self.buffers[index]
-
-    def accessor(self, index: int, semantic: str | None = None) -> np.ndarray:
-        accessors = self.gltf.accessors or []
-        if not isinstance(index, int) or isinstance(index, bool) or not 0 <= index < len(accessors):
-            raise CookError(f"{self.path}: accessor {index} does not exist")
-        accessor = accessors[index]
-        if accessor.sparse is not None:
-            raise CookError(f"{self.path}: sparse accessors are not supported (accessor {index})")
-        if accessor.componentType not in _DTYPES or accessor.type not in _COMPONENTS:
-            raise CookError(f"{self.path}: accessor {index} has an unsupported type")
-        dtype = np.dtype(_DTYPES[accessor.componentType]).newbyteorder("<")
-        components = _COMPONENTS[accessor.type]
-        if semantic is not None:
-            self._check_semantic(index, accessor, semantic, dtype, components)
-        views = self.gltf.bufferViews or []
-        if not isinstance(accessor.bufferView, int) or not 0 <= accessor.bufferView < len(views):
-            raise CookError(f"{self.path}: accessor {index} has no valid bufferView ({accessor.bufferView})")
-        view = views[accessor.bufferView]
-        count = accessor.count
-        numbers = (count, view.byteLength, view.byteOffset or 0, accessor.byteOffset or 0, view.byteStride or 0)
-        if not all(isinstance(n, int) and not isinstance(n, bool) and n >= 0 for n in numbers):
-            raise CookError(f"{self.path}: accessor {index} has a negative or missing count, offset or length")
-        data = self.buffer(view.buffer)
-        stride = view.byteStride or dtype.itemsize * components
-        if stride < dtype.itemsize * components:
-            raise CookError(f"{self.path}: accessor {index} has a byteStride smaller than its element")
-        offset = (view.byteOffset or 0) + (accessor.byteOffset or 0)
-        end = offset + stride * (count - 1) + dtype.itemsize * components if count else offset
-        if end > len(data) or end > (view.byteOffset or 0) + view.byteLength:
-            raise CookError(f"{self.path}: accessor {index} reads past its buffer view")
-        array = np.ndarray((count, components), dtype=dtype, buffer=data, offset=offset,
-                           strides=(stride, dtype.itemsize)).astype(np.float64 if dtype.kind == "f" or
-                                                                    accessor.normalized else np.int64)
-        if accessor.normalized and dtype.kind in "iu":
-            array = array / float(np.iinfo(dtype).max)
-        return array
-
-    _SEMANTICS = {  # attribute: (types, float, normalized integer types allowed)
-        "POSITION": ({"VEC3"}, True, ()), "NORMAL": ({"VEC3"}, True, ()), "TANGENT": ({"VEC4"}, True, ()),
-        "TEXCOORD_0": ({"VEC2"}, True, (5121, 5123)), "TEXCOORD_1": ({"VEC2"}, True, (5121, 5123)),
-        "indices": ({"SCALAR"}, False, ()),
-    }
-
-    def _check_semantic(self, index, accessor, semantic, dtype, components):
-        types, float_ok, normalized = self._SEMANTICS[semantic]
-        kind = accessor.componentType
-        if semantic == "indices":
-            good = kind in (5121, 5123, 5125) and not accessor.normalized
-        else:
-            good = (float_ok and kind == 5126) or (kind in normalized and accessor.normalized)
-        if accessor.type not in types or not good:
-            raise CookError(f"{self.path}: accessor {index} ({semantic}) has type {accessor.type} with component "
-                            f"type {kind}{' normalized' if accessor.normalized else ''}, which glTF does not allow "
-                            f"for {semantic}")
-
-    def node_transforms(self):
-        """(mesh index, 4x4 world matrix) for every mesh node of the default scene."""
-        gltf = self.gltf
-        scene_index = gltf.scene or 0
-        nodes = gltf.nodes or []
-        if not gltf.scenes:
-            roots = list(range(len(nodes)))
-        else:
-            if not isinstance(scene_index, int) or not 0 <= scene_index < len(gltf.scenes):
-                raise CookError(f"{self.path}: scene {scene_index} does not exist")
-            roots = gltf.scenes[scene_index].nodes or []
-        out = []
-
-        def numbers(value, length, name, index):
-            try:
-                array = np.array(value, float).reshape(-1)
-            except (TypeError, ValueError):
-                array = np.zeros(0)
-            if array.shape != (length,) or not np.isfinite(array).all():
-                raise CookError(f"{self.path}: node {index} has a malformed {name} (need {length} finite numbers)")
-            return array
-
-        def local(node, index):
-            if node.matrix:
-                return numbers(node.matrix, 16, "matrix", index).reshape(4, 4).T  # column-major in glTF
-            t = numbers(node.translation or [0, 0, 0], 3, "translation", index)
-            x, y, z, w = numbers(node.rotation or [0, 0, 0, 1], 4, "rotation", index)
-            s = numbers(node.scale or [1, 1, 1], 3, "scale", index)
-            rotation = np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-                                 [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-                                 [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
-            m = np.eye(4)
-            m[:3, :3] = rotation * s
-            m[:3, 3] = t
-            return m
-
-        def visit(index, parent, depth):
-            if depth > 64:
-                raise CookError(f"{self.path}: node hierarchy deeper than 64 (a cycle?)")
-            if not isinstance(index, int) or not 0 <= index < len(nodes):
-                raise CookError(f"{self.path}: node {index} does not exist")
-            node = nodes[index]
-            world = parent @ local(node, index)
-            if node.mesh is not None:
-                if not isinstance(node.mesh, int) or not 0 <= node.mesh < len(gltf.meshes or []):
-                    raise CookError(f"{self.path}: node {index} refers to mesh {node.mesh}, which does not exist")
-                out.append((node.mesh, world))
-            for child in node.children or []:
-                visit(child, world, depth + 1)
-
-        for root in roots:
-            visit(root, np.eye(4), 0)
-        return out
-
-    def meshes(self) -> list[tuple[MeshData, np.ndarray]]:
-        result = []
-        for mesh_index, world in self.node_transforms():
-            for primitive in self.gltf.meshes[mesh_index].primitives or []:
-                mode = 4 if primitive.mode is None else primitive.mode
-                if mode != 4:
-                    raise CookError(f"{self.path}: mesh {mesh_index} has a primitive of mode {mode} "
-                                    "(points or lines); only triangles can be baked")
-                attributes = primitive.attributes
-                if attributes.POSITION is None:
-                    raise CookError(f"{self.path}: mesh {mesh_index} has a primitive without POSITION")
-                positions = self.accessor(attributes.POSITION, "POSITION")
-                indices = (self.accessor(primitive.indices, "indices").reshape(-1) if primitive.indices is not None
-                           else np.arange(len(positions)))
-                if len(indices) % 3:
-                    raise CookError(f"{self.path}: mesh {mesh_index} index count is not a multiple of 3")
-
-                def get(semantic):
-                    index = getattr(attributes, semantic)
-                    if index is None:
-                        return None
-                    values = self.accessor(index, semantic)
-                    if len(values) != len(positions):
-                        raise CookError(f"{self.path}: mesh {mesh_index}: {semantic} has {len(values)} values for "
-                                        f"{len(positions)} vertices")
-                    return values
-
-                data = MeshData(positions=positions, normals=get("NORMAL"), indices=indices.reshape(-1, 3),
-                                uv0=get("TEXCOORD_0"), uv1=get("TEXCOORD_1"), tangents=get("TANGENT"))
-                result.append((data, world))
-        if not result:
-            raise CookError(f"{self.path}: the scene has no meshes")
-        return result
 
 
 # ---- OBJ / PLY through trimesh --------------------------------------------------------
@@ -425,6 +152,7 @@ def entry_matrix(entry: MeshEntry) -> np.ndarray:
 
 
 CREASE_DEGREES = 40.0  # faces meeting at a sharper angle keep their own normals
+ZERO_NORMAL = 1e-8  # an authored normal shorter than this is recomputed (transformed())
 
 
 def crease_normals(positions: np.ndarray, indices: np.ndarray, crease_degrees: float = CREASE_DEGREES):
@@ -472,8 +200,13 @@ def transformed(mesh: MeshData, matrix: np.ndarray, where: str) -> MeshData:
     if mesh.indices.min() < 0 or mesh.indices.max() >= count:
         raise CookError(f"{where}: an index ({int(mesh.indices.max())}) is out of range for {count} vertices")
     linear = matrix[:3, :3]
+    if not np.isfinite(matrix).all():
+        raise CookError(f"{where}: transform is singular or not finite")
+    # singular relative to its own scale: a quantised glTF's node scale (KHR_mesh_quantization,
+    # 1/16383 per axis) has a tiny determinant but is a fine transform
+    stretch = np.linalg.svd(linear, compute_uv=False)
     determinant = np.linalg.det(linear)
-    if not np.isfinite(matrix).all() or abs(determinant) < 1e-12:
+    if not stretch[-1] > 1e-9 * stretch[0] or determinant == 0:
         raise CookError(f"{where}: transform is singular or not finite")
     positions = mesh.positions @ linear.T + matrix[:3, 3]
     if not np.isfinite(positions).all() or np.abs(positions).max(initial=0.0) > FLOAT32_MAX:
@@ -481,8 +214,19 @@ def transformed(mesh: MeshData, matrix: np.ndarray, where: str) -> MeshData:
                         f"(|p| <= {FLOAT32_MAX:.4g})")
     indices = mesh.indices if determinant > 0 else mesh.indices[:, ::-1]  # mirrors keep faces front
     uv0, uv1, source_tangents = mesh.uv0, mesh.uv1, mesh.tangents
-    if mesh.normals is None:
+    repaired = 0
+    zero = None if mesh.normals is None else np.linalg.norm(mesh.normals, axis=1) < ZERO_NORMAL
+    if mesh.normals is None or zero[indices].any():
         normals, indices, source = crease_normals(positions, indices)
+        if mesh.normals is not None:
+            # zero-length normals only: those get the crease-angle normals, the others stay as authored
+            repaired = int(zero[np.unique(source)].sum())
+            authored = mesh.normals[source] @ np.linalg.inv(linear)
+            authored /= np.maximum(np.linalg.norm(authored, axis=1, keepdims=True), 1e-300)
+            normals = np.where(zero[source][:, None], normals, authored)
+            key = np.concatenate([source[:, None].astype(float), np.round(normals, 6)], axis=1)
+            _, first, inverse = np.unique(key, axis=0, return_index=True, return_inverse=True)
+            normals, indices, source = normals[first], inverse.reshape(-1)[indices], source[first]
         positions = positions[source]
         uv0 = None if uv0 is None else uv0[source]
         uv1 = None if uv1 is None else uv1[source]
@@ -507,16 +251,19 @@ def transformed(mesh: MeshData, matrix: np.ndarray, where: str) -> MeshData:
     if not np.cross(q[:, 1] - q[:, 0], q[:, 2] - q[:, 0]).any():
         raise CookError(f"{where}: every triangle has zero area in float32 (the coordinates are too large for "
                         "the mesh's size; move it nearer the origin)")
-    return MeshData(positions, normals, indices[keep], uv0, uv1, tangents, int((~keep).sum()))
+    return MeshData(positions, normals, indices[keep], uv0, uv1, tangents, int((~keep).sum()), mesh.material, repaired)
 
 
 _MALFORMED = (IndexError, KeyError, TypeError, ValueError, AttributeError, OverflowError, RecursionError,
               ZeroDivisionError)
 
 
-def load_entry(entry: MeshEntry, where: str | None = None) -> list[MeshData]:
+def load_entry(entry: MeshEntry, where: str | None = None, gltf=None) -> list[MeshData]:
     """The entry's meshes in world space, validated. `where` names a primitive's entry in
-    errors (default: "box primitive")."""
+    errors (default: "box primitive"). `gltf` (materials.GltfEntry) gives a glTF file's
+    opened reader, the TEXCOORD set each material's textures use and the texture transforms
+    baked into the UVs; without it uv0 is TEXCOORD_0. A glTF mesh's `material` is its
+    primitive's material index."""
     if entry.primitive:
         return [transformed(primitive_mesh(entry.primitive, entry.size), entry_matrix(entry),
                             where or f"{entry.primitive} primitive")]
@@ -524,8 +271,11 @@ def load_entry(entry: MeshEntry, where: str | None = None) -> list[MeshData]:
     suffix = path.suffix.lower()
     if suffix in (".gltf", ".glb"):
         try:
-            parts = _GltfReader(path).meshes()
-        except _MALFORMED as error:  # a malformed document pygltflib accepted
+            reader = gltf.reader if gltf is not None else GltfReader(path)
+            parts = reader.meshes(None if gltf is None else gltf.uv_set)
+            if gltf is not None:
+                parts = [(gltf.bake_uvs(mesh), node) for mesh, node in parts]
+        except _MALFORMED as error:  # a value of a type no check foresaw
             raise CookError(f"{path}: malformed glTF ({type(error).__name__}: {error})") from None
     elif suffix in (".obj", ".ply"):
         parts = _trimesh_meshes(path)

@@ -24,7 +24,8 @@ MAX_MANIFEST_BYTES = 16 << 20
 
 @dataclass(frozen=True)
 class TextureSource:
-    """A texture file, or a procedural generator with its parameters."""
+    """A texture file, image bytes (a glTF's embedded image), or a procedural generator
+    with its parameters."""
 
     path: Path | None = None
     generator: str | None = None
@@ -32,6 +33,8 @@ class TextureSource:
     seed: int = 0
     scale: float = 1.0  # generator: height-field relief (normal maps), contrast (albedo)
     link: Path | None = field(default=None, compare=False)  # path as given, symlinks kept (for the depfile)
+    data: bytes | None = field(default=None, repr=False)  # an encoded image (PNG, JPEG) held in memory
+    label: str | None = field(default=None, compare=False)  # what names `data` in errors ("x.glb: image 0")
 
 
 @dataclass(frozen=True)
@@ -42,6 +45,10 @@ class Material:
     normal_texture: TextureSource | None = None
     normal_strength: float = 1.0
     uv_scale: tuple[float, float] = (1.0, 1.0)
+    uv_offset: tuple[float, float] = (0.0, 0.0)  # glTF KHR_texture_transform offset (no manifest key)
+
+
+GLTF_SUFFIXES = (".gltf", ".glb")
 
 
 @dataclass(frozen=True)
@@ -49,7 +56,7 @@ class MeshEntry:
     file: Path | None
     primitive: str | None
     size: tuple[float, ...]
-    material: str
+    material: str | None  # None: a glTF entry that uses the file's own materials
     translation: tuple[float, float, float] = (0.0, 0.0, 0.0)
     rotation: tuple[float, float, float] = (0.0, 0.0, 0.0)  # degrees about X, then Y, then Z
     scale: tuple[float, float, float] = (1.0, 1.0, 1.0)
@@ -246,7 +253,7 @@ def load_manifest(path: str | Path) -> Manifest:
 
     materials: dict[str, Material] = {}
     material_list = data.get("materials", [])
-    if not isinstance(material_list, list) or not material_list:
+    if not isinstance(material_list, list) or ("materials" in data and not material_list):
         r.fail("materials", "needs at least one [[materials]] table")
     for number, entry in enumerate(material_list):
         where = f"materials[{number}]"
@@ -276,9 +283,15 @@ def load_manifest(path: str | Path) -> Manifest:
         entry = r.table(entry, where, {"file", "primitive", "size", "material", "translation", "rotation", "scale"})
         if ("file" in entry) == ("primitive" in entry):
             r.fail(where, "needs exactly one of file or primitive")
-        material = entry.get("material", next(iter(materials)))
-        if not isinstance(material, str) or material not in materials:
-            r.fail(f"{where}.material", f"no material named {_show(material)}")
+        gltf = isinstance(entry.get("file"), str) and Path(entry["file"]).suffix.lower() in GLTF_SUFFIXES
+        if "material" not in entry and gltf:
+            material = None  # the file's own materials
+        else:
+            if not materials and "material" not in entry:
+                r.fail("materials", f"needs at least one [[materials]] table ({where} has no material of its own)")
+            material = entry.get("material", next(iter(materials), None))
+            if not isinstance(material, str) or material not in materials:
+                r.fail(f"{where}.material", f"no material named {_show(material)}")
         primitive = r.choice(entry, "primitive", where, "box", PRIMITIVES) if "primitive" in entry else None
         size = ()
         if primitive:

@@ -1,5 +1,6 @@
-"""Material textures: PNG files (Pillow) or procedural height fields turned into
-tangent-space normal maps and matching albedo, all with mip chains.
+"""Material textures: PNG files (Pillow), glTF images (files or bytes: PNG, JPEG), or
+procedural height fields turned into tangent-space normal maps and matching albedo, all
+with mip chains.
 
 Normal maps follow glTF (+Y green, "OpenGL style"): for a height field h over an image
 whose rows run down, n = normalise(-dh/dx, +dh/drow, 1/strength)... precisely
@@ -10,8 +11,8 @@ from __future__ import annotations
 
 import contextlib
 import hashlib
+import io
 import warnings
-from pathlib import Path
 
 import numpy as np
 
@@ -113,13 +114,25 @@ def albedo_from_height(generator: str, height: np.ndarray, scale: float, seed: i
     return rgba
 
 
+def _image_input(image) -> tuple[object, str]:
+    """(what Pillow opens, what names it in errors) of a path or a TextureSource (a file or
+    image bytes)."""
+    if isinstance(image, TextureSource):
+        if image.data is not None:
+            return io.BytesIO(image.data), image.label or "an embedded image"
+        image = image.path
+    return image, str(image)
+
+
 @contextlib.contextmanager
-def _open_image(path: Path):
-    """The image, opened (header only) with Pillow's decompression-bomb limit set from
-    MAX_TEXTURE_SIZE rather than Pillow's default (which refuses a 16384² texture, the
-    documented maximum), and its size checked before anything is decoded."""
+def _open_image(image):
+    """The image (a path, or a TextureSource with a path or bytes), opened (header only)
+    with Pillow's decompression-bomb limit set from MAX_TEXTURE_SIZE rather than Pillow's
+    default (which refuses a 16384² texture, the documented maximum), and its size checked
+    before anything is decoded."""
     from PIL import Image, UnidentifiedImageError
 
+    stream, path = _image_input(image)
     limit = fmt.MAX_TEXTURE_SIZE * fmt.MAX_TEXTURE_SIZE
     previous = Image.MAX_IMAGE_PIXELS
     Image.MAX_IMAGE_PIXELS = limit
@@ -127,11 +140,14 @@ def _open_image(path: Path):
         with warnings.catch_warnings():
             warnings.simplefilter("error", Image.DecompressionBombWarning)
             try:
-                image = Image.open(path)
+                image = Image.open(stream)
             except (Image.DecompressionBombError, Image.DecompressionBombWarning):
                 raise CookError(f"{path}: image larger than {fmt.MAX_TEXTURE_SIZE}x{fmt.MAX_TEXTURE_SIZE}") from None
             except (OSError, UnidentifiedImageError, ValueError, SyntaxError) as error:
-                raise CookError(f"{path}: cannot read the image ({error})") from None
+                detail = error
+                if isinstance(stream, io.BytesIO) and isinstance(error, UnidentifiedImageError):
+                    detail = "not an image format Pillow identifies (PNG, JPEG, ...)"  # its text has an address
+                raise CookError(f"{path}: cannot read the image ({detail})") from None
             with image:
                 width, height = image.size
                 if width > fmt.MAX_TEXTURE_SIZE or height > fmt.MAX_TEXTURE_SIZE:
@@ -143,35 +159,39 @@ def _open_image(path: Path):
         Image.MAX_IMAGE_PIXELS = previous
 
 
-def image_size(path: Path) -> tuple[int, int]:
-    """(width, height) from the image's header, nothing decoded."""
+def image_size(path) -> tuple[int, int]:
+    """(width, height) from the image's header, nothing decoded (a path or a TextureSource)."""
     with _open_image(path) as image:
         return image.size
 
 
-def load_png(path: Path) -> np.ndarray:
+def load_png(path) -> np.ndarray:
+    """RGBA8 pixels of an image file (PNG, or anything Pillow reads: glTF's JPEGs), given
+    as a path or a TextureSource (a file or image bytes)."""
     from PIL import Image, UnidentifiedImageError
 
+    _, where = _image_input(path)
     with _open_image(path) as image:
         try:
             rgba = np.asarray(image.convert("RGBA"), dtype=np.uint8)
         except (OSError, UnidentifiedImageError, ValueError, SyntaxError, EOFError, Image.DecompressionBombError,
                 Image.DecompressionBombWarning) as error:
-            raise CookError(f"{path}: cannot read the image ({error})") from None
+            raise CookError(f"{where}: cannot read the image ({error})") from None
     return np.ascontiguousarray(rgba)
 
 
 def texture_bytes(source: TextureSource) -> int:
     """Memory of a decoded texture: RGBA8 and its mips, about 4/3 x 4 bytes per texel of
     the size its file's header declares (or the generator's size); nothing is decoded."""
-    width, height = image_size(source.path) if source.path is not None else (source.size, source.size)
+    image = source.path is not None or source.data is not None
+    width, height = image_size(source) if image else (source.size, source.size)
     return width * height * 4 * 4 // 3
 
 
 def build_texture(source: TextureSource, kind: str) -> Texture:
     """kind 'albedo' or 'normal': a Texture with its full mip chain."""
-    if source.path is not None:
-        level0 = load_png(source.path)
+    if source.path is not None or source.data is not None:
+        level0 = load_png(source)
     else:
         height = height_field(source.generator, source.size, source.seed)
         level0 = (normal_map_from_height(height, source.scale) if kind == "normal"
@@ -181,7 +201,10 @@ def build_texture(source: TextureSource, kind: str) -> Texture:
 
 
 def source_key(source: TextureSource) -> dict:
-    """What identifies a texture's content for the cache."""
+    """What identifies a texture's content for the cache: the image's SHA-256, whether it
+    comes from a file or from bytes (so identical images give one cache entry)."""
+    if source.data is not None:
+        return {"sha256": hashlib.sha256(source.data).hexdigest()}
     if source.path is not None:
         try:
             data = read_regular(source.path, str(source.path))
