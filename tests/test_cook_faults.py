@@ -138,15 +138,13 @@ def test_other_tools_report_an_unwritable_output_in_one_line(tool, clean, tmp_pa
         folder = tmp_path / "read-only"
         folder.mkdir(mode=0o500)
         target = folder / "out"
-    root = Path(__file__).resolve().parents[1]
     if tool == "prt-contact-sheet":
         manifest, expected = clean
         bundle = tmp_path / "scene.prtb"
         bundle.write_bytes(expected)
-        probes = root / "assets" / "probes"
-        if not (probes / "courtyard.exr").exists():
-            pytest.skip("the fetched probes are not here (scripts/fetch-probes.sh)")
-        arguments = ["-m", "prt.cli.contact_sheet", str(bundle), "-o", str(target) + ".png", "--size", "64x36"]
+        # the sun-window sheet needs no fetched probes
+        arguments = ["-m", "prt.cli.contact_sheet", str(bundle), "-o", str(target) + ".png", "--size", "64x36",
+                     "--lighting", "windows"]
     else:
         import numpy as np
         import OpenEXR
