@@ -3,7 +3,8 @@
 TEXCOORD_1 is valid when every vertex has one, all lie in [0, 1], and no two triangles
 cover the same texel centre at the lightmap resolution (a small tolerance absorbs texel
 centres that sit exactly on a shared edge). xatlas packs charts at the manifest's texel
-density with its padding; its result is checked deterministic (two runs, same bytes)."""
+density with its padding. It runs once per cook: that xatlas gives the same bytes for the
+same mesh is checked by tests/test_unwrap.py, not by every cook (it doubled the unwrap)."""
 
 from __future__ import annotations
 
@@ -82,21 +83,15 @@ def texcoord1_problem(uv1, indices, resolution) -> str | None:
 def xatlas_unwrap(positions, normals, indices, density: float, padding: int) -> Unwrapped:
     import xatlas
 
-    def run():
-        atlas = xatlas.Atlas()
-        atlas.add_mesh(positions.astype(np.float32), indices.astype(np.uint32), normals.astype(np.float32))
-        pack = xatlas.PackOptions()
-        pack.texels_per_unit = float(density)
-        pack.padding = int(padding)
-        pack.bilinear = True
-        atlas.generate(xatlas.ChartOptions(), pack)
-        vertex_map, new_indices, uvs = atlas.get_mesh(0)
-        return vertex_map, new_indices, uvs, (int(atlas.width), int(atlas.height)), int(atlas.chart_count)
-
-    first, second = run(), run()
-    if any(not np.array_equal(a, b) for a, b in zip(first[:3], second[:3])) or first[3] != second[3]:
-        raise CookError("xatlas gave different results on two identical runs; the cook would not be reproducible")
-    vertex_map, new_indices, uvs, resolution, charts = first
+    atlas = xatlas.Atlas()
+    atlas.add_mesh(positions.astype(np.float32), indices.astype(np.uint32), normals.astype(np.float32))
+    pack = xatlas.PackOptions()
+    pack.texels_per_unit = float(density)
+    pack.padding = int(padding)
+    pack.bilinear = True
+    atlas.generate(xatlas.ChartOptions(), pack)
+    vertex_map, new_indices, uvs = atlas.get_mesh(0)
+    resolution, charts = (int(atlas.width), int(atlas.height)), int(atlas.chart_count)
     return Unwrapped(vertex_map.astype(np.int64), new_indices.astype(np.int64).reshape(-1, 3),
                      uvs.astype(np.float64), resolution, "xatlas", charts)
 
