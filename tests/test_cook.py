@@ -20,6 +20,8 @@ import numpy as np
 import pygltflib
 import pytest
 
+import cook_cli
+
 from prt.bundle import read_bundle
 from prt.bundle.native import read_bundle_native
 from prt.cook import CookError, cook, load_manifest
@@ -31,8 +33,7 @@ CORNER = ROOT / "assets" / "scenes" / "corner.toml"
 
 
 def run_cook(*arguments):
-    return subprocess.run([sys.executable, "-m", "prt.cli.cook", *map(str, arguments)], capture_output=True,
-                          text=True, timeout=600)
+    return cook_cli.run_cook(*arguments, timeout=600)
 
 
 @pytest.mark.slow

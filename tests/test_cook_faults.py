@@ -19,6 +19,7 @@ import time
 from pathlib import Path
 
 import pytest
+from cook_cli import temporaries
 
 SCENE = """
 [lightmap]
@@ -57,10 +58,6 @@ def clean(tmp_path_factory):
                                timeout=300)
     assert completed.returncode == 0, completed.stderr
     return manifest, (directory / "scene.prtb").read_bytes()
-
-
-def temporaries(directory: Path) -> list[Path]:
-    return [p for p in directory.rglob("*") if p.name.endswith(".tmp")]
 
 
 @pytest.mark.slow

@@ -17,7 +17,6 @@ Every bad input is one line `prt-cook: <file>: <problem>`, exit status 1."""
 import errno
 import json
 import os
-import resource
 import shutil
 import signal
 import stat
@@ -36,6 +35,8 @@ import prt.atomic
 from prt.bundle import read_bundle
 from prt.cook import CookError, cook, cooker, load_manifest
 from prt.cook.cache import file_hash
+import cook_cli
+from cook_cli import assert_one_line_error, temporaries
 
 ROOT = Path(__file__).resolve().parents[1]
 SMALL = '[[materials]]\nname = "m"\n[lightmap]\ntexels_per_metre = 4\n[visibility]\norder = 2\nrays_per_texel = 8\n'
@@ -48,28 +49,8 @@ def write_manifest(directory: Path, body: str, name="scene.toml") -> Path:
     return path
 
 
-def _limit_memory():
-    resource.setrlimit(resource.RLIMIT_AS, (8 << 30, 8 << 30))  # a regression reading /dev/zero stops here
-
-
 def run_cook(*arguments, timeout=60):
-    """The CLI in a subprocess; a hang is a TimeoutExpired, not a stuck test run."""
-    return subprocess.run([sys.executable, "-m", "prt.cli.cook", *map(str, arguments)], capture_output=True,
-                          text=True, timeout=timeout, preexec_fn=_limit_memory)
-
-
-def assert_one_line_error(completed, *fragments):
-    assert completed.returncode == 1, completed.stdout + completed.stderr
-    lines = completed.stderr.strip().splitlines()
-    assert len(lines) == 1 and "Traceback" not in completed.stderr, completed.stderr
-    assert lines[0].startswith("prt-cook: "), lines[0]
-    for fragment in fragments:
-        assert fragment in lines[0], lines[0]
-    return lines[0]
-
-
-def temporaries(directory: Path) -> list[Path]:
-    return [p for p in directory.rglob("*") if p.name.startswith(".") and p.name.endswith(".tmp")]
+    return cook_cli.run_cook(*arguments, timeout=timeout, limit_memory=True)
 
 
 def gltf_document(uri="quad.bin", y=0.0):

@@ -19,14 +19,14 @@ import io
 import json
 import math
 import struct
-import subprocess
-import sys
 import urllib.parse
 from pathlib import Path
 
 import numpy as np
 import pytest
+import cook_cli
 from bundle_samples import assert_same
+from cook_cli import assert_one_line_error
 from PIL import Image
 
 from prt.bundle import read_bundle
@@ -174,18 +174,7 @@ def write_manifest(directory: Path, mesh: str, before: str = "", name="scene.tom
 
 
 def run_cook(*arguments):
-    return subprocess.run([sys.executable, "-m", "prt.cli.cook", *map(str, arguments)], capture_output=True,
-                          text=True, timeout=120)
-
-
-def one_line_error(completed, *fragments) -> str:
-    assert completed.returncode == 1, completed.stdout + completed.stderr
-    lines = completed.stderr.strip().splitlines()
-    assert len(lines) == 1 and "Traceback" not in completed.stderr, completed.stderr
-    assert lines[0].startswith("prt-cook: "), lines[0]
-    for fragment in fragments:
-        assert fragment in lines[0], lines[0]
-    return lines[0]
+    return cook_cli.run_cook(*arguments, timeout=120)
 
 
 def corners(bundle) -> np.ndarray:
@@ -464,7 +453,7 @@ def test_quantized_attributes_match_the_float_file(tmp_path):
     del quantized.doc["extensionsUsed"], quantized.doc["extensionsRequired"]
     quantized.write(tmp_path / "quantized.glb")
     manifest = write_manifest(tmp_path, '[[meshes]]\nfile = "quantized.glb"\n')
-    one_line_error(run_cook(manifest, "-o", tmp_path / "out.prtb"), str(tmp_path / "quantized.glb"),
+    assert_one_line_error(run_cook(manifest, "-o", tmp_path / "out.prtb"), str(tmp_path / "quantized.glb"),
                    "mesh 0 primitive 0: accessor 0 (POSITION) has type VEC3 with component type 5122 (SHORT) "
                    "normalized, which glTF does not allow for POSITION without KHR_mesh_quantization")
 
@@ -514,7 +503,7 @@ def test_unimplemented_required_extensions_are_refused_first(tmp_path):
     gltf.write(tmp_path / "box.gltf", images="file")
     (tmp_path / "box.bin").unlink()
     manifest = write_manifest(tmp_path, '[[meshes]]\nfile = "box.gltf"\n')
-    line = one_line_error(run_cook(manifest, "-o", tmp_path / "out.prtb", "--cache-dir", tmp_path / "cache"))
+    line = assert_one_line_error(run_cook(manifest, "-o", tmp_path / "out.prtb", "--cache-dir", tmp_path / "cache"))
     assert line == (f"prt-cook: {tmp_path / 'box.gltf'}: requires glTF extension KHR_materials_volume, which the "
                     "cooker does not implement (it implements KHR_draco_mesh_compression, KHR_mesh_quantization, "
                     "KHR_texture_transform)")
@@ -523,7 +512,7 @@ def test_unimplemented_required_extensions_are_refused_first(tmp_path):
     gltf.doc["extensionsUsed"] = gltf.doc["extensionsRequired"] = ["EXT_meshopt_compression"]
     gltf.write(tmp_path / "box.glb")
     write_manifest(tmp_path, '[[meshes]]\nfile = "box.glb"\n')
-    one_line_error(run_cook(manifest, "-o", tmp_path / "out.prtb"), str(tmp_path / "box.glb"),
+    assert_one_line_error(run_cook(manifest, "-o", tmp_path / "out.prtb"), str(tmp_path / "box.glb"),
                    "requires glTF extension EXT_meshopt_compression, which the cooker does not implement",
                    "no maintained Python decoder")
 
@@ -613,7 +602,7 @@ def test_node_cycles_and_shared_nodes_are_refused(tmp_path, case):
         expected = "node hierarchy deeper than 256"
     gltf.write(tmp_path / "nodes.glb")
     manifest = write_manifest(tmp_path, '[[meshes]]\nfile = "nodes.glb"\n')
-    one_line_error(run_cook(manifest, "-o", tmp_path / "out.prtb"), f"{tmp_path / 'nodes.glb'}: {expected}")
+    assert_one_line_error(run_cook(manifest, "-o", tmp_path / "out.prtb"), f"{tmp_path / 'nodes.glb'}: {expected}")
 
 
 def test_a_camera_node_becomes_the_camera_hint(tmp_path):
@@ -671,7 +660,7 @@ def test_wrong_attribute_counts_and_types_name_the_accessor_and_primitive(tmp_pa
         expected = f"mesh 1 primitive 1: accessor {texcoord} (TEXCOORD_0) has type VEC3 with component type 5126"
     gltf.write(tmp_path / "bad.gltf")
     manifest = write_manifest(tmp_path, '[[meshes]]\nfile = "bad.gltf"\n')
-    one_line_error(run_cook(manifest, "-o", tmp_path / "out.prtb"), f"{tmp_path / 'bad.gltf'}: {expected}")
+    assert_one_line_error(run_cook(manifest, "-o", tmp_path / "out.prtb"), f"{tmp_path / 'bad.gltf'}: {expected}")
 
 
 def test_zero_length_normals_are_recomputed_with_one_warning(tmp_path):
