@@ -27,6 +27,7 @@ import pytest
 import prt
 from bundle_samples import sample_bundle
 from prt import baker, ground_truth
+from prt.bench.analytic_scenes import MeshBuilder, floor
 from prt.bundle import BundleError, write_bundle
 
 DEMO = Path(__file__).resolve().parents[1] / "build" / "python" / "runtime" / "prt-demo"
@@ -61,11 +62,7 @@ def test_refused_bundle_leaves_the_renderer_as_it_was(make_renderer, sample_bund
 
 
 def plane_scene():
-    positions = np.array([[-1, 0, -1], [1, 0, -1], [1, 0, 1], [-1, 0, 1]], np.float32)
-    normals = np.tile(np.array([[0, 1, 0]], np.float32), (4, 1))
-    uvs = np.array([[0, 0], [1, 0], [1, 1], [0, 1]], np.float32)
-    indices = np.array([[0, 2, 1], [0, 3, 2]], np.uint32)
-    return positions, normals, uvs, indices
+    return floor(MeshBuilder(), 1.0).mesh((8, 8))
 
 
 @pytest.mark.parametrize("threads", [-1, 1025, 100000])

@@ -11,17 +11,14 @@ import numpy as np
 import pytest
 
 from prt.baker import bake_visibility
-from prt.bench.analytic_scenes import MeshBuilder
+from prt.bench.bake_scenes import scenes
 
 
 def split_block():
-    builder = MeshBuilder()
-    builder.quad((-3, 0, -3), (0, 0, 6), (6, 0, 0), split_diagonal=True)
-    builder.quad((-0.5, 0, -0.5), (0, 1.5, 0), (1, 0, 0), split_diagonal=True)
-    builder.quad((-0.5, 0, -0.5), (0, 0, 1), (0, 1.5, 0), split_diagonal=True)
-    builder.quad((0.5, 0, -0.5), (0, 1.5, 0), (0, 0, 1), split_diagonal=True)
-    builder.quad((-0.5, 1.5, -0.5), (0, 0, 1), (1, 0, 0), split_diagonal=True)
-    return builder.mesh((96, 96))
+    """The bake-scenes benchmark's block on the ground, split into charts (seams on every edge)."""
+    builder, lightmap = next((b, size) for name, b, size in scenes() if name == "block on ground, split charts")
+    assert lightmap == (96, 96)
+    return builder.mesh(lightmap)
 
 
 @pytest.mark.parametrize("order", [2, 4, 6])

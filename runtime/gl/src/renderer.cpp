@@ -151,9 +151,11 @@ Renderer::Renderer(int width, int height) : width_(width), height_(height) {
   if (width < 1 || height < 1 || width > 8192 || height > 8192)
     throw std::invalid_argument("renderer size must be 1..8192 per side");
   if (!GLAD_GL_VERSION_4_5) throw std::runtime_error("the renderer needs an OpenGL 4.5 core context made current first");
-  const unsigned vs = compile(GL_VERTEX_SHADER, shaders::vertex), fs = compile(GL_FRAGMENT_SHADER, shaders::fragment,
-                                                                 render_method_glsl_defines() + "#define MAX_PCA_COMPONENTS " +
-                                                                     std::to_string(kMaxPcaComponents) + "\n");
+  // The fragment shader's constants come from the C++ definitions (render_method.h, renderer.h).
+  const std::string fragment_defines =
+      render_method_glsl_defines() + "#define MAX_PCA_COMPONENTS " + std::to_string(kMaxPcaComponents) + "\n";
+  const unsigned vs = compile(GL_VERTEX_SHADER, shaders::vertex);
+  const unsigned fs = compile(GL_FRAGMENT_SHADER, shaders::fragment, fragment_defines);
   program_ = glCreateProgram();
   glAttachShader(program_, vs);
   glAttachShader(program_, fs);
