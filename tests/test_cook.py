@@ -48,10 +48,11 @@ def test_shipped_scene_cooks_and_recooks_from_cache(tmp_path):
     np.testing.assert_array_equal(native.visibility, bundle.visibility)
     assert "cache 0/" in cold.stdout
     warm = run_cook(CORNER, "-o", output)
+    # import, unwrap, bake, pca, 6 textures, write (the per-mesh chart stages are not read when the unwrap hits)
     assert warm.returncode == 0 and "cache 11/11 stages hit" in warm.stdout, warm.stdout
     assert output.read_bytes() == first
     forced = run_cook(CORNER, "-o", output, "--force", "--jobs", "1")
-    assert forced.returncode == 0 and "cache 0/11" in forced.stdout
+    assert forced.returncode == 0 and "cache 0/16" in forced.stdout  # and the charts of 5 meshes
     assert output.read_bytes() == first  # bit-identical, whatever the thread count
     depfile = (tmp_path / "corner.d").read_text()
     assert str(CORNER) in depfile and str(ROOT / "assets" / "meshes" / "pillar.obj") in depfile

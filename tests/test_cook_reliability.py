@@ -25,6 +25,7 @@ import subprocess
 import sys
 import time
 import warnings
+import zipfile
 import zlib
 from pathlib import Path
 
@@ -140,7 +141,13 @@ def _corrupt(path: Path, how: str):
     elif how == "empty":
         path.write_bytes(b"")
     elif how == "bit-flipped":
-        data[len(data) // 2] ^= 0x10
+        # a bit in the middle of the largest array's bytes (a flip in zip metadata that no
+        # reader checks, such as a timestamp, leaves the entry intact)
+        with zipfile.ZipFile(path) as archive:
+            largest = max(archive.infolist(), key=lambda info: info.file_size)
+        name_length, extra_length = struct.unpack_from("<HH", data, largest.header_offset + 26)
+        start = largest.header_offset + 30 + name_length + extra_length
+        data[start + largest.file_size // 2] ^= 0x10
         path.write_bytes(bytes(data))
     else:  # edited: a valid archive whose arrays differ from what its digest says
         with np.load(path, allow_pickle=False) as archive:
@@ -159,7 +166,7 @@ def test_damaged_cache_entries_are_recomputed_with_one_warning(tmp_path, how):
     cache = tmp_path / "cache"
     cook(manifest, tmp_path / "clean.prtb", cache_dir=cache)
     entries = sorted(cache.rglob("*.npz"))
-    assert {p.parent.name for p in entries} == {"import", "unwrap", "bake", "texture"}
+    assert {p.parent.name for p in entries} == {"import", "charts", "unwrap", "bake", "texture"}
     for entry in entries:
         _corrupt(entry, how)
     with warnings.catch_warnings(record=True) as caught:
@@ -173,7 +180,9 @@ def test_damaged_cache_entries_are_recomputed_with_one_warning(tmp_path, how):
     assert (tmp_path / "again.prtb").read_bytes() == (tmp_path / "clean.prtb").read_bytes()
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # rewritten: the next cook hits every entry silently
-        assert len(cook(manifest, tmp_path / "third.prtb", cache_dir=cache).cache_hits) == len(entries)
+        hits = cook(manifest, tmp_path / "third.prtb", cache_dir=cache).cache_hits
+        # (a hit of the unwrap needs no per-mesh charts)
+        assert sorted(hits) == sorted(p.parent.name for p in entries if p.parent.name != "charts")
 
 
 # ---- 3. numbers in manifests --------------------------------------------------------

@@ -1,6 +1,8 @@
-"""xatlas runs once per cook, so its determinism is a test: the same mesh unwraps to the same
-vertex map, indices, UVs, resolution and chart count in repeated runs, in this process and
-in a fresh one (no state carried between atlases)."""
+"""Lightmap unwrapping (prt.cook.unwrap). xatlas runs once per cook, so its determinism is a
+test: the same mesh unwraps to the same vertex map, indices, UVs, resolution and chart count
+in repeated runs, in this process and in a fresh one (no state carried between atlases).
+Charts are made per mesh in bounded parts and packed together: each mesh keeps its own
+texel density, pages stay within their size, and editing one mesh re-charts only it."""
 
 import subprocess
 import sys
@@ -35,3 +37,102 @@ def test_xatlas_unwrap_is_deterministic():
                                text=True, timeout=120)
     assert completed.returncode == 0, completed.stderr
     assert completed.stdout.strip() == first
+
+
+# ---- charts per mesh, packed together (prt.cook.unwrap) -----------------------------------
+
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
+
+from prt.cook import unwrap  # noqa: E402
+from prt.cook.unwrap import overlapping_fraction, partition, surface_area, uv_area, xatlas_unwrap  # noqa: E402
+
+
+def heightfield(cells: int, size: float = 20.0, lift: float = 0.0):
+    xs = np.linspace(0.0, size, cells + 1)
+    x, z = np.meshgrid(xs, xs)
+    positions = np.stack([x, np.sin(x / 3.0) * np.cos(z / 4.0) + lift, z], axis=-1).reshape(-1, 3)
+    cell = np.arange(cells * cells)
+    a = (cell // cells) * (cells + 1) + cell % cells
+    faces = np.concatenate([np.stack([a, a + cells + 1, a + 1], 1), np.stack([a + 1, a + cells + 1, a + cells + 2], 1)])
+    normals = np.tile([0.0, 1.0, 0.0], (len(positions), 1))
+    return positions, normals, faces
+
+
+def two_meshes():
+    """A heightfield (mesh 0) and a box-like second heightfield far above it (mesh 1)."""
+    p0, n0, f0 = heightfield(24)
+    p1, n1, f1 = heightfield(10, size=6.0, lift=30.0)
+    return (np.concatenate([p0, p1]), np.concatenate([n0, n1]), np.concatenate([f0, f1 + len(p0)]),
+            np.concatenate([np.zeros(len(f0), int), np.ones(len(f1), int)]))
+
+
+def test_partition_covers_every_triangle_once_in_bounded_parts():
+    positions, _, faces = heightfield(40)
+    parts = partition(positions, faces, 300)
+    assert all(len(part) <= 300 for part in parts) and len(parts) >= len(faces) // 300
+    assert np.array_equal(np.sort(np.concatenate(parts)), np.arange(len(faces)))
+    assert all(np.all(np.diff(part) > 0) for part in parts)  # mesh order inside a part
+    again = partition(positions, faces, 300)
+    assert all(np.array_equal(a, b) for a, b in zip(parts, again))
+
+
+@pytest.mark.parametrize("scale", [1.0, 2.0, 0.5])
+def test_each_mesh_gets_its_texel_density(scale):
+    """Per mesh, lightmap texel area / surface area = (density x lightmap_scale)^2, within
+    the packing's per-chart rounding (charts gain up to a texel at each border: 15% here);
+    the geometry is the input's, triangle for triangle; no two triangles share a texel."""
+    positions, normals, faces, entries = two_meshes()
+    density = 4.0
+    result = xatlas_unwrap(positions, normals, faces, density, 2, entries=entries, scales=[1.0, scale],
+                           part_triangles=200)
+    np.testing.assert_array_equal(positions[result.vertex_map][result.indices], positions[faces])
+    assert result.uv1.min() >= 0.0 and result.uv1.max() <= 1.0 and result.pages == 1
+    texels = result.uv1 * np.array(result.resolution)
+    for mesh, factor in ((0, 1.0), (1, scale)):
+        chosen = entries == mesh
+        ratio = uv_area(texels, result.indices[chosen]) / surface_area(positions, faces[chosen])
+        assert ratio == pytest.approx((density * factor) ** 2, rel=0.15)
+    assert overlapping_fraction(result.uv1, result.indices, result.resolution) == 0.0
+    assert result.charts >= len(faces[entries == 0]) // 200  # the big mesh was charted in parts
+
+
+def test_charts_beyond_the_page_size_go_to_more_pages():
+    """Every page has the same size, at most max_page_size; a triangle's three vertices are on
+    one page; no two triangles overlap on any page."""
+    positions, normals, faces = heightfield(40, size=40.0)
+    result = xatlas_unwrap(positions, normals, faces, 8.0, 2, max_page_size=128, part_triangles=200)
+    assert result.pages > 1 and result.resolution == (128, 128) and len(result.utilisation) == result.pages
+    triangle_pages = result.page[result.indices]
+    assert np.all(triangle_pages == triangle_pages[:, :1])
+    for page in range(result.pages):
+        on_page = triangle_pages[:, 0] == page
+        assert on_page.any()
+        assert overlapping_fraction(result.uv1, result.indices[on_page], result.resolution) == 0.0
+
+
+def test_editing_one_mesh_recharts_only_that_mesh(tmp_path):
+    """The per-mesh chart stage is keyed by the mesh's own content: changing one mesh of
+    two misses its charts and hits the other's."""
+    from prt.cook import cook
+
+    def manifest(height):
+        path = tmp_path / "scene.toml"
+        path.write_text('[lightmap]\ntexels_per_metre = 4\n[visibility]\norder = 2\nrays_per_texel = 8\n'
+                        '[[materials]]\nname = "m"\n'
+                        '[[meshes]]\nprimitive = "box"\nsize = [2.0, 1.0, 2.0]\n'
+                        f'[[meshes]]\nprimitive = "box"\nsize = [1.0, {height}, 1.0]\ntranslation = [4.0, 0.0, 0.0]\n')
+        return path
+
+    first = cook(manifest(1.0), tmp_path / "a.prtb", cache_dir=tmp_path / "cache")
+    assert first.cache_misses.count("charts") == 2
+    second = cook(manifest(3.0), tmp_path / "b.prtb", cache_dir=tmp_path / "cache")
+    assert second.cache_hits.count("charts") == 1 and second.cache_misses.count("charts") == 1
+
+
+def test_part_size_bounds_the_unwrap_of_a_connected_mesh():
+    """A connected 20,000-triangle heightfield is charted in parts of PART_TRIANGLES, so it has
+    at least that many charts (one xatlas part would make it a single chart)."""
+    positions, normals, faces = heightfield(100, size=100.0)
+    result = xatlas_unwrap(positions, normals, faces, 2.0, 2)
+    assert result.charts >= len(faces) // unwrap.PART_TRIANGLES

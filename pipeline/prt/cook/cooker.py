@@ -28,7 +28,7 @@ from .manifest import Manifest, Material, load_manifest
 from .materials import ScenePlan, plan_scene
 from .pca import visibility_pca
 from .textures import build_texture, source_key, texture_bytes
-from .unwrap import lightmap_uvs
+from . import unwrap
 
 
 @dataclass
@@ -183,13 +183,14 @@ class ImportedMesh:
     tangents: np.ndarray  # (V, 4)
     indices: np.ndarray  # (T, 3)
     material: np.ndarray  # (T,) material index of each triangle
+    entry: np.ndarray  # (T,) manifest mesh entry of each triangle
     degenerate_triangles: int
 
     @classmethod
     def from_arrays(cls, key: str, data: dict) -> ImportedMesh:
         return cls(key=key, positions=data["positions"], normals=data["normals"], uv0=data["uv0"],
                    uv1=data["uv1"] if len(data["uv1"]) else None, tangents=data["tangents"],
-                   indices=data["indices"], material=data["material"],
+                   indices=data["indices"], material=data["material"], entry=data["entry"],
                    degenerate_triangles=int(data["degenerate"]))
 
 
@@ -206,8 +207,14 @@ class UnwrappedMesh:
     uv1: np.ndarray  # (V, 2) lightmap UVs in [0, 1]
     indices: np.ndarray  # (T, 3), material-sorted
     triangle_material: np.ndarray  # (T,)
-    resolution: tuple[int, int]  # lightmap (width, height)
+    resolution: tuple[int, int]  # lightmap (width, height) of every page
     uv_source: str  # where uv1 came from (docs/cooker.md)
+    page: np.ndarray  # (V,) lightmap page of each vertex
+    packing_utilisation: list  # xatlas' chart texels / page texels, per page (0 for TEXCOORD_1)
+
+    @property
+    def pages(self) -> int:
+        return int(self.page.max(initial=0)) + 1
 
 
 @dataclass(frozen=True)
@@ -250,13 +257,14 @@ def _import_stage(manifest: Manifest, cache: StageCache, hashes: dict, external:
     cached = cache.load("import", key)
     if cached is not None:
         return ImportedMesh.from_arrays(key, cached)
-    parts, material_ids, repaired = [], [], {}
+    parts, material_ids, entry_ids, repaired = [], [], [], {}
     for number, (entry, gltf) in enumerate(zip(manifest.meshes, plan.entries)):
         for mesh in load_entry(entry, f"{manifest.path}: meshes[{number}] ({entry.primitive} primitive)", gltf):
             uv0 = mesh.uv0 if mesh.uv0 is not None else np.zeros((len(mesh.positions), 2))
             tangents = mesh.tangents if mesh.tangents is not None else compute_tangents(
                 mesh.positions, mesh.normals, uv0, mesh.indices)
             parts.append((mesh, uv0, tangents))
+            entry_ids.append(number)
             material_ids.append(gltf.materials[mesh.material] if gltf is not None else plan.index[entry.material])
             if mesh.repaired_normals:
                 repaired[entry.file] = repaired.get(entry.file, 0) + mesh.repaired_normals
@@ -275,6 +283,7 @@ def _import_stage(manifest: Manifest, cache: StageCache, hashes: dict, external:
         "tangents": np.concatenate([t for _, _, t in parts]),
         "indices": np.concatenate([m.indices + o for (m, _, _), o in zip(parts, offsets)]),
         "material": np.concatenate([np.full(len(m.indices), i) for (m, _, _), i in zip(parts, material_ids)]),
+        "entry": np.concatenate([np.full(len(m.indices), e) for (m, _, _), e in zip(parts, entry_ids)]),
         "degenerate": np.array(sum(m.degenerate_triangles for m, _, _ in parts)),
     }
     cache.store("import", key, data)
@@ -325,13 +334,26 @@ def _check_memory(width, height, manifest: Manifest, where: str, textures: int =
                         f"{available / 2**30:.1f} GiB available; use smaller textures")
 
 
+def _array_digest(*arrays) -> str:
+    digest = hashlib.sha256()
+    for array in arrays:
+        array = np.ascontiguousarray(array)
+        digest.update(f"{array.dtype.str}{array.shape}".encode())
+        digest.update(array.tobytes())
+    return digest.hexdigest()
+
+
 def _unwrap_stage(manifest: Manifest, cache: StageCache, imported: ImportedMesh, quiet: bool,
                   textures: int = 0) -> UnwrappedMesh:
+    """Lightmap UVs (unwrap.py): charts per mesh entry, each cached by the entry's own
+    vertices and triangles (stage "charts"), then one packing of them all (stage "unwrap")."""
     from tqdm import tqdm
 
+    scales = [entry.lightmap_scale for entry in manifest.meshes]
     key = cache.key("unwrap", {"import": imported.key, "density": manifest.texels_per_metre,
                                "resolution": manifest.resolution, "padding": manifest.padding,
-                               "uv_source": manifest.uv_source})
+                               "uv_source": manifest.uv_source, "scales": scales, "packing": manifest.packing,
+                               "max_page_size": manifest.max_page_size, "part_triangles": unwrap.PART_TRIANGLES})
     data = cache.load("unwrap", key)
     if data is None:
         positions, indices = imported.positions, imported.indices
@@ -341,19 +363,40 @@ def _unwrap_stage(manifest: Manifest, cache: StageCache, imported: ImportedMesh,
             side = int(np.sqrt(area / 0.5) * manifest.texels_per_metre) + 1  # xatlas packs ~50% or better
             _check_memory(side, side, manifest, str(manifest.path), textures)
         with tqdm(total=len(indices), unit="tri", desc="unwrap", disable=quiet, leave=False) as bar:
-            unwrapped = lightmap_uvs(positions, imported.normals, indices, imported.uv1, uv_source=manifest.uv_source,
-                                     density=manifest.texels_per_metre, resolution=manifest.resolution,
-                                     padding=manifest.padding, where=str(manifest.path))
-            bar.update(len(indices))
+            def chart_cache(vertices, triangles, texels_per_unit, compute):
+                chart_key = cache.key("charts", {
+                    "mesh": _array_digest(positions[vertices], imported.normals[vertices], triangles),
+                    "texels_per_unit": texels_per_unit, "padding": manifest.padding,
+                    "part_triangles": unwrap.PART_TRIANGLES})
+                cached = cache.load("charts", chart_key)
+                if cached is not None:
+                    charts = unwrap.Charts(cached["vertex_map"], cached["indices"], cached["layout"],
+                                           int(cached["charts"]))
+                else:
+                    charts = compute()
+                    cache.store("charts", chart_key, {"vertex_map": charts.vertex_map, "indices": charts.indices,
+                                                      "layout": charts.layout, "charts": np.array(charts.charts)})
+                bar.update(len(triangles))
+                return charts
+
+            unwrapped = unwrap.lightmap_uvs(
+                positions, imported.normals, indices, imported.uv1, uv_source=manifest.uv_source,
+                density=manifest.texels_per_metre, resolution=manifest.resolution, padding=manifest.padding,
+                where=str(manifest.path), entries=imported.entry, scales=scales,
+                tight=manifest.packing == "tight", max_page_size=manifest.max_page_size, chart_cache=chart_cache)
+            bar.update(len(indices) - bar.n)
+        pages = unwrapped.page if unwrapped.page is not None else np.zeros(len(unwrapped.uv1), np.int64)
         data = {"vertex_map": unwrapped.vertex_map, "indices": unwrapped.indices, "uv1": unwrapped.uv1,
-                "resolution": np.array(unwrapped.resolution), "source": np.array(unwrapped.source)}
+                "page": pages, "resolution": np.array(unwrapped.resolution), "source": np.array(unwrapped.source),
+                "utilisation": np.array(unwrapped.utilisation or [0.0], np.float64)}
         cache.store("unwrap", key, data)
     vertex_map = data["vertex_map"]
     order = np.argsort(imported.material, kind="stable")
     return UnwrappedMesh(key=key, positions=imported.positions[vertex_map], normals=imported.normals[vertex_map],
                          tangents=imported.tangents[vertex_map], uv0=imported.uv0[vertex_map], uv1=data["uv1"],
                          indices=data["indices"][order], triangle_material=imported.material[order],
-                         resolution=tuple(int(v) for v in data["resolution"]), uv_source=str(data["source"]))
+                         resolution=tuple(int(v) for v in data["resolution"]), uv_source=str(data["source"]),
+                         page=data["page"], packing_utilisation=[float(u) for u in data["utilisation"]])
 
 
 BAKE_STATS = ("covered_texels", "valid_texels", "invalid_texels", "unfilled_texels", "samples", "pushed_samples",

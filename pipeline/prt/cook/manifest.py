@@ -60,6 +60,7 @@ class MeshEntry:
     translation: tuple[float, float, float] = (0.0, 0.0, 0.0)
     rotation: tuple[float, float, float] = (0.0, 0.0, 0.0)  # degrees about X, then Y, then Z
     scale: tuple[float, float, float] = (1.0, 1.0, 1.0)
+    lightmap_scale: float = 1.0  # multiplies lightmap.texels_per_metre for this mesh
     link: Path | None = field(default=None, compare=False)  # file as given, symlinks kept (for the depfile)
 
 
@@ -73,6 +74,8 @@ class Manifest:
     resolution: tuple[int, int] | None = None
     padding: int = 2
     uv_source: str = "auto"            # auto | texcoord1 | unwrap
+    max_page_size: int = 2048          # lightmap pages at most this many texels per side
+    packing: str = "tight"             # tight (xatlas brute force) | fast
     visibility_order: int = 4
     pca_components: int = 0
     rays_per_texel: int = 256
@@ -86,7 +89,9 @@ class Manifest:
         """Everything that changes the cooked result, as plain JSON values."""
         return {
             "texels_per_metre": self.texels_per_metre, "resolution": self.resolution, "padding": self.padding,
-            "uv_source": self.uv_source, "visibility_order": self.visibility_order,
+            "uv_source": self.uv_source, "max_page_size": self.max_page_size, "packing": self.packing,
+            "lightmap_scales": [entry.lightmap_scale for entry in self.meshes],
+            "visibility_order": self.visibility_order,
             "pca_components": self.pca_components, "rays_per_texel": self.rays_per_texel, "seed": self.seed,
             "storage": self.storage, "store_raw": self.store_raw, "baker": dict(sorted(self.baker.items())),
         }
@@ -218,7 +223,8 @@ def load_manifest(path: str | Path) -> Manifest:
     if not isinstance(name, str) or not name:
         r.fail("scene.name", "must be a non-empty string")
 
-    lightmap = r.table(data.get("lightmap", {}), "lightmap", {"texels_per_metre", "resolution", "padding", "uv_source"})
+    lightmap = r.table(data.get("lightmap", {}), "lightmap", {"texels_per_metre", "resolution", "padding", "uv_source",
+                                                            "max_page_size", "packing"})
     resolution = None
     if "resolution" in lightmap:
         value = lightmap["resolution"]
@@ -233,6 +239,10 @@ def load_manifest(path: str | Path) -> Manifest:
     density = None if resolution else r.number(lightmap, "texels_per_metre", "lightmap", 16.0, float, 0.01, 4096)
     padding = r.number(lightmap, "padding", "lightmap", 2, int, 0, 32)
     uv_source = r.choice(lightmap, "uv_source", "lightmap", "auto", {"auto", "texcoord1", "unwrap"})
+    max_page_size = r.number(lightmap, "max_page_size", "lightmap", 2048, int, 64, MAX_TEXTURE_SIZE)
+    packing = r.choice(lightmap, "packing", "lightmap", "tight", {"tight", "fast"})
+    if resolution is not None and "max_page_size" in lightmap:
+        r.fail("lightmap.max_page_size", "applies to texels_per_metre (a given resolution is one page)")
 
     visibility = r.table(data.get("visibility", {}), "visibility",
                          {"order", "pca_components", "rays_per_texel", "seed", "storage", "raw"})
@@ -280,7 +290,8 @@ def load_manifest(path: str | Path) -> Manifest:
         r.fail("meshes", "needs at least one [[meshes]] table")
     for number, entry in enumerate(mesh_list):
         where = f"meshes[{number}]"
-        entry = r.table(entry, where, {"file", "primitive", "size", "material", "translation", "rotation", "scale"})
+        entry = r.table(entry, where, {"file", "primitive", "size", "material", "translation", "rotation", "scale",
+                                       "lightmap_scale"})
         if ("file" in entry) == ("primitive" in entry):
             r.fail(where, "needs exactly one of file or primitive")
         gltf = isinstance(entry.get("file"), str) and Path(entry["file"]).suffix.lower() in GLTF_SUFFIXES
@@ -304,7 +315,8 @@ def load_manifest(path: str | Path) -> Manifest:
             file=file, primitive=primitive, size=size,
             material=material, translation=r.vector(entry, "translation", where, (0.0, 0.0, 0.0), 3),
             rotation=r.vector(entry, "rotation", where, (0.0, 0.0, 0.0), 3),
-            scale=r.vector(entry, "scale", where, (1.0, 1.0, 1.0), 3, low=1e-6), link=link))
+            scale=r.vector(entry, "scale", where, (1.0, 1.0, 1.0), 3, low=1e-6),
+            lightmap_scale=r.number(entry, "lightmap_scale", where, 1.0, float, 0.01, 100.0), link=link))
 
     camera = None
     if "camera" in data:
@@ -314,6 +326,7 @@ def load_manifest(path: str | Path) -> Manifest:
                   "fov": r.number(table, "fov", "camera", 50.0, float, 5.0, 170.0)}
 
     return Manifest(path=path, name=name, materials=materials, meshes=meshes, texels_per_metre=density,
-                    resolution=resolution, padding=padding, uv_source=uv_source, visibility_order=order,
+                    resolution=resolution, padding=padding, uv_source=uv_source, max_page_size=max_page_size,
+                    packing=packing, visibility_order=order,
                     pca_components=pca, rays_per_texel=rays, seed=seed, storage=storage, store_raw=store_raw,
                     baker=baker, camera=camera)

@@ -2,30 +2,66 @@
 
 TEXCOORD_1 is valid when every vertex has one, all lie in [0, 1], and no two triangles
 cover the same texel centre at the lightmap resolution (a small tolerance absorbs texel
-centres that sit exactly on a shared edge). xatlas packs charts at the manifest's texel
-density with its padding. It runs once per cook: that xatlas gives the same bytes for the
-same mesh is checked by tests/test_unwrap.py, not by every cook (it doubled the unwrap)."""
+centres that sit exactly on a shared edge).
+
+Unwrapping is two steps, so that it scales and caches per mesh (docs/cooker.md):
+
+1. Charts, per manifest mesh (`chart_mesh`): the mesh is cut into parts of at most
+   `PART_TRIANGLES` triangles (a k-d split of triangle centroids) and xatlas charts every
+   part, in parallel (its own thread pool, one task per part). xatlas grows each chart
+   over its whole part, so the cost of one part is worse than linear in its size (a
+   20,000-triangle heightfield as one part: 16 s; as 16 parts: 0.7 s); bounded parts make
+   the unwrap linear in triangles. The cuts are seams, stitched by the baker like any
+   other. The result is cached by the mesh's content and its texel density, so editing one
+   mesh re-charts only it.
+2. Packing, for the whole scene (`pack_charts`): xatlas packs every mesh's charts as UV
+   meshes, at the scene's density, into pages of at most `max_page_size` texels per side;
+   "tight" packing (xatlas' brute-force placement) fills more of each page.
+
+xatlas gives the same bytes for the same input: that is checked by tests/test_unwrap.py,
+not by every cook."""
 
 from __future__ import annotations
 
 import math
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from .._runtime import MAX_TEXTURE_SIZE
 from .errors import CookError
 
+PART_TRIANGLES = 1024  # triangles per xatlas part (module constant: tests and benchmarks change it)
+PACKINGS = ("tight", "fast")
+
 
 @dataclass
 class Unwrapped:
     vertex_map: np.ndarray    # (V',) index into the input vertices
-    indices: np.ndarray       # (T, 3) into the new vertices
-    uv1: np.ndarray           # (V', 2) in [0, 1]
-    resolution: tuple[int, int]
+    indices: np.ndarray       # (T, 3) into the new vertices, in the input's triangle order
+    uv1: np.ndarray           # (V', 2) in [0, 1] of the vertex's page
+    resolution: tuple[int, int]  # of every page
     source: str               # "texcoord1" or "xatlas"
     charts: int = 0
+    page: np.ndarray | None = None  # (V',) lightmap page of each vertex (None: one page)
+    utilisation: list = field(default_factory=list)  # per page: chart texels / page texels (xatlas)
+
+    @property
+    def pages(self) -> int:
+        return 1 if self.page is None or not len(self.page) else int(self.page.max()) + 1
+
+
+@dataclass
+class Charts:
+    """One mesh's xatlas charts, before packing: `layout` places every vertex in the
+    chart plane in texels of the density it was charted at, divided by that density
+    (metres, scaled by the mesh's lightmap_scale)."""
+
+    vertex_map: np.ndarray  # (V',) into the mesh's vertices
+    indices: np.ndarray     # (T, 3) into the new vertices, in the mesh's triangle order
+    layout: np.ndarray      # (V', 2)
+    charts: int
 
 
 def overlapping_fraction(uv: np.ndarray, indices: np.ndarray, resolution: tuple[int, int]) -> float:
@@ -59,12 +95,15 @@ def uv_area(uv, indices) -> float:
                               - (q[:, 2, 0] - q[:, 0, 0]) * (q[:, 1, 1] - q[:, 0, 1])).sum())
 
 
+def surface_area(positions, indices) -> float:
+    p = positions[indices]
+    return float(0.5 * np.linalg.norm(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), axis=1).sum())
+
+
 def resolution_for(positions, indices, uv, density: float) -> tuple[int, int]:
     """Square lightmap whose texels are 1/density metres on average over the mesh (the
     caller checks that the UVs have area)."""
-    p = positions[indices]
-    world = 0.5 * np.linalg.norm(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), axis=1).sum()
-    side = math.sqrt(world * density * density / uv_area(uv, indices))
+    side = math.sqrt(surface_area(positions, indices) * density * density / uv_area(uv, indices))
     side = int(math.ceil(side / 4.0) * 4)
     return max(side, 8), max(side, 8)
 
@@ -80,24 +119,157 @@ def texcoord1_problem(uv1, indices, resolution) -> str | None:
     return None
 
 
-def xatlas_unwrap(positions, normals, indices, density: float, padding: int) -> Unwrapped:
+def partition(positions, indices, limit: int) -> list[np.ndarray]:
+    """Triangle numbers in parts of at most `limit`: split at the median of the longest
+    side of the centroids' bounding box, recursively (a k-d tree; stable sorts, so the
+    same mesh always splits the same way). Each part lists its triangles in mesh order."""
+    centroids = positions[indices].mean(axis=1)
+    parts, pending = [], [np.arange(len(indices))]
+    while pending:
+        members = pending.pop()
+        if len(members) <= limit:
+            parts.append(members)
+            continue
+        points = centroids[members]
+        axis = int(np.argmax(points.max(axis=0) - points.min(axis=0)))
+        ordered = members[np.argsort(points[:, axis], kind="stable")]
+        half = len(ordered) // 2
+        pending += [np.sort(ordered[half:]), np.sort(ordered[:half])]
+    return parts
+
+
+def _pack_options(texels_per_unit: float, padding: int, *, tight: bool = False, page_size: int = 0):
     import xatlas
 
-    atlas = xatlas.Atlas()
-    atlas.add_mesh(positions.astype(np.float32), indices.astype(np.uint32), normals.astype(np.float32))
     pack = xatlas.PackOptions()
-    pack.texels_per_unit = float(density)
+    pack.texels_per_unit = float(texels_per_unit)
     pack.padding = int(padding)
     pack.bilinear = True
-    atlas.generate(xatlas.ChartOptions(), pack)
-    vertex_map, new_indices, uvs = atlas.get_mesh(0)
-    resolution, charts = (int(atlas.width), int(atlas.height)), int(atlas.chart_count)
-    return Unwrapped(vertex_map.astype(np.int64), new_indices.astype(np.int64).reshape(-1, 3),
-                     uvs.astype(np.float64), resolution, "xatlas", charts)
+    if tight:
+        # brute-force placement without rotation: 0.70 -> 0.89 of a 100k-triangle terrain's page at
+        # the same density, for 1.0x the packing time there and 6x at 1M triangles (docs/cooker.md)
+        pack.bruteForce = True
+        pack.rotate_charts = False
+    if page_size:
+        pack.resolution = int(page_size)
+    return pack
+
+
+def chart_mesh(positions, normals, indices, texels_per_unit: float, padding: int,
+               part_triangles: int | None = None) -> Charts:
+    """xatlas charts of one mesh, cut into parts of at most `part_triangles` (default
+    PART_TRIANGLES); the packing xatlas does here only gives each chart its orientation.
+    (Bounding chart area further with xatlas' max_chart_area made more, smaller charts
+    whose borders cost more texels than the fuller pages saved: 9 pages instead of 8 on a
+    100 m terrain at 10 texels/m in 512-texel pages.)"""
+    import xatlas
+
+    limit = PART_TRIANGLES if part_triangles is None else part_triangles
+    atlas = xatlas.Atlas()
+    parts = partition(positions, indices, limit)
+    used_vertices, arrays = [], []  # the arrays outlive generate (see pack_charts)
+    for members in parts:
+        used, local = np.unique(indices[members], return_inverse=True)
+        used_vertices.append(used)
+        arrays.append((positions[used].astype(np.float32), local.reshape(-1, 3).astype(np.uint32),
+                       normals[used].astype(np.float32)))
+        atlas.add_mesh(*arrays[-1])
+    atlas.generate(xatlas.ChartOptions(), _pack_options(texels_per_unit, padding))
+    size = np.array([atlas.width, atlas.height], np.float64)
+    vertex_maps, layouts = [], []
+    new_indices = np.empty((len(indices), 3), np.int64)
+    offset = 0
+    for number, (members, used) in enumerate(zip(parts, used_vertices)):
+        vertex_map, part_indices, uvs = atlas.get_mesh(number)
+        vertex_maps.append(used[vertex_map.astype(np.int64)])
+        layouts.append(uvs.astype(np.float64) * size / texels_per_unit)
+        new_indices[members] = part_indices.astype(np.int64).reshape(-1, 3) + offset
+        offset += len(vertex_map)
+    return Charts(np.concatenate(vertex_maps), new_indices, np.concatenate(layouts), int(atlas.chart_count))
+
+
+def pack_charts(meshes: list[Charts], density: float, padding: int, *, tight: bool = True,
+                max_page_size: int = 0) -> tuple[list, tuple[int, int, list]]:
+    """Every mesh's charts packed at `density` texels per layout unit into pages of at
+    most `max_page_size` per side (0: one page as large as needed). Returns, per mesh,
+    (vertex map into its Charts vertices, indices, UVs in [0, 1] of the page, page of each
+    vertex), and the pages' (width, height, utilisation of each page)."""
+    import xatlas
+
+    def packed(page_size):
+        atlas = xatlas.Atlas()
+        # xatlas reads UV meshes during generate, not in add_uv_mesh: the arrays must outlive it
+        arrays = [(mesh.layout.astype(np.float32), mesh.indices.astype(np.uint32)) for mesh in meshes]
+        for layout, indices in arrays:
+            atlas.add_uv_mesh(layout, indices)
+        atlas.generate(xatlas.ChartOptions(), _pack_options(density, padding, tight=tight, page_size=page_size))
+        return atlas
+
+    # xatlas makes every page exactly page_size square, so a scene that fits one page packs
+    # without it (a page of its own size); one whose chart area clearly needs several packs
+    # straight into pages.
+    chart_texels = sum(uv_area(mesh.layout, mesh.indices) for mesh in meshes) * density * density
+    atlas = packed(max_page_size if max_page_size and chart_texels > max_page_size ** 2 else 0)
+    if max_page_size and max(atlas.width, atlas.height) > max_page_size:
+        atlas = packed(max_page_size)
+    results = []
+    for number in range(len(meshes)):
+        vertex_map, indices, uvs = atlas.get_mesh(number)
+        pages, _ = atlas.get_mesh_vertex_assignment(number)
+        results.append((vertex_map.astype(np.int64), indices.astype(np.int64).reshape(-1, 3),
+                        uvs.astype(np.float64), pages.astype(np.int64)))
+    utilisation = [float(atlas.get_utilization(page)) for page in range(int(atlas.atlas_count))]
+    return results, (int(atlas.width), int(atlas.height), utilisation)
+
+
+def xatlas_unwrap(positions, normals, indices, density: float, padding: int, *, entries=None, scales=None,
+                  tight: bool = True, max_page_size: int = 0, part_triangles: int | None = None,
+                  chart_cache=None) -> Unwrapped:
+    """Charts per mesh (`entries`: (T,) mesh number of each triangle, default one mesh;
+    `scales`: each mesh's texel-density factor), packed together. `chart_cache(vertices,
+    indices, texels_per_unit, compute)` may return a mesh's cached Charts instead of computing
+    them (the cooker's per-mesh cache)."""
+    entries = np.zeros(len(indices), np.int64) if entries is None else np.asarray(entries)
+    count = int(entries.max()) + 1 if len(entries) else 0
+    scales = [1.0] * count if scales is None else list(scales)
+    meshes, vertex_sets, triangle_sets = [], [], []
+    for number in range(count):
+        triangles = np.flatnonzero(entries == number)
+        if not len(triangles):
+            continue
+        used, local = np.unique(indices[triangles], return_inverse=True)
+        local = local.reshape(-1, 3)
+
+        texels_per_unit = density * scales[number]
+
+        def compute(used=used, local=local, texels_per_unit=texels_per_unit):
+            return chart_mesh(positions[used], normals[used], local, texels_per_unit, padding, part_triangles)
+
+        charts = compute() if chart_cache is None else chart_cache(used, local, texels_per_unit, compute)
+        # the pack places layouts at the scene's density: a mesh charted at scale s comes out s times denser
+        meshes.append(Charts(charts.vertex_map, charts.indices, charts.layout * scales[number], charts.charts))
+        vertex_sets.append(used)
+        triangle_sets.append(triangles)
+    packed, (width, height, utilisation) = pack_charts(meshes, density, padding, tight=tight,
+                                                      max_page_size=max_page_size)
+    vertex_maps, uv_parts, page_parts = [], [], []
+    new_indices = np.empty((len(indices), 3), np.int64)
+    offset = 0
+    for mesh, used, triangles, (vertex_map, mesh_indices, uvs, pages) in zip(meshes, vertex_sets, triangle_sets,
+                                                                              packed):
+        vertex_maps.append(used[mesh.vertex_map[vertex_map]])
+        uv_parts.append(uvs)
+        page_parts.append(pages)
+        new_indices[triangles] = mesh_indices + offset
+        offset += len(vertex_map)
+    page = np.concatenate(page_parts)
+    return Unwrapped(np.concatenate(vertex_maps), new_indices, np.concatenate(uv_parts), (width, height), "xatlas",
+                     sum(mesh.charts for mesh in meshes), page if page.max(initial=0) > 0 else None, utilisation)
 
 
 def lightmap_uvs(positions, normals, indices, uv1, *, uv_source: str, density: float | None,
-                 resolution: tuple[int, int] | None, padding: int, where: str) -> Unwrapped:
+                 resolution: tuple[int, int] | None, padding: int, where: str, entries=None, scales=None,
+                 tight: bool = True, max_page_size: int = 0, chart_cache=None) -> Unwrapped:
     if uv_source in ("auto", "texcoord1"):
         problem, target = None, resolution
         if uv1 is None:
@@ -120,15 +292,21 @@ def lightmap_uvs(positions, normals, indices, uv1, *, uv_source: str, density: f
         if problem != "missing":
             warnings.warn(f"{where}: TEXCOORD_1 is {problem}; unwrapping with xatlas instead", stacklevel=2)
     if density is None:
-        # An explicit resolution: pick the density that fills it at xatlas's usual utilisation.
-        p = positions[indices]
-        area = 0.5 * np.linalg.norm(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), axis=1).sum()
+        # An explicit resolution: the density that fills it at xatlas's usual utilisation, one page.
+        area = surface_area(positions, indices)
+        if scales is not None and entries is not None:
+            area = sum(surface_area(positions, indices[entries == number]) * scale * scale
+                       for number, scale in enumerate(scales))
         density = 0.75 * math.sqrt(resolution[0] * resolution[1] / max(area, 1e-12))
-    unwrapped = xatlas_unwrap(positions, normals, indices, density, padding)
+        max_page_size = 0
+    unwrapped = xatlas_unwrap(positions, normals, indices, density, padding, entries=entries, scales=scales,
+                              tight=tight, max_page_size=max_page_size, chart_cache=chart_cache)
     if resolution is not None and unwrapped.resolution != resolution:
         # Keep the manifest's size: charts are placed in its top-left, scaled to fit.
         w, h = unwrapped.resolution
         scale = min(resolution[0] / w, resolution[1] / h, 1.0)
         unwrapped.uv1 = unwrapped.uv1 * np.array([w * scale / resolution[0], h * scale / resolution[1]])
+        unwrapped.utilisation = [u * w * h / (resolution[0] * resolution[1]) * scale * scale
+                                 for u in unwrapped.utilisation]
         unwrapped.resolution = resolution
     return unwrapped
