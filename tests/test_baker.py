@@ -417,3 +417,33 @@ def test_errors():
         def failing(done, total, phase):
             raise RuntimeError("progress failed")
         bake_visibility(positions, normals, uvs, indices, lightmap_size=(8, 8), progress=failing)
+
+
+def test_a_page_bakes_only_its_triangles_and_every_triangle_occludes():
+    """Lightmap pages: a floor (page 0) under a roof (page 1) share the same lightmap UVs.
+    Baking page 0 rasterises only the floor, whose texels the roof still shades; baking page
+    1 gives the roof's texels, which see the open sky as a roof baked alone does."""
+    floor_quad = [[-2, 0, -2], [2, 0, -2], [2, 0, 2], [-2, 0, 2]]
+    roof_quad = [[-1, 1, -1], [1, 1, -1], [1, 1, 1], [-1, 1, 1]]
+    uv = [[0.05, 0.05], [0.95, 0.05], [0.95, 0.95], [0.05, 0.95]]
+    quad_faces = np.array([[0, 2, 1], [0, 3, 2]])  # counter-clockwise seen from +Y
+    positions = np.array(floor_quad + roof_quad, np.float32)
+    normals = np.tile(np.array([0, 1, 0], np.float32), (8, 1))
+    uvs = np.array(uv + uv, np.float32)
+    faces = np.concatenate([quad_faces, quad_faces + 4]).astype(np.uint32)
+    pages = np.array([0, 0, 1, 1], np.uint32)
+    settings = dict(lightmap_size=(16, 16), order=3, rays_per_texel=256, stitch_seams=False)
+    floor_page = bake_visibility(positions, normals, uvs, faces, triangle_pages=pages, page=0, **settings)
+    roof_page = bake_visibility(positions, normals, uvs, faces, triangle_pages=pages, page=1, **settings)
+    roof_alone = bake_visibility(positions[4:], normals[4:], uvs[4:], quad_faces.astype(np.uint32), **settings)
+    floor_alone = bake_visibility(positions[:4], normals[:4], uvs[:4], quad_faces.astype(np.uint32), **settings)
+    for result in (floor_page, roof_page):
+        np.testing.assert_array_equal(result["coverage"], roof_alone["coverage"])  # same UV square
+    covered = roof_alone["coverage"]
+    np.testing.assert_allclose(roof_page["coefficients"][covered], roof_alone["coefficients"][covered], atol=1e-6)
+    # the roof (2 m square, 1 m above) subtends 4 arcsin(1/2) = 2.09 sr of the floor centre's
+    # 2 pi: visible fraction 2/3 there, a little more at the texels around it
+    visible = floor_page["coefficients"][6:10, 6:10, 0] / floor_alone["coefficients"][6:10, 6:10, 0]
+    assert np.all(visible < 0.75) and visible.min() == pytest.approx(2 / 3, abs=0.05)
+    with pytest.raises(ValueError, match="triangle_pages"):
+        bake_visibility(positions, normals, uvs, faces, triangle_pages=pages[:3], page=0, **settings)

@@ -2,10 +2,12 @@
 #include <pybind11/functional.h>
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
 
 #include <atomic>
 #include <chrono>
 #include <exception>
+#include <optional>
 #include <thread>
 
 #include "prt_baker/baker.h"
@@ -71,6 +73,15 @@ BakeSettings make_settings(std::pair<int, int> lightmap_size, int order, int ray
   return s;
 }
 
+void set_pages(BakeSettings& settings, const std::optional<Array<std::uint32_t>>& triangle_pages, std::uint32_t page,
+               const Array<std::uint32_t>& indices) {
+  if (!triangle_pages) return;
+  if (triangle_pages->ndim() != 1 || triangle_pages->shape(0) != indices.shape(0))
+    throw py::value_error("bake: triangle_pages must have shape (T,), one page per triangle");
+  settings.triangle_pages.assign(triangle_pages->data(), triangle_pages->data() + triangle_pages->shape(0));
+  settings.page = page;
+}
+
 const char* phase_name(int phase) {
   static const char* names[] = {"raster", "placement", "classification", "occlusion", "filters", "finished"};
   return names[std::min(std::max(phase, 0), 5)];
@@ -88,12 +99,14 @@ py::dict bake(Array<float> positions, Array<float> normals, Array<float> lightma
               float bias_scale, bool push_out, int classification_rays, float invalid_threshold, int gutter,
               bool stitch_seams, float seam_regularization, int threads, const std::string& embree_config,
               std::function<void(std::uint64_t, std::uint64_t, const char*)> progress_callback,
-              const std::string& seam_solver) {
+              const std::string& seam_solver, std::optional<Array<std::uint32_t>> triangle_pages,
+              std::uint32_t page) {
   const MeshArrays arrays = check_mesh(positions, normals, lightmap_uvs, indices);
-  const BakeSettings settings =
+  BakeSettings settings =
       make_settings(lightmap_size, order, rays_per_texel, seed, supersamples, bias_scale, push_out,
                     classification_rays, invalid_threshold, gutter, stitch_seams, seam_regularization, threads,
                     embree_config, seam_solver);
+  set_pages(settings, triangle_pages, page, indices);
   const TriangleMesh mesh = arrays.mesh();
   BakeProgress progress;
   BakeResult result;
@@ -177,10 +190,12 @@ py::dict bake(Array<float> positions, Array<float> normals, Array<float> lightma
 
 py::dict raw_throughput(Array<float> positions, Array<float> normals, Array<float> lightmap_uvs,
                         Array<std::uint32_t> indices, std::pair<int, int> lightmap_size, int rays_per_texel,
-                        std::uint32_t seed, int threads) {
+                        std::uint32_t seed, int threads, std::optional<Array<std::uint32_t>> triangle_pages,
+                        std::uint32_t page) {
   const MeshArrays arrays = check_mesh(positions, normals, lightmap_uvs, indices);
-  const BakeSettings settings = make_settings(lightmap_size, 4, rays_per_texel, seed, 1, 1.0f, true, 0, 0.5f, 0,
-                                              false, 1e-3f, threads, "");
+  BakeSettings settings = make_settings(lightmap_size, 4, rays_per_texel, seed, 1, 1.0f, true, 0, 0.5f, 0,
+                                        false, 1e-3f, threads, "");
+  set_pages(settings, triangle_pages, page, indices);
   std::uint64_t rays = 0;
   double per_second;
   {
@@ -207,9 +222,10 @@ PYBIND11_MODULE(_baker, m) {
         py::arg("classification_rays") = 64, py::arg("invalid_threshold") = 0.5f, py::arg("gutter") = 2,
         py::arg("stitch_seams") = true, py::arg("seam_regularization") = 1e-3f, py::arg("threads") = 0,
         py::arg("embree_config") = "", py::arg("progress") = nullptr, py::arg("seam_solver") = "direct",
+        py::arg("triangle_pages") = py::none(), py::arg("page") = 0,
         "Bake SH visibility per lightmap texel; returns a dict of arrays and stats (see prt.baker).");
   m.def("raw_occlusion_throughput", &raw_throughput, py::arg("positions"), py::arg("normals"), py::arg("lightmap_uvs"),
         py::arg("indices"), py::kw_only(), py::arg("lightmap_size"), py::arg("rays_per_texel") = 256,
-        py::arg("seed") = 0, py::arg("threads") = 0,
+        py::arg("seed") = 0, py::arg("threads") = 0, py::arg("triangle_pages") = py::none(), py::arg("page") = 0,
         "Benchmark reference: the occlusion pass's rays traced by a minimal rtcOccluded1 loop.");
 }

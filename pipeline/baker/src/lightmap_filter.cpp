@@ -119,14 +119,16 @@ struct SeamEdge {
   std::uint32_t a0, a1, b0, b1;  // vertex indices; a0 and b0 share a position, as do a1 and b1
 };
 
-std::vector<SeamEdge> find_seams(const TriangleMesh& mesh) {
+// Seams between the triangles of the lightmap being baked (a seam between two pages is
+// not stitched: each page bakes on its own).
+std::vector<SeamEdge> find_seams(const TriangleMesh& mesh, const BakeSettings& settings) {
   struct EdgeRef {
     std::uint32_t v0, v1;
   };
   // Group edges by their (unordered) end positions.
   std::unordered_map<std::uint64_t, std::vector<EdgeRef>> groups;
   for (std::size_t t = 0; t < mesh.triangle_count; ++t)
-    for (int k = 0; k < 3; ++k) {
+    for (int k = 0; k < 3 && bakes_triangle(settings, t); ++k) {
       const std::uint32_t v0 = mesh.indices[3 * t + k], v1 = mesh.indices[3 * t + (k + 1) % 3];
       const std::uint64_t h0 = bits3(mesh.positions + 3 * std::size_t(v0)), h1 = bits3(mesh.positions + 3 * std::size_t(v1));
       groups[std::min(h0, h1) * 31 + std::max(h0, h1)].push_back({v0, v1});
@@ -298,7 +300,7 @@ std::vector<double> solve_seams_direct(const std::vector<Constraint>& constraint
 }
 
 void stitch_seams(const TriangleMesh& mesh, const BakeSettings& settings, Lightmap& map, BakeStats& stats) {
-  const std::vector<SeamEdge> seams = find_seams(mesh);
+  const std::vector<SeamEdge> seams = find_seams(mesh, settings);
   stats.seam_edges = seams.size();
   if (seams.empty()) return;
   const int channels = map.channels;

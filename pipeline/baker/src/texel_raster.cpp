@@ -105,6 +105,7 @@ RasterResult rasterize_texels(const TriangleMesh& mesh, const BakeSettings& sett
   std::vector<std::uint8_t> usable(mesh.triangle_count, 0);
 
   for (std::size_t t = 0; t < mesh.triangle_count; ++t) {
+    if (!bakes_triangle(settings, t)) continue;
     const std::uint32_t* tri = mesh.indices + 3 * t;
     bool finite = true;
     Point2 uv[3];

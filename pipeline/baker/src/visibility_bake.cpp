@@ -59,6 +59,8 @@ void validate(const TriangleMesh& mesh, const BakeSettings& s) {
   require(s.threads >= 0 && s.threads <= kMaxThreads,
           "threads must be 0 (every core) to " + std::to_string(kMaxThreads));
   require(std::isfinite(s.seam_regularization) && s.seam_regularization > 0.0f, "seam regularization must be > 0");
+  require(s.triangle_pages.empty() || s.triangle_pages.size() == mesh.triangle_count,
+          "triangle pages must be empty or one per triangle");
 }
 
 // Sub-samples of one lightmap texel that some triangle covers.

@@ -154,6 +154,9 @@ def cook_command(arguments: argparse.Namespace) -> int:
             return _interrupted(arguments, signals, error)
     if not arguments.quiet:
         print(summary.line())
+        if arguments.timings:
+            stages = summary.stage_seconds.items()
+            print("stages: " + ", ".join(f"{stage} {seconds:.2f} s" for stage, seconds in stages))
     return 0
 
 
@@ -168,6 +171,7 @@ def build_parsers() -> tuple[argparse.ArgumentParser, argparse.ArgumentParser]:
     cook_parser.add_argument("--cache-dir", default=None,
                              help="stage cache folder (default: .prt-cook-cache beside the output)")
     cook_parser.add_argument("--depfile", default=None, help="write a Make-style depfile of every input read")
+    cook_parser.add_argument("--timings", action="store_true", help="also print the wall time of every stage")
     info_parser = argparse.ArgumentParser(prog="prt-cook info", description="validate a bundle and print a summary")
     info_parser.add_argument("bundle", help="path of a .prtb bundle")
     info_parser.add_argument("--json", action="store_true", help="print the summary as JSON")

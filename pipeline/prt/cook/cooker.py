@@ -46,15 +46,31 @@ class CookSummary:
     wrote: bool = True
     ignored_gltf_extensions: list = field(default_factory=list)  # used (not required) and not implemented
     ignored_gltf_inputs: list = field(default_factory=list)  # material inputs the bundle has no place for
+    pages: int = 1
+    rays_traced: int = 0  # every ray of the bake: placement, classification, occlusion (0 when cached)
+    stage_seconds: dict = field(default_factory=dict)  # wall time per stage, in cook order
+
+    @property
+    def utilisation(self) -> float:
+        """Covered texels / lightmap texels, over every page."""
+        return self.texels / max(self.lightmap[0] * self.lightmap[1] * self.pages, 1)
+
+    @property
+    def cook_rays_per_second(self) -> float:
+        """Rays traced / the whole cook's wall time (the efficiency figure's numerator)."""
+        return self.rays_traced / self.seconds if self.seconds > 0 else 0.0
 
     def line(self) -> str:
         invalid = 100.0 * self.invalid_texels / max(self.texels, 1)
         stages = len(self.cache_hits) + len(self.cache_misses)
-        rate = f"{self.rays_per_second / 1e6:.2f} M rays/s" if self.rays_per_second else "bake cached"
+        rate = (f"{self.rays_per_second / 1e6:.2f} M rays/s ({self.cook_rays_per_second / 1e6:.2f} M over the "
+                f"whole cook)" if self.rays_per_second else "bake cached")
         ignored = "".join(f"; ignored glTF {what}: {', '.join(names)}" for what, names in (
             ("extensions", self.ignored_gltf_extensions), ("material inputs", self.ignored_gltf_inputs)) if names)
-        return (f"{self.output}: {self.lightmap[0]}x{self.lightmap[1]} lightmap, {self.texels:,} texels, "
-                f"{invalid:.1f}% invalid, {rate}, {self.bundle_bytes:,} bytes, "
+        pages = f" x {self.pages} pages" if self.pages > 1 else ""
+        return (f"{self.output}: {self.lightmap[0]}x{self.lightmap[1]} lightmap{pages}, {self.texels:,} texels "
+                f"({100 * self.utilisation:.0f}% of the lightmap), {invalid:.1f}% invalid, {rate}, "
+                f"{self.bundle_bytes:,} bytes, "
                 f"cache {len(self.cache_hits)}/{stages} stages hit, {self.seconds:.1f} s{ignored}")
 
 
@@ -400,8 +416,8 @@ def _unwrap_stage(manifest: Manifest, cache: StageCache, imported: ImportedMesh,
 
 
 BAKE_STATS = ("covered_texels", "valid_texels", "invalid_texels", "unfilled_texels", "samples", "pushed_samples",
-              "occlusion_rays", "classification_rays", "degenerate_uv_triangles", "nan_triangles", "seam_edges",
-              "seam_constraints")
+              "occlusion_rays", "classification_rays", "placement_rays", "degenerate_uv_triangles", "nan_triangles",
+              "seam_edges", "seam_constraints")
 
 
 def _bake_stage(manifest: Manifest, cache: StageCache, unwrapped: UnwrappedMesh, jobs: int,
@@ -643,16 +659,25 @@ def cook(manifest_path, output, *, jobs: int = 0, force: bool = False, quiet: bo
     if texture_memory:
         _check_memory(0, 0, manifest, str(manifest.path), texture_memory)
 
-    check()
-    imported = _import_stage(manifest, cache, hashes, external, plan)
-    check()
-    unwrapped = _unwrap_stage(manifest, cache, imported, quiet, texture_memory)
-    check()
-    baked = _bake_stage(manifest, cache, unwrapped, jobs, quiet, texture_memory, check)
-    check()
-    compressed = _pca_stage(manifest, cache, baked)
-    check()
-    textures, slots = _textures_stage(plan, cache, check)
+    stage_seconds = {}
+
+    def timed(stage, function, *args):
+        check()
+        begin = time.perf_counter()
+        result = function(*args)
+        stage_seconds[stage] = time.perf_counter() - begin
+        return result
+
+    imported = timed("import", _import_stage, manifest, cache, hashes, external, plan)
+    unwrapped = timed("unwrap", _unwrap_stage, manifest, cache, imported, quiet, texture_memory)
+    if unwrapped.pages > 1:
+        raise CookError(f"{manifest.path}: the charts need {unwrapped.pages} lightmap pages of "
+                        f"{unwrapped.resolution[0]}x{unwrapped.resolution[1]}; bundles hold one page in this version: "
+                        f"raise lightmap.max_page_size (up to {unwrap.MAX_SIDE}) or lower lightmap.texels_per_metre")
+    baked = timed("bake", _bake_stage, manifest, cache, unwrapped, jobs, quiet, texture_memory, check)
+    compressed = timed("pca", _pca_stage, manifest, cache, baked)
+    textures, slots = timed("textures", _textures_stage, plan, cache, check)
+    begin = time.perf_counter()
     provenance = {"inputs": {_relative(Path(p), root): h for p, h in hashes.items()},
                   "tools": {"prt": __version__, "numpy": np.__version__}}
     camera = gltf_camera(plan, imported.positions) if manifest.camera is None else None
@@ -666,7 +691,11 @@ def cook(manifest_path, output, *, jobs: int = 0, force: bool = False, quiet: bo
                           invalid_texels=baked.stats["invalid_texels"], rays_per_second=baked.rays_per_second,
                           bundle_bytes=len(contents), lightmap=unwrapped.resolution,
                           degenerate_triangles=imported.degenerate_triangles,
-                          ignored_gltf_extensions=plan.ignored_extensions, ignored_gltf_inputs=plan.ignored_inputs)
+                          ignored_gltf_extensions=plan.ignored_extensions, ignored_gltf_inputs=plan.ignored_inputs,
+                          pages=unwrapped.pages, stage_seconds=stage_seconds,
+                          rays_traced=0 if not baked.rays_per_second else sum(
+                              int(baked.stats.get(kind, 0)) for kind in
+                              ("occlusion_rays", "classification_rays", "placement_rays")))
     digest = "sha256:" + hashlib.sha256(contents).hexdigest()
     check()
     if output.is_file() and not force and file_hash(output) == digest:
@@ -682,5 +711,6 @@ def cook(manifest_path, output, *, jobs: int = 0, force: bool = False, quiet: bo
     if depfile:
         write_depfile(Path(depfile), output, named)
     summary.cache_hits, summary.cache_misses = cache.hits, cache.misses
+    stage_seconds["bundle"] = time.perf_counter() - begin  # assemble, encode, write
     summary.seconds = time.perf_counter() - start
     return summary

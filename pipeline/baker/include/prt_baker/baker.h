@@ -50,7 +50,17 @@ struct BakeSettings {
   SeamSolver seam_solver = SeamSolver::direct;
   int threads = 0;                    // 0: all cores
   std::string embree_config;          // passed to rtcNewDevice
+  // Lightmap pages: when triangle_pages is given (one entry per triangle), only the
+  // triangles of `page` are rasterised and stitched into this lightmap; every triangle
+  // still occludes. Empty: every triangle is in the lightmap.
+  std::vector<std::uint32_t> triangle_pages;
+  std::uint32_t page = 0;
 };
+
+// Whether triangle t is rasterised into the lightmap `settings` bakes.
+inline bool bakes_triangle(const BakeSettings& settings, std::size_t t) {
+  return settings.triangle_pages.empty() || settings.triangle_pages[t] == settings.page;
+}
 
 struct BakeStats {
   std::uint64_t covered_texels = 0, valid_texels = 0, invalid_texels = 0, unfilled_texels = 0;
