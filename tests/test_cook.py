@@ -205,6 +205,14 @@ BAD_INPUTS = {
     "all degenerate": (f'{MATERIAL}[[meshes]]\nfile = "flat.obj"\n', "every triangle is degenerate"),
     "lightmap too large": (f'{MATERIAL}[lightmap]\ntexels_per_metre = 4000\n[visibility]\norder = 8\n'
                            '[[meshes]]\nprimitive = "plane"\nsize = [20.0, 20.0]\n', "GiB available"),
+    "lightmap_scale zero": (f'{MATERIAL}[[meshes]]\nprimitive = "plane"\nlightmap_scale = 0\n',
+                            "meshes[0].lightmap_scale: 0 is outside 0.01..100.0"),
+    "page size with a resolution": (f'{MATERIAL}[lightmap]\nresolution = [64, 64]\nmax_page_size = 512\n'
+                                    '[[meshes]]\nprimitive = "plane"\n', "lightmap.max_page_size: applies to"),
+    "unknown packing": (f'{MATERIAL}[lightmap]\npacking = "best"\n[[meshes]]\nprimitive = "plane"\n',
+                        "lightmap.packing"),
+    "more than one page": (f'{MATERIAL}[lightmap]\ntexels_per_metre = 16\nmax_page_size = 64\n'
+                           '[[meshes]]\nprimitive = "box"\nsize = [8.0, 8.0, 8.0]\n', "lightmap pages of 64x64"),
 }
 
 
@@ -232,7 +240,9 @@ def test_bad_input_fails_cleanly(tmp_path, case):
     body, message = BAD_INPUTS[case]
     manifest = tmp_path / "scene.toml" if body is None else write_manifest(tmp_path, body)
     output = tmp_path / "out.prtb"
-    completed = run_cook(manifest, "-o", output)
+    # the page count is known after the unwrap, whose progress bar (not a terminal here) is on stderr too
+    quiet = ("--quiet",) if case == "more than one page" else ()
+    completed = run_cook(manifest, "-o", output, *quiet)
     assert completed.returncode == 1, completed.stdout + completed.stderr
     lines = completed.stderr.strip().splitlines()
     assert len(lines) == 1 and "Traceback" not in completed.stderr, completed.stderr

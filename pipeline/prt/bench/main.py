@@ -9,6 +9,7 @@
   frame        frame cost of every method vs unshadowed (docs/runtime.md)
   accuracy     error vs the Monte Carlo ground truth, frame cost, memory (docs/accuracy.md)
   cook         cook times and bundle sizes per visibility representation (docs/cooker.md)
+  scaling      cook time per stage, peak memory and efficiency against triangles and texels (docs/baker.md)
 """
 
 from __future__ import annotations
@@ -19,7 +20,8 @@ from ..cli import quiet_broken_pipe
 
 # name -> module of prt.bench with a main(argv) -> int
 BENCHMARKS = {"sh": "sh", "bundle": "bundle", "bake": "bake", "bake-scenes": "bake_scenes", "seams": "seams",
-              "lh": "lh", "frame": "frame", "accuracy": "accuracy", "cook": "cook"}
+              "lh": "lh", "frame": "frame", "accuracy": "accuracy", "cook": "cook",
+              "scaling": "scaling"}
 
 
 @quiet_broken_pipe

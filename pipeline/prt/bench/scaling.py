@@ -1,0 +1,172 @@
+"""Cook time per stage against level size: triangles (at a fixed texel count) and texels
+(at a fixed triangle count), on the generated level of prt.bench.level. Each cook runs in a
+fresh process, so its peak resident memory (ru_maxrss, as /usr/bin/time reports it) is
+its own. The whole-cook efficiency is rays traced / cook wall time as a fraction of raw
+Embree on the same cooked scene (the baker's occlusion rays in a minimal loop,
+prt.baker.raw_occlusion_throughput), measured in the same run. Figures: docs/baker.md."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from .common import write_json
+from .level import write_level
+
+STAGES = ("import", "unwrap", "bake", "pca", "textures", "bundle")
+
+
+def cook_one(manifest: str, output: str) -> int:
+    """In the child: cook, and print the summary's figures as one JSON line."""
+    from ..cook import cook
+
+    summary = cook(manifest, output, cache_dir=Path(output).parent / "cache", force=True)
+    print(json.dumps({"seconds": summary.seconds, "stage_seconds": summary.stage_seconds,
+                      "rays_traced": summary.rays_traced, "texels": summary.texels,
+                      "lightmap": list(summary.lightmap), "pages": summary.pages,
+                      "utilisation": summary.utilisation, "bake_rays_per_second": summary.rays_per_second}))
+    return 0
+
+
+def measure(folder: Path, triangles: int, texels: float, rays: int, max_page_size: int) -> dict:
+    manifest = write_level(folder, triangles, texels, rays_per_texel=rays, max_page_size=max_page_size)
+    output = folder / "level.prtb"
+    start = time.perf_counter()
+    with open(folder / "stdout", "w") as stdout, open(folder / "stderr", "w") as stderr:
+        child = subprocess.Popen([sys.executable, "-m", "prt.bench.scaling", "--one", str(manifest), str(output)],
+                                 stdout=stdout, stderr=stderr)
+        _, status, usage = os.wait4(child.pid, 0)  # the child's own rusage: its peak resident memory
+    if os.waitstatus_to_exitcode(status) != 0:
+        raise SystemExit(f"prt-bench scaling: the cook of {manifest} failed:\n{(folder / 'stderr').read_text()}")
+    figures = json.loads((folder / "stdout").read_text().strip().splitlines()[-1])
+    figures["wall_seconds"] = time.perf_counter() - start
+    figures["peak_rss_bytes"] = int(usage.ru_maxrss) * 1024  # Linux reports KiB
+    figures["triangles"] = triangles
+    figures["requested_texels"] = texels
+    figures["raw_embree_rays_per_second"] = _raw_embree(output, rays)
+    figures["efficiency"] = (figures["rays_traced"] / figures["seconds"]) / figures["raw_embree_rays_per_second"]
+    return figures
+
+
+def _raw_embree(bundle_path: Path, rays: int) -> float:
+    from ..baker import raw_occlusion_throughput
+    from ..bundle import read_bundle
+
+    bundle = read_bundle(bundle_path)
+    height, width = bundle.validity.shape
+    result = raw_occlusion_throughput(bundle.positions, bundle.normals, bundle.uv1, bundle.indices,
+                                      lightmap_size=(width, height), rays_per_texel=rays)
+    return float(result["rays_per_second"])
+
+
+def _table(rows: list[dict], title: str) -> None:
+    print(title)
+    print(f"  {'triangles':>10s} {'texels':>10s} {'pages':>5s} {'util':>5s} " +
+          " ".join(f"{s:>8s}" for s in STAGES) + f" {'total s':>8s} {'peak MiB':>9s} {'eff':>5s}")
+    for row in rows:
+        stages = " ".join(f"{row['stage_seconds'].get(s, 0.0):8.2f}" for s in STAGES)
+        rss = row["peak_rss_bytes"] / 2**20
+        print(f"  {row['triangles']:10,d} {row['texels']:10,d} {row['pages']:5d} {row['utilisation']:5.2f} {stages} "
+              f"{row['seconds']:8.2f} {rss:9.0f} {100 * row['efficiency']:4.0f}%")
+
+
+def _slopes(rows: list[dict], x: str) -> dict:
+    """Least-squares slope of log(time) against log(x) per stage (1 = linear growth)."""
+    xs = np.log([row[x] for row in rows])
+    result = {}
+    for stage in (*STAGES, "total"):
+        ys = [row["seconds"] if stage == "total" else row["stage_seconds"].get(stage, 0.0) for row in rows]
+        if len(rows) > 1 and min(ys) > 0:
+            result[stage] = float(np.polyfit(xs, np.log(ys), 1)[0])
+    return result
+
+
+def _chart(path: Path, by_triangles: list[dict], by_texels: list[dict], caption: str) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    figure, axes = plt.subplots(1, 2, figsize=(11, 4.6))
+    for axis, rows, key, label in ((axes[0], by_triangles, "triangles", "triangles"),
+                                   (axes[1], by_texels, "texels", "covered lightmap texels")):
+        xs = [row[key] for row in rows]
+        for stage in ("unwrap", "bake", "import", "total"):
+            ys = [row["seconds"] if stage == "total" else row["stage_seconds"].get(stage, 0.0) for row in rows]
+            axis.plot(xs, ys, marker="o", label=stage, linewidth=2.2 if stage == "total" else 1.4)
+        totals = [row["seconds"] for row in rows]
+        axis.plot(xs, [totals[0] * x / xs[0] for x in xs], color="grey", linestyle=":", label="linear from the first")
+        axis.set_xscale("log")
+        axis.set_yscale("log")
+        axis.set_xlabel(label)
+        axis.set_ylabel("wall time (s)")
+        axis.grid(True, which="both", alpha=0.3)
+        axis.legend(fontsize=8, loc="upper left")
+    axes[0].set_title("against triangles (texels fixed)")
+    axes[1].set_title("against texels (triangles fixed)")
+    figure.text(0.5, 0.01, caption, ha="center", fontsize=8)
+    figure.tight_layout(rect=(0, 0.05, 1, 1))
+    path.parent.mkdir(parents=True, exist_ok=True)
+    figure.savefig(path, dpi=110)
+    print(f"wrote {path}")
+
+
+def _numbers(text: str) -> list[int]:
+    return [int(float(value)) for value in text.split(",") if value]
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="prt-bench scaling", description=__doc__)
+    parser.add_argument("--triangles", type=_numbers, default=[10_000, 100_000, 1_000_000],
+                        help="triangle counts of the first sweep (comma-separated)")
+    parser.add_argument("--texels", type=_numbers, default=[100_000, 1_000_000, 4_000_000],
+                        help="texel counts of the second sweep")
+    parser.add_argument("--fixed-texels", type=int, default=1_000_000, help="texels of the triangle sweep")
+    parser.add_argument("--fixed-triangles", type=int, default=100_000, help="triangles of the texel sweep")
+    parser.add_argument("--rays", type=int, default=128, help="rays per texel")
+    parser.add_argument("--max-page-size", type=int, default=4096, help="lightmap.max_page_size of the level")
+    parser.add_argument("--json", type=Path, default=None)
+    parser.add_argument("--chart", type=Path, default=None, help="write the log-log chart (PNG; needs matplotlib)")
+    parser.add_argument("--one", nargs=2, metavar=("MANIFEST", "OUTPUT"), help=argparse.SUPPRESS)
+    args = parser.parse_args(argv)
+    if args.one:
+        return cook_one(*args.one)
+    runs: dict[tuple[int, int], dict] = {}
+    with tempfile.TemporaryDirectory() as scratch:
+        def run(triangles, texels):
+            if (triangles, texels) not in runs:
+                folder = Path(scratch) / f"level-{triangles}-{texels}"
+                print(f"cooking a {triangles:,}-triangle level at {texels:,} texels ...", flush=True)
+                runs[(triangles, texels)] = measure(folder, triangles, texels, args.rays, args.max_page_size)
+            return runs[(triangles, texels)]
+
+        by_triangles = [run(t, args.fixed_texels) for t in args.triangles]
+        by_texels = [run(args.fixed_triangles, t) for t in args.texels]
+    _table(by_triangles, f"against triangles, {args.fixed_texels:,} texels requested:")
+    _table(by_texels, f"against texels, {args.fixed_triangles:,} triangles:")
+    slopes = {"triangles": _slopes(by_triangles, "triangles"), "texels": _slopes(by_texels, "texels")}
+    for sweep, values in slopes.items():
+        print(f"log-log slope against {sweep} (1 = linear): " +
+              ", ".join(f"{stage} {value:.2f}" for stage, value in values.items()))
+    machine = f"{platform.node() or 'machine'}, {os.cpu_count()} cores, {time.strftime('%Y-%m-%d')}"
+    if args.chart:
+        _chart(args.chart, by_triangles, by_texels,
+               f"prt-bench scaling: generated level (terrain, buildings, vegetation), order 4, K = {args.rays}; "
+               f"{machine}")
+    if args.json:
+        write_json(args.json, {"machine": machine, "rays_per_texel": args.rays, "by_triangles": by_triangles,
+                               "by_texels": by_texels, "slopes": slopes})
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
