@@ -133,7 +133,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--fixed-texels", type=int, default=1_000_000, help="texels of the triangle sweep")
     parser.add_argument("--fixed-triangles", type=int, default=100_000, help="triangles of the texel sweep")
     parser.add_argument("--rays", type=int, default=128, help="rays per texel")
-    parser.add_argument("--max-page-size", type=int, default=4096, help="lightmap.max_page_size of the level")
+    parser.add_argument("--max-page-size", type=int, default=8192, help="lightmap.max_page_size of the level")
     parser.add_argument("--json", type=Path, default=None)
     parser.add_argument("--chart", type=Path, default=None, help="write the log-log chart (PNG; needs matplotlib)")
     parser.add_argument("--one", nargs=2, metavar=("MANIFEST", "OUTPUT"), help=argparse.SUPPRESS)
@@ -147,6 +147,7 @@ def main(argv: list[str] | None = None) -> int:
                 folder = Path(scratch) / f"level-{triangles}-{texels}"
                 print(f"cooking a {triangles:,}-triangle level at {texels:,} texels ...", flush=True)
                 runs[(triangles, texels)] = measure(folder, triangles, texels, args.rays, args.max_page_size)
+                _table([runs[(triangles, texels)]], "  done:")
             return runs[(triangles, texels)]
 
         by_triangles = [run(t, args.fixed_texels) for t in args.triangles]
