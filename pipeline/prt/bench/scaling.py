@@ -107,6 +107,7 @@ def _chart(path: Path, by_triangles: list[dict], by_texels: list[dict], caption:
         axis.plot(xs, [totals[0] * x / xs[0] for x in xs], color="grey", linestyle=":", label="linear from the first")
         axis.set_xscale("log")
         axis.set_yscale("log")
+        axis.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())  # minor labels collide
         axis.set_xlabel(label)
         axis.set_ylabel("wall time (s)")
         axis.grid(True, which="both", alpha=0.3)
@@ -136,10 +137,18 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--max-page-size", type=int, default=8192, help="lightmap.max_page_size of the level")
     parser.add_argument("--json", type=Path, default=None)
     parser.add_argument("--chart", type=Path, default=None, help="write the log-log chart (PNG; needs matplotlib)")
+    parser.add_argument("--replot", type=Path, default=None, metavar="JSON",
+                        help="draw --chart from an earlier run's --json instead of cooking")
     parser.add_argument("--one", nargs=2, metavar=("MANIFEST", "OUTPUT"), help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.one:
         return cook_one(*args.one)
+    if args.replot:
+        earlier = json.loads(args.replot.read_text())
+        _chart(args.chart or args.replot.with_suffix(".png"), earlier["by_triangles"], earlier["by_texels"],
+               f"prt-bench scaling: generated level (terrain, buildings, vegetation), order 4, "
+               f"K = {earlier['rays_per_texel']}; {earlier['machine']}")
+        return 0
     runs: dict[tuple[int, int], dict] = {}
     with tempfile.TemporaryDirectory() as scratch:
         def run(triangles, texels):
