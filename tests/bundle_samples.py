@@ -30,7 +30,8 @@ def grid_mesh(cells: int):
 
 
 def sample_bundle(order=3, lightmap=(8, 6), visibility_dtype=np.float16, pca_components=4, raw=True,
-                  textures=True, seed=0) -> Bundle:
+                  textures=True, seed=0, pages=0) -> Bundle:
+    """`pages` > 1: a paged lightmap (format 1.1), the grid's rows of triangles spread over the pages."""
     rng = np.random.default_rng(seed)
     positions, normals, tangents, uv, indices = grid_mesh(4)
     width, height = lightmap
@@ -46,13 +47,18 @@ def sample_bundle(order=3, lightmap=(8, 6), visibility_dtype=np.float16, pca_com
         materials.append(material_record(albedo=(1, 1, 1, 1), uv_scale=(4, 4), albedo_texture=0, normal_texture=1,
                                          normal_strength=0.5))
     count = order * order
-    visibility = rng.normal(size=(height, width, count)).astype(visibility_dtype) if raw else None
+    lead = (pages, height, width) if pages else (height, width)
+    visibility = rng.normal(size=(*lead, count)).astype(visibility_dtype) if raw else None
     pca = None
     if pca_components:
         pca = PcaVisibility(mean=rng.normal(size=count).astype(np.float32),
                             basis=rng.normal(size=(pca_components, count)).astype(np.float32),
-                            weights=rng.normal(size=(height, width, pca_components)).astype(np.float16))
-    validity = rng.random((height, width)) > 0.1
+                            weights=rng.normal(size=(*lead, pca_components)).astype(np.float16))
+    validity = rng.random(lead) > 0.1
+    page = None
+    if pages:
+        # vertex rows of the 5 x 5 grid, in page order (a triangle's last vertex names its page)
+        page = np.minimum(np.arange(len(positions)) // 5 * pages // 5, pages - 1).astype(np.uint16)
     triangles = len(indices)
     submeshes = submesh_records([(0, triangles // 2, 0), (triangles // 2, triangles - triangles // 2,
                                                          len(materials) - 1)])
@@ -61,12 +67,12 @@ def sample_bundle(order=3, lightmap=(8, 6), visibility_dtype=np.float16, pca_com
                   "provenance": {"inputs": {"meshes/grid.gltf": "sha256:" + "0" * 64}, "tools": {"prt": "test"}}},
         positions=positions, normals=normals, tangents=tangents, uv0=uv * 4, uv1=uv, indices=indices,
         submeshes=submeshes, materials=np.array(materials, dtype=fmt.MATERIAL_RECORD), visibility_order=order,
-        validity=validity, visibility=visibility, pca=pca, textures=texture_list)
+        validity=validity, visibility=visibility, pca=pca, textures=texture_list, page=page)
 
 
 def write_fuzz_seeds(directory) -> list:
     """Seed bundles for prt_bundle_fuzz: raw float16 (with a camera hint) and float32, PCA
-    only, both, no textures."""
+    only, both, no textures, a paged lightmap (format 1.1)."""
     from pathlib import Path
 
     from prt.bundle import write_bundle
@@ -79,6 +85,7 @@ def write_fuzz_seeds(directory) -> list:
         "pca_only": dict(order=4, raw=False, pca_components=6),
         "both_no_textures": dict(order=2, textures=False),
         "wide_lightmap": dict(order=3, lightmap=(17, 3)),
+        "paged": dict(order=3, pages=3),
     }
     paths = []
     for name, settings in variants.items():
@@ -95,7 +102,11 @@ def assert_same(a, b):
     """Every array and record of two Bundles is equal (bit for bit)."""
     for name in ("positions", "normals", "tangents", "uv0", "uv1", "indices", "submeshes", "materials", "validity"):
         np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
-    assert a.visibility_order == b.visibility_order
+    assert a.visibility_order == b.visibility_order and a.pages == b.pages
+    if a.page is None:
+        assert b.page is None
+    else:
+        np.testing.assert_array_equal(a.page, b.page)
     if a.visibility is None:
         assert b.visibility is None
     else:

@@ -6,7 +6,8 @@ give the same verdict on every file, and read accepted files to identical Bundle
 - on each rule of docs/bundle-format.md that the two readers once disagreed on or both
   ignored (zero reserved fields and padding, no trailing bytes, finite materials, META a
   strict JSON object without a byte-order mark, unit normals and tangents, handedness +-1,
-  lightmap UVs in [0, 1]), with the same message;
+  lightmap UVs in [0, 1], the paged lightmap's flag, page count and vertex pages), with
+  the same message;
 - harmless changes (an unknown chunk, optional flag bits, a newer minor version, a finite
   vertex moved) are still accepted by both."""
 
@@ -58,7 +59,7 @@ def write_table(data: bytearray, table: np.ndarray) -> None:
 
 
 SAMPLES = {"raw16 + PCA": dict(), "raw32, order 6": dict(order=6, visibility_dtype=np.float32, pca_components=0),
-           "PCA only": dict(raw=False, pca_components=3)}
+           "PCA only": dict(raw=False, pca_components=3), "paged (1.1)": dict(pages=3)}
 
 
 @pytest.mark.parametrize("sample", SAMPLES)
@@ -114,9 +115,10 @@ def test_structural_mutations_get_the_same_verdict(seed):
         assert_agree(corrupted, f"seed {seed} case {case}")
 
 
-def patched(fourcc: bytes, offset: int, value: bytes) -> bytes:
-    """The encoded sample bundle with `value` written at `offset` in chunk `fourcc`, CRCs fixed."""
-    data = bytearray(encode_bundle(sample_bundle()))
+def patched(fourcc: bytes, offset: int, value: bytes, **sample) -> bytes:
+    """The encoded sample bundle (sample_bundle(**sample)) with `value` written at `offset`
+    in chunk `fourcc`, CRCs fixed."""
+    data = bytearray(encode_bundle(sample_bundle(**sample)))
     at = parse_layout(memoryview(bytes(data))).chunks[fourcc].offset + offset
     data[at:at + len(value)] = value
     fix_chunk_crc(data, fourcc)
@@ -153,8 +155,14 @@ RULES = {
     "entry reserved": (lambda: _entry_reserved(), "chunk META reserved fields are not zero"),
     "gap not zero": (lambda: _gap(b"\1"), "bytes between chunks are not zero"),
     "trailing bytes": (lambda: _trailing(64), "file has 64 bytes after its last chunk"),
-    "LMAP reserved": (lambda: patched(b"LMAP", 12, b"\1\0\0\0"),
-                      "chunk LMAP reserved field is not zero"),
+    "pages without the paged flag": (lambda: patched(b"LMAP", 12, b"\3\0\0\0"),
+                                     "chunk LMAP has several pages but the paged-lightmap flag is clear"),
+    "paged flag without pages": (lambda: bytes(rewrite_header(bytearray(encode_bundle(sample_bundle())), flags=1)),
+                                 "paged-lightmap flag set but chunk LMAP has one page"),
+    "too many pages": (lambda: patched(b"LMAP", 12, np.uint32(4096).tobytes(), pages=3),
+                       "chunk LMAP has 4096 pages, more than 2048"),
+    "page out of range": (lambda: patched(b"VPAG", 0, np.uint16(7).tobytes(), pages=3),
+                          "chunk VPAG names page 7 of 3"),
     "SUBM reserved": (lambda: patched(b"SUBM", 12, b"\1\0\0\0"),
                       "submesh 0 reserved field is not zero"),
     "MATL reserved": (lambda: patched(b"MATL", 44, b"\1\0\0\0"),

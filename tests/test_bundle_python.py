@@ -29,6 +29,37 @@ def test_round_trip(tmp_path, order, dtype, kind):
     assert back.metadata["settings"] == bundle.metadata["settings"]
 
 
+@pytest.mark.parametrize("kind", ["raw", "pca", "both"])
+def test_paged_lightmap_round_trips_as_format_1_1(tmp_path, kind):
+    """A paged lightmap is written as 1.1 with the paged flag, LMAP's page count and VPAG; a
+    one-page bundle stays 1.0 (flags 0, LMAP pages 0, no VPAG)."""
+    bundle = sample_bundle(raw=kind != "pca", pca_components=0 if kind == "raw" else 5, pages=3)
+    path = tmp_path / "paged.prtb"
+    write_bundle(path, bundle)
+    back = read_bundle(path)
+    assert_same(bundle, back)
+    assert back.pages == 3 and back.validity.shape == (3, 6, 8) and back.metadata["format_version"] == "1.1"
+    layout = parse_layout(memoryview(path.read_bytes()))
+    assert (layout.minor, layout.flags) == (1, fmt.FLAG_PAGED_LIGHTMAP) and b"VPAG" in layout.chunks
+    single = parse_layout(memoryview(encode_bundle(sample_bundle())))
+    assert (single.minor, single.flags) == (0, 0) and b"VPAG" not in single.chunks
+
+
+def test_paged_layers_are_page_major():
+    """Row ((page * L + layer) * H + y) * W + x holds coefficients 4 layer .. 4 layer + 3."""
+    values = np.arange(2 * 2 * 3 * 5, dtype=np.float32).reshape(2, 2, 3, 5)  # P=2, H=2, W=3, 5 coefficients
+    layers = to_layers(values)
+    assert layers.shape == (2 * 2 * 2 * 3, 4)
+    for page in range(2):
+        for layer in range(2):
+            for y in range(2):
+                for x in range(3):
+                    for c in range(4):
+                        coefficient = 4 * layer + c
+                        expected = values[page, y, x, coefficient] if coefficient < 5 else 0.0
+                        assert layers[((page * 2 + layer) * 2 + y) * 3 + x, c] == expected
+
+
 def test_writes_are_deterministic_and_aligned(tmp_path):
     data = encode_bundle(sample_bundle())
     assert data == encode_bundle(sample_bundle())

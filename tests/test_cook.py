@@ -211,8 +211,6 @@ BAD_INPUTS = {
                                     '[[meshes]]\nprimitive = "plane"\n', "lightmap.max_page_size: applies to"),
     "unknown packing": (f'{MATERIAL}[lightmap]\npacking = "best"\n[[meshes]]\nprimitive = "plane"\n',
                         "lightmap.packing"),
-    "more than one page": (f'{MATERIAL}[lightmap]\ntexels_per_metre = 16\nmax_page_size = 64\n'
-                           '[[meshes]]\nprimitive = "box"\nsize = [8.0, 8.0, 8.0]\n', "lightmap pages of 64x64"),
 }
 
 
@@ -240,9 +238,7 @@ def test_bad_input_fails_cleanly(tmp_path, case):
     body, message = BAD_INPUTS[case]
     manifest = tmp_path / "scene.toml" if body is None else write_manifest(tmp_path, body)
     output = tmp_path / "out.prtb"
-    # the page count is known after the unwrap, whose progress bar (not a terminal here) is on stderr too
-    quiet = ("--quiet",) if case == "more than one page" else ()
-    completed = run_cook(manifest, "-o", output, *quiet)
+    completed = run_cook(manifest, "-o", output)
     assert completed.returncode == 1, completed.stdout + completed.stderr
     lines = completed.stderr.strip().splitlines()
     assert len(lines) == 1 and "Traceback" not in completed.stderr, completed.stderr

@@ -7,10 +7,12 @@ within float32 rounding. Tolerances come from the texture filtering precision (b
 float32 rounding. Also: PCA with M = N² matches raw within storage
 precision plus the measured table error; a constant white environment on an unoccluded
 flat plane renders as its albedo; SH-rotated lighting renders like lighting projected from
-the rotated source; corrupt or newer bundles raise BundleError with the reason."""
+the rotated source; corrupt or newer bundles raise BundleError with the reason; a paged
+lightmap draws each triangle from its own page."""
 
 from __future__ import annotations
 
+import dataclasses
 import subprocess
 import sys
 from pathlib import Path
@@ -19,7 +21,7 @@ import numpy as np
 import pytest
 
 import prt
-from prt.bundle import BundleError, read_bundle
+from prt.bundle import BundleError, read_bundle, write_bundle
 from prt.cook import cook
 from render_reference import RENDER_SIZE as SIZE
 from render_reference import Evaluation, IndependentLhTable, open_plane_tolerance, setup_view, sun_lighting
@@ -320,3 +322,60 @@ def test_every_render_method_draws(renderer, scene):
         np.testing.assert_array_equal(image, renderer.render_image(method), err_msg=method)
         if method in prt.render.RENDER_METHODS[:5]:
             assert image[drawn].mean() > 0.01, method
+
+
+def _paged_copy(bundle, pages, vertex_page, fill):
+    """`bundle` (one page) as a paged lightmap: page p holds fill(p, layer array) of every
+    per-texel array, and vertex v is on page vertex_page[v]."""
+    def paged(values):
+        return None if values is None else np.stack([fill(p, values) for p in range(pages)])
+
+    copy = dataclasses.replace(bundle, validity=paged(bundle.validity), visibility=paged(bundle.visibility),
+                               page=np.asarray(vertex_page, np.uint16))
+    if bundle.pca is not None:
+        copy.pca = dataclasses.replace(bundle.pca, weights=paged(bundle.pca.weights))
+    return copy
+
+
+def test_paged_bundles_draw_each_triangle_from_its_page(renderer, scene, tmp_path):
+    """A paged lightmap (format 1.1) draws every triangle from its own page: with the baked
+    data on page 1 only (page 0 zero) and every vertex on page 1 the image is the one-page
+    bundle's, bit for bit, for each shading method; with both pages holding the data and
+    the triangles of the second submesh on page 1 (their vertices duplicated) it is too;
+    and with the data on page 0 only but the vertices on page 1 the shadowed methods
+    change (the page attribute is what selects the layer)."""
+    order, path, bundle = scene
+    lighting = sun_lighting(order + 2)
+    setup_view(renderer, path, lighting)
+    methods = ("raw", "pca", "ambient_occlusion")
+    expected = {method: renderer.render_image(method) for method in methods}
+    every_vertex = np.ones(len(bundle.positions), np.uint16)
+
+    def keep_on(page_with_data):
+        return lambda page, values: values if page == page_with_data else np.zeros_like(values)
+
+    cases = {"data on page 1": _paged_copy(bundle, 2, every_vertex, keep_on(1)),
+             "data on page 0, vertices on page 1": _paged_copy(bundle, 2, every_vertex, keep_on(0))}
+    # the second submesh's triangles on page 1: its vertices duplicated there
+    first, count, _ = (int(v) for v in bundle.submeshes[1].tolist()[:3])
+    moved = bundle.indices[first:first + count]
+    used = np.unique(moved)
+    renumber = np.full(len(bundle.positions), -1, np.int64)
+    renumber[used] = len(bundle.positions) + np.arange(len(used))
+    split = dataclasses.replace(
+        bundle, **{name: np.concatenate([getattr(bundle, name), getattr(bundle, name)[used]])
+                   for name in ("positions", "normals", "tangents", "uv0", "uv1")})
+    split.indices = bundle.indices.copy()
+    split.indices[first:first + count] = renumber[moved]
+    vertex_page = np.concatenate([np.zeros(len(bundle.positions)), np.ones(len(used))])
+    cases["second submesh on page 1"] = _paged_copy(split, 2, vertex_page, lambda page, values: values)
+    for name, paged in cases.items():
+        file = tmp_path / f"{name.replace(' ', '-').replace(',', '')}.prtb"
+        write_bundle(file, paged)
+        setup_view(renderer, file, lighting)  # loading a bundle resets the lighting
+        for method in methods:
+            image = renderer.render_image(method)
+            if name.startswith("data on page 0"):
+                assert np.abs(image - expected[method]).max() > 1e-3, (name, method)
+            else:
+                np.testing.assert_array_equal(image, expected[method], err_msg=f"{name}: {method}")

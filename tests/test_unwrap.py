@@ -136,3 +136,34 @@ def test_part_size_bounds_the_unwrap_of_a_connected_mesh():
     positions, normals, faces = heightfield(100, size=100.0)
     result = xatlas_unwrap(positions, normals, faces, 2.0, 2)
     assert result.charts >= len(faces) // unwrap.PART_TRIANGLES
+
+
+def test_a_scene_beyond_the_page_size_cooks_into_pages(tmp_path):
+    """Charts that need more than max_page_size go to several pages: the bundle is a paged
+    lightmap (format 1.1) that both readers read alike, every page holds baked texels, the
+    centroid of each triangle lands on a covered texel of its own page, and the cook is
+    bit-identical on one thread and on all."""
+    from prt.bundle import read_bundle
+    from prt.bundle.native import read_bundle_native
+    from prt.cook import cook
+
+    manifest = tmp_path / "scene.toml"
+    manifest.write_text('[lightmap]\ntexels_per_metre = 8\nmax_page_size = 64\n'
+                        '[visibility]\norder = 3\npca_components = 4\nrays_per_texel = 16\n'
+                        '[[materials]]\nname = "m"\n[[meshes]]\nprimitive = "plane"\nsize = [12.0, 12.0]\n'
+                        '[[meshes]]\nprimitive = "box"\nsize = [3.0, 3.0, 3.0]\ntranslation = [0.0, 1.5, 0.0]\n')
+    summary = cook(manifest, tmp_path / "paged.prtb", cache_dir=tmp_path / "cache")
+    bundle = read_bundle(tmp_path / "paged.prtb")
+    assert summary.pages == bundle.pages > 1 and bundle.lightmap_size == (64, 64)
+    native = read_bundle_native(tmp_path / "paged.prtb")
+    np.testing.assert_array_equal(bundle.visibility, native.visibility)
+    np.testing.assert_array_equal(bundle.page, native.page)
+    assert all(bundle.validity[page].any() for page in range(bundle.pages))
+    pages = bundle.page[bundle.indices]
+    assert np.all(pages == pages[:, :1])
+    centre = bundle.uv1[bundle.indices].mean(axis=1) * 64
+    texel = np.minimum(centre.astype(int), 63)
+    stored = np.abs(bundle.visibility[pages[:, 0], texel[:, 1], texel[:, 0]]).sum(axis=1)
+    assert np.all(stored > 0)
+    cook(manifest, tmp_path / "one-thread.prtb", cache_dir=tmp_path / "cache-1", jobs=1)
+    assert (tmp_path / "one-thread.prtb").read_bytes() == (tmp_path / "paged.prtb").read_bytes()

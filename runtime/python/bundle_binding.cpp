@@ -106,6 +106,7 @@ void bind_bundle_reader(py::module_& m) {
         d["width"] = l.width;
         d["height"] = l.height;
         d["visibility_order"] = l.visibility_order;
+        d["pages"] = self.reader().page_count();
         return d;
       })
       .def("chunks", [](const PyBundleReader& self) {

@@ -1,4 +1,4 @@
-"""Constants and record layouts of the .prtb bundle format, version 1.0.
+"""Constants and record layouts of the .prtb bundle format, version 1.1.
 
 docs/bundle-format.md is the specification; this module and
 runtime/bundle/include/prt/bundle_format.h are its two encodings and must agree (the round-trip
@@ -20,13 +20,15 @@ from .._runtime import BUNDLE_UNIT_TOLERANCE as UNIT_TOLERANCE  # noqa: F401
 
 MAGIC = b"PRTB\r\n\x1a\n"
 VERSION_MAJOR = 1
-VERSION_MINOR = 0
+VERSION_MINOR = 1
 HEADER_SIZE = 64
 CHUNK_ENTRY_SIZE = 48
 ALIGNMENT = 64
 MAX_CHUNKS = 4096
 REQUIRED_FLAGS_MASK = 0x0000FFFF
-KNOWN_REQUIRED_FLAGS = 0
+FLAG_PAGED_LIGHTMAP = 1 << 0  # 1.1: LMAP pages > 1 and VPAG present
+KNOWN_REQUIRED_FLAGS = FLAG_PAGED_LIGHTMAP
+MAX_LIGHTMAP_PAGES = 2048
 
 HEADER = np.dtype([
     ("magic", "S8"), ("major", "<u2"), ("minor", "<u2"), ("flags", "<u4"), ("header_size", "<u4"),
@@ -46,7 +48,7 @@ ELEMENT_DTYPES = {
     F16: np.dtype("<f2"), F32: np.dtype("<f4"), F64: np.dtype("<f8"), TEXT: np.dtype("u1"), RECORD: np.dtype("u1"),
 }
 
-LIGHTMAP_RECORD = np.dtype([("width", "<u4"), ("height", "<u4"), ("visibility_order", "<u4"), ("reserved", "<u4")])
+LIGHTMAP_RECORD = np.dtype([("width", "<u4"), ("height", "<u4"), ("visibility_order", "<u4"), ("pages", "<u4")])
 SUBMESH_RECORD = np.dtype([("first_triangle", "<u4"), ("triangle_count", "<u4"), ("material", "<u4"),
                            ("reserved", "<u4")])
 MATERIAL_RECORD = np.dtype([("albedo", "<f4", 4), ("uv_scale", "<f4", 2), ("uv_offset", "<f4", 2),
@@ -79,6 +81,7 @@ CHUNKS = {
     b"PCAM": ((F32,), None),
     b"PCAB": ((F32,), None),
     b"PCAW": ((F16,), 4),
+    b"VPAG": ((U16,), 1),
 }
 REQUIRED_CHUNKS = (b"META", b"LMAP", b"VPOS", b"VNRM", b"VTAN", b"VUV0", b"VUV1", b"INDX", b"SUBM", b"MATL",
                    b"VMSK")

@@ -36,7 +36,7 @@ class PcaVisibility:
 
     mean: np.ndarray      # (N²,) float32
     basis: np.ndarray     # (M, N²) float32
-    weights: np.ndarray   # (H, W, M) float16
+    weights: np.ndarray   # (H, W, M) float16; (P, H, W, M) for a paged lightmap
 
     @property
     def components(self) -> int:
@@ -55,15 +55,20 @@ class Bundle:
     submeshes: np.ndarray           # structured, format.SUBMESH_RECORD
     materials: np.ndarray           # structured, format.MATERIAL_RECORD
     visibility_order: int
-    validity: np.ndarray            # (H, W) bool
-    visibility: np.ndarray | None = None   # (H, W, N²) float16 or float32
+    validity: np.ndarray            # (H, W) bool; (P, H, W) for a paged lightmap
+    visibility: np.ndarray | None = None   # (H, W, N²) float16 or float32; (P, H, W, N²) paged
     pca: PcaVisibility | None = None
     textures: list[Texture] = field(default_factory=list)
+    page: np.ndarray | None = None  # (V,) uint16 lightmap page of each vertex; None: one page (format 1.0)
 
     @property
     def lightmap_size(self) -> tuple[int, int]:
-        """(width, height) in texels."""
-        return int(self.validity.shape[1]), int(self.validity.shape[0])
+        """(width, height) of a page, in texels."""
+        return int(self.validity.shape[-1]), int(self.validity.shape[-2])
+
+    @property
+    def pages(self) -> int:
+        return 1 if self.page is None else int(self.validity.shape[0])
 
 
 def submesh_records(submeshes: list[tuple[int, int, int]]) -> np.ndarray:

@@ -24,6 +24,8 @@ def bundle_from_reader(reader) -> Bundle:
     reader.validate_all()
     lightmap = reader.lightmap
     width, height, order = lightmap["width"], lightmap["height"], lightmap["visibility_order"]
+    paged = reader.has("VPAG")
+    pages = lightmap["pages"] if paged else 0  # from_layers: 0 = one page, unpaged shapes
 
     def records(fourcc, dtype):
         return np.array(reader.array(fourcc)).reshape(-1).view(dtype)
@@ -38,17 +40,19 @@ def bundle_from_reader(reader) -> Bundle:
                                                             for o, s, w, h in layout]))
     visibility = None
     if reader.has("VISR"):
-        visibility = from_layers(np.array(reader.array("VISR")), height, width, order * order, "VISR")
+        visibility = from_layers(np.array(reader.array("VISR")), height, width, order * order, "VISR", pages)
     pca = None
     if reader.has("PCAM"):
         basis = np.array(reader.array("PCAB")).reshape(-1, order * order)
         pca = PcaVisibility(np.array(reader.array("PCAM")).reshape(-1), basis,
-                            from_layers(np.array(reader.array("PCAW")), height, width, len(basis), "PCAW"))
+                            from_layers(np.array(reader.array("PCAW")), height, width, len(basis), "PCAW", pages))
     return Bundle(
         metadata=json.loads(bytes(reader.array("META")).decode("utf-8")),
         positions=np.array(reader.array("VPOS")), normals=np.array(reader.array("VNRM")),
         tangents=np.array(reader.array("VTAN")), uv0=np.array(reader.array("VUV0")), uv1=np.array(reader.array("VUV1")),
         indices=np.array(reader.array("INDX")), submeshes=records("SUBM", fmt.SUBMESH_RECORD),
         materials=records("MATL", fmt.MATERIAL_RECORD), visibility_order=order,
-        validity=np.array(reader.array("VMSK")).reshape(height, width).astype(bool), visibility=visibility, pca=pca,
-        textures=textures)
+        validity=np.array(reader.array("VMSK")).reshape(
+            (pages, height, width) if paged else (height, width)).astype(bool),
+        visibility=visibility, pca=pca, textures=textures,
+        page=np.array(reader.array("VPAG")).reshape(-1) if paged else None)

@@ -222,12 +222,16 @@ class _Contents:
         return self.layout.chunks[fourcc]
 
 
-def from_layers(layers: np.ndarray, height: int, width: int, count: int, name: str) -> np.ndarray:
-    """Inverse of writer.to_layers: (L * H * W, 4) -> (H, W, count)."""
+def from_layers(layers: np.ndarray, height: int, width: int, count: int, name: str, pages: int = 0) -> np.ndarray:
+    """Inverse of writer.to_layers: (P * L * H * W, 4) -> (H, W, count), or (P, H, W, count)
+    when `pages` is given (a paged lightmap)."""
     layer_total = fmt.layer_count(count)
-    if layers.shape != (layer_total * height * width, 4):
-        _fail(f"chunk {name} has {layers.shape[0]} rows, expected {layer_total * height * width}")
-    values = layers.reshape(layer_total, height, width, 4).transpose(1, 2, 0, 3).reshape(height, width, -1)
+    expected = max(pages, 1) * layer_total * height * width
+    if layers.shape != (expected, 4):
+        _fail(f"chunk {name} has {layers.shape[0]} rows, expected {expected}")
+    values = layers.reshape(max(pages, 1), layer_total, height, width, 4).transpose(0, 2, 3, 1, 4).reshape(
+        max(pages, 1), height, width, -1)
+    values = values if pages else values[0]
     return np.ascontiguousarray(values[..., :count])
 
 
@@ -243,9 +247,14 @@ def parse_bundle(data: bytes | memoryview) -> Bundle:
     lightmap = contents.array(b"LMAP", fmt.LIGHTMAP_RECORD)
     if len(lightmap) != 1:
         _fail("chunk LMAP must hold exactly one record")
-    if int(lightmap[0]["reserved"]):
-        _fail("chunk LMAP reserved field is not zero")
-    width, height, order = (int(lightmap[0][k]) for k in ("width", "height", "visibility_order"))
+    width, height, order, page_field = (int(lightmap[0][k]) for k in ("width", "height", "visibility_order", "pages"))
+    paged = bool(layout.flags & fmt.FLAG_PAGED_LIGHTMAP)
+    if paged != (page_field > 1):
+        _fail("paged-lightmap flag set but chunk LMAP has one page" if paged
+              else "chunk LMAP has several pages but the paged-lightmap flag is clear")
+    if page_field > fmt.MAX_LIGHTMAP_PAGES:
+        _fail(f"chunk LMAP has {page_field} pages, more than {fmt.MAX_LIGHTMAP_PAGES}")
+    pages = max(page_field, 1)
     if not (fmt.MIN_VISIBILITY_ORDER <= order <= fmt.MAX_VISIBILITY_ORDER):
         _fail(f"visibility order {order} outside {fmt.MIN_VISIBILITY_ORDER}..{fmt.MAX_VISIBILITY_ORDER}")
     if width < 1 or height < 1 or width * height > 1 << 32:
@@ -300,16 +309,26 @@ def parse_bundle(data: bytes | memoryview) -> Bundle:
             if index >= 0 and textures[index].format != wanted:
                 _fail(f"material {number}: {slot} {index} has the wrong format")
 
+    page = None
+    if contents.has(b"VPAG") != paged:
+        _fail("a paged lightmap needs chunk VPAG" if paged else "chunk VPAG belongs to a paged lightmap only")
+    if paged:
+        page = contents.array(b"VPAG").reshape(-1)
+        if len(page) != vertices:
+            _fail("chunk VPAG has a different vertex count than VPOS")
+        if len(page) and int(page.max()) >= pages:
+            _fail(f"chunk VPAG names page {int(page.max())} of {pages}")
+    shape = (pages, height, width) if paged else (height, width)
     mask = contents.array(b"VMSK")
-    if mask.size != width * height:
-        _fail(f"chunk VMSK has {mask.size} texels, the lightmap has {width * height}")
+    if mask.size != pages * width * height:
+        _fail(f"chunk VMSK has {mask.size} texels, the lightmap has {pages * width * height}")
     if mask.size and int(mask.max()) > 1:
         _fail("chunk VMSK holds values other than 0 and 1")
-    validity = mask.reshape(height, width).astype(bool)
+    validity = mask.reshape(shape).astype(bool)
 
     visibility = None
     if contents.has(b"VISR"):
-        visibility = from_layers(contents.array(b"VISR"), height, width, order * order, "VISR")
+        visibility = from_layers(contents.array(b"VISR"), height, width, order * order, "VISR", pages if paged else 0)
     pca = None
     pca_chunks = [contents.has(f) for f in (b"PCAM", b"PCAB", b"PCAW")]
     if any(pca_chunks) and not all(pca_chunks):
@@ -321,7 +340,7 @@ def parse_bundle(data: bytes | memoryview) -> Bundle:
         if contents.entry(b"PCAB").columns != order * order or contents.entry(b"PCAB").rows < 1:
             _fail(f"chunk PCAB must have rows of {order * order} values")
         basis = basis.reshape(-1, order * order)
-        weights = from_layers(contents.array(b"PCAW"), height, width, len(basis), "PCAW")
+        weights = from_layers(contents.array(b"PCAW"), height, width, len(basis), "PCAW", pages if paged else 0)
         pca = PcaVisibility(mean.reshape(-1), basis, weights)
     if visibility is None and pca is None:
         _fail("bundle has neither raw (VISR) nor PCA visibility")
@@ -329,7 +348,7 @@ def parse_bundle(data: bytes | memoryview) -> Bundle:
     return Bundle(metadata=metadata, positions=positions, normals=attributes[b"VNRM"], tangents=attributes[b"VTAN"],
                   uv0=attributes[b"VUV0"], uv1=attributes[b"VUV1"], indices=indices, submeshes=submeshes,
                   materials=materials, visibility_order=order, validity=validity, visibility=visibility, pca=pca,
-                  textures=textures)
+                  textures=textures, page=page)
 
 
 def _check_vertex_attributes(attributes: dict) -> None:

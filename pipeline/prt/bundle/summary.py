@@ -20,7 +20,7 @@ def summarize(path: str | os.PathLike) -> dict:
     except BundleError as error:
         raise BundleError(f"{path}: {error}") from None
     width, height = bundle.lightmap_size
-    texels = width * height
+    texels = width * height * bundle.pages
     visibility_bytes = sum(layout.chunks[f].size for f in (b"VISR", b"PCAM", b"PCAB", b"PCAW") if f in layout.chunks)
     per_texel = sum(layout.chunks[f].size for f in (b"VISR", b"PCAW", b"VMSK") if f in layout.chunks) / texels
     return {
@@ -33,7 +33,8 @@ def summarize(path: str | os.PathLike) -> dict:
         "materials": int(len(bundle.materials)),
         "textures": [{"width": t.width, "height": t.height, "levels": len(t.levels),
                       "format": {1: "albedo-srgb8", 2: "normal-rgba8"}[t.format]} for t in bundle.textures],
-        "lightmap": {"width": width, "height": height, "valid_texels": int(bundle.validity.sum()),
+        "lightmap": {"width": width, "height": height, "pages": bundle.pages,
+                     "valid_texels": int(bundle.validity.sum()),
                      "invalid_fraction": float(1.0 - bundle.validity.mean())},
         "visibility": {
             "order": bundle.visibility_order,
@@ -63,7 +64,9 @@ def format_summary(summary: dict) -> str:
         f"  textures   {len(summary['textures'])}"
         + "".join(f"\n             {t['width']}x{t['height']} {t['format']}, {t['levels']} levels"
                   for t in summary["textures"]),
-        f"  lightmap   {lightmap['width']}x{lightmap['height']}, {lightmap['valid_texels']:,} valid texels "
+        f"  lightmap   {lightmap['width']}x{lightmap['height']}"
+        + (f" x {lightmap['pages']} pages" if lightmap["pages"] > 1 else "")
+        + f", {lightmap['valid_texels']:,} valid texels "
         f"({100 * (1 - lightmap['invalid_fraction']):.1f}% of the lightmap; the rest is gutter or invalid)",
         f"  visibility order {visibility['order']} ({visibility['order'] ** 2} coefficients), {', '.join(kinds)}; "
         f"{visibility['bytes']:,} bytes, {visibility['bytes_per_texel']:.1f} bytes per texel",

@@ -18,12 +18,14 @@ _ABSOLUTE_PATH = re.compile(r"^(/|\\\\|[A-Za-z]:[\\/])")
 
 
 def to_layers(values: np.ndarray) -> np.ndarray:
-    """(H, W, C) -> (L(C) * H * W, 4): coefficient groups of four, layer-major, zero padded."""
-    height, width, count = values.shape
+    """(H, W, C) or pages (P, H, W, C) -> (P * L(C) * H * W, 4): coefficient groups of four,
+    page-major then layer-major, zero padded."""
+    paged = values if values.ndim == 4 else values[None]
+    pages, height, width, count = paged.shape
     layers = fmt.layer_count(count)
-    padded = np.zeros((height, width, layers * 4), dtype=values.dtype)
-    padded[..., :count] = values
-    return np.ascontiguousarray(padded.reshape(height, width, layers, 4).transpose(2, 0, 1, 3).reshape(-1, 4))
+    padded = np.zeros((pages, height, width, layers * 4), dtype=values.dtype)
+    padded[..., :count] = paged
+    return np.ascontiguousarray(padded.reshape(pages, height, width, layers, 4).transpose(0, 3, 1, 2, 4).reshape(-1, 4))
 
 
 def _require(condition: bool, message: str) -> None:
@@ -106,28 +108,44 @@ def validate(bundle: Bundle) -> None:
     order = bundle.visibility_order
     _require(isinstance(order, (int, np.integer)) and fmt.MIN_VISIBILITY_ORDER <= order <= fmt.MAX_VISIBILITY_ORDER,
              f"visibility order {order} outside {fmt.MIN_VISIBILITY_ORDER}..{fmt.MAX_VISIBILITY_ORDER}")
-    _require(isinstance(bundle.validity, np.ndarray) and bundle.validity.dtype == np.bool_ and bundle.validity.ndim == 2
-             and min(bundle.validity.shape) >= 1, "validity must be a non-empty (H, W) bool array")
+    paged = bundle.page is not None
+    _require(isinstance(bundle.validity, np.ndarray) and bundle.validity.dtype == np.bool_
+             and bundle.validity.ndim == (3 if paged else 2) and min(bundle.validity.shape) >= 1,
+             "validity must be a non-empty (P, H, W) bool array for a paged lightmap, (H, W) otherwise")
     width, height = bundle.lightmap_size
+    pages = bundle.pages
+    lead = (pages,) if paged else ()
+    if paged:
+        _require(2 <= pages <= fmt.MAX_LIGHTMAP_PAGES, f"a paged lightmap has 2..{fmt.MAX_LIGHTMAP_PAGES} pages, "
+                 f"not {pages} (one page: page = None)")
+        _check_array("lightmap pages", bundle.page, np.uint16, (len(bundle.positions),))
+        _require(int(bundle.page.max(initial=0)) < pages, "a vertex names a lightmap page that does not exist")
     _require(bundle.visibility is not None or bundle.pca is not None, "bundle has neither raw nor PCA visibility")
     if bundle.visibility is not None:
         _require(isinstance(bundle.visibility, np.ndarray) and bundle.visibility.dtype in (np.float16, np.float32),
                  "raw visibility must be float16 or float32")
-        _check_array("raw visibility", bundle.visibility, bundle.visibility.dtype, (height, width, order * order))
+        _check_array("raw visibility", bundle.visibility, bundle.visibility.dtype,
+                     (*lead, height, width, order * order))
     if bundle.pca is not None:
         _check_array("PCA mean", bundle.pca.mean, np.float32, (order * order,))
         _check_array("PCA basis", bundle.pca.basis, np.float32, (None, order * order))
         _require(bundle.pca.components >= 1, "PCA needs at least one component")
-        _check_array("PCA weights", bundle.pca.weights, np.float16, (height, width, bundle.pca.components))
+        _check_array("PCA weights", bundle.pca.weights, np.float16, (*lead, height, width, bundle.pca.components))
 
     _require(isinstance(bundle.metadata, dict), "metadata must be a dict")
     _check_paths(bundle.metadata, "root")
 
 
-def encode_metadata(metadata: dict) -> bytes:
+def format_minor(bundle: Bundle) -> int:
+    """1.1 only where its features are used: a one-page bundle is written as 1.0, which
+    every 1.x reader reads."""
+    return 1 if bundle.page is not None else 0
+
+
+def encode_metadata(metadata: dict, minor: int = 0) -> bytes:
     document = dict(metadata)
     document["format"] = "prtb"
-    document["format_version"] = f"{fmt.VERSION_MAJOR}.{fmt.VERSION_MINOR}"
+    document["format_version"] = f"{fmt.VERSION_MAJOR}.{minor}"
     try:
         return json.dumps(document, sort_keys=True, separators=(",", ":"), ensure_ascii=False,
                           allow_nan=False).encode("utf-8")
@@ -141,7 +159,8 @@ def build_chunks(bundle: Bundle) -> list[tuple[bytes, int, int, int, bytes]]:
     order = bundle.visibility_order
     lightmap = np.zeros(1, dtype=fmt.LIGHTMAP_RECORD)
     lightmap["width"], lightmap["height"], lightmap["visibility_order"] = width, height, order
-    metadata = encode_metadata(bundle.metadata)
+    lightmap["pages"] = bundle.pages if bundle.page is not None else 0
+    metadata = encode_metadata(bundle.metadata, format_minor(bundle))
     chunks = [
         (b"META", fmt.TEXT, 1, len(metadata), metadata),
         (b"LMAP", fmt.RECORD, fmt.LIGHTMAP_RECORD.itemsize, 1, lightmap.tobytes()),
@@ -167,7 +186,9 @@ def build_chunks(bundle: Bundle) -> list[tuple[bytes, int, int, int, bytes]]:
             record["format"], record["data_offset"], record["data_size"] = texture.format, start, len(data) - start
         chunks.append((b"TXTR", fmt.RECORD, fmt.TEXTURE_RECORD.itemsize, len(records), records.tobytes()))
         chunks.append((b"TXDT", fmt.U8, 1, len(data), bytes(data)))
-    chunks.append((b"VMSK", fmt.U8, 1, width * height, bundle.validity.astype(np.uint8).tobytes()))
+    if bundle.page is not None:
+        chunks.append((b"VPAG", fmt.U16, 1, len(bundle.page), np.ascontiguousarray(bundle.page, "<u2").tobytes()))
+    chunks.append((b"VMSK", fmt.U8, 1, bundle.pages * width * height, bundle.validity.astype(np.uint8).tobytes()))
     if bundle.visibility is not None:
         layers = to_layers(bundle.visibility)
         element = fmt.F16 if bundle.visibility.dtype == np.float16 else fmt.F32
@@ -199,7 +220,8 @@ def encode_bundle(bundle: Bundle) -> bytes:
     table_bytes = table.tobytes()
     table_end = fmt.HEADER_SIZE + len(table_bytes)
     header = np.zeros(1, dtype=fmt.HEADER)
-    header["magic"], header["major"], header["minor"] = fmt.MAGIC, fmt.VERSION_MAJOR, fmt.VERSION_MINOR
+    header["magic"], header["major"], header["minor"] = fmt.MAGIC, fmt.VERSION_MAJOR, format_minor(bundle)
+    header["flags"] = fmt.FLAG_PAGED_LIGHTMAP if bundle.page is not None else 0
     header["header_size"], header["chunk_count"], header["chunk_table_offset"] = (
         fmt.HEADER_SIZE, len(chunks), fmt.HEADER_SIZE)
     header["file_size"] = fmt.align(table_end) + len(body)

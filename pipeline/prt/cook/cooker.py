@@ -420,6 +420,18 @@ BAKE_STATS = ("covered_texels", "valid_texels", "invalid_texels", "unfilled_texe
               "seam_edges", "seam_constraints")
 
 
+def _merged_pages(results: list[dict]) -> dict:
+    """Per-page bake results as one: coefficients (P, H, W, N²), validity (P, H, W), counts
+    summed, seam mismatch the worst page's, the occlusion rate over every page."""
+    stats = {name: sum(int(r["stats"][name]) for r in results) for name in BAKE_STATS}
+    for name in ("seam_mismatch_before", "seam_mismatch_after"):
+        stats[name] = max(float(r["stats"][name]) for r in results)
+    seconds = sum(float(r["stats"]["occlusion_seconds"]) for r in results)
+    stats["occlusion_rays_per_second"] = stats["occlusion_rays"] / seconds if seconds > 0 else 0.0
+    return {"coefficients": np.stack([r["coefficients"] for r in results]),
+            "validity": np.stack([r["validity"] for r in results]), "stats": stats}
+
+
 def _bake_stage(manifest: Manifest, cache: StageCache, unwrapped: UnwrappedMesh, jobs: int,
                 quiet: bool, textures: int = 0, cancel=None) -> BakedLightmap:
     from tqdm import tqdm
@@ -433,20 +445,29 @@ def _bake_stage(manifest: Manifest, cache: StageCache, unwrapped: UnwrappedMesh,
         return BakedLightmap(key=key, coefficients=cached["coefficients"], validity=cached["validity"],
                              stats=from_json_array(cached["stats"]), rays_per_second=0.0)
     width, height = unwrapped.resolution
-    _check_memory(width, height, manifest, str(manifest.path), textures)
-    with tqdm(total=3 * width * height, unit="texel", unit_scale=True, desc="bake", disable=quiet,
+    pages = unwrapped.pages
+    _check_memory(width, height * pages, manifest, str(manifest.path), textures)
+    # One bake per page: its triangles are rasterised and stitched, every triangle occludes.
+    triangle_pages = unwrapped.page[unwrapped.indices[:, 0]].astype(np.uint32) if pages > 1 else None
+    results = []
+    with tqdm(total=3 * width * height * pages, unit="texel", unit_scale=True, desc="bake", disable=quiet,
               leave=False) as bar:
-        def progress(done, total, phase):
-            if cancel is not None:
-                cancel()  # raising here cancels the bake (prt.baker)
-            bar.set_postfix_str(phase, refresh=False)
-            bar.update(done - bar.n)
+        for page in range(pages):
+            def progress(done, total, phase, first=3 * width * height * page):
+                if cancel is not None:
+                    cancel()  # raising here cancels the bake (prt.baker)
+                bar.set_postfix_str(phase if pages == 1 else f"page {page + 1}/{pages}: {phase}", refresh=False)
+                bar.update(first + done - bar.n)
 
-        result = bake_visibility(unwrapped.positions.astype(np.float32), unwrapped.normals.astype(np.float32),
-                                 unwrapped.uv1.astype(np.float32), unwrapped.indices.astype(np.uint32),
-                                 lightmap_size=(width, height), order=manifest.visibility_order,
-                                 rays_per_texel=manifest.rays_per_texel, seed=manifest.seed, threads=jobs,
-                                 progress=progress, **manifest.baker)
+            paging = {} if triangle_pages is None else {"triangle_pages": triangle_pages, "page": page}
+            results.append(bake_visibility(
+                unwrapped.positions.astype(np.float32), unwrapped.normals.astype(np.float32),
+                unwrapped.uv1.astype(np.float32), unwrapped.indices.astype(np.uint32), lightmap_size=(width, height),
+                order=manifest.visibility_order, rays_per_texel=manifest.rays_per_texel, seed=manifest.seed,
+                threads=jobs, progress=progress, **paging, **manifest.baker))
+            for name in ("sample_positions", "sample_normals", "coverage", "charts"):
+                results[-1].pop(name, None)  # only coefficients and validity are kept: bounded memory per page
+    result = _merged_pages(results) if pages > 1 else results[0]
     stats = {name: int(result["stats"][name]) for name in BAKE_STATS}
     stats["seam_mismatch_before"] = float(result["stats"]["seam_mismatch_before"])
     stats["seam_mismatch_after"] = float(result["stats"]["seam_mismatch_after"])
@@ -557,7 +578,8 @@ def assemble_bundle(manifest: Manifest, unwrapped: UnwrappedMesh, baked: BakedLi
         uv1=unwrapped.uv1.astype(np.float32), indices=unwrapped.indices.astype(np.uint32),
         submeshes=submesh_records(submeshes), materials=np.array(materials, dtype=fmt.MATERIAL_RECORD),
         visibility_order=manifest.visibility_order, validity=baked.validity.astype(bool),
-        visibility=baked.coefficients.astype(dtype) if manifest.store_raw else None, pca=pca, textures=textures)
+        visibility=baked.coefficients.astype(dtype) if manifest.store_raw else None, pca=pca, textures=textures,
+        page=unwrapped.page.astype(np.uint16) if unwrapped.pages > 1 else None)
 
 
 def write_depfile(depfile: Path, output: Path, inputs: list[Path]) -> None:
@@ -670,10 +692,6 @@ def cook(manifest_path, output, *, jobs: int = 0, force: bool = False, quiet: bo
 
     imported = timed("import", _import_stage, manifest, cache, hashes, external, plan)
     unwrapped = timed("unwrap", _unwrap_stage, manifest, cache, imported, quiet, texture_memory)
-    if unwrapped.pages > 1:
-        raise CookError(f"{manifest.path}: the charts need {unwrapped.pages} lightmap pages of "
-                        f"{unwrapped.resolution[0]}x{unwrapped.resolution[1]}; bundles hold one page in this version: "
-                        f"raise lightmap.max_page_size (up to {unwrap.MAX_SIDE}) or lower lightmap.texels_per_metre")
     baked = timed("bake", _bake_stage, manifest, cache, unwrapped, jobs, quiet, texture_memory, check)
     compressed = timed("pca", _pca_stage, manifest, cache, baked)
     textures, slots = timed("textures", _textures_stage, plan, cache, check)

@@ -17,13 +17,13 @@ from threadpoolctl import threadpool_limits
 class PcaResult:
     mean: np.ndarray             # (N²,) float64
     basis: np.ndarray            # (M, N²) float64
-    weights: np.ndarray          # (H, W, M) float64, every texel (valid or dilated)
+    weights: np.ndarray          # (..., M) float64 over coefficients' leading axes (H, W) or (P, H, W)
     captured_variance: list      # fraction of the total variance kept by the first m components, m = 1..N²
     reconstruction_rmse: list    # RMS error over valid texels with the first m components, m = 1..N²
 
 
 def visibility_pca(coefficients: np.ndarray, validity: np.ndarray, components: int) -> PcaResult:
-    height, width, count = coefficients.shape
+    *texel_shape, count = coefficients.shape
     with threadpool_limits(limits=1):
         samples = coefficients[validity].astype(np.float64)
         if len(samples) == 0:
@@ -45,4 +45,4 @@ def visibility_pca(coefficients: np.ndarray, validity: np.ndarray, components: i
             residual = centred - projected[:, :m] @ basis[:m]
             rmse.append(float(np.sqrt(np.mean(residual ** 2))))
         weights = (coefficients.reshape(-1, count).astype(np.float64) - mean) @ basis[:components].T
-    return PcaResult(mean, basis[:components], weights.reshape(height, width, components), captured, rmse)
+    return PcaResult(mean, basis[:components], weights.reshape(*texel_shape, components), captured, rmse)

@@ -55,6 +55,7 @@ const KnownChunk kKnownChunks[] = {
     {chunk::pca_mean, {t(ElementType::f32), 0}, 0, false},
     {chunk::pca_basis, {t(ElementType::f32), 0}, 0, false},
     {chunk::pca_weights, {t(ElementType::f16), 0}, 4, false},
+    {chunk::vertex_pages, {t(ElementType::u16), 0}, 1, false},
 };
 
 const KnownChunk* known_chunk(std::uint32_t fourcc) {
@@ -345,15 +346,22 @@ BundleResult BundleReader::validate_layout() {
   ChunkView view;
   if (BundleResult r = chunk(chunk::lightmap, &view); !r) return r;
   std::memcpy(&lightmap_, view.data, sizeof(lightmap_));
-  if (lightmap_.reserved != 0) return fail(BundleStatus::invalid_contents, "chunk LMAP reserved field is not zero");
+  const bool paged = (header_.flags & kFlagPagedLightmap) != 0;
+  if (paged != (lightmap_.pages > 1))
+    return fail(BundleStatus::invalid_contents, paged ? "paged-lightmap flag set but chunk LMAP has one page"
+                                                      : "chunk LMAP has several pages but the paged-lightmap flag is clear");
+  if (lightmap_.pages > kMaxLightmapPages)
+    return fail(BundleStatus::invalid_contents, "chunk LMAP has " + std::to_string(lightmap_.pages) + " pages, more than " +
+                                                    std::to_string(kMaxLightmapPages));
   const int order = int(lightmap_.visibility_order);
   if (lightmap_.visibility_order < std::uint32_t(kMinVisibilityOrder) || order > kMaxVisibilityOrder)
     return fail(BundleStatus::invalid_contents, "visibility order " + std::to_string(lightmap_.visibility_order) +
                                                     " outside 2..8");
-  const std::uint64_t texels = std::uint64_t(lightmap_.width) * lightmap_.height;
-  if (texels == 0 || texels > (std::uint64_t(1) << 32))
+  const std::uint64_t page_texels = std::uint64_t(lightmap_.width) * lightmap_.height;
+  if (page_texels == 0 || page_texels > (std::uint64_t(1) << 32))
     return fail(BundleStatus::invalid_contents, "lightmap size " + std::to_string(lightmap_.width) + "x" +
                                                     std::to_string(lightmap_.height) + " is invalid");
+  const std::uint64_t texels = page_texels * page_count();  // every page, page-major (< 2^43)
 
   const ChunkEntry& positions = entries_[find(chunk::positions)];
   vertex_count_ = positions.rows;
@@ -366,6 +374,11 @@ BundleResult BundleReader::validate_layout() {
     return fail(BundleStatus::bad_chunk, "bundle needs at least one submesh and one material");
   if (has(chunk::textures) != has(chunk::texel_data))
     return fail(BundleStatus::missing_chunk, "chunks TXTR and TXDT must come together");
+  if (has(chunk::vertex_pages) != paged)
+    return fail(BundleStatus::missing_chunk, paged ? "a paged lightmap needs chunk VPAG"
+                                                   : "chunk VPAG belongs to a paged lightmap only");
+  if (paged && entries_[find(chunk::vertex_pages)].rows != vertex_count_)
+    return fail(BundleStatus::bad_chunk, "chunk VPAG has a different vertex count than VPOS");
   if (entries_[find(chunk::validity)].rows != texels)
     return fail(BundleStatus::bad_chunk, "chunk VMSK does not match the lightmap size");
 
@@ -548,6 +561,15 @@ BundleResult BundleReader::check_contents(std::size_t index) const {
     case chunk::validity:
       for (std::uint64_t i = 0; i < e.size; ++i)
         if (data[i] > 1) return fail(BundleStatus::invalid_contents, "chunk VMSK holds values other than 0 and 1");
+      break;
+    case chunk::vertex_pages:
+      for (std::uint64_t v = 0; v < e.rows; ++v) {
+        std::uint16_t page;
+        std::memcpy(&page, data + 2 * v, 2);
+        if (page >= page_count())
+          return fail(BundleStatus::invalid_contents, "chunk VPAG names page " + std::to_string(page) + " of " +
+                                                          std::to_string(page_count()));
+      }
       break;
     default:
       break;

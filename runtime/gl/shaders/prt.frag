@@ -13,6 +13,7 @@ in vec3 world_normal;
 in vec4 world_tangent;
 in vec2 material_uv;
 in vec2 lightmap_uv;
+flat in uint lightmap_page;  // of the triangle's provoking (last) vertex
 
 layout(location = 0) out vec4 radiance;
 
@@ -37,9 +38,9 @@ uniform float cosine_scale[49];     // h_lm factors per coefficient (runtime/gl/
 
 layout(binding = 0) uniform sampler2D albedo_map;
 layout(binding = 1) uniform sampler2D normal_map;
-layout(binding = 2) uniform sampler2DArray visibility;   // layer g holds coefficients 4g..4g+3
+layout(binding = 2) uniform sampler2DArray visibility;   // layer page * lh_layers + g: coefficients 4g..4g+3
 layout(binding = 3) uniform sampler2DArray lh_table;     // layer (colour * lh_layers + g)
-layout(binding = 4) uniform sampler2DArray pca_weights;  // layer g holds components 4g..4g+3
+layout(binding = 4) uniform sampler2DArray pca_weights;  // layer page * ceil(M / 4) + g: components 4g..4g+3
 
 // c_m = M_L^T b_m, (m, k): rgb of c_m[k]; m = 0 is the mean. N_H = 3 reads a uniform block
 // (fast on llvmpipe), N_H = 5 and 7 a storage buffer (65 x 49 vec4 outgrow a uniform block).
@@ -154,11 +155,13 @@ void main() {
   if (has_albedo_map) rho *= sample_material(albedo_map, uv).rgb;
   if (method == METHOD_ALBEDO) { radiance = vec4(rho, 1.0); return; }
   vec3 result = vec3(0.0);
+  int visibility_layer0 = int(lightmap_page) * lh_layers;            // this page's first slice
+  int pca_layer0 = int(lightmap_page) * ((pca_components + 3) / 4);
   if (method == METHOD_RAW || method == METHOD_CLASSIC_PRT) {
     // classic PRT looks the table up with the interpolated geometric normal: no normal map
     vec2 lh_uv = lh_coordinates(method == METHOD_CLASSIC_PRT ? normalize(world_normal) : n);
     for (int g = 0; g < lh_layers; ++g) {
-      vec4 v = texture(visibility, vec3(lightmap_uv, float(g)));
+      vec4 v = texture(visibility, vec3(lightmap_uv, float(visibility_layer0 + g)));
       result.r += dot(v, texture(lh_table, vec3(lh_uv, float(g))));
       result.g += dot(v, texture(lh_table, vec3(lh_uv, float(lh_layers + g))));
       result.b += dot(v, texture(lh_table, vec3(lh_uv, float(2 * lh_layers + g))));
@@ -168,7 +171,7 @@ void main() {
     cosine_basis(n, h);
     for (int k = 0; k < 9; ++k) result += pca_vectors[k].rgb * h[k];
     for (int g = 0; 4 * g < pca_components; ++g) {
-      vec4 w = texture(pca_weights, vec3(lightmap_uv, float(g)));
+      vec4 w = texture(pca_weights, vec3(lightmap_uv, float(pca_layer0 + g)));
       for (int c = 0; c < 4 && 4 * g + c < pca_components; ++c) {
         vec3 sum = vec3(0.0);
         for (int k = 0; k < 9; ++k) sum += pca_vectors[(4 * g + c + 1) * 9 + k].rgb * h[k];
@@ -181,7 +184,7 @@ void main() {
     cosine_basis_any(n, cosine_order, h);
     for (int k = 0; k < terms; ++k) result += pca_vectors_high[k].rgb * h[k];
     for (int g = 0; 4 * g < pca_components; ++g) {
-      vec4 w = texture(pca_weights, vec3(lightmap_uv, float(g)));
+      vec4 w = texture(pca_weights, vec3(lightmap_uv, float(pca_layer0 + g)));
       for (int c = 0; c < 4 && 4 * g + c < pca_components; ++c) {
         vec3 sum = vec3(0.0);
         for (int k = 0; k < terms; ++k) sum += pca_vectors_high[(4 * g + c + 1) * terms + k].rgb * h[k];
@@ -199,7 +202,7 @@ void main() {
       cosine_basis(normalize(world_normal), hg);
       float ao = 0.0;
       for (int g = 0; g < lh_layers && 4 * g < 9; ++g) {
-        vec4 v = texture(visibility, vec3(lightmap_uv, float(g)));
+        vec4 v = texture(visibility, vec3(lightmap_uv, float(visibility_layer0 + g)));
         for (int c = 0; c < 4 && 4 * g + c < min(9, visibility_order * visibility_order); ++c) ao += v[c] * hg[4 * g + c];
       }
       result *= clamp(ao / PI, 0.0, 1.0);

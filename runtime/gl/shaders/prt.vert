@@ -5,6 +5,7 @@ layout(location = 1) in vec3 normal;
 layout(location = 2) in vec4 tangent;
 layout(location = 3) in vec2 uv0;
 layout(location = 4) in vec2 uv1;
+layout(location = 5) in uint page;  // lightmap page (VPAG; 0 for a one-page bundle)
 
 uniform mat4 view_projection;
 
@@ -13,6 +14,7 @@ out vec3 world_normal;
 out vec4 world_tangent;
 out vec2 material_uv;
 out vec2 lightmap_uv;
+flat out uint lightmap_page;
 
 void main() {
   world_position = position;
@@ -20,5 +22,6 @@ void main() {
   world_tangent = tangent;
   material_uv = uv0;
   lightmap_uv = uv1;
+  lightmap_page = page;
   gl_Position = view_projection * vec4(position, 1.0);
 }

@@ -102,7 +102,7 @@ void check_drawable(const BundleReader& bundle) {
   const LightmapRecord& lightmap = bundle.lightmap();
   const std::uint64_t coefficients = std::uint64_t(lightmap.visibility_order) * lightmap.visibility_order;
   if (bundle.has(chunk::visibility_raw))
-    fits(lightmap.width, lightmap.height, layer_count(coefficients), "the raw visibility");
+    fits(lightmap.width, lightmap.height, layer_count(coefficients) * bundle.page_count(), "the raw visibility");
   if (bundle.has(chunk::pca_mean)) {
     require(bundle, chunk::pca_mean);
     const ChunkView basis = require(bundle, chunk::pca_basis);
@@ -110,7 +110,7 @@ void check_drawable(const BundleReader& bundle) {
       throw std::invalid_argument("the renderer draws at most " + std::to_string(kMaxPcaComponents) +
                                   " PCA components, this bundle has " + std::to_string(basis.rows));
     require(bundle, chunk::pca_weights);
-    fits(lightmap.width, lightmap.height, layer_count(basis.rows), "the PCA weights");
+    fits(lightmap.width, lightmap.height, layer_count(basis.rows) * bundle.page_count(), "the PCA weights");
   }
   fits(1, 1, 3 * layer_count(coefficients), "the LH table");
 }
@@ -184,7 +184,7 @@ Renderer::Renderer(int width, int height) : width_(width), height_(height) {
 }
 
 Renderer::~Renderer() {
-  glDeleteBuffers(6, buffers_);
+  glDeleteBuffers(7, buffers_);
   if (pca_buffer_) glDeleteBuffers(1, &pca_buffer_);
   for (unsigned t : {visibility_texture_, lh_texture_, pca_texture_, colour_})
     if (t) glDeleteTextures(1, &t);
@@ -201,8 +201,8 @@ void Renderer::load_bundle(const BundleReader& bundle) {
   visibility_order_ = int(lightmap.visibility_order);
   const std::uint32_t attributes[5] = {chunk::positions, chunk::normals, chunk::tangents, chunk::uv0, chunk::uv1};
   const int components[5] = {3, 3, 4, 2, 2};
-  glDeleteBuffers(6, buffers_);
-  glCreateBuffers(6, buffers_);
+  glDeleteBuffers(7, buffers_);
+  glCreateBuffers(7, buffers_);
   for (int a = 0; a < 5; ++a) {
     const ChunkView view = require(bundle, attributes[a]);
     glNamedBufferStorage(buffers_[a], GLsizeiptr(view.size), view.data, 0);
@@ -214,6 +214,18 @@ void Renderer::load_bundle(const BundleReader& bundle) {
   const ChunkView indices = require(bundle, chunk::indices);
   glNamedBufferStorage(buffers_[5], GLsizeiptr(indices.size), indices.data, 0);
   glVertexArrayElementBuffer(vertex_array_, buffers_[5]);
+  // Page of each vertex as an integer attribute; a one-page bundle has none, so zeros.
+  const std::vector<std::uint16_t> first_page(bundle.has(chunk::vertex_pages) ? 0 : bundle.vertex_count(), 0);
+  const ChunkView pages = bundle.has(chunk::vertex_pages)
+                              ? require(bundle, chunk::vertex_pages)
+                              : ChunkView{chunk::vertex_pages, ElementType::u16, 1, first_page.size(),
+                                          reinterpret_cast<const std::uint8_t*>(first_page.data()),
+                                          first_page.size() * sizeof(std::uint16_t)};
+  glNamedBufferStorage(buffers_[6], GLsizeiptr(pages.size), pages.data, 0);
+  glVertexArrayVertexBuffer(vertex_array_, 5, buffers_[6], 0, GLsizei(sizeof(std::uint16_t)));
+  glVertexArrayAttribIFormat(vertex_array_, 5, 1, GL_UNSIGNED_SHORT, 0);
+  glVertexArrayAttribBinding(vertex_array_, 5, 5);
+  glEnableVertexArrayAttrib(vertex_array_, 5);
 
   const ChunkView submeshes = require(bundle, chunk::submeshes), materials = require(bundle, chunk::materials);
   submeshes_.clear();
@@ -248,7 +260,9 @@ void Renderer::load_bundle(const BundleReader& bundle) {
     }
   }
 
-  auto make_array = [&](unsigned& texture, const ChunkView& view, int layers) {
+  // Every page's layers in one array: slice page * layers + layer (docs/bundle-format.md).
+  auto make_array = [&](unsigned& texture, const ChunkView& view, int layers_per_page) {
+    const int layers = layers_per_page * int(bundle.page_count());
     if (texture) glDeleteTextures(1, &texture);
     glCreateTextures(GL_TEXTURE_2D_ARRAY, 1, &texture);
     const bool half = view.element_type == ElementType::f16;

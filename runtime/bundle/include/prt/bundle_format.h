@@ -16,13 +16,17 @@ static_assert(__BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__, "the bundle reader maps
 
 inline constexpr unsigned char kBundleMagic[8] = {'P', 'R', 'T', 'B', '\r', '\n', 0x1a, '\n'};
 inline constexpr std::uint16_t kBundleVersionMajor = 1;
-inline constexpr std::uint16_t kBundleVersionMinor = 0;
+inline constexpr std::uint16_t kBundleVersionMinor = 1;
 inline constexpr std::size_t kBundleHeaderSize = 64;
 inline constexpr std::size_t kChunkEntrySize = 48;
 inline constexpr std::uint64_t kChunkAlignment = 64;
 inline constexpr std::uint32_t kMaxChunks = 4096;
 inline constexpr std::uint32_t kRequiredFlagsMask = 0x0000FFFFu;  // unknown required bits: refuse
-inline constexpr std::uint32_t kKnownRequiredFlags = 0;
+// Required flag of 1.1: the lightmap has several pages (LMAP pages > 1, VPAG present).
+inline constexpr std::uint32_t kFlagPagedLightmap = 1u << 0;
+inline constexpr std::uint32_t kKnownRequiredFlags = kFlagPagedLightmap;
+// Pages of a lightmap at most (a texture array of pages x layers slices; GL 4.5 guarantees 2048).
+inline constexpr std::uint32_t kMaxLightmapPages = 2048;
 // Content rules (docs/bundle-format.md): META nests arrays and objects at most this deep;
 // normals and tangent xyz have a squared length within this of 1.
 inline constexpr int kMaxMetadataNesting = 64;
@@ -66,6 +70,7 @@ inline constexpr std::uint32_t visibility_raw = make_fourcc("VISR");
 inline constexpr std::uint32_t pca_mean = make_fourcc("PCAM");
 inline constexpr std::uint32_t pca_basis = make_fourcc("PCAB");
 inline constexpr std::uint32_t pca_weights = make_fourcc("PCAW");
+inline constexpr std::uint32_t vertex_pages = make_fourcc("VPAG");
 }  // namespace chunk
 
 struct BundleHeader {
@@ -94,7 +99,8 @@ struct ChunkEntry {
 };
 
 struct LightmapRecord {
-  std::uint32_t width, height, visibility_order, reserved;
+  std::uint32_t width, height, visibility_order;
+  std::uint32_t pages;  // 1.1: lightmap pages (0 in 1.0 files: one page)
 };
 
 struct SubmeshRecord {

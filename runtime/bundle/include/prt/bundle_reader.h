@@ -81,6 +81,8 @@ class BundleReader {
 
   // Lightmap record (validated at open).
   const LightmapRecord& lightmap() const { return lightmap_; }
+  // Lightmap pages (1 for 1.0 files); every page is width x height texels.
+  std::uint32_t page_count() const { return lightmap_.pages > 1 ? lightmap_.pages : 1; }
   std::uint64_t vertex_count() const { return vertex_count_; }
   std::uint64_t triangle_count() const { return triangle_count_; }
 

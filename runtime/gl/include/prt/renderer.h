@@ -82,7 +82,7 @@ class Renderer {
 
   int width_, height_;
   unsigned program_ = 0, framebuffer_ = 0, colour_ = 0, depth_ = 0, vertex_array_ = 0;
-  unsigned buffers_[6] = {0, 0, 0, 0, 0, 0};
+  unsigned buffers_[7] = {0, 0, 0, 0, 0, 0, 0};  // five attributes, indices, lightmap pages
   unsigned visibility_texture_ = 0, lh_texture_ = 0, pca_texture_ = 0, pca_buffer_ = 0;
   std::vector<unsigned> textures_;
   std::vector<Submesh> submeshes_;
