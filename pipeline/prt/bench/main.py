@@ -10,6 +10,7 @@
   accuracy     error vs the Monte Carlo ground truth, frame cost, memory (docs/accuracy.md)
   cook         cook times and bundle sizes per visibility representation (docs/cooker.md)
   scaling      cook time per stage, peak memory and efficiency against triangles and texels (docs/baker.md)
+  distributed  bake throughput on a Dask LocalCluster of 1 and 2 workers vs local threads (docs/distributed.md)
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ from ..cli import quiet_broken_pipe
 # name -> module of prt.bench with a main(argv) -> int
 BENCHMARKS = {"sh": "sh", "bundle": "bundle", "bake": "bake", "bake-scenes": "bake_scenes", "seams": "seams",
               "lh": "lh", "frame": "frame", "accuracy": "accuracy", "cook": "cook",
-              "scaling": "scaling"}
+              "scaling": "scaling", "distributed": "distributed"}
 
 
 @quiet_broken_pipe

@@ -62,9 +62,11 @@ def _raw_embree(bundle_path: Path, rays: int) -> float:
     from ..bundle import read_bundle
 
     bundle = read_bundle(bundle_path)
-    height, width = bundle.validity.shape
+    paging = {}
+    if bundle.page is not None:  # the first page's texels, every triangle occluding, as its bake traced
+        paging = {"triangle_pages": bundle.page[bundle.indices[:, 0]].astype(np.uint32), "page": 0}
     result = raw_occlusion_throughput(bundle.positions, bundle.normals, bundle.uv1, bundle.indices,
-                                      lightmap_size=(width, height), rays_per_texel=rays)
+                                      lightmap_size=bundle.lightmap_size, rays_per_texel=rays, **paging)
     return float(result["rays_per_second"])
 
 
@@ -134,7 +136,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--fixed-texels", type=int, default=1_000_000, help="texels of the triangle sweep")
     parser.add_argument("--fixed-triangles", type=int, default=100_000, help="triangles of the texel sweep")
     parser.add_argument("--rays", type=int, default=128, help="rays per texel")
-    parser.add_argument("--max-page-size", type=int, default=8192, help="lightmap.max_page_size of the level")
+    parser.add_argument("--max-page-size", type=int, default=2048, help="lightmap.max_page_size of the level")
     parser.add_argument("--json", type=Path, default=None)
     parser.add_argument("--chart", type=Path, default=None, help="write the log-log chart (PNG; needs matplotlib)")
     parser.add_argument("--replot", type=Path, default=None, metavar="JSON",

@@ -133,7 +133,7 @@ def cook_command(arguments: argparse.Namespace) -> int:
         try:
             summary = cook(arguments.scene, arguments.output, jobs=arguments.jobs, force=arguments.force,
                            quiet=arguments.quiet, cache_dir=arguments.cache_dir, depfile=arguments.depfile,
-                           cancel=signals.check)
+                           cancel=signals.check, scheduler=arguments.scheduler)
             signals.check()  # a signal some library swallowed after the last check
         except Exception as error:
             signals.finishing = True
@@ -172,6 +172,9 @@ def build_parsers() -> tuple[argparse.ArgumentParser, argparse.ArgumentParser]:
                              help="stage cache folder (default: .prt-cook-cache beside the output)")
     cook_parser.add_argument("--depfile", default=None, help="write a Make-style depfile of every input read")
     cook_parser.add_argument("--timings", action="store_true", help="also print the wall time of every stage")
+    cook_parser.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                             help="bake the lightmap pages on a Dask cluster: tcp://HOST:PORT of its scheduler, or "
+                                  "local:N to start N local workers (docs/distributed.md); default: this process")
     info_parser = argparse.ArgumentParser(prog="prt-cook info", description="validate a bundle and print a summary")
     info_parser.add_argument("bundle", help="path of a .prtb bundle")
     info_parser.add_argument("--json", action="store_true", help="print the summary as JSON")

@@ -433,7 +433,10 @@ def _merged_pages(results: list[dict]) -> dict:
 
 
 def _bake_stage(manifest: Manifest, cache: StageCache, unwrapped: UnwrappedMesh, jobs: int,
-                quiet: bool, textures: int = 0, cancel=None) -> BakedLightmap:
+                quiet: bool, textures: int = 0, cancel=None, scheduler: str | None = None) -> BakedLightmap:
+    """One bake per lightmap page (its triangles rasterised and stitched, every triangle
+    occluding), here or, with `scheduler`, as one task per page on a Dask cluster
+    (distributed.py): the same calls, so the same bytes."""
     from tqdm import tqdm
 
     from ..baker import bake_visibility
@@ -447,8 +450,17 @@ def _bake_stage(manifest: Manifest, cache: StageCache, unwrapped: UnwrappedMesh,
     width, height = unwrapped.resolution
     pages = unwrapped.pages
     _check_memory(width, height * pages, manifest, str(manifest.path), textures)
-    # One bake per page: its triangles are rasterised and stitched, every triangle occludes.
-    triangle_pages = unwrapped.page[unwrapped.indices[:, 0]].astype(np.uint32) if pages > 1 else None
+    scene = {"positions": unwrapped.positions.astype(np.float32), "normals": unwrapped.normals.astype(np.float32),
+             "uv1": unwrapped.uv1.astype(np.float32), "indices": unwrapped.indices.astype(np.uint32),
+             "triangle_pages": unwrapped.page[unwrapped.indices[:, 0]].astype(np.uint32) if pages > 1 else None}
+    settings = dict(lightmap_size=(width, height), order=manifest.visibility_order,
+                    rays_per_texel=manifest.rays_per_texel, seed=manifest.seed, threads=jobs, **manifest.baker)
+    if scheduler is not None:
+        from .distributed import bake_pages
+
+        with tqdm(total=pages, unit="page", desc=f"bake on {scheduler}", disable=quiet, leave=False) as bar:
+            results = bake_pages(scheduler, scene, settings, pages, done=lambda page: bar.update(1), cancel=cancel)
+        return _stored_bake(cache, key, _merged_pages(results) if pages > 1 else results[0])
     results = []
     with tqdm(total=3 * width * height * pages, unit="texel", unit_scale=True, desc="bake", disable=quiet,
               leave=False) as bar:
@@ -459,15 +471,16 @@ def _bake_stage(manifest: Manifest, cache: StageCache, unwrapped: UnwrappedMesh,
                 bar.set_postfix_str(phase if pages == 1 else f"page {page + 1}/{pages}: {phase}", refresh=False)
                 bar.update(first + done - bar.n)
 
-            paging = {} if triangle_pages is None else {"triangle_pages": triangle_pages, "page": page}
-            results.append(bake_visibility(
-                unwrapped.positions.astype(np.float32), unwrapped.normals.astype(np.float32),
-                unwrapped.uv1.astype(np.float32), unwrapped.indices.astype(np.uint32), lightmap_size=(width, height),
-                order=manifest.visibility_order, rays_per_texel=manifest.rays_per_texel, seed=manifest.seed,
-                threads=jobs, progress=progress, **paging, **manifest.baker))
+            paging = {} if pages == 1 else {"triangle_pages": scene["triangle_pages"], "page": page}
+            results.append(bake_visibility(scene["positions"], scene["normals"], scene["uv1"], scene["indices"],
+                                           progress=progress, **settings, **paging))
             for name in ("sample_positions", "sample_normals", "coverage", "charts"):
-                results[-1].pop(name, None)  # only coefficients and validity are kept: bounded memory per page
-    result = _merged_pages(results) if pages > 1 else results[0]
+                results[-1].pop(name, None)  # only coefficients and validity are kept
+    return _stored_bake(cache, key, _merged_pages(results) if pages > 1 else results[0])
+
+
+def _stored_bake(cache: StageCache, key: str, result: dict) -> BakedLightmap:
+    """The bake's record, cached: its coefficients, validity and the statistics kept."""
     stats = {name: int(result["stats"][name]) for name in BAKE_STATS}
     stats["seam_mismatch_before"] = float(result["stats"]["seam_mismatch_before"])
     stats["seam_mismatch_after"] = float(result["stats"]["seam_mismatch_after"])
@@ -645,9 +658,11 @@ def _check_target(target: Path, option: str, roles: dict[Path, str], identities:
 
 
 def cook(manifest_path, output, *, jobs: int = 0, force: bool = False, quiet: bool = True,
-         cache_dir=None, depfile=None, cancel=None) -> CookSummary:
+         cache_dir=None, depfile=None, cancel=None, scheduler: str | None = None) -> CookSummary:
     """`cancel`, when given, is called between stages and during the bake; it raises (for
-    instance KeyboardInterrupt) to stop the cook, which then writes nothing."""
+    instance KeyboardInterrupt) to stop the cook, which then writes nothing. `scheduler`:
+    bake the lightmap pages on that Dask cluster ("tcp://HOST:PORT", or "local:N" for a
+    LocalCluster of N workers) instead of this process (distributed.py)."""
     start = time.perf_counter()
     check = cancel if cancel is not None else (lambda: None)
     manifest = load_manifest(manifest_path)
@@ -670,6 +685,10 @@ def cook(manifest_path, output, *, jobs: int = 0, force: bool = False, quiet: bo
     if depfile:
         depfile = resolved(depfile, str(absolute(depfile)))
         _check_target(depfile, "the depfile", roles | {output: "the output"}, identities)
+    if scheduler is not None:
+        from .distributed import check_scheduler
+
+        check_scheduler(scheduler)  # an unreachable cluster fails now, not after the unwrap
     cache = StageCache(absolute(cache_dir) if cache_dir else output.parent / ".prt-cook-cache", force=force)
     root = manifest.path.parent
     inputs = sorted(roles)
@@ -692,7 +711,7 @@ def cook(manifest_path, output, *, jobs: int = 0, force: bool = False, quiet: bo
 
     imported = timed("import", _import_stage, manifest, cache, hashes, external, plan)
     unwrapped = timed("unwrap", _unwrap_stage, manifest, cache, imported, quiet, texture_memory)
-    baked = timed("bake", _bake_stage, manifest, cache, unwrapped, jobs, quiet, texture_memory, check)
+    baked = timed("bake", _bake_stage, manifest, cache, unwrapped, jobs, quiet, texture_memory, check, scheduler)
     compressed = timed("pca", _pca_stage, manifest, cache, baked)
     textures, slots = timed("textures", _textures_stage, plan, cache, check)
     begin = time.perf_counter()

@@ -1,0 +1,94 @@
+"""Baking lightmap pages on a Dask distributed cluster (`prt-cook --scheduler`;
+docs/distributed.md).
+
+A page is the unit of work: one task per lightmap page, each the same `bake_visibility`
+call a local cook makes for that page, so the bundle is bit-identical to a local cook
+whatever the cluster. The scene's arrays travel to every worker once (`Client.scatter`
+with broadcast); each task sends back its page's coefficients and validity. A worker
+lost mid-task (killed, out of memory, its machine gone) has its tasks rerun on another by
+the scheduler (distributed's `allowed-failures`, 3 by default)."""
+
+from __future__ import annotations
+
+import logging
+import os
+import uuid
+
+from .errors import CookError
+
+CONNECT_SECONDS = 5  # an unreachable scheduler is an error after this long
+
+
+def open_cluster(address: str):
+    """(client, cluster or None) for `address`: "local:N" starts a LocalCluster of N worker
+    processes on this machine (for tests and for trying the flag); anything else is a
+    scheduler address distributed accepts (tcp://HOST:PORT)."""
+    try:
+        from distributed import Client, LocalCluster
+    except ImportError:
+        raise CookError(f"--scheduler {address}: needs the 'distributed' package "
+                        "(pip install 'prt[distributed]')") from None
+    if address.startswith("local:"):
+        check_scheduler(address)
+        cluster = LocalCluster(n_workers=int(address.partition(":")[2]), threads_per_worker=1, processes=True,
+                               dashboard_address=None, silence_logs=logging.ERROR)
+        return Client(cluster), cluster
+    try:
+        return Client(address, timeout=CONNECT_SECONDS), None
+    except (OSError, TimeoutError, ValueError) as error:
+        raise CookError(f"--scheduler {address}: cannot reach the Dask scheduler ({error})") from None
+
+
+def check_scheduler(address: str) -> None:
+    """Refuse a bad address or an unreachable scheduler before the cook starts (CookError,
+    within CONNECT_SECONDS); "local:N" is only checked for its form."""
+    if address.startswith("local:"):
+        count = address.partition(":")[2]
+        if not count.isdigit() or not 1 <= int(count) <= 64:
+            raise CookError(f"--scheduler {address}: local:N needs a worker count N in 1..64")
+        return
+    client, _ = open_cluster(address)
+    client.close()
+
+
+def bake_page(scene: dict, settings: dict, page: int) -> dict:
+    """One page's bake, on a worker: what the local cook's bake of that page returns, less
+    the debug arrays."""
+    from ..baker import bake_visibility
+
+    paging = {} if scene["triangle_pages"] is None else {"triangle_pages": scene["triangle_pages"], "page": page}
+    result = bake_visibility(scene["positions"], scene["normals"], scene["uv1"], scene["indices"], **settings,
+                             **paging)
+    return {"coefficients": result["coefficients"], "validity": result["validity"], "stats": result["stats"]}
+
+
+def bake_pages(address: str, scene: dict, settings: dict, pages: int, done=None, cancel=None) -> list[dict]:
+    """Every page's bake on the cluster at `address`, in page order. `done(page)` is called
+    as each page comes back; `cancel()` may raise to stop (the tasks are cancelled)."""
+    from distributed import as_completed
+
+    client, cluster = open_cluster(address)
+    futures = []
+    try:
+        if address.startswith("local:"):
+            # the workers share this machine's cores
+            settings = {**settings, "threads": max((os.cpu_count() or 1) // len(client.scheduler_info()["workers"]), 1)}
+        shared = client.scatter(scene, broadcast=True)
+        token = uuid.uuid4().hex  # task keys unique to this cook on a shared cluster
+        futures = [client.submit(bake_page, shared, settings, page, key=f"prt-bake-{token}-page-{page}", pure=False)
+                   for page in range(pages)]
+        numbers = {future.key: page for page, future in enumerate(futures)}
+        for future in as_completed(futures):
+            if cancel is not None:
+                cancel()
+            if future.status == "error":
+                future.result()  # raises the worker's exception here
+            if done is not None:
+                done(numbers[future.key])
+        return client.gather(futures)
+    finally:
+        if futures:
+            client.cancel(futures)
+        client.close()
+        if cluster is not None:
+            cluster.close()
