@@ -196,7 +196,7 @@ def pack_charts(meshes: list[Charts], density: float, padding: int, *, tight: bo
     vertex), and the pages' (width, height, utilisation of each page)."""
     import xatlas
 
-    def packed(page_size):
+    def packed(page_size, tight=tight):
         atlas = xatlas.Atlas()
         # xatlas reads UV meshes during generate, not in add_uv_mesh: the arrays must outlive it
         arrays = [(mesh.layout.astype(np.float32), mesh.indices.astype(np.uint32)) for mesh in meshes]
@@ -206,12 +206,19 @@ def pack_charts(meshes: list[Charts], density: float, padding: int, *, tight: bo
         return atlas
 
     # xatlas makes every page exactly page_size square, so a scene that fits one page packs
-    # without it (a page of its own size); one whose chart area clearly needs several packs
-    # straight into pages.
-    chart_texels = sum(uv_area(mesh.layout, mesh.indices) for mesh in meshes) * density * density
-    atlas = packed(max_page_size if max_page_size and chart_texels > max_page_size ** 2 else 0)
-    if max_page_size and max(atlas.width, atlas.height) > max_page_size:
-        atlas = packed(max_page_size)
+    # without it (a page of its own size). Whether it fits is measured by the fast placement
+    # (the 1M-triangle level: 4.3 s), not by a tight packing without a page size, which grows
+    # its atlas step by step (27 s there, against 7 s tight into 2048-texel pages).
+    if not max_page_size:
+        atlas = packed(0)
+    else:
+        probe = packed(0, tight=False)
+        if max(probe.width, probe.height) > max_page_size:
+            atlas = packed(max_page_size)
+        else:
+            atlas = packed(0) if tight else probe
+            if max(atlas.width, atlas.height) > max_page_size:  # tight larger than fast: not seen, but possible
+                atlas = packed(max_page_size)
     results = []
     for number in range(len(meshes)):
         vertex_map, indices, uvs = atlas.get_mesh(number)
