@@ -81,6 +81,12 @@ def remove_stale_temporaries(path: str | os.PathLike) -> list[Path]:
 
 
 def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> None:
+    atomic_write_stream(path, lambda stream: stream.write(data))
+
+
+def atomic_write_stream(path: str | os.PathLike, write) -> None:
+    """`write(stream)` fills the temporary file (a large output streams to disk instead of
+    being built in memory first); then fsync and rename, as atomic_write_bytes."""
     path = Path(path)
     remove_stale_temporaries(path)
     temporary = None
@@ -88,7 +94,7 @@ def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> None:
         descriptor, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.{os.getpid()}-",
                                                  suffix=".tmp")
         with os.fdopen(descriptor, "wb") as stream:
-            stream.write(data)
+            write(stream)
             stream.flush()
             os.fsync(stream.fileno())
         os.chmod(temporary, 0o666 & ~_umask())  # mkstemp makes 0600; give the usual permissions

@@ -12,7 +12,6 @@ from __future__ import annotations
 import functools
 import hashlib
 import importlib.util
-import io
 import json
 import warnings
 from pathlib import Path
@@ -20,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import __version__
-from ..atomic import atomic_write_bytes
+from ..atomic import atomic_write_stream
 from .errors import CookError
 
 DIGEST = "__digest__"  # the entry's own digest, stored beside its arrays
@@ -54,7 +53,7 @@ def arrays_digest(stage: str, key: str, arrays: dict) -> str:
     for name in sorted(arrays):
         array = np.asarray(arrays[name])
         digest.update(f"{name}\0{array.dtype.str}\0{array.shape}\0".encode())
-        digest.update(np.ascontiguousarray(array).tobytes())
+        digest.update(np.ascontiguousarray(array).reshape(-1).view(np.uint8))  # the bytes, without a copy
     return "sha256:" + digest.hexdigest()
 
 
@@ -107,11 +106,11 @@ class StageCache:
 
     def store(self, stage: str, key: str, arrays: dict) -> None:
         path = self._path(stage, key)
-        buffer = io.BytesIO()
-        np.savez(buffer, **arrays, **{DIGEST: np.array(arrays_digest(stage, key, arrays))})
+        digest = np.array(arrays_digest(stage, key, arrays))
         try:
             path.parent.mkdir(parents=True, exist_ok=True)
-            atomic_write_bytes(path, buffer.getvalue())
+            # streamed to the file: a level's coefficients are not copied into memory first
+            atomic_write_stream(path, lambda stream: np.savez(stream, **arrays, **{DIGEST: digest}))
         except OSError as error:
             raise CookError(f"{getattr(error, 'filename', None) or path}: cannot write the cache entry "
                             f"({error.strerror or error})") from None

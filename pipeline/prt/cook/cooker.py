@@ -497,7 +497,8 @@ def _pca_stage(manifest: Manifest, cache: StageCache, baked: BakedLightmap) -> C
     key = cache.key("pca", {"bake": baked.key, "components": manifest.pca_components})
     data = cache.load("pca", key)
     if data is None:
-        result = visibility_pca(baked.coefficients, baked.validity, manifest.pca_components)
+        result = visibility_pca(baked.coefficients, baked.validity, manifest.pca_components,
+                                weights_dtype=np.float16)  # the bundle's precision: no float64 copy of the level
         data = {"mean": result.mean, "basis": result.basis, "weights": result.weights,
                 "report": json_array({"captured_variance": result.captured_variance,
                                       "reconstruction_rmse": result.reconstruction_rmse})}
