@@ -23,9 +23,17 @@ def to_layers(values: np.ndarray) -> np.ndarray:
     paged = values if values.ndim == 4 else values[None]
     pages, height, width, count = paged.shape
     layers = fmt.layer_count(count)
-    padded = np.zeros((pages, height, width, layers * 4), dtype=values.dtype)
-    padded[..., :count] = paged
+    padded = paged
+    if count != layers * 4:  # (a multiple of four, as order 4, 6 and 8 give, needs no padded copy)
+        padded = np.zeros((pages, height, width, layers * 4), dtype=values.dtype)
+        padded[..., :count] = paged
     return np.ascontiguousarray(padded.reshape(pages, height, width, layers, 4).transpose(0, 3, 1, 2, 4).reshape(-1, 4))
+
+
+def _little_endian_bytes(array: np.ndarray) -> np.ndarray:
+    """The array's bytes, little-endian, as a flat uint8 view (no copy on this machine):
+    what a chunk stores, without the copies tobytes() would make of a large array."""
+    return np.ascontiguousarray(array, array.dtype.newbyteorder("<")).reshape(-1).view(np.uint8)
 
 
 def _require(condition: bool, message: str) -> None:
@@ -188,17 +196,18 @@ def build_chunks(bundle: Bundle) -> list[tuple[bytes, int, int, int, bytes]]:
         chunks.append((b"TXDT", fmt.U8, 1, len(data), bytes(data)))
     if bundle.page is not None:
         chunks.append((b"VPAG", fmt.U16, 1, len(bundle.page), np.ascontiguousarray(bundle.page, "<u2").tobytes()))
-    chunks.append((b"VMSK", fmt.U8, 1, bundle.pages * width * height, bundle.validity.astype(np.uint8).tobytes()))
+    chunks.append((b"VMSK", fmt.U8, 1, bundle.pages * width * height,
+                   _little_endian_bytes(bundle.validity.astype(np.uint8))))
     if bundle.visibility is not None:
         layers = to_layers(bundle.visibility)
         element = fmt.F16 if bundle.visibility.dtype == np.float16 else fmt.F32
-        chunks.append((b"VISR", element, 4, len(layers), layers.astype(layers.dtype.newbyteorder("<")).tobytes()))
+        chunks.append((b"VISR", element, 4, len(layers), _little_endian_bytes(layers)))
     if bundle.pca is not None:
         chunks.append((b"PCAM", fmt.F32, order * order, 1, np.ascontiguousarray(bundle.pca.mean, "<f4").tobytes()))
         chunks.append((b"PCAB", fmt.F32, order * order, bundle.pca.components,
                        np.ascontiguousarray(bundle.pca.basis, "<f4").tobytes()))
         weights = to_layers(bundle.pca.weights)
-        chunks.append((b"PCAW", fmt.F16, 4, len(weights), weights.astype("<f2").tobytes()))
+        chunks.append((b"PCAW", fmt.F16, 4, len(weights), _little_endian_bytes(weights.astype(np.float16, copy=False))))
     return chunks
 
 
@@ -207,16 +216,17 @@ def encode_bundle(bundle: Bundle) -> bytes:
     validate(bundle)
     chunks = build_chunks(bundle)
     table = np.zeros(len(chunks), dtype=fmt.CHUNK_ENTRY)
-    offset = fmt.align(fmt.HEADER_SIZE + fmt.CHUNK_ENTRY_SIZE * len(chunks))
-    body = bytearray()
+    start = fmt.align(fmt.HEADER_SIZE + fmt.CHUNK_ENTRY_SIZE * len(chunks))
+    offset = start
     for entry, (fourcc, element, columns, rows, data) in zip(table, chunks):
         assert len(data) == rows * columns * fmt.ELEMENT_DTYPES[element].itemsize, fourcc
         entry["fourcc"], entry["element_type"], entry["columns"], entry["rows"] = fourcc, element, columns, rows
         entry["offset"], entry["size"], entry["crc"] = offset, len(data), zlib.crc32(data)
-        body.extend(data)
-        padding = fmt.align(len(data)) - len(data)
-        body.extend(bytes(padding))
-        offset += len(data) + padding
+        offset += fmt.align(len(data))
+    # one buffer of the file's size, each chunk copied in once (gaps stay zero)
+    out = bytearray(offset)
+    for entry, (_, _, _, _, data) in zip(table, chunks):
+        out[int(entry["offset"]):int(entry["offset"]) + len(data)] = memoryview(data)
     table_bytes = table.tobytes()
     table_end = fmt.HEADER_SIZE + len(table_bytes)
     header = np.zeros(1, dtype=fmt.HEADER)
@@ -224,10 +234,12 @@ def encode_bundle(bundle: Bundle) -> bytes:
     header["flags"] = fmt.FLAG_PAGED_LIGHTMAP if bundle.page is not None else 0
     header["header_size"], header["chunk_count"], header["chunk_table_offset"] = (
         fmt.HEADER_SIZE, len(chunks), fmt.HEADER_SIZE)
-    header["file_size"] = fmt.align(table_end) + len(body)
+    header["file_size"] = len(out)
     header["chunk_table_crc"] = zlib.crc32(table_bytes)
     header["header_crc"] = zlib.crc32(header.tobytes())
-    return header.tobytes() + table_bytes + bytes(fmt.align(table_end) - table_end) + bytes(body)
+    out[:fmt.HEADER_SIZE] = header.tobytes()
+    out[fmt.HEADER_SIZE:table_end] = table_bytes
+    return bytes(out)
 
 
 def write_bundle(path: str | os.PathLike, bundle: Bundle) -> None:

@@ -420,16 +420,32 @@ BAKE_STATS = ("covered_texels", "valid_texels", "invalid_texels", "unfilled_texe
               "seam_edges", "seam_constraints")
 
 
-def _merged_pages(results: list[dict]) -> dict:
-    """Per-page bake results as one: coefficients (P, H, W, N²), validity (P, H, W), counts
-    summed, seam mismatch the worst page's, the occlusion rate over every page."""
-    stats = {name: sum(int(r["stats"][name]) for r in results) for name in BAKE_STATS}
-    for name in ("seam_mismatch_before", "seam_mismatch_after"):
-        stats[name] = max(float(r["stats"][name]) for r in results)
-    seconds = sum(float(r["stats"]["occlusion_seconds"]) for r in results)
-    stats["occlusion_rays_per_second"] = stats["occlusion_rays"] / seconds if seconds > 0 else 0.0
-    return {"coefficients": np.stack([r["coefficients"] for r in results]),
-            "validity": np.stack([r["validity"] for r in results]), "stats": stats}
+class _PageResults:
+    """Per-page bake results gathered into one: coefficients (P, H, W, N²) and validity
+    (P, H, W) filled page by page (each page's own arrays are released as it is added),
+    counts summed, seam mismatch the worst page's, the occlusion rate over every page."""
+
+    def __init__(self, pages: int):
+        self.pages, self.coefficients, self.validity, self.stats = pages, None, None, []
+
+    def add(self, page: int, result: dict) -> None:
+        coefficients = result.pop("coefficients")
+        if self.coefficients is None:
+            self.coefficients = np.empty((self.pages, *coefficients.shape), coefficients.dtype)
+            self.validity = np.empty((self.pages, *result["validity"].shape), bool)
+        self.coefficients[page] = coefficients
+        self.validity[page] = result.pop("validity")
+        self.stats.append(result["stats"])
+
+    def merged(self) -> dict:
+        if self.pages == 1:
+            return {"coefficients": self.coefficients[0], "validity": self.validity[0], "stats": self.stats[0]}
+        stats = {name: sum(int(s[name]) for s in self.stats) for name in BAKE_STATS}
+        for name in ("seam_mismatch_before", "seam_mismatch_after"):
+            stats[name] = max(float(s[name]) for s in self.stats)
+        seconds = sum(float(s["occlusion_seconds"]) for s in self.stats)
+        stats["occlusion_rays_per_second"] = stats["occlusion_rays"] / seconds if seconds > 0 else 0.0
+        return {"coefficients": self.coefficients, "validity": self.validity, "stats": stats}
 
 
 def _bake_stage(manifest: Manifest, cache: StageCache, unwrapped: UnwrappedMesh, jobs: int,
@@ -460,8 +476,11 @@ def _bake_stage(manifest: Manifest, cache: StageCache, unwrapped: UnwrappedMesh,
 
         with tqdm(total=pages, unit="page", desc=f"bake on {scheduler}", disable=quiet, leave=False) as bar:
             results = bake_pages(scheduler, scene, settings, pages, done=lambda page: bar.update(1), cancel=cancel)
-        return _stored_bake(cache, key, _merged_pages(results) if pages > 1 else results[0])
-    results = []
+        gathered = _PageResults(pages)
+        for page, result in enumerate(results):
+            gathered.add(page, result)
+        return _stored_bake(cache, key, gathered.merged())
+    gathered = _PageResults(pages)
     with tqdm(total=3 * width * height * pages, unit="texel", unit_scale=True, desc="bake", disable=quiet,
               leave=False) as bar:
         for page in range(pages):
@@ -472,11 +491,9 @@ def _bake_stage(manifest: Manifest, cache: StageCache, unwrapped: UnwrappedMesh,
                 bar.update(first + done - bar.n)
 
             paging = {} if pages == 1 else {"triangle_pages": scene["triangle_pages"], "page": page}
-            results.append(bake_visibility(scene["positions"], scene["normals"], scene["uv1"], scene["indices"],
-                                           progress=progress, **settings, **paging))
-            for name in ("sample_positions", "sample_normals", "coverage", "charts"):
-                results[-1].pop(name, None)  # only coefficients and validity are kept
-    return _stored_bake(cache, key, _merged_pages(results) if pages > 1 else results[0])
+            gathered.add(page, bake_visibility(scene["positions"], scene["normals"], scene["uv1"], scene["indices"],
+                                               progress=progress, **settings, **paging))
+    return _stored_bake(cache, key, gathered.merged())
 
 
 def _stored_bake(cache: StageCache, key: str, result: dict) -> BakedLightmap:
