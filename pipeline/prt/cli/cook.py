@@ -157,6 +157,8 @@ def cook_command(arguments: argparse.Namespace) -> int:
         if arguments.timings:
             stages = summary.stage_seconds.items()
             print("stages: " + ", ".join(f"{stage} {seconds:.2f} s" for stage, seconds in stages))
+            print("peak memory by the end of each stage: " + ", ".join(
+                f"{stage} {peak / 2**20:,.0f} MiB" for stage, peak in summary.stage_peak_rss.items()))
     return 0
 
 
@@ -171,7 +173,8 @@ def build_parsers() -> tuple[argparse.ArgumentParser, argparse.ArgumentParser]:
     cook_parser.add_argument("--cache-dir", default=None,
                              help="stage cache folder (default: .prt-cook-cache beside the output)")
     cook_parser.add_argument("--depfile", default=None, help="write a Make-style depfile of every input read")
-    cook_parser.add_argument("--timings", action="store_true", help="also print the wall time of every stage")
+    cook_parser.add_argument("--timings", action="store_true",
+                             help="also print the wall time and peak memory of every stage")
     cook_parser.add_argument("--scheduler", default=None, metavar="ADDRESS",
                              help="bake the lightmap pages on a Dask cluster: tcp://HOST:PORT of its scheduler, or "
                                   "local:N to start N local workers (docs/distributed.md); default: this process")

@@ -5,8 +5,10 @@ Bundle from them. See docs/cooker.md."""
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import os
+import resource
 import stat
 import time
 import warnings
@@ -49,6 +51,7 @@ class CookSummary:
     pages: int = 1
     rays_traced: int = 0  # every ray of the bake: placement, classification, occlusion (0 when cached)
     stage_seconds: dict = field(default_factory=dict)  # wall time per stage, in cook order
+    stage_peak_rss: dict = field(default_factory=dict)  # the process's peak resident bytes by the end of each stage
 
     @property
     def utilisation(self) -> float:
@@ -718,13 +721,14 @@ def cook(manifest_path, output, *, jobs: int = 0, force: bool = False, quiet: bo
     if texture_memory:
         _check_memory(0, 0, manifest, str(manifest.path), texture_memory)
 
-    stage_seconds = {}
+    stage_seconds, stage_peak_rss = {}, {}
 
     def timed(stage, function, *args):
         check()
         begin = time.perf_counter()
         result = function(*args)
         stage_seconds[stage] = time.perf_counter() - begin
+        stage_peak_rss[stage] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024  # Linux: KiB
         return result
 
     imported = timed("import", _import_stage, manifest, cache, hashes, external, plan)
@@ -737,6 +741,8 @@ def cook(manifest_path, output, *, jobs: int = 0, force: bool = False, quiet: bo
                   "tools": {"prt": __version__, "numpy": np.__version__}}
     camera = gltf_camera(plan, imported.positions) if manifest.camera is None else None
     bundle = assemble_bundle(manifest, unwrapped, baked, compressed, textures, slots, provenance, plan, camera)
+    # the bundle holds what is stored (float16): drop the float32 bake before encoding the file
+    baked = dataclasses.replace(baked, coefficients=None)
     try:
         contents = encode_bundle(bundle)
     except BundleError as error:
@@ -747,7 +753,7 @@ def cook(manifest_path, output, *, jobs: int = 0, force: bool = False, quiet: bo
                           bundle_bytes=len(contents), lightmap=unwrapped.resolution,
                           degenerate_triangles=imported.degenerate_triangles,
                           ignored_gltf_extensions=plan.ignored_extensions, ignored_gltf_inputs=plan.ignored_inputs,
-                          pages=unwrapped.pages, stage_seconds=stage_seconds,
+                          pages=unwrapped.pages, stage_seconds=stage_seconds, stage_peak_rss=stage_peak_rss,
                           rays_traced=0 if not baked.rays_per_second else sum(
                               int(baked.stats.get(kind, 0)) for kind in
                               ("occlusion_rays", "classification_rays", "placement_rays")))
@@ -767,5 +773,6 @@ def cook(manifest_path, output, *, jobs: int = 0, force: bool = False, quiet: bo
         write_depfile(Path(depfile), output, named)
     summary.cache_hits, summary.cache_misses = cache.hits, cache.misses
     stage_seconds["bundle"] = time.perf_counter() - begin  # assemble, encode, write
+    stage_peak_rss["bundle"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
     summary.seconds = time.perf_counter() - start
     return summary
