@@ -17,6 +17,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import trimesh
 import pygltflib
 import pytest
 
@@ -343,3 +344,18 @@ def test_authored_obj_normals_are_kept(tmp_path):
     for vertex, normal in zip(mesh.positions, mesh.normals):
         expected = authored[np.argmin(np.linalg.norm(positions - vertex, axis=1))]
         np.testing.assert_allclose(normal, expected, atol=1e-6)
+
+
+def test_crease_normals_in_blocks_equal_one_pass(monkeypatch):
+    """crease_normals bounds its memory by working through the corner pairs in blocks of
+    whole corners: any block size gives the same bytes as one block holding every pair."""
+    from prt.cook import geometry
+
+    sphere = trimesh.creation.icosphere(subdivisions=4)
+    positions = sphere.vertices * (1 + 0.1 * np.random.default_rng(1).standard_normal((len(sphere.vertices), 1)))
+    monkeypatch.setattr(geometry, "PAIRS_PER_BLOCK", 1 << 40)
+    whole = geometry.crease_normals(positions, sphere.faces)
+    for block in (1, 997, 20000):
+        monkeypatch.setattr(geometry, "PAIRS_PER_BLOCK", block)
+        for a, b in zip(whole, geometry.crease_normals(positions, sphere.faces)):
+            np.testing.assert_array_equal(a, b)

@@ -153,6 +153,7 @@ def entry_matrix(entry: MeshEntry) -> np.ndarray:
 
 CREASE_DEGREES = 40.0  # faces meeting at a sharper angle keep their own normals
 ZERO_NORMAL = 1e-8  # an authored normal shorter than this is recomputed (transformed())
+PAIRS_PER_BLOCK = 1 << 20  # corner pairs crease_normals holds at once
 
 
 def crease_normals(positions: np.ndarray, indices: np.ndarray, crease_degrees: float = CREASE_DEGREES):
@@ -170,16 +171,27 @@ def crease_normals(positions: np.ndarray, indices: np.ndarray, crease_degrees: f
     order = np.argsort(corners, kind="stable")
     starts = np.searchsorted(corners[order], np.arange(len(positions) + 1))
     degree = np.diff(starts)[corners[order]]  # corners sharing each sorted corner's vertex
-    pairs = int(degree.sum())
-    first = np.repeat(np.arange(len(order)), degree)
-    within = np.arange(pairs) - np.repeat(np.cumsum(degree) - degree, degree)
-    second = np.repeat(starts[corners[order]], degree) + within
-    face_a, face_b = corner_face[order[first]], corner_face[order[second]]
-    similar = np.einsum("pd,pd->p", unit[face_a], unit[face_b]) >= math.cos(math.radians(crease_degrees))
+    threshold = math.cos(math.radians(crease_degrees))
     corner_normals = np.zeros((len(corners), 3))
-    for axis in range(3):  # Σ over the similar faces around the vertex, area-weighted
-        corner_normals[order, axis] = np.bincount(first[similar], weights=weighted[face_b[similar], axis],
-                                                  minlength=len(order))
+    # The pairs, Σ degree² (36 per vertex of a regular grid), in blocks of whole corners, so a
+    # large mesh never holds them all (a 500,000-triangle terrain: 9 M pairs, 0.9 GB at once);
+    # each corner's sum is made within one block, in the same order as in one pass.
+    pair_end = np.cumsum(degree)
+    begin = 0
+    while begin < len(order):
+        end = max(int(np.searchsorted(pair_end, pair_end[begin] - degree[begin] + PAIRS_PER_BLOCK, "right")),
+                  begin + 1)
+        block = degree[begin:end]
+        pairs = int(block.sum())
+        first = np.repeat(np.arange(begin, end), block)
+        within = np.arange(pairs) - np.repeat(np.cumsum(block) - block, block)
+        second = np.repeat(starts[corners[order[begin:end]]], block) + within
+        face_a, face_b = corner_face[order[first]], corner_face[order[second]]
+        similar = np.einsum("pd,pd->p", unit[face_a], unit[face_b]) >= threshold
+        for axis in range(3):  # Σ over the similar faces around the vertex, area-weighted
+            corner_normals[order[begin:end], axis] = np.bincount(
+                first[similar] - begin, weights=weighted[face_b[similar], axis], minlength=end - begin)
+        begin = end
     length = np.linalg.norm(corner_normals, axis=1, keepdims=True)
     corner_normals = np.where(length > 0, corner_normals / np.maximum(length, 1e-300), unit[corner_face])
     # one vertex per (original vertex, normal): corners that agree share it
