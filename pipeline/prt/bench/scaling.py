@@ -53,7 +53,11 @@ def measure(folder: Path, triangles: int, texels: float, rays: int, max_page_siz
     figures["peak_rss_bytes"] = int(usage.ru_maxrss) * 1024  # Linux reports KiB
     figures["triangles"] = triangles
     figures["requested_texels"] = texels
-    figures["raw_embree_rays_per_second"] = _raw_embree(output, rays)
+    # in a process of its own too: this one stays small, because a child's ru_maxrss starts from
+    # the resident size of the process it was forked from
+    raw = subprocess.run([sys.executable, "-m", "prt.bench.scaling", "--raw", str(output), str(rays)],
+                         capture_output=True, text=True, check=True)
+    figures["raw_embree_rays_per_second"] = float(raw.stdout.strip().splitlines()[-1])
     figures["efficiency"] = (figures["rays_traced"] / figures["seconds"]) / figures["raw_embree_rays_per_second"]
     return figures
 
@@ -143,9 +147,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--replot", type=Path, default=None, metavar="JSON",
                         help="draw --chart from an earlier run's --json instead of cooking")
     parser.add_argument("--one", nargs=2, metavar=("MANIFEST", "OUTPUT"), help=argparse.SUPPRESS)
+    parser.add_argument("--raw", nargs=2, metavar=("BUNDLE", "RAYS"), help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.one:
         return cook_one(*args.one)
+    if args.raw:
+        print(_raw_embree(Path(args.raw[0]), int(args.raw[1])))
+        return 0
     if args.replot:
         earlier = json.loads(args.replot.read_text())
         _chart(args.chart or args.replot.with_suffix(".png"), earlier["by_triangles"], earlier["by_texels"],
