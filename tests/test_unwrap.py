@@ -77,6 +77,23 @@ def test_partition_covers_every_triangle_once_in_bounded_parts():
     assert all(np.array_equal(a, b) for a, b in zip(parts, again))
 
 
+def test_partition_keeps_connected_components_whole_where_they_fit():
+    """Components no larger than the limit are never cut (a cut is a seam to stitch): two
+    separate heightfields of 200 and 800 triangles in parts of 900 are two whole parts, and
+    a 1,152-triangle one beside them is cut into parts of at most 900."""
+    meshes = [heightfield(10), heightfield(20, lift=5.0), heightfield(24, lift=10.0)]
+    positions = np.concatenate([p for p, _, _ in meshes])
+    offsets = np.cumsum([0] + [len(p) for p, _, _ in meshes])
+    faces = np.concatenate([f + o for (_, _, f), o in zip(meshes, offsets)])
+    owner = np.concatenate([np.full(len(f), k) for k, (_, _, f) in enumerate(meshes)])
+    parts = partition(positions, faces, 900)
+    assert np.array_equal(np.sort(np.concatenate(parts)), np.arange(len(faces)))
+    assert all(len(part) <= 900 for part in parts)
+    for mesh in (0, 1):
+        assert sum(np.any(owner[part] == mesh) for part in parts) == 1  # in one part, whole
+    assert sum(np.any(owner[part] == 2) for part in parts) >= 2
+
+
 @pytest.mark.parametrize("scale", [1.0, 2.0, 0.5])
 def test_each_mesh_gets_its_texel_density(scale):
     """Per mesh, lightmap texel area / surface area = (density x lightmap_scale)^2, within

@@ -7,8 +7,9 @@ centres that sit exactly on a shared edge).
 Unwrapping is two steps, so that it scales and caches per mesh (docs/cooker.md):
 
 1. Charts, per manifest mesh (`chart_mesh`): the mesh is cut into parts of at most
-   `PART_TRIANGLES` triangles (a k-d split of triangle centroids) and xatlas charts every
-   part, in parallel (its own thread pool, one task per part). xatlas grows each chart
+   `PART_TRIANGLES` triangles (its connected components, small ones grouped, large ones
+   split by a k-d split of triangle centroids) and xatlas charts every part, in parallel
+   (its own thread pool, one task per part). xatlas grows each chart
    over its whole part, so the cost of one part is worse than linear in its size (a
    20,000-triangle heightfield as one part: 16 s; as 16 parts: 0.7 s); bounded parts make
    the unwrap linear in triangles. The cuts are seams, stitched by the baker like any
@@ -120,15 +121,45 @@ def texcoord1_problem(uv1, indices, resolution) -> str | None:
 
 
 def partition(positions, indices, limit: int) -> list[np.ndarray]:
-    """Triangle numbers in parts of at most `limit`: split at the median of the longest
-    side of the centroids' bounding box, recursively (a k-d tree; stable sorts, so the
-    same mesh always splits the same way). Each part lists its triangles in mesh order."""
+    """Triangle numbers in parts of at most `limit`. Connected components (triangles that
+    share vertices) are kept whole where they fit, several small ones to a part, in the
+    order of their first triangle: cutting a component makes seams, and seams cost the
+    baker's stitching. A component larger than `limit` is split at the median of the
+    longest side of its centroids' bounding box, recursively (a k-d tree; stable sorts, so
+    the same mesh always splits the same way). Each part lists its triangles in mesh order."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    count = int(indices.max()) + 1 if len(indices) else 0
+    edges = np.concatenate([indices[:, :2], indices[:, 1:]])
+    graph = coo_matrix((np.ones(len(edges), np.int8), (edges[:, 0], edges[:, 1])), shape=(count, count))
+    _, vertex_component = connected_components(graph, directed=False)
+    component = vertex_component[indices[:, 0]]
+    order = np.argsort(component, kind="stable")  # each component's triangles together, in mesh order
+    starts = np.flatnonzero(np.r_[True, component[order][1:] != component[order][:-1]])
+    groups = sorted(np.split(order, starts[1:]), key=lambda members: int(members[0]))
     centroids = positions[indices].mean(axis=1)
-    parts, pending = [], [np.arange(len(indices))]
+    parts, gathered = [], []
+    for members in groups:
+        if len(members) > limit:
+            parts += _split(members, centroids, limit)
+        elif sum(len(g) for g in gathered) + len(members) > limit:
+            parts.append(np.sort(np.concatenate(gathered)))
+            gathered = [members]
+        else:
+            gathered.append(members)
+    if gathered:
+        parts.append(np.sort(np.concatenate(gathered)))
+    return parts
+
+
+def _split(members: np.ndarray, centroids: np.ndarray, limit: int) -> list[np.ndarray]:
+    """A k-d split of one component's triangles into parts of at most `limit`."""
+    parts, pending = [], [members]
     while pending:
         members = pending.pop()
         if len(members) <= limit:
-            parts.append(members)
+            parts.append(np.sort(members))
             continue
         points = centroids[members]
         axis = int(np.argmax(points.max(axis=0) - points.min(axis=0)))
