@@ -22,7 +22,7 @@ from ..atomic import atomic_write_bytes, atomic_write_text
 from ..bundle import Bundle, PcaVisibility, encode_bundle, material_record, submesh_records
 from ..bundle import format as fmt
 from ..bundle.model import BundleError
-from .cache import StageCache, file_hash, from_json_array, json_array
+from .cache import StageCache, arrays_digest, file_hash, from_json_array, json_array
 from .errors import CookError
 from .files import absolute, kind_of, link_chain, resolved
 from .geometry import check_extent, compute_tangents, gltf_external_files, load_entry
@@ -229,7 +229,6 @@ class UnwrappedMesh:
     resolution: tuple[int, int]  # lightmap (width, height) of every page
     uv_source: str  # where uv1 came from (docs/cooker.md)
     page: np.ndarray  # (V,) lightmap page of each vertex
-    packing_utilisation: list  # xatlas' chart texels / page texels, per page (0 for TEXCOORD_1)
 
     @property
     def pages(self) -> int:
@@ -353,15 +352,6 @@ def _check_memory(width, height, manifest: Manifest, where: str, textures: int =
                         f"{available / 2**30:.1f} GiB available; use smaller textures")
 
 
-def _array_digest(*arrays) -> str:
-    digest = hashlib.sha256()
-    for array in arrays:
-        array = np.ascontiguousarray(array)
-        digest.update(f"{array.dtype.str}{array.shape}".encode())
-        digest.update(array.tobytes())
-    return digest.hexdigest()
-
-
 def _unwrap_stage(manifest: Manifest, cache: StageCache, imported: ImportedMesh, quiet: bool,
                   textures: int = 0) -> UnwrappedMesh:
     """Lightmap UVs (unwrap.py): charts per mesh entry, each cached by the entry's own
@@ -384,7 +374,9 @@ def _unwrap_stage(manifest: Manifest, cache: StageCache, imported: ImportedMesh,
         with tqdm(total=len(indices), unit="tri", desc="unwrap", disable=quiet, leave=False) as bar:
             def chart_cache(vertices, triangles, texels_per_unit, compute):
                 chart_key = cache.key("charts", {
-                    "mesh": _array_digest(positions[vertices], imported.normals[vertices], triangles),
+                    "mesh": arrays_digest("charts", "mesh", {"positions": positions[vertices],
+                                                             "normals": imported.normals[vertices],
+                                                             "triangles": triangles}),
                     "texels_per_unit": texels_per_unit, "padding": manifest.padding,
                     "part_triangles": unwrap.PART_TRIANGLES})
                 cached = cache.load("charts", chart_key)
@@ -406,8 +398,7 @@ def _unwrap_stage(manifest: Manifest, cache: StageCache, imported: ImportedMesh,
             bar.update(len(indices) - bar.n)
         pages = unwrapped.page if unwrapped.page is not None else np.zeros(len(unwrapped.uv1), np.int64)
         data = {"vertex_map": unwrapped.vertex_map, "indices": unwrapped.indices, "uv1": unwrapped.uv1,
-                "page": pages, "resolution": np.array(unwrapped.resolution), "source": np.array(unwrapped.source),
-                "utilisation": np.array(unwrapped.utilisation or [0.0], np.float64)}
+                "page": pages, "resolution": np.array(unwrapped.resolution), "source": np.array(unwrapped.source)}
         cache.store("unwrap", key, data)
     vertex_map = data["vertex_map"]
     order = np.argsort(imported.material, kind="stable")
@@ -415,7 +406,7 @@ def _unwrap_stage(manifest: Manifest, cache: StageCache, imported: ImportedMesh,
                          tangents=imported.tangents[vertex_map], uv0=imported.uv0[vertex_map], uv1=data["uv1"],
                          indices=data["indices"][order], triangle_material=imported.material[order],
                          resolution=tuple(int(v) for v in data["resolution"]), uv_source=str(data["source"]),
-                         page=data["page"], packing_utilisation=[float(u) for u in data["utilisation"]])
+                         page=data["page"])
 
 
 BAKE_STATS = ("covered_texels", "valid_texels", "invalid_texels", "unfilled_texels", "samples", "pushed_samples",
@@ -458,7 +449,7 @@ def _bake_stage(manifest: Manifest, cache: StageCache, unwrapped: UnwrappedMesh,
     (distributed.py): the same calls, so the same bytes."""
     from tqdm import tqdm
 
-    from ..baker import bake_visibility
+    from .distributed import bake_page
 
     key = cache.key("bake", {"unwrap": unwrapped.key, "order": manifest.visibility_order,
                              "rays": manifest.rays_per_texel, "seed": manifest.seed, "baker": manifest.baker})
@@ -493,9 +484,7 @@ def _bake_stage(manifest: Manifest, cache: StageCache, unwrapped: UnwrappedMesh,
                 bar.set_postfix_str(phase if pages == 1 else f"page {page + 1}/{pages}: {phase}", refresh=False)
                 bar.update(first + done - bar.n)
 
-            paging = {} if pages == 1 else {"triangle_pages": scene["triangle_pages"], "page": page}
-            gathered.add(page, bake_visibility(scene["positions"], scene["normals"], scene["uv1"], scene["indices"],
-                                               progress=progress, **settings, **paging))
+            gathered.add(page, bake_page(scene, settings, page, progress))  # a Dask worker's call, here
     return _stored_bake(cache, key, gathered.merged())
 
 
@@ -678,6 +667,11 @@ def _check_target(target: Path, option: str, roles: dict[Path, str], identities:
                         "refusing to overwrite it")
 
 
+def _peak_rss() -> int:
+    """This process's peak resident bytes so far (Linux reports KiB)."""
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+
+
 def cook(manifest_path, output, *, jobs: int = 0, force: bool = False, quiet: bool = True,
          cache_dir=None, depfile=None, cancel=None, scheduler: str | None = None) -> CookSummary:
     """`cancel`, when given, is called between stages and during the bake; it raises (for
@@ -728,7 +722,7 @@ def cook(manifest_path, output, *, jobs: int = 0, force: bool = False, quiet: bo
         begin = time.perf_counter()
         result = function(*args)
         stage_seconds[stage] = time.perf_counter() - begin
-        stage_peak_rss[stage] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024  # Linux: KiB
+        stage_peak_rss[stage] = _peak_rss()
         return result
 
     imported = timed("import", _import_stage, manifest, cache, hashes, external, plan)
@@ -773,6 +767,6 @@ def cook(manifest_path, output, *, jobs: int = 0, force: bool = False, quiet: bo
         write_depfile(Path(depfile), output, named)
     summary.cache_hits, summary.cache_misses = cache.hits, cache.misses
     stage_seconds["bundle"] = time.perf_counter() - begin  # assemble, encode, write
-    stage_peak_rss["bundle"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+    stage_peak_rss["bundle"] = _peak_rss()
     summary.seconds = time.perf_counter() - start
     return summary

@@ -51,14 +51,15 @@ def check_scheduler(address: str) -> None:
     client.close()
 
 
-def bake_page(scene: dict, settings: dict, page: int) -> dict:
-    """One page's bake, on a worker: what the local cook's bake of that page returns, less
-    the debug arrays."""
+def bake_page(scene: dict, settings: dict, page: int, progress=None) -> dict:
+    """One page's bake: coefficients, validity and statistics (not the debug arrays). The
+    local cook and the Dask workers both bake through this call, which is why their
+    bundles are the same bytes."""
     from ..baker import bake_visibility
 
     paging = {} if scene["triangle_pages"] is None else {"triangle_pages": scene["triangle_pages"], "page": page}
     result = bake_visibility(scene["positions"], scene["normals"], scene["uv1"], scene["indices"], **settings,
-                             **paging)
+                             **paging, progress=progress)
     return {"coefficients": result["coefficients"], "validity": result["validity"], "stats": result["stats"]}
 
 

@@ -227,10 +227,11 @@ def pack_charts(meshes: list[Charts], density: float, padding: int, *, tight: bo
     vertex), and the pages' (width, height, utilisation of each page)."""
     import xatlas
 
+    # xatlas reads UV meshes during generate, not in add_uv_mesh: the arrays must outlive it
+    arrays = [(mesh.layout.astype(np.float32), mesh.indices.astype(np.uint32)) for mesh in meshes]
+
     def packed(page_size, tight=tight):
         atlas = xatlas.Atlas()
-        # xatlas reads UV meshes during generate, not in add_uv_mesh: the arrays must outlive it
-        arrays = [(mesh.layout.astype(np.float32), mesh.indices.astype(np.uint32)) for mesh in meshes]
         for layout, indices in arrays:
             atlas.add_uv_mesh(layout, indices)
         atlas.generate(xatlas.ChartOptions(), _pack_options(density, padding, tight=tight, page_size=page_size))
@@ -271,8 +272,10 @@ def xatlas_unwrap(positions, normals, indices, density: float, padding: int, *, 
     count = int(entries.max()) + 1 if len(entries) else 0
     scales = [1.0] * count if scales is None else list(scales)
     meshes, vertex_sets, triangle_sets = [], [], []
+    by_mesh = np.argsort(entries, kind="stable")  # each mesh's triangles, in order, found in one pass
+    bounds = np.searchsorted(entries[by_mesh], np.arange(count + 1))
     for number in range(count):
-        triangles = np.flatnonzero(entries == number)
+        triangles = by_mesh[bounds[number]:bounds[number + 1]]
         if not len(triangles):
             continue
         used, local = np.unique(indices[triangles], return_inverse=True)
