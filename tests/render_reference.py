@@ -136,7 +136,8 @@ class Evaluation:
         self.tangent, self.bitangent = t, b
 
     def perturbed(self, angle: float) -> list[Evaluation]:
-        """Copies with the shading normal tilted by `angle` towards +-tangent and +-bitangent."""
+        """Copies with the shading normal tilted by `angle` towards +tangent, -tangent,
+        +bitangent and -bitangent, in that order."""
         copies = []
         for axis in (self.tangent, -self.tangent, self.bitangent, -self.bitangent):
             other = copy.copy(self)
@@ -144,6 +145,16 @@ class Evaluation:
             other.shading = tilted / np.linalg.norm(tilted, axis=1, keepdims=True)
             copies.append(other)
         return copies
+
+    def tilt_spread(self, formula, angle: float) -> np.ndarray:
+        """How far `formula` (Evaluation -> values) moves when the shading normal tilts by up
+        to `angle` in any direction. To first order the change along a unit direction d of
+        the tangent plane is g . d, with g the gradient there; its largest value over all d is
+        |g| = sqrt(g_t^2 + g_b^2), up to sqrt(2) times the largest change along the tangent or
+        the bitangent alone, so the spreads along the two axes are added in quadrature."""
+        centre = formula(self)
+        along = [np.abs(formula(other) - centre) for other in self.perturbed(angle)]
+        return np.hypot(np.maximum(along[0], along[1]), np.maximum(along[2], along[3]))
 
     def visibility(self):
         return uv_lookup(self.bundle.visibility.astype(np.float64), self.lightmap_uv, wrap=False)

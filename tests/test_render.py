@@ -32,7 +32,8 @@ from bundle_samples import rewrite_header
 # 2.3 / 255 in linear units (the sRGB curve's largest slope, at 1.0); for the normal map a
 # step in each component of m = 2 rgb - 1 is 2 / 255, which tilts the shading normal by at
 # most sqrt(2) * 2 / 255 radians. The CPU evaluation is repeated with the normal tilted by
-# that angle; the spread bounds the normal's share of the difference.
+# that angle in any direction (Evaluation.tilt_spread); that spread bounds the normal's share
+# of the difference.
 ALBEDO_STEP = 2.3 / 255
 NORMAL_TILT = np.sqrt(2.0) * 2.0 / 255
 SCENE = """
@@ -123,7 +124,7 @@ def test_methods_match_cpu_evaluation(renderer, scene):
                       "classic_prt": evaluation.lh_rounding(lh, normals=evaluation.geometric)}
     for method, formula in evaluate.items():
         cpu = formula(evaluation)
-        tilt = np.max([np.abs(formula(other) - cpu) for other in evaluation.perturbed(NORMAL_TILT)], axis=0)
+        tilt = evaluation.tilt_spread(formula, NORMAL_TILT)
         shading = cpu / np.maximum(evaluation.albedo, 1e-12)
         bound = (ALBEDO_STEP * evaluation.textured[:, None] * np.abs(shading) + tilt + table_rounding.get(method, 0.0)
                  + 1e-5 * np.abs(cpu) + 1e-6)  # float32 arithmetic in the shader
@@ -184,7 +185,7 @@ def test_higher_cosine_orders_match_cpu_evaluation(renderer, scene, cosine_order
         table_rounding = {"raw": evaluation.lh_rounding(lh)}
         for method, formula in evaluate.items():
             cpu = formula(evaluation)
-            tilt = np.max([np.abs(formula(other) - cpu) for other in evaluation.perturbed(NORMAL_TILT)], axis=0)
+            tilt = evaluation.tilt_spread(formula, NORMAL_TILT)
             shading = cpu / np.maximum(evaluation.albedo, 1e-12)
             bound = (ALBEDO_STEP * evaluation.textured[:, None] * np.abs(shading) + tilt
                      + table_rounding.get(method, 0.0) + 1e-5 * np.abs(cpu) + 1e-6)
@@ -225,7 +226,7 @@ def test_pca_with_all_components_matches_raw(renderer, scene):
     storage = evaluation.albedo / np.pi * (2.0 ** -11 * np.einsum("pm,pmc->pc", weights, per_component)
                                            + 2.0 ** -11 * np.einsum("pi,pic->pc", np.abs(evaluation.visibility()),
                                                                     np.abs(exact_lh)))
-    tilt = np.max([np.abs(other.raw(lh) - raw_cpu) for other in evaluation.perturbed(NORMAL_TILT)], axis=0)
+    tilt = evaluation.tilt_spread(lambda e: e.raw(lh), NORMAL_TILT)
     filtering = 2 * (ALBEDO_STEP * np.abs(raw_cpu) / np.maximum(evaluation.albedo, 1e-12) + tilt)
     filtering += evaluation.lh_rounding(lh)  # the GPU's table is float32, raw_cpu's float64
     raw = renderer.render_image("raw")[rows, columns].astype(np.float64)

@@ -177,10 +177,10 @@ def _pack_options(texels_per_unit: float, padding: int, *, tight: bool = False, 
     pack.padding = int(padding)
     pack.bilinear = True
     if tight:
-        # brute-force placement without rotation: 0.70 -> 0.89 of a 100k-triangle terrain's page at
-        # the same density, for 1.0x the packing time there and 6x at 1M triangles (docs/cooker.md)
+        # brute-force placement, charts rotated where that fits them better: 0.70 -> 0.89 of a
+        # 100k-triangle terrain's page at the same density (docs/cooker.md); without rotation the
+        # 1M-triangle level's tall charts needed a second page
         pack.bruteForce = True
-        pack.rotate_charts = False
     if page_size:
         pack.resolution = int(page_size)
     return pack
@@ -230,35 +230,41 @@ def pack_charts(meshes: list[Charts], density: float, padding: int, *, tight: bo
     # xatlas reads UV meshes during generate, not in add_uv_mesh: the arrays must outlive it
     arrays = [(mesh.layout.astype(np.float32), mesh.indices.astype(np.uint32)) for mesh in meshes]
 
-    def packed(page_size, tight=tight):
+    def packed(page_size):
         atlas = xatlas.Atlas()
         for layout, indices in arrays:
             atlas.add_uv_mesh(layout, indices)
         atlas.generate(xatlas.ChartOptions(), _pack_options(density, padding, tight=tight, page_size=page_size))
         return atlas
 
-    # xatlas makes every page exactly page_size square, so a scene that fits one page packs
-    # without it (a page of its own size). Whether it fits is measured by the fast placement
-    # (the 1M-triangle level: 4.3 s), not by a tight packing without a page size, which grows
-    # its atlas step by step (27 s there, against 7 s tight into 2048-texel pages).
-    if not max_page_size:
-        atlas = packed(0)
+    # xatlas makes every page exactly page_size square. Its brute-force placement keeps the
+    # charts of a page that is not full in its top-left corner (it minimises the atlas' extent),
+    # so one page is cropped to what its charts use: the 100k-triangle level packs the same
+    # rectangle into a 2048-texel page as with no page size. Packing into the page size is also
+    # what decides whether one page suffices: a tight packing without a page size grows its atlas
+    # as a tall strip (969 x 2289 texels for the 1M-triangle level's charts, so a second page for
+    # the rest), and a fast probe overestimates (it asked for two pages where one holds them all).
+    atlas = packed(max_page_size)
+    width, height = int(atlas.width), int(atlas.height)
+    if max_page_size and int(atlas.atlas_count) == 1:
+        used = np.zeros(2)
+        for number in range(len(meshes)):
+            uvs = atlas.get_mesh(number)[2]
+            if len(uvs):
+                used = np.maximum(used, uvs.max(axis=0) * [width, height])
+        crop = [min(int(math.ceil((extent + padding) / 4.0)) * 4, side) for extent, side in zip(used, (width, height))]
+        crop = [max(side, 8) for side in crop]
     else:
-        probe = packed(0, tight=False)
-        if max(probe.width, probe.height) > max_page_size:
-            atlas = packed(max_page_size)
-        else:
-            atlas = packed(0) if tight else probe
-            if max(atlas.width, atlas.height) > max_page_size:  # tight larger than fast: not seen, but possible
-                atlas = packed(max_page_size)
+        crop = [width, height]
     results = []
     for number in range(len(meshes)):
         vertex_map, indices, uvs = atlas.get_mesh(number)
         pages, _ = atlas.get_mesh_vertex_assignment(number)
         results.append((vertex_map.astype(np.int64), indices.astype(np.int64).reshape(-1, 3),
-                        uvs.astype(np.float64), pages.astype(np.int64)))
-    utilisation = [float(atlas.get_utilization(page)) for page in range(int(atlas.atlas_count))]
-    return results, (int(atlas.width), int(atlas.height), utilisation)
+                        uvs.astype(np.float64) * [width / crop[0], height / crop[1]], pages.astype(np.int64)))
+    chart_fraction = width * height / (crop[0] * crop[1])
+    utilisation = [float(atlas.get_utilization(page)) * chart_fraction for page in range(int(atlas.atlas_count))]
+    return results, (crop[0], crop[1], utilisation)
 
 
 def xatlas_unwrap(positions, normals, indices, density: float, padding: int, *, entries=None, scales=None,
