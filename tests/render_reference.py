@@ -216,7 +216,8 @@ def cook_open_plane(directory, albedo: float, order: int, pca_components: int):
 
     manifest = directory / "plane.toml"
     manifest.write_text(f'[lightmap]\ntexels_per_metre = 4\n[visibility]\norder = {order}\n'
-                        f'pca_components = {pca_components}\nrays_per_texel = {OPEN_PLANE_RAYS}\n[[materials]]\n'
+                        f'pca_components = {pca_components}\nraw = true\nrays_per_texel = {OPEN_PLANE_RAYS}\n'
+                        '[[materials]]\n'
                         f'name = "m"\nalbedo = [{albedo}, {albedo}, {albedo}]\n'
                         '[[meshes]]\nprimitive = "plane"\nsize = [40.0, 40.0]\n')
     cook(manifest, directory / "plane.prtb")

@@ -44,9 +44,11 @@ def test_shipped_scene_cooks_and_recooks_from_cache(tmp_path):
     assert cold.returncode == 0, cold.stderr
     first = output.read_bytes()
     bundle = read_bundle(output)
-    assert bundle.visibility.shape[2] == 16 and bundle.pca.components == 8 and len(bundle.textures) == 6
+    # PCA 8 of order 4 and, by default, no raw visibility beside it (raw or PCA, not both)
+    assert bundle.visibility is None and bundle.visibility_order == 4 and bundle.pca.components == 8
+    assert len(bundle.textures) == 6
     native = read_bundle_native(output)
-    np.testing.assert_array_equal(native.visibility, bundle.visibility)
+    np.testing.assert_array_equal(native.pca.weights, bundle.pca.weights)
     assert "cache 0/" in cold.stdout
     warm = run_cook(CORNER, "-o", output)
     # import, unwrap, bake, pca, 6 textures, write (the per-mesh chart stages are not read when the unwrap hits)
@@ -142,8 +144,8 @@ def test_overlapping_texcoord1_warns_and_unwraps_or_fails_when_forced(tmp_path):
 
 def test_pca_with_all_components_reproduces_raw_visibility(tmp_path):
     manifest = write_manifest(tmp_path, f'{MATERIAL}[lightmap]\ntexels_per_metre = 6\n'
-                                        '[visibility]\norder = 3\npca_components = 9\nrays_per_texel = 64\n'
-                                        'storage = "float32"\n'
+                                        '[visibility]\norder = 3\npca_components = 9\nraw = true\n'
+                                        'rays_per_texel = 64\nstorage = "float32"\n'
                                         '[[meshes]]\nprimitive = "plane"\nsize = [4.0, 4.0]\n'
                                         '[[meshes]]\nprimitive = "box"\nsize = [1.0, 1.0, 1.0]\n'
                                         'translation = [0.0, 0.5, 0.0]\n')

@@ -15,12 +15,14 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import tomli_w
 from PIL import Image
 
 import prt
 from prt.bundle import read_bundle, write_bundle
 from prt.render import tone_map
 from prt.cook import cook
+from prt.cook.variants import variant_data
 
 ROOT = Path(__file__).resolve().parents[1]
 BUILD = Path(os.environ.get("PRT_BUILD_DIR", ROOT / "build" / "python"))
@@ -31,8 +33,22 @@ DEMO = BUILD / "runtime" / "prt-demo"
 def bundle(tmp_path_factory):
     assert DEMO.exists(), f"{DEMO} is missing: build with scripts/bootstrap.sh"
     directory = tmp_path_factory.mktemp("demo")
-    cook(ROOT / "assets" / "scenes" / "corner.toml", directory / "corner.prtb")
+    # the corner with raw visibility beside its PCA (asked for: by default a bundle holds one), so
+    # that every method the demo draws is there
+    data = variant_data(ROOT / "assets" / "scenes" / "corner.toml", 4, 8)
+    data["visibility"]["raw"] = True
+    (directory / "corner.toml").write_text(tomli_w.dumps(data))
+    cook(directory / "corner.toml", directory / "corner.prtb")
     return directory / "corner.prtb"
+
+
+def test_default_method_is_what_the_bundle_stores(tmp_path):
+    """A bundle with PCA only (the default when PCA is asked for) draws PCA without --method."""
+    cook(ROOT / "assets" / "scenes" / "corner.toml", tmp_path / "corner.prtb")
+    result = run(DEMO, tmp_path / "corner.prtb", "--headless", "--out", tmp_path / "frame.png", "--size", "64x36")
+    assert result.returncode == 0, result.stderr
+    pixels = np.asarray(Image.open(tmp_path / "frame.png"))
+    assert (pixels.max(axis=-1) > 0).mean() > 0.2
 
 
 def run(*arguments, env=None, timeout=300):

@@ -42,6 +42,7 @@ texels_per_metre = 6
 [visibility]
 order = {order}
 pca_components = {pca}
+raw = true
 rays_per_texel = 64
 [[materials]]
 name = "floor"

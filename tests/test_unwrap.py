@@ -166,7 +166,7 @@ def test_a_scene_beyond_the_page_size_cooks_into_pages(tmp_path):
 
     manifest = tmp_path / "scene.toml"
     manifest.write_text('[lightmap]\ntexels_per_metre = 8\nmax_page_size = 64\n'
-                        '[visibility]\norder = 3\npca_components = 4\nrays_per_texel = 16\n'
+                        '[visibility]\norder = 3\npca_components = 4\nraw = true\nrays_per_texel = 16\n'
                         '[[materials]]\nname = "m"\n[[meshes]]\nprimitive = "plane"\nsize = [12.0, 12.0]\n'
                         '[[meshes]]\nprimitive = "box"\nsize = [3.0, 3.0, 3.0]\ntranslation = [0.0, 1.5, 0.0]\n')
     summary = cook(manifest, tmp_path / "paged.prtb", cache_dir=tmp_path / "cache")

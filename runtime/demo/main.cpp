@@ -5,7 +5,7 @@
 //                                                    [ ] time of day, A animates the day, P cycles
 //                                                    sky / each probe / probe day cycle,
 //                                                    S saves demo.png, Esc quits
-//   prt-demo BUNDLE --headless --out frame.png [--size WxH] [--method raw|pca|unshadowed]
+//   prt-demo BUNDLE --headless --out frame.png [--size WxH] [--method auto|raw|pca|unshadowed]
 //   sky options everywhere: --hour H --turbidity T --latitude L --day D --sun-window W
 //   prt-demo BUNDLE --bench [--frames N] [--size WxH] [--json FILE]
 //   (in the window, --frames N closes it after N frames and --out saves the last one)
@@ -44,7 +44,7 @@
 namespace {
 
 struct Options {
-  std::string bundle, out = "frame.png", json, method = "raw", probes;
+  std::string bundle, out = "frame.png", json, method = "auto", probes;
   double hour = 10.5;
   prt::SkySettings sky;  // turbidity, day, latitude, sun window; the hour comes from `hour`
   bool headless = false, bench = false, frames_given = false, out_given = false;
@@ -53,7 +53,7 @@ struct Options {
 
 [[noreturn]] void usage(const char* message) {
   std::fprintf(stderr, "prt-demo: %s\nusage: prt-demo BUNDLE [--headless --out FILE.png] [--bench [--frames N] [--json F]] "
-                       "[--size WxH] [--method raw|pca|unshadowed] [--hour H] [--turbidity T] [--latitude L] [--day D] "
+                       "[--size WxH] [--method auto|raw|pca|unshadowed] [--hour H] [--turbidity T] [--latitude L] [--day D] "
                        "[--sun-window none|hann|lanczos|sinc4|nonnegative] [--cosine-order 3|5|7] [--probes DIR]\n", message);
   std::exit(2);
 }
@@ -80,7 +80,7 @@ Options parse(int argc, char** argv) {
     };
     if (a == "--help" || a == "-h") {
       std::printf("usage: prt-demo BUNDLE [--headless --out FILE.png] [--bench [--frames N] [--json F]] [--size WxH] "
-                  "[--method raw|pca|unshadowed]\n"
+                  "[--method auto|raw|pca|unshadowed]\n"
                   "                [--hour H] [--turbidity T] [--latitude L] [--day D] [--sun-window W] [--probes DIR]\n"
                   "                [--cosine-order 3|5|7]   (clamped-cosine order of the LH table and PCA vectors)\n"
                   "Sky: Preetham 1999 at solar time H (default 10.5), turbidity T (3, in 1.7..12), latitude L\n"
@@ -123,11 +123,13 @@ Options parse(int argc, char** argv) {
   return o;
 }
 
-prt::RenderMethod method_of(const std::string& name) {
+// "auto" (the default): ours as the bundle stores it, raw where it has raw visibility, else PCA.
+prt::RenderMethod method_of(const std::string& name, const prt::Renderer& renderer) {
+  if (name == "auto") return renderer.has_raw() ? prt::RenderMethod::raw : prt::RenderMethod::pca;
   const auto method = prt::parse_render_method(name);
   if (method == prt::RenderMethod::raw || method == prt::RenderMethod::pca || method == prt::RenderMethod::unshadowed)
     return *method;
-  usage("--method must be raw, pca or unshadowed");
+  usage("--method must be auto, raw, pca or unshadowed");
 }
 
 std::vector<float> daylight(int order, prt::SkySettings sky, double hour) {
@@ -299,7 +301,7 @@ int headless(const Options& o) {
   renderer.set_lighting(lighting.data(), order);
   if (!view.note.empty()) std::printf("prt-demo: %s: %s; framing the geometry\n", o.bundle.c_str(), view.note.c_str());
   renderer.set_camera(prt::orbit_camera(view, view.yaw, view.pitch));
-  renderer.render(method_of(o.method));
+  renderer.render(method_of(o.method, renderer));
   std::vector<float> rgba(std::size_t(o.width) * o.height * 4);
   renderer.read_pixels(rgba.data());
   write_png(o.out, rgba, o.width, o.height);
@@ -336,7 +338,7 @@ int window(const Options& o) {
     double hour = o.hour;
     bool update = true, animate = false;
     DemoLighting lighting_source = DemoLighting::load(o.probes, order, o.sky);
-    prt::RenderMethod method = method_of(o.method);
+    prt::RenderMethod method = method_of(o.method, renderer);
     double last_x = 0, last_y = 0;
     bool dragging = false;
     for (int frame = 0; !glfwWindowShouldClose(handle); ++frame) {

@@ -8,6 +8,7 @@
   lh           LH-table update per SIMD path vs FMA peak and NumPy (docs/runtime.md)
   frame        frame cost of every method vs unshadowed (docs/runtime.md)
   accuracy     error vs the Monte Carlo ground truth, frame cost, memory (docs/accuracy.md)
+  selection    representation chosen against an error budget, checked on held-out lightings (docs/accuracy.md)
   cook         cook times and bundle sizes per visibility representation (docs/cooker.md)
   scaling      cook time per stage, peak memory and efficiency against triangles and texels (docs/baker.md)
   distributed  bake throughput on a Dask LocalCluster of 1 and 2 workers vs local threads (docs/distributed.md)
@@ -21,7 +22,7 @@ from ..cli import quiet_broken_pipe
 
 # name -> module of prt.bench with a main(argv) -> int
 BENCHMARKS = {"sh": "sh", "bundle": "bundle", "bake": "bake", "bake-scenes": "bake_scenes", "seams": "seams",
-              "lh": "lh", "frame": "frame", "accuracy": "accuracy", "cook": "cook",
+              "lh": "lh", "frame": "frame", "accuracy": "accuracy", "selection": "selection", "cook": "cook",
               "scaling": "scaling", "distributed": "distributed"}
 
 

@@ -72,4 +72,35 @@ def format_summary(summary: dict) -> str:
         f"{visibility['bytes']:,} bytes, {visibility['bytes_per_texel']:.1f} bytes per texel",
         "  chunks     " + " ".join(f"{c['fourcc']}({c['size']:,})" for c in summary["chunks"]),
     ]
+    selection = (summary.get("metadata") or {}).get("selection")
+    if isinstance(selection, dict):
+        try:
+            lines.append(format_selection(selection))
+        except (KeyError, TypeError, ValueError):
+            lines.append("  selection  (metadata present but not in the form this reader knows)")
+    return "\n".join(lines)
+
+
+def format_selection(report: dict) -> str:
+    """The cooker's representation choice (META "selection", pipeline/prt/cook/selection.py):
+    the scene's choice and its candidates, then each mesh's own cheapest candidate within the
+    budget with the candidates up to it."""
+    scene = report["scene"]
+    met = "" if report["met"] else " (budget NOT met: the most accurate candidate)"
+    lines = [f"  selection  budget {100 * report['budget']:g}% relative RMSE that the representation adds to the "
+             f"shading (against the ground truth, beyond each mesh's most accurate candidate), worst of "
+             f"{len(report['lightings'])} lightings ({', '.join(report['lightings'])}), "
+             f"{report['samples_per_mesh']} points per mesh",
+             f"             scene: {scene['choice']}, {scene['bytes_per_texel']} bytes/texel, error "
+             f"{100 * scene['error']:.2f}% (worst mesh {100 * scene['worst_mesh_error']:.2f}%){met}; "
+             f"raw order 6: {report['raw_order_6_bytes_per_texel']} bytes/texel; "
+             f"a choice per mesh: {report['per_mesh_bytes_per_texel']:.1f}",
+             "             scene candidates: " + "; ".join(
+                 f"{c['label']} {c['bytes_per_texel']} B {100 * c['error']:.2f}%" for c in scene["candidates"])]
+    for row in report["meshes"]:
+        tried = ", ".join(f"{c['label']} {100 * c['error']:.1f}%" for c in row["candidates"]
+                          if c["bytes_per_texel"] <= row["choice_bytes_per_texel"])
+        lines.append(f"             mesh {row['mesh']} ({100 * row['texel_share']:.1f}% of texels): "
+                     f"{row['choice']} +{100 * row['choice_error']:.2f}% over a floor of {100 * row['floor']:.1f}% "
+                     f"(tried {tried})")
     return "\n".join(lines)

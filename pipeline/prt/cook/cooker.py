@@ -52,6 +52,7 @@ class CookSummary:
     rays_traced: int = 0  # every ray of the bake: placement, classification, occlusion (0 when cached)
     stage_seconds: dict = field(default_factory=dict)  # wall time per stage, in cook order
     stage_peak_rss: dict = field(default_factory=dict)  # the process's peak resident bytes by the end of each stage
+    selection: dict | None = None  # the representation chosen against the budget (selection.py), if asked
 
     @property
     def utilisation(self) -> float:
@@ -71,8 +72,15 @@ class CookSummary:
         ignored = "".join(f"; ignored glTF {what}: {', '.join(names)}" for what, names in (
             ("extensions", self.ignored_gltf_extensions), ("material inputs", self.ignored_gltf_inputs)) if names)
         pages = f" x {self.pages} pages" if self.pages > 1 else ""
+        chosen = ""
+        if self.selection is not None:
+            scene = self.selection["scene"]
+            chosen = (f", {scene['choice']} chosen ({100 * scene['error']:.1f}% "
+                      f"{'within' if self.selection['met'] else 'ABOVE'} the {100 * self.selection['budget']:g}% "
+                      f"budget; {scene['bytes_per_texel']} bytes/texel, raw order 6: "
+                      f"{self.selection['raw_order_6_bytes_per_texel']})")
         return (f"{self.output}: {self.lightmap[0]}x{self.lightmap[1]} lightmap{pages}, {self.texels:,} texels "
-                f"({100 * self.utilisation:.0f}% of the lightmap), {invalid:.1f}% invalid, {rate}, "
+                f"({100 * self.utilisation:.0f}% of the lightmap), {invalid:.1f}% invalid{chosen}, {rate}, "
                 f"{self.bundle_bytes:,} bytes, "
                 f"cache {len(self.cache_hits)}/{stages} stages hit, {self.seconds:.1f} s{ignored}")
 
@@ -229,6 +237,7 @@ class UnwrappedMesh:
     resolution: tuple[int, int]  # lightmap (width, height) of every page
     uv_source: str  # where uv1 came from (docs/cooker.md)
     page: np.ndarray  # (V,) lightmap page of each vertex
+    triangle_entry: np.ndarray  # (T,) manifest mesh entry of each (material-sorted) triangle
 
     @property
     def pages(self) -> int:
@@ -406,7 +415,7 @@ def _unwrap_stage(manifest: Manifest, cache: StageCache, imported: ImportedMesh,
                          tangents=imported.tangents[vertex_map], uv0=imported.uv0[vertex_map], uv1=data["uv1"],
                          indices=data["indices"][order], triangle_material=imported.material[order],
                          resolution=tuple(int(v) for v in data["resolution"]), uv_source=str(data["source"]),
-                         page=data["page"])
+                         page=data["page"], triangle_entry=imported.entry[order])
 
 
 BAKE_STATS = ("covered_texels", "valid_texels", "invalid_texels", "unfilled_texels", "samples", "pushed_samples",
@@ -503,7 +512,8 @@ def _stored_bake(cache: StageCache, key: str, result: dict) -> BakedLightmap:
 def _pca_stage(manifest: Manifest, cache: StageCache, baked: BakedLightmap) -> CompressedVisibility | None:
     if manifest.pca_components == 0:
         return None
-    key = cache.key("pca", {"bake": baked.key, "components": manifest.pca_components})
+    key = cache.key("pca", {"bake": baked.key, "order": manifest.visibility_order,
+                            "components": manifest.pca_components})
     data = cache.load("pca", key)
     if data is None:
         result = visibility_pca(baked.coefficients, baked.validity, manifest.pca_components,
@@ -514,6 +524,48 @@ def _pca_stage(manifest: Manifest, cache: StageCache, baked: BakedLightmap) -> C
         cache.store("pca", key, data)
     return CompressedVisibility(mean=data["mean"], basis=data["basis"], weights=data["weights"],
                                 report=from_json_array(data["report"]))
+
+
+def _selection_stage(manifest: Manifest, cache: StageCache, unwrapped: UnwrappedMesh, baked: BakedLightmap,
+                     hashes: dict) -> tuple[Manifest, BakedLightmap, dict | None]:
+    """With `order = "auto"` or `pca_components = "auto"`: the representation chosen on the
+    reference bake (selection.py), the manifest with that order and PCA size, and the bake
+    cut to that order (the SH projection of each coefficient does not depend on the others,
+    so the cut is the bake at the lower order from the same rays)."""
+    if not manifest.selects:
+        return manifest, baked, None
+    from . import selection
+
+    probes = {str(probe): hashes.get(str(probe)) for probe in manifest.selection["probes"]}
+    key = cache.key("selection", {"bake": baked.key, "unwrap": unwrapped.key, "settings": manifest.settings(),
+                                  "probes": probes})
+    cached = cache.load("selection", key)
+    if cached is not None:
+        report = from_json_array(cached["report"])
+        order, components = int(cached["order"]), int(cached["components"])
+    else:
+        width, height = unwrapped.resolution
+        count = baked.coefficients.shape[-1]
+        scales = [entry.lightmap_scale for entry in manifest.meshes]
+        choice = selection.select(
+            coefficients=baked.coefficients.reshape(-1, height, width, count),
+            validity=baked.validity.reshape(-1, height, width), positions=unwrapped.positions,
+            normals=unwrapped.normals, uv1=unwrapped.uv1, page=unwrapped.page, indices=unwrapped.indices,
+            triangle_entry=unwrapped.triangle_entry, entries=manifest.meshes,
+            texel_weights=selection.texel_weights(unwrapped.positions, unwrapped.indices, unwrapped.triangle_entry,
+                                                  scales),
+            order_auto=manifest.order_auto, pca_auto=manifest.pca_auto, fixed_order=manifest.visibility_order,
+            budget=manifest.error_budget, storage_dtype=np.float16 if manifest.storage == "float16" else np.float32,
+            selection=manifest.selection, seed=manifest.seed)
+        report, order, components = choice.report, choice.order, choice.pca_components
+        cache.store("selection", key, {"report": json_array(report), "order": np.array(order),
+                                       "components": np.array(components)})
+    chosen = dataclasses.replace(manifest, visibility_order=order, pca_components=components,
+                                 store_raw=components == 0)
+    if order * order != baked.coefficients.shape[-1]:
+        cut = np.ascontiguousarray(baked.coefficients[..., :order * order])
+        baked = dataclasses.replace(baked, coefficients=cut, key=cache.key("cut", {"bake": baked.key, "order": order}))
+    return chosen, baked, report
 
 
 def _textures_stage(plan: ScenePlan, cache, cancel=None) -> tuple[list, dict]:
@@ -554,7 +606,8 @@ def gltf_camera(plan: ScenePlan, positions: np.ndarray) -> dict | None:
 
 def assemble_bundle(manifest: Manifest, unwrapped: UnwrappedMesh, baked: BakedLightmap,
                     compressed: CompressedVisibility | None, textures: list, slots: dict,
-                    provenance: dict, plan: ScenePlan | None = None, camera: dict | None = None) -> Bundle:
+                    provenance: dict, plan: ScenePlan | None = None, camera: dict | None = None,
+                    selected: dict | None = None) -> Bundle:
     """The Bundle of the cooked stages: materials and submeshes in the plan's order (the
     manifest's, then the glTF files'), visibility raw and/or PCA as the manifest stores it,
     and the metadata (settings, bake statistics, PCA report, camera hint: the manifest's, or
@@ -583,6 +636,8 @@ def assemble_bundle(manifest: Manifest, unwrapped: UnwrappedMesh, baked: BakedLi
     }
     if compressed is not None:
         metadata["pca"] = compressed.report
+    if selected is not None:
+        metadata["selection"] = selected
     if manifest.camera is not None:
         metadata["camera"] = manifest.camera
     elif camera is not None:
@@ -644,6 +699,9 @@ def _inputs(manifest: Manifest, manifest_path,
             if source is not None and source.path:
                 roles.setdefault(source.path, "a glTF image" if plan.imported(number) else "a texture")
                 named += link_chain(source.link or source.path)
+    for probe in manifest.selection.get("probes", []):
+        roles.setdefault(probe, "a selection probe")
+        named += link_chain(probe)
     return roles, external, sorted(set(named) | set(roles))
 
 
@@ -728,13 +786,15 @@ def cook(manifest_path, output, *, jobs: int = 0, force: bool = False, quiet: bo
     imported = timed("import", _import_stage, manifest, cache, hashes, external, plan)
     unwrapped = timed("unwrap", _unwrap_stage, manifest, cache, imported, quiet, texture_memory)
     baked = timed("bake", _bake_stage, manifest, cache, unwrapped, jobs, quiet, texture_memory, check, scheduler)
+    manifest, baked, selected = timed("selection", _selection_stage, manifest, cache, unwrapped, baked, hashes)
     compressed = timed("pca", _pca_stage, manifest, cache, baked)
     textures, slots = timed("textures", _textures_stage, plan, cache, check)
     begin = time.perf_counter()
     provenance = {"inputs": {_relative(Path(p), root): h for p, h in hashes.items()},
                   "tools": {"prt": __version__, "numpy": np.__version__}}
     camera = gltf_camera(plan, imported.positions) if manifest.camera is None else None
-    bundle = assemble_bundle(manifest, unwrapped, baked, compressed, textures, slots, provenance, plan, camera)
+    bundle = assemble_bundle(manifest, unwrapped, baked, compressed, textures, slots, provenance, plan, camera,
+                             selected)
     # the bundle holds what is stored (float16): drop the float32 bake before encoding the file
     baked = dataclasses.replace(baked, coefficients=None)
     try:
@@ -748,6 +808,7 @@ def cook(manifest_path, output, *, jobs: int = 0, force: bool = False, quiet: bo
                           degenerate_triangles=imported.degenerate_triangles,
                           ignored_gltf_extensions=plan.ignored_extensions, ignored_gltf_inputs=plan.ignored_inputs,
                           pages=unwrapped.pages, stage_seconds=stage_seconds, stage_peak_rss=stage_peak_rss,
+                          selection=selected,
                           rays_traced=0 if not baked.rays_per_second else sum(
                               int(baked.stats.get(kind, 0)) for kind in
                               ("occlusion_rays", "classification_rays", "placement_rays")))

@@ -84,6 +84,17 @@ class Manifest:
     store_raw: bool = True
     baker: dict[str, Any] = field(default_factory=dict)
     camera: dict[str, Any] | None = None   # viewer hint stored in the bundle: eye, target, fov
+    # order = "auto" / pca_components = "auto" (representation.py): the bake runs at
+    # visibility_order (the reference order 8 when the order is chosen) and the cooker keeps
+    # the cheapest representation within error_budget under the selection lightings
+    order_auto: bool = False
+    pca_auto: bool = False
+    error_budget: float = 0.05
+    selection: dict[str, Any] = field(default_factory=dict)  # latitude, day_of_year, turbidity, hours, probes
+
+    @property
+    def selects(self) -> bool:
+        return self.order_auto or self.pca_auto
 
     def settings(self) -> dict[str, Any]:
         """Everything that changes the cooked result, as plain JSON values."""
@@ -94,7 +105,9 @@ class Manifest:
             "visibility_order": self.visibility_order,
             "pca_components": self.pca_components, "rays_per_texel": self.rays_per_texel, "seed": self.seed,
             "storage": self.storage, "store_raw": self.store_raw, "baker": dict(sorted(self.baker.items())),
-        }
+        } | ({"order_auto": self.order_auto, "pca_auto": self.pca_auto, "error_budget": self.error_budget,
+              "selection": {key: [str(v) for v in value] if key == "probes" else value
+                            for key, value in self.selection.items()}} if self.selects else {})
 
 
 BAKER_KEYS = {
@@ -216,7 +229,7 @@ def load_manifest(path: str | Path) -> Manifest:
     path = resolved(os.fspath(path), str(absolute(path)))
     data = _read_manifest(path)
     r = _Reader(path)
-    r.table(data, "", {"scene", "lightmap", "visibility", "baker", "materials", "meshes", "camera"})
+    r.table(data, "", {"scene", "lightmap", "visibility", "selection", "baker", "materials", "meshes", "camera"})
 
     scene = r.table(data.get("scene", {}), "scene", {"name"})
     name = scene.get("name", path.stem)
@@ -245,15 +258,32 @@ def load_manifest(path: str | Path) -> Manifest:
         r.fail("lightmap.max_page_size", "applies to texels_per_metre (a given resolution is one page)")
 
     visibility = r.table(data.get("visibility", {}), "visibility",
-                         {"order", "pca_components", "rays_per_texel", "seed", "storage", "raw"})
-    order = r.number(visibility, "order", "visibility", 4, int, MIN_VISIBILITY_ORDER, MAX_VISIBILITY_ORDER)
-    pca = r.number(visibility, "pca_components", "visibility", 0, int, 0, order * order)
+                         {"order", "pca_components", "rays_per_texel", "seed", "storage", "raw", "error_budget"})
+    order_auto = visibility.get("order") == "auto"
+    pca_auto = visibility.get("pca_components") == "auto"
+    for key, kind in (("order", "an integer"), ("pca_components", "an integer")):
+        if isinstance(visibility.get(key), str) and visibility[key] != "auto":
+            r.fail(f"visibility.{key}", f'must be {kind} or "auto", not {_show(visibility[key])}')
+    order = MAX_VISIBILITY_ORDER if order_auto else r.number(visibility, "order", "visibility", 4, int,
+                                                              MIN_VISIBILITY_ORDER, MAX_VISIBILITY_ORDER)
+    pca = 0 if pca_auto else r.number(visibility, "pca_components", "visibility", 0, int, 0,
+                                      MAX_VISIBILITY_ORDER ** 2 if order_auto else order * order)
+    if order_auto and pca:
+        r.fail("visibility.pca_components", 'with order = "auto" give 0 (raw) or "auto" (raw or PCA, the cheaper)')
     rays = r.number(visibility, "rays_per_texel", "visibility", 256, int, 1, 1 << 16)
     seed = r.number(visibility, "seed", "visibility", 0, int, 0, 2**32 - 1)
     storage = r.choice(visibility, "storage", "visibility", "float16", {"float16", "float32"})
-    store_raw = r.number(visibility, "raw", "visibility", True, bool)
-    if not store_raw and pca == 0:
+    store_raw = r.number(visibility, "raw", "visibility", None, bool)
+    if store_raw is False and pca == 0 and not pca_auto:
         r.fail("visibility.raw", "false needs pca_components > 0 (the bundle would have no visibility)")
+    if store_raw is None:  # raw or PCA, not both, unless the manifest asks for both
+        store_raw = pca == 0 and not pca_auto
+    if store_raw and pca_auto:
+        r.fail("visibility.raw", 'true does not combine with pca_components = "auto" (the choice is raw or PCA)')
+    budget = r.number(visibility, "error_budget", "visibility", 0.05, float, 1e-4, 1.0)
+    if "error_budget" in visibility and not (order_auto or pca_auto):
+        r.fail("visibility.error_budget", 'applies to order = "auto" or pca_components = "auto"')
+    selection = _selection(r, data.get("selection"), order_auto or pca_auto)
 
     baker_table = r.table(data.get("baker", {}), "baker", set(BAKER_KEYS))
     baker = {key: r.number(baker_table, key, "baker", None, kind, low, high)
@@ -329,4 +359,33 @@ def load_manifest(path: str | Path) -> Manifest:
                     resolution=resolution, padding=padding, uv_source=uv_source, max_page_size=max_page_size,
                     packing=packing, visibility_order=order,
                     pca_components=pca, rays_per_texel=rays, seed=seed, storage=storage, store_raw=store_raw,
-                    baker=baker, camera=camera)
+                    baker=baker, camera=camera, order_auto=order_auto, pca_auto=pca_auto, error_budget=budget,
+                    selection=selection)
+
+
+SELECTION_HOURS = (7.0, 9.5, 12.0, 14.5, 17.0)
+
+
+def _selection(r: _Reader, data, selects: bool) -> dict[str, Any]:
+    """[selection]: the lightings the representation is validated under (representation.py):
+    the Preetham sky at `hours` of `day_of_year` at `latitude` with `turbidity` (its dome;
+    with `sun = true` its sun disc too), and the lat-long OpenEXR `probes` (paths relative
+    to the manifest)."""
+    if data is None:
+        data = {}
+    elif not selects:
+        r.fail("selection", 'applies to visibility.order = "auto" or visibility.pca_components = "auto"')
+    table = r.table(data, "selection", {"latitude", "day_of_year", "turbidity", "hours", "sun", "probes"})
+    hours = table.get("hours", list(SELECTION_HOURS))
+    if (not isinstance(hours, list) or not hours or len(hours) > 48
+            or not all(isinstance(h, (int, float)) and not isinstance(h, bool) and 0 <= h <= 24 for h in hours)):
+        r.fail("selection.hours", f"must be a list of 1 to 48 hours in 0..24, not {_show(hours)}")
+    probes = table.get("probes", [])
+    if not isinstance(probes, list) or len(probes) > 64:
+        r.fail("selection.probes", f"must be a list of at most 64 OpenEXR files, not {_show(probes)}")
+    return {"latitude": r.number(table, "latitude", "selection", 45.0, float, -90.0, 90.0),
+            "day_of_year": r.number(table, "day_of_year", "selection", 172.0, float, 1.0, 366.0),
+            "turbidity": r.number(table, "turbidity", "selection", 3.0, float, 1.7, 10.0),
+            "hours": [float(h) for h in hours],
+            "sun": r.number(table, "sun", "selection", False, bool),
+            "probes": [r.file(probe, f"selection.probes[{number}]")[0] for number, probe in enumerate(probes)]}

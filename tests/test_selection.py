@@ -1,0 +1,248 @@
+"""Representation selection (`order = "auto"`, `pca_components = "auto"`;
+pipeline/prt/cook/representation.py and selection.py). What must hold:
+
+- G(n) = M_L h(n) is the projection of L(ω) max(n·ω, 0) to order 8 (against a direct
+  quadrature of the order-15 lighting times the order-8 cosine);
+- the noise-debiased error is unbiased: a candidate equal to the truth measures zero within
+  the estimator's own spread (sqrt(2/n) σ², n samples), a 5% bias measures 5%;
+- cutting an order-8 bake to order N gives the order-N bake bit for bit (the premise of
+  choosing the order after one bake);
+- an open plane needs no visibility ("none" for its mesh), the floor of a deep courtyard
+  needs a high order (>= 5: raw order 2 misses the budget three times over);
+- the bundle stores what was chosen, the choice and its candidates are in META and in
+  `prt-cook info`, and the same inputs give the same bytes whatever the thread count;
+- the default stores raw or PCA, not both, unless the manifest asks for both;
+- manifest errors name the key and the problem."""
+
+from __future__ import annotations
+
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import prt
+from prt.baker import bake_visibility
+from prt.bundle import read_bundle
+from prt.cook import CookError, cook
+from prt.cook import representation as rep
+from prt.lighting import sky_lighting
+
+PLANE = """
+[lightmap]
+texels_per_metre = 4
+[visibility]
+order = "auto"
+pca_components = "auto"
+rays_per_texel = 64
+error_budget = 0.03
+[[materials]]
+name = "ground"
+[[meshes]]
+primitive = "plane"
+size = [8.0, 8.0]
+"""
+
+# A 4 x 4 m floor at the bottom of 6 m walls: the floor sees a small patch of sky.
+WELL = """
+[lightmap]
+texels_per_metre = 4
+[visibility]
+order = "auto"
+rays_per_texel = 64
+error_budget = 0.03
+[[materials]]
+name = "stone"
+[[meshes]]
+primitive = "plane"
+size = [4.0, 4.0]
+[[meshes]]
+primitive = "box"
+size = [6.0, 6.0, 1.0]
+translation = [0.0, 3.0, -2.5]
+[[meshes]]
+primitive = "box"
+size = [6.0, 6.0, 1.0]
+translation = [0.0, 3.0, 2.5]
+[[meshes]]
+primitive = "box"
+size = [1.0, 6.0, 4.0]
+translation = [-2.5, 3.0, 0.0]
+[[meshes]]
+primitive = "box"
+size = [1.0, 6.0, 4.0]
+translation = [2.5, 3.0, 0.0]
+"""
+
+
+def cooked(tmp_path, text, name="scene", **options):
+    manifest = tmp_path / f"{name}.toml"
+    manifest.write_text(text)
+    cook(manifest, tmp_path / f"{name}.prtb", **options)
+    return read_bundle(tmp_path / f"{name}.prtb")
+
+
+@pytest.fixture(scope="module")
+def plane(tmp_path_factory):
+    return cooked(tmp_path_factory.mktemp("plane"), PLANE)
+
+
+@pytest.fixture(scope="module")
+def well(tmp_path_factory):
+    return cooked(tmp_path_factory.mktemp("well"), WELL)
+
+
+@pytest.mark.parametrize("hour", [7.0, 12.0])
+def test_shading_vectors_project_lighting_times_cosine(hour):
+    lighting = sky_lighting(rep.LIGHTING_ORDER, hour=hour, sun_window="none")
+    matrix = rep.shading_matrices([lighting])[0]
+    normals = np.array([[0.0, 1.0, 0.0], [0.3, 0.9, 0.1], [-0.8, 0.1, 0.59]])
+    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+    found = rep.shading_vectors(normals, matrix)
+    directions, weights = prt.sphere_quadrature(2 * rep.LIGHTING_ORDER + 8)  # degree of y_i L h
+    y = prt.sh_evaluate(rep.LIGHTING_ORDER, directions)
+    radiance = y @ (lighting @ rep.LUMINANCE)
+    cosine = prt.zonal_rotate(prt.clamped_cosine_zonal(rep.REFERENCE_ORDER), normals) @ y[:, :64].T
+    expected = np.einsum("q,qi,nq->ni", weights * radiance, y[:, :64], cosine)
+    assert np.abs(found - expected).max() <= 1e-10 * np.abs(expected).max()
+
+
+def test_debiased_error_is_unbiased():
+    rng = np.random.default_rng(0)
+    n = 20000
+    truth = rng.uniform(0.5, 2.0, (n, 1))
+    sigma = 0.1 * truth
+    measured = truth + sigma * rng.normal(size=truth.shape)
+    spread = 5 * math.sqrt(2.0 / n) * float((sigma ** 2).sum() / (truth ** 2).sum())  # 5 sigma of e²
+    assert rep.relative_error(truth, measured, sigma) ** 2 <= spread
+    biased = rep.relative_error(1.05 * truth, measured, sigma)
+    assert abs(biased ** 2 - 0.05 ** 2) <= spread + 2 * 0.05 * 0.1 * 5 / math.sqrt(n)  # cross term d·ε
+
+
+def test_cut_order_8_bake_is_the_order_4_bake():
+    box = np.array([[x, y, z] for x in (-0.5, 0.5) for y in (0.0, 1.0) for z in (-0.5, 0.5)], np.float32)
+    floor = np.array([[-3, 0, -3], [3, 0, -3], [3, 0, 3], [-3, 0, 3]], np.float32)
+    positions = np.concatenate([floor, box])
+    faces = [[0, 2, 1], [0, 3, 2]] + [[4 + a, 4 + b, 4 + c] for a, b, c in (
+        (0, 1, 3), (0, 3, 2), (4, 6, 7), (4, 7, 5), (0, 4, 5), (0, 5, 1), (2, 3, 7), (2, 7, 6),
+        (1, 5, 7), (1, 7, 3), (0, 2, 6), (0, 6, 4))]
+    indices = np.array(faces, np.uint32)
+    normals = np.zeros_like(positions)
+    corners = positions[indices]
+    face = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
+    for k in range(3):
+        np.add.at(normals, indices[:, k], face)
+    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+    uv = (positions[:, [0, 2]] + positions[:, [1]] * 0.37 + 3.5) / 8.0
+    arguments = (positions, normals.astype(np.float32), uv.astype(np.float32), indices)
+    high = bake_visibility(*arguments, lightmap_size=(32, 32), order=8, rays_per_texel=64, seed=3)
+    low = bake_visibility(*arguments, lightmap_size=(32, 32), order=4, rays_per_texel=64, seed=3)
+    assert np.array_equal(high["coefficients"][..., :16], low["coefficients"])
+    assert np.array_equal(high["validity"], low["validity"])
+
+
+def test_open_plane_needs_no_visibility(plane):
+    report = plane.metadata["selection"]
+    (row,) = report["meshes"]
+    assert row["choice"] == "none"
+    # the bundle cannot store "none" yet: the scene takes its cheapest candidate within the budget
+    assert report["met"] and report["scene"]["bytes_per_texel"] == 8
+
+
+def test_deep_courtyard_floor_needs_a_high_order(well):
+    report = well.metadata["selection"]
+    floor = report["meshes"][0]
+    chosen = next(c for c in floor["candidates"] if c["label"] == floor["choice"])
+    order = int(floor["choice"].split("order ")[1])
+    assert order >= 5 and chosen["error"] <= report["budget"]
+    low = next(c for c in floor["candidates"] if c["label"] == "raw order 2")
+    assert low["error"] > 3 * report["budget"]
+    unshadowed = next(c for c in floor["candidates"] if c["label"] == "none")
+    assert unshadowed["error"] > 1.0  # the open sky is a small part of what the floor's cosine sees
+
+
+def test_bundle_stores_the_choice(well, plane):
+    for bundle in (well, plane):
+        scene = bundle.metadata["selection"]["scene"]
+        if scene["choice"].startswith("raw"):
+            assert bundle.pca is None and bundle.visibility is not None
+            assert scene["choice"] == f"raw order {bundle.visibility_order}"
+        else:
+            assert bundle.visibility is None
+            assert scene["choice"] == f"PCA {bundle.pca.components} of order {bundle.visibility_order}"
+        assert bundle.metadata["settings"]["order_auto"]
+
+
+def test_info_shows_the_choice(tmp_path):
+    manifest = tmp_path / "plane.toml"
+    manifest.write_text(PLANE)
+    cook(manifest, tmp_path / "plane.prtb")
+    shown = subprocess.run([sys.executable, "-m", "prt.cli.cook", "info", str(tmp_path / "plane.prtb")],
+                           capture_output=True, text=True, check=True).stdout
+    assert "selection  budget 3%" in shown and "mesh 0: plane" in shown and ": none +0.00%" in shown
+
+
+def test_selection_does_not_depend_on_threads(tmp_path):
+    one = tmp_path / "one"
+    every = tmp_path / "every"
+    one.mkdir()
+    every.mkdir()
+    cooked(one, WELL, jobs=1)
+    cooked(every, WELL, jobs=0)
+    assert (one / "scene.prtb").read_bytes() == (every / "scene.prtb").read_bytes()
+
+
+def test_recook_hits_the_selection_cache(tmp_path):
+    manifest = tmp_path / "plane.toml"
+    manifest.write_text(PLANE)
+    cook(manifest, tmp_path / "plane.prtb")
+    summary = cook(manifest, tmp_path / "plane.prtb")
+    assert "selection" in summary.cache_hits and "selection" in summary.line()
+
+
+@pytest.mark.parametrize("raw, stored", [("", (False, True)), ("raw = true\n", (True, True)),
+                                         ("raw = false\n", (False, True))])
+def test_raw_or_pca_not_both_by_default(tmp_path, raw, stored):
+    text = PLANE.replace('order = "auto"\npca_components = "auto"\n', f"order = 3\npca_components = 4\n{raw}")
+    text = text.replace("error_budget = 0.03\n", "")
+    bundle = cooked(tmp_path, text)
+    assert (bundle.visibility is not None, bundle.pca is not None) == stored
+
+
+@pytest.mark.parametrize("change, message", [
+    (('order = "auto"', 'order = "best"'), 'visibility.order: must be an integer or "auto"'),
+    (('pca_components = "auto"', "pca_components = 4"), 'with order = "auto" give 0'),
+    (('pca_components = "auto"', 'pca_components = "auto"\nraw = true'), "does not combine"),
+    (("error_budget = 0.03", "error_budget = 0.0"), "visibility.error_budget: 0.0 is outside"),
+    (('order = "auto"\npca_components = "auto"', "order = 3"), "visibility.error_budget: applies to"),
+    (("[[materials]]", "[selection]\nhours = [25]\n[[materials]]"), "selection.hours: must be a list"),
+    (("[[materials]]", "[selection]\nprobes = [\"missing.exr\"]\n[[materials]]"), "file not found"),
+    (("[[materials]]", "[selection]\nsun = 1\n[[materials]]"), "selection.sun: must be true or false"),
+])
+def test_manifest_errors(tmp_path, change, message):
+    manifest = tmp_path / "bad.toml"
+    manifest.write_text(PLANE.replace(*change))
+    with pytest.raises(CookError, match=message.replace("(", r"\(").replace(".", r"\.")):
+        cook(manifest, tmp_path / "bad.prtb")
+    assert not (tmp_path / "bad.prtb").exists()
+
+
+def test_selection_table_needs_an_auto(tmp_path):
+    manifest = tmp_path / "bad.toml"
+    manifest.write_text(PLANE.replace('order = "auto"\npca_components = "auto"\n', "order = 3\n")
+                        .replace("error_budget = 0.03\n", "").replace("[[materials]]", "[selection]\n[[materials]]"))
+    with pytest.raises(CookError, match="selection: applies to"):
+        cook(manifest, tmp_path / "bad.prtb")
+
+
+@pytest.mark.parametrize("order", [2, 4, 8])
+def test_candidate_bytes_follow_the_layers(order):
+    raw = rep.Candidate("raw", order, order * order)
+    assert raw.bytes_per_texel() == 8 * math.ceil(order * order / 4)
+    assert rep.Candidate("pca", order, 4).bytes_per_texel(4) == 16
+    options = rep.candidates([order], pca=True, none=True)
+    assert options[0].kind == "none"
+    costs = [c.cost() for c in options]
+    assert costs == sorted(costs)
