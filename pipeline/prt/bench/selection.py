@@ -104,6 +104,7 @@ def chart(path: Path, rows: list[dict], caption: str) -> None:
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.ticker import FuncFormatter
 
     figure, axes = plt.subplots(1, len(rows), figsize=(5.2 * len(rows), 4.4), squeeze=False)
     for axis, row in zip(axes[0], rows):
@@ -127,6 +128,10 @@ def chart(path: Path, rows: list[dict], caption: str) -> None:
                      color="tab:green", label="a choice per mesh (mean bytes)")
         axis.set_xscale("log", base=2)
         axis.set_yscale("log")
+        axis.xaxis.set_major_formatter(FuncFormatter(lambda value, _: f"{value:g}"))
+        axis.yaxis.set_major_formatter(FuncFormatter(lambda value, _: f"{value:g}"))
+        axis.yaxis.set_minor_formatter(FuncFormatter(lambda value, _: f"{value:g}" if str(f"{value:g}")[0] in "2357"
+                                                     else ""))
         axis.set_xlabel("visibility bytes per lightmap texel")
         axis.set_ylabel("error added to the shading (% relative RMSE)")
         axis.set_title(row["scene"])
@@ -150,7 +155,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--json", type=Path)
     parser.add_argument("--chart", type=Path)
     parser.add_argument("--caption", default="", help="machine and date for the chart's caption")
+    parser.add_argument("--replot", type=Path, metavar="JSON", help="draw --chart from an earlier run's --json")
     args = parser.parse_args(argv)
+    if args.replot:
+        import json
+
+        chart(args.chart, json.loads(args.replot.read_text())["rows"], args.caption)
+        return 0
     with tempfile.TemporaryDirectory() as folder:
         rows = [run_scene(scene, Path(folder), args) for scene in args.scenes]
     if args.json:

@@ -106,8 +106,8 @@ class Manifest:
             "pca_components": self.pca_components, "rays_per_texel": self.rays_per_texel, "seed": self.seed,
             "storage": self.storage, "store_raw": self.store_raw, "baker": dict(sorted(self.baker.items())),
         } | ({"order_auto": self.order_auto, "pca_auto": self.pca_auto, "error_budget": self.error_budget,
-              "selection": {key: [str(v) for v in value] if key == "probes" else value
-                            for key, value in self.selection.items()}} if self.selects else {})
+              "selection": {key: [os.path.relpath(v, self.path.parent) for v in value] if key == "probes"
+                            else value for key, value in self.selection.items()}} if self.selects else {})
 
 
 BAKER_KEYS = {
