@@ -14,7 +14,9 @@
 - Split charts: bilinear lookups on both sides of every UV seam agree after stitching.
 - trimesh's ray queries (embreex) give an independent estimate that agrees within the
   combined sampling error.
-- Bit-identical results for 1 and 2 threads and across runs; progress, errors, bad input."""
+- Bit-identical results for 1 and 2 threads and across runs; progress, errors, bad input.
+- Adaptive ray counts: a zero tolerance is the fixed bake bit for bit; a tolerance keeps the
+  texels' cosine-weighted visibility within it of the K = 1024 bake (RMS), with fewer rays."""
 
 import numpy as np
 import pytest
@@ -447,3 +449,53 @@ def test_a_page_bakes_only_its_triangles_and_every_triangle_occludes():
     assert np.all(visible < 0.75) and visible.min() == pytest.approx(2 / 3, abs=0.05)
     with pytest.raises(ValueError, match="triangle_pages"):
         bake_visibility(positions, normals, uvs, faces, triangle_pages=pages[:3], page=0, **settings)
+
+
+def cosine_weighted(result, order):
+    """E = Σ v_i h_i(n_g) per covered texel: its shading under uniform light (order-N cosine)."""
+    covered = result["coverage"]
+    normals = result["sample_normals"][covered].astype(np.float64)
+    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+    return (result["coefficients"][covered] * prt.zonal_rotate(prt.clamped_cosine_zonal(order), normals)).sum(axis=1)
+
+
+@pytest.fixture(scope="module")
+def occluded_scene():
+    """A box and a wall on a floor: open, half-open and shadowed texels."""
+    builder = floor(MeshBuilder(), 3.0).box((-0.5, 0.0, -0.5), (0.5, 1.0, 0.5)).box((1.1, 0.0, -1.5),
+                                                                                    (1.3, 2.0, 1.5))
+    return builder.mesh((64, 64))
+
+
+def test_zero_noise_tolerance_is_the_fixed_bake(occluded_scene):
+    settings = dict(lightmap_size=(64, 64), order=4, rays_per_texel=256, seed=3)
+    fixed = bake_visibility(*occluded_scene, **settings)
+    zero = bake_visibility(*occluded_scene, noise_tolerance=0.0, **settings)
+    assert fixed["coefficients"].tobytes() == zero["coefficients"].tobytes()
+    assert zero["stats"]["occlusion_rays"] == fixed["stats"]["covered_texels"] * 256
+
+
+@pytest.mark.parametrize("tolerance", [0.025, 0.05])
+def test_adaptive_rays_converge_to_the_fixed_bake(occluded_scene, tolerance):
+    """Adaptive ray counts (baker.h: a texel stops once E_n moved by at most the tolerance over
+    two doublings) against K = 1024 for every texel: the RMS over texels of |E_adaptive −
+    E_K| / max(E_K, 0.1 π) stays within the tolerance (the stopping rule bounds the change
+    still to come by about the last change), every texel traces 256..K rays, and the bake
+    traces fewer rays than the fixed one; the same bytes on 1 and 2 threads."""
+    order, rays = 4, 1024
+    settings = dict(lightmap_size=(64, 64), order=order, rays_per_texel=rays, seed=3)
+    fixed = bake_visibility(*occluded_scene, **settings)
+    adaptive = bake_visibility(*occluded_scene, noise_tolerance=tolerance, threads=2, **settings)
+    single = bake_visibility(*occluded_scene, noise_tolerance=tolerance, threads=1, **settings)
+    assert adaptive["coefficients"].tobytes() == single["coefficients"].tobytes()
+    reference = cosine_weighted(fixed, order)
+    change = np.abs(cosine_weighted(adaptive, order) - reference) / np.maximum(reference, 0.1 * np.pi)
+    assert np.sqrt((change ** 2).mean()) <= tolerance
+    covered = int(fixed["stats"]["covered_texels"])
+    traced = int(adaptive["stats"]["occlusion_rays"])
+    assert 256 * covered <= traced < 0.6 * rays * covered
+
+
+def test_noise_tolerance_is_checked(occluded_scene):
+    with pytest.raises(ValueError, match="noise tolerance"):
+        bake_visibility(*occluded_scene, lightmap_size=(64, 64), noise_tolerance=-0.1)

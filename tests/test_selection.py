@@ -12,6 +12,7 @@ pipeline/prt/cook/representation.py and selection.py). What must hold:
 - the bundle stores what was chosen, the choice and its candidates are in META and in
   `prt-cook info`, and the same inputs give the same bytes whatever the thread count;
 - the default stores raw or PCA, not both, unless the manifest asks for both;
+- `rays_per_texel = "auto"` traces fewer than its 1,024 rays a texel and says how many;
 - manifest errors name the key and the problem."""
 
 from __future__ import annotations
@@ -216,7 +217,7 @@ def test_raw_or_pca_not_both_by_default(tmp_path, raw, stored):
     (('pca_components = "auto"', "pca_components = 4"), 'with order = "auto" give 0'),
     (('pca_components = "auto"', 'pca_components = "auto"\nraw = true'), "does not combine"),
     (("error_budget = 0.03", "error_budget = 0.0"), "visibility.error_budget: 0.0 is outside"),
-    (('order = "auto"\npca_components = "auto"', "order = 3"), "visibility.error_budget: applies to"),
+    (('order = "auto"\npca_components = "auto"', "order = 3"), "visibility.error_budget: applies to order"),
     (("[[materials]]", "[selection]\nhours = [25]\n[[materials]]"), "selection.hours: must be a list"),
     (("[[materials]]", "[selection]\nprobes = [\"missing.exr\"]\n[[materials]]"), "file not found"),
     (("[[materials]]", "[selection]\nsun = 1\n[[materials]]"), "selection.sun: must be true or false"),
@@ -246,3 +247,27 @@ def test_candidate_bytes_follow_the_layers(order):
     assert options[0].kind == "none"
     costs = [c.cost() for c in options]
     assert costs == sorted(costs)
+
+
+def test_adaptive_rays_in_the_cook(tmp_path):
+    """rays_per_texel = "auto": up to 1,024 rays a texel, stopping at half the budget
+    (baker.h); the summary says how many were traced."""
+    manifest = tmp_path / "well.toml"
+    manifest.write_text(WELL.replace("rays_per_texel = 64", 'rays_per_texel = "auto"'))
+    summary = cook(manifest, tmp_path / "well.prtb")
+    traced, most = summary.adaptive_rays
+    assert 256 * summary.texels <= traced < most == 1024 * summary.texels
+    assert "adaptive rays" in summary.line()
+    settings = read_bundle(tmp_path / "well.prtb").metadata["settings"]
+    assert settings["rays_auto"] and settings["noise_tolerance"] == pytest.approx(0.015)
+
+
+def test_adaptive_rays_need_no_other_auto(tmp_path):
+    text = PLANE.replace('order = "auto"\npca_components = "auto"\n', "order = 3\n")
+    text = text.replace("rays_per_texel = 64", 'rays_per_texel = "auto"')
+    bundle = cooked(tmp_path, text)
+    assert "selection" not in bundle.metadata and bundle.metadata["settings"]["rays_auto"]
+    bad = tmp_path / "bad.toml"
+    bad.write_text(text.replace('rays_per_texel = "auto"', 'rays_per_texel = "many"'))
+    with pytest.raises(CookError, match='visibility.rays_per_texel: must be an integer or "auto"'):
+        cook(bad, tmp_path / "bad.prtb")

@@ -50,8 +50,10 @@ MeshArrays check_mesh(Array<float> positions, Array<float> normals, Array<float>
 BakeSettings make_settings(std::pair<int, int> lightmap_size, int order, int rays, std::uint32_t seed, int supersamples,
                            float bias_scale, bool push_out, int classification_rays, float invalid_threshold,
                            int gutter, bool stitch_seams, float seam_regularization, int threads,
-                           const std::string& embree_config, const std::string& seam_solver = "direct") {
+                           const std::string& embree_config, const std::string& seam_solver = "direct",
+                           float noise_tolerance = 0.0f) {
   BakeSettings s;
+  s.noise_tolerance = noise_tolerance;
   s.lightmap_width = lightmap_size.first;
   s.lightmap_height = lightmap_size.second;
   s.visibility_order = order;
@@ -100,12 +102,12 @@ py::dict bake(Array<float> positions, Array<float> normals, Array<float> lightma
               bool stitch_seams, float seam_regularization, int threads, const std::string& embree_config,
               std::function<void(std::uint64_t, std::uint64_t, const char*)> progress_callback,
               const std::string& seam_solver, std::optional<Array<std::uint32_t>> triangle_pages,
-              std::uint32_t page) {
+              std::uint32_t page, float noise_tolerance) {
   const MeshArrays arrays = check_mesh(positions, normals, lightmap_uvs, indices);
   BakeSettings settings =
       make_settings(lightmap_size, order, rays_per_texel, seed, supersamples, bias_scale, push_out,
                     classification_rays, invalid_threshold, gutter, stitch_seams, seam_regularization, threads,
-                    embree_config, seam_solver);
+                    embree_config, seam_solver, noise_tolerance);
   set_pages(settings, triangle_pages, page, indices);
   const TriangleMesh mesh = arrays.mesh();
   BakeProgress progress;
@@ -222,7 +224,7 @@ PYBIND11_MODULE(_baker, m) {
         py::arg("classification_rays") = 64, py::arg("invalid_threshold") = 0.5f, py::arg("gutter") = 2,
         py::arg("stitch_seams") = true, py::arg("seam_regularization") = 1e-3f, py::arg("threads") = 0,
         py::arg("embree_config") = "", py::arg("progress") = nullptr, py::arg("seam_solver") = "direct",
-        py::arg("triangle_pages") = py::none(), py::arg("page") = 0,
+        py::arg("triangle_pages") = py::none(), py::arg("page") = 0, py::arg("noise_tolerance") = 0.0f,
         "Bake SH visibility per lightmap texel; returns a dict of arrays and stats (see prt.baker).");
   m.def("raw_occlusion_throughput", &raw_throughput, py::arg("positions"), py::arg("normals"), py::arg("lightmap_uvs"),
         py::arg("indices"), py::kw_only(), py::arg("lightmap_size"), py::arg("rays_per_texel") = 256,

@@ -28,6 +28,7 @@ using namespace raytrace;  // Vec3, Tracer, the sample sequences, the Embree sce
 namespace {
 
 constexpr float kTwoPi = 6.283185307179586f;
+constexpr double kPi = 3.141592653589793;
 constexpr int kTile = 8;    // texels per tile side
 constexpr int kBatch = 64;  // rays generated, then traced in packets, per step
 
@@ -51,6 +52,8 @@ void validate(const TriangleMesh& mesh, const BakeSettings& s) {
           "visibility order must be " + std::to_string(kMinVisibilityOrder) + ".." + std::to_string(kMaxVisibilityOrder));
   require(s.rays_per_texel >= 1 && s.rays_per_texel <= (1 << 20), "rays per texel must be 1..2^20");
   require(s.supersamples >= 1 && s.supersamples <= 8, "supersamples must be 1..8");
+  require(std::isfinite(s.noise_tolerance) && s.noise_tolerance >= 0.0f && s.noise_tolerance <= 1.0f,
+          "noise tolerance must be in [0, 1]");
   require(s.classification_rays >= 0 && s.classification_rays <= s.rays_per_texel,
           "classification rays must be 0..rays_per_texel");
   require(s.invalid_threshold >= 0.0f && s.invalid_threshold <= 1.0f, "invalid threshold must be in [0, 1]");
@@ -141,21 +144,21 @@ bool push_out(const Tracer& tracer, TexelSample& sample, float bias_scale) {
   return true;
 }
 
-// The occlusion pass's rays for one texel: K directions from its sequence, dealt
-// round-robin to its sub-samples, traced in batches; visit(directions, blocked, n) sees
-// each batch. Shared by the bake and the raw-throughput reference so both trace the
+// The occlusion pass's rays [first_ray, end_ray) of one texel: directions from its
+// sequence, dealt round-robin to its sub-samples, traced in batches; visit(directions,
+// blocked, n) sees each batch. Shared by the bake and the raw-throughput reference so both trace the
 // very same rays.
 template <class Visit>
 void trace_occlusion(const Tracer& tracer, const TexelSequence& sequence, const TexelSamples& subs,
-                     const BakeSettings& settings, Visit&& visit) {
+                     const BakeSettings& settings, int first_ray, int end_ray, Visit&& visit) {
   Vec3 frames[64][3], origins[64];
   for (int i = 0; i < subs.count; ++i) {
     frames[i][0] = subs.sample[i]->normal;
     tangent_frame(frames[i][0], &frames[i][1], &frames[i][2]);
     origins[i] = offset_ray_origin(subs.sample[i]->position, frames[i][0], settings.bias_scale);
   }
-  for (int first = 0; first < settings.rays_per_texel; first += kBatch) {
-    const int n = std::min(kBatch, settings.rays_per_texel - first);
+  for (int first = first_ray; first < end_ray; first += kBatch) {
+    const int n = std::min(kBatch, end_ray - first);
     Vec3 ray_origins[kBatch], directions[kBatch];
     std::uint8_t blocked[kBatch];
     for (int j = 0; j < n; ++j) {
@@ -252,23 +255,46 @@ BakeResult bake_visibility(const TriangleMesh& mesh, const BakeSettings& setting
   device.check("classification");
   stats.classification_seconds = seconds_since(phase_start);
 
-  // Occlusion rays projected onto SH: v_i = (2 pi / K) Σ_k V(w_k) y_i(w_k).
+  // Occlusion rays projected onto SH: v_i = (2 pi / n) Σ_k V(w_k) y_i(w_k), n = K, or with
+  // noise_tolerance the first of 128, 256, ... (<= K) at which the texel's estimate settled.
   if (progress) progress->phase = 3;
   phase_start = std::chrono::steady_clock::now();
-  const float weight = kTwoPi / float(settings.rays_per_texel);
   const ShEvaluator<float> evaluate = sh_evaluator<float>(order);
+  const bool adaptive = settings.noise_tolerance > 0.0f;
+  std::atomic<std::uint64_t> occlusion_rays{0};
   arena.execute([&] {
     for_each_covered_texel(settings, progress, raster, [&](std::uint64_t texel, const TexelSamples& subs,
                                                            const TexelSequence& sequence) {
       float accumulator[64] = {0};
       float basis[64];
-      trace_occlusion(tracer, sequence, subs, settings, [&](const Vec3* directions, const std::uint8_t* blocked, int n) {
-        for (int j = 0; j < n; ++j) {
-          if (blocked[j]) continue;
-          evaluate(directions[j].x, directions[j].y, directions[j].z, basis);
-          for (int c = 0; c < count; ++c) accumulator[c] += basis[c];
-        }
-      });
+      const Vec3 normal = subs.sample[0]->normal;
+      double cosine_sum = 0.0, settled_before = -1.0;
+      int settled = 0;
+      int traced = 0, end = adaptive ? std::min(kBatch, settings.rays_per_texel) : settings.rays_per_texel;
+      for (;;) {
+        trace_occlusion(tracer, sequence, subs, settings, traced, end,
+                        [&](const Vec3* directions, const std::uint8_t* blocked, int n) {
+          for (int j = 0; j < n; ++j) {
+            if (blocked[j]) continue;
+            evaluate(directions[j].x, directions[j].y, directions[j].z, basis);
+            for (int c = 0; c < count; ++c) accumulator[c] += basis[c];
+            if (adaptive) cosine_sum += std::max(0.0f, dot(directions[j], normal));
+          }
+        });
+        traced = end;
+        if (!adaptive || traced >= settings.rays_per_texel) break;
+        // E_n against E_{n/2}: nested prefixes of one low-discrepancy sequence, so their
+        // difference bounds the error left at n/2 and, converging, overestimates it at n.
+        const double estimate = kTwoPi * cosine_sum / traced;
+        const double scale = std::max(estimate, 0.1 * kPi);
+        settled = settled_before >= 0.0 && std::abs(estimate - settled_before) <= settings.noise_tolerance * scale
+                      ? settled + 1 : 0;
+        if (settled == 2) break;  // two doublings in a row: one by chance is not enough
+        settled_before = estimate;
+        end = std::min(2 * traced, settings.rays_per_texel);
+      }
+      occlusion_rays.fetch_add(std::uint64_t(traced), std::memory_order_relaxed);
+      const float weight = kTwoPi / float(traced);
       float* out = &result.coefficients[texel * count];
       for (int c = 0; c < count; ++c) out[c] = accumulator[c] * weight;
       result.coverage[texel] = 1;
@@ -294,7 +320,7 @@ BakeResult bake_visibility(const TriangleMesh& mesh, const BakeSettings& setting
   }
   stats.placement_rays = settings.push_out ? 8 * stats.samples : 0;
   stats.classification_rays = stats.covered_texels * std::uint64_t(settings.classification_rays);
-  stats.occlusion_rays = stats.covered_texels * std::uint64_t(settings.rays_per_texel);
+  stats.occlusion_rays = occlusion_rays.load();
 
   if (progress) progress->phase = 4;
   phase_start = std::chrono::steady_clock::now();
@@ -320,7 +346,8 @@ double raw_occlusion_throughput(const TriangleMesh& mesh, const BakeSettings& se
     for_each_covered_texel(settings, nullptr, raster, [&](std::uint64_t, const TexelSamples& subs,
                                                           const TexelSequence& sequence) {
       std::uint64_t local = 0;
-      trace_occlusion(tracer, sequence, subs, settings, [&](const Vec3*, const std::uint8_t* blocked, int n) {
+      trace_occlusion(tracer, sequence, subs, settings, 0, settings.rays_per_texel,
+                      [&](const Vec3*, const std::uint8_t* blocked, int n) {
         for (int j = 0; j < n; ++j) local += blocked[j];
       });
       traced.fetch_add(std::uint64_t(settings.rays_per_texel), std::memory_order_relaxed);

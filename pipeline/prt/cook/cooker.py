@@ -53,6 +53,7 @@ class CookSummary:
     stage_seconds: dict = field(default_factory=dict)  # wall time per stage, in cook order
     stage_peak_rss: dict = field(default_factory=dict)  # the process's peak resident bytes by the end of each stage
     selection: dict | None = None  # the representation chosen against the budget (selection.py), if asked
+    adaptive_rays: tuple | None = None  # rays_per_texel = "auto": (occlusion rays traced, covered texels x the most)
 
     @property
     def utilisation(self) -> float:
@@ -79,6 +80,10 @@ class CookSummary:
                       f"{'within' if self.selection['met'] else 'ABOVE'} the {100 * self.selection['budget']:g}% "
                       f"budget; {scene['bytes_per_texel']} bytes/texel, raw order 6: "
                       f"{self.selection['raw_order_6_bytes_per_texel']})")
+        if self.adaptive_rays is not None:
+            traced, most = self.adaptive_rays
+            chosen += (f", adaptive rays: {traced / max(self.texels, 1):.0f} per texel on average, "
+                       f"{100 * (1 - traced / max(most, 1)):.0f}% fewer than {most // max(self.texels, 1)} each")
         return (f"{self.output}: {self.lightmap[0]}x{self.lightmap[1]} lightmap{pages}, {self.texels:,} texels "
                 f"({100 * self.utilisation:.0f}% of the lightmap), {invalid:.1f}% invalid{chosen}, {rate}, "
                 f"{self.bundle_bytes:,} bytes, "
@@ -461,7 +466,8 @@ def _bake_stage(manifest: Manifest, cache: StageCache, unwrapped: UnwrappedMesh,
     from .distributed import bake_page
 
     key = cache.key("bake", {"unwrap": unwrapped.key, "order": manifest.visibility_order,
-                             "rays": manifest.rays_per_texel, "seed": manifest.seed, "baker": manifest.baker})
+                             "rays": manifest.rays_per_texel, "seed": manifest.seed, "baker": manifest.baker,
+                             "noise_tolerance": manifest.noise_tolerance})
     cached = cache.load("bake", key)
     if cached is not None:
         return BakedLightmap(key=key, coefficients=cached["coefficients"], validity=cached["validity"],
@@ -474,6 +480,8 @@ def _bake_stage(manifest: Manifest, cache: StageCache, unwrapped: UnwrappedMesh,
              "triangle_pages": unwrapped.page[unwrapped.indices[:, 0]].astype(np.uint32) if pages > 1 else None}
     settings = dict(lightmap_size=(width, height), order=manifest.visibility_order,
                     rays_per_texel=manifest.rays_per_texel, seed=manifest.seed, threads=jobs, **manifest.baker)
+    if manifest.rays_auto:
+        settings["noise_tolerance"] = manifest.noise_tolerance
     if scheduler is not None:
         from .distributed import bake_pages
 
@@ -809,6 +817,9 @@ def cook(manifest_path, output, *, jobs: int = 0, force: bool = False, quiet: bo
                           ignored_gltf_extensions=plan.ignored_extensions, ignored_gltf_inputs=plan.ignored_inputs,
                           pages=unwrapped.pages, stage_seconds=stage_seconds, stage_peak_rss=stage_peak_rss,
                           selection=selected,
+                          adaptive_rays=(int(baked.stats["occlusion_rays"]),
+                                         int(baked.stats["covered_texels"]) * manifest.rays_per_texel)
+                          if manifest.rays_auto else None,
                           rays_traced=0 if not baked.rays_per_second else sum(
                               int(baked.stats.get(kind, 0)) for kind in
                               ("occlusion_rays", "classification_rays", "placement_rays")))

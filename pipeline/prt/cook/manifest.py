@@ -89,12 +89,18 @@ class Manifest:
     # the cheapest representation within error_budget under the selection lightings
     order_auto: bool = False
     pca_auto: bool = False
+    rays_auto: bool = False            # rays_per_texel = "auto": up to AUTO_MAX_RAYS, adaptive per texel
     error_budget: float = 0.05
     selection: dict[str, Any] = field(default_factory=dict)  # latitude, day_of_year, turbidity, hours, probes
 
     @property
     def selects(self) -> bool:
         return self.order_auto or self.pca_auto
+
+    @property
+    def noise_tolerance(self) -> float:
+        """The baker's adaptive-ray tolerance: half the budget goes to the bake's noise."""
+        return self.error_budget / 2 if self.rays_auto else 0.0
 
     def settings(self) -> dict[str, Any]:
         """Everything that changes the cooked result, as plain JSON values."""
@@ -105,7 +111,8 @@ class Manifest:
             "visibility_order": self.visibility_order,
             "pca_components": self.pca_components, "rays_per_texel": self.rays_per_texel, "seed": self.seed,
             "storage": self.storage, "store_raw": self.store_raw, "baker": dict(sorted(self.baker.items())),
-        } | ({"order_auto": self.order_auto, "pca_auto": self.pca_auto, "error_budget": self.error_budget,
+        } | ({"rays_auto": True, "noise_tolerance": self.noise_tolerance} if self.rays_auto else {}) | (
+            {"order_auto": self.order_auto, "pca_auto": self.pca_auto, "error_budget": self.error_budget,
               "selection": {key: [os.path.relpath(v, self.path.parent) for v in value] if key == "probes"
                             else value for key, value in self.selection.items()}} if self.selects else {})
 
@@ -261,7 +268,8 @@ def load_manifest(path: str | Path) -> Manifest:
                          {"order", "pca_components", "rays_per_texel", "seed", "storage", "raw", "error_budget"})
     order_auto = visibility.get("order") == "auto"
     pca_auto = visibility.get("pca_components") == "auto"
-    for key, kind in (("order", "an integer"), ("pca_components", "an integer")):
+    rays_auto = visibility.get("rays_per_texel") == "auto"
+    for key, kind in (("order", "an integer"), ("pca_components", "an integer"), ("rays_per_texel", "an integer")):
         if isinstance(visibility.get(key), str) and visibility[key] != "auto":
             r.fail(f"visibility.{key}", f'must be {kind} or "auto", not {_show(visibility[key])}')
     order = MAX_VISIBILITY_ORDER if order_auto else r.number(visibility, "order", "visibility", 4, int,
@@ -270,7 +278,7 @@ def load_manifest(path: str | Path) -> Manifest:
                                       MAX_VISIBILITY_ORDER ** 2 if order_auto else order * order)
     if order_auto and pca:
         r.fail("visibility.pca_components", 'with order = "auto" give 0 (raw) or "auto" (raw or PCA, the cheaper)')
-    rays = r.number(visibility, "rays_per_texel", "visibility", 256, int, 1, 1 << 16)
+    rays = AUTO_MAX_RAYS if rays_auto else r.number(visibility, "rays_per_texel", "visibility", 256, int, 1, 1 << 16)
     seed = r.number(visibility, "seed", "visibility", 0, int, 0, 2**32 - 1)
     storage = r.choice(visibility, "storage", "visibility", "float16", {"float16", "float32"})
     store_raw = r.number(visibility, "raw", "visibility", None, bool)
@@ -281,8 +289,8 @@ def load_manifest(path: str | Path) -> Manifest:
     if store_raw and pca_auto:
         r.fail("visibility.raw", 'true does not combine with pca_components = "auto" (the choice is raw or PCA)')
     budget = r.number(visibility, "error_budget", "visibility", 0.05, float, 1e-4, 1.0)
-    if "error_budget" in visibility and not (order_auto or pca_auto):
-        r.fail("visibility.error_budget", 'applies to order = "auto" or pca_components = "auto"')
+    if "error_budget" in visibility and not (order_auto or pca_auto or rays_auto):
+        r.fail("visibility.error_budget", 'applies to order, pca_components or rays_per_texel = "auto"')
     selection = _selection(r, data.get("selection"), order_auto or pca_auto)
 
     baker_table = r.table(data.get("baker", {}), "baker", set(BAKER_KEYS))
@@ -359,11 +367,13 @@ def load_manifest(path: str | Path) -> Manifest:
                     resolution=resolution, padding=padding, uv_source=uv_source, max_page_size=max_page_size,
                     packing=packing, visibility_order=order,
                     pca_components=pca, rays_per_texel=rays, seed=seed, storage=storage, store_raw=store_raw,
-                    baker=baker, camera=camera, order_auto=order_auto, pca_auto=pca_auto, error_budget=budget,
+                    baker=baker, camera=camera, order_auto=order_auto, pca_auto=pca_auto, rays_auto=rays_auto,
+                    error_budget=budget,
                     selection=selection)
 
 
 SELECTION_HOURS = (7.0, 9.5, 12.0, 14.5, 17.0)
+AUTO_MAX_RAYS = 1024  # rays_per_texel = "auto": the most a texel traces (baker.h: 256 at the least)
 
 
 def _selection(r: _Reader, data, selects: bool) -> dict[str, Any]:
