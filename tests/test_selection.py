@@ -271,3 +271,29 @@ def test_adaptive_rays_need_no_other_auto(tmp_path):
     bad.write_text(text.replace('rays_per_texel = "auto"', 'rays_per_texel = "many"'))
     with pytest.raises(CookError, match='visibility.rays_per_texel: must be an integer or "auto"'):
         cook(bad, tmp_path / "bad.prtb")
+
+
+@pytest.mark.parametrize("order", [3, 5])
+def test_cpca_with_one_cluster_is_pca(order):
+    rng = np.random.default_rng(order)
+    samples = np.zeros((300, 64))
+    samples[:, :order * order] = rng.normal(size=(300, order * order)) * np.linspace(2, 0.1, order * order)
+    basis = {order: rep.sample_pca(samples, order), (order, 1): rep.sample_cpca(samples, order, 1)}
+    pca = rep.reconstruct(rep.Candidate("pca", order, 4), samples, basis, np.float16)
+    cpca = rep.reconstruct(rep.Candidate("cpca", order, 4, 1), samples, basis, np.float16)
+    assert np.array_equal(pca, cpca)
+
+
+def test_cpca_clusters_fit_a_mixture_better():
+    """Two well-separated populations, each of rank 2: one PCA of 4 components cannot hold
+    both, two clusters of 2 components each hold them exactly (float16 weights aside)."""
+    rng = np.random.default_rng(1)
+    directions = rng.normal(size=(4, 9))
+    first = 5.0 + rng.normal(size=(200, 2)) @ directions[:2]
+    second = -5.0 + rng.normal(size=(200, 2)) @ directions[2:]
+    samples = np.zeros((400, 64))
+    samples[:, :9] = np.concatenate([first, second])
+    basis = {(3, 2): rep.sample_cpca(samples, 3, 2), 3: rep.sample_pca(samples, 3)}
+    clustered = rep.reconstruct(rep.Candidate("cpca", 3, 2, 2), samples, basis, np.float16)
+    single = rep.reconstruct(rep.Candidate("pca", 3, 2), samples, basis, np.float16)
+    assert np.abs(clustered - samples).max() < 0.02 < np.abs(single - samples).max()

@@ -106,8 +106,12 @@ def chart(path: Path, rows: list[dict], caption: str) -> None:
     import matplotlib.pyplot as plt
     from matplotlib.ticker import FuncFormatter
 
-    figure, axes = plt.subplots(1, len(rows), figsize=(5.2 * len(rows), 4.4), squeeze=False)
-    for axis, row in zip(axes[0], rows):
+    columns = min(len(rows), 2)
+    lines = -(-len(rows) // columns)
+    figure, axes = plt.subplots(lines, columns, figsize=(6.4 * columns, 4.6 * lines), squeeze=False)
+    for axis in axes.flat[len(rows):]:
+        axis.set_visible(False)
+    for axis, row in zip(axes.flat, rows):
         points = sorted((c["bytes_per_texel"], 100 * c["error"], c["label"]) for c in row["candidates"])
         raw = [p for p in points if p[2].startswith("raw")]
         pca = [p for p in points if p[2].startswith("PCA")]
@@ -136,9 +140,9 @@ def chart(path: Path, rows: list[dict], caption: str) -> None:
         axis.set_ylabel("error added to the shading (% relative RMSE)")
         axis.set_title(row["scene"])
         axis.grid(True, which="both", alpha=0.3)
-        axis.legend(fontsize=7, loc="upper right")
+        axis.legend(fontsize=7, loc="best")
     figure.text(0.5, 0.005, caption, ha="center", fontsize=8)
-    figure.tight_layout(rect=(0, 0.04, 1, 1))
+    figure.tight_layout(rect=(0, 0.03, 1, 1))
     figure.savefig(path, dpi=110)
 
 

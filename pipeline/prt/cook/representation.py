@@ -68,36 +68,51 @@ LUMINANCE = np.array([0.2126, 0.7152, 0.0722])  # Rec. 709: the sky's and the pr
 
 @dataclass(frozen=True)
 class Candidate:
-    kind: str        # "raw", "pca" or "none"
-    order: int       # N (0 for none)
-    components: int  # M for PCA, N² for raw, 0 for none
+    kind: str          # "raw", "pca", "cpca" or "none"
+    order: int         # N (0 for none)
+    components: int    # M for PCA and CPCA, N² for raw, 0 for none
+    clusters: int = 1  # CPCA: clusters, each with its own mean and M-vector basis
+
+    def values(self) -> int:
+        return {"raw": self.order * self.order, "pca": self.components, "cpca": self.components, "none": 0}[self.kind]
 
     def bytes_per_texel(self, value_bytes: int = 2) -> int:
-        values = {"raw": self.order * self.order, "pca": self.components, "none": 0}[self.kind]
-        return 4 * value_bytes * math.ceil(values / 4)
+        """As stored: four values a layer; CPCA adds a one-byte cluster number per texel."""
+        return 4 * value_bytes * math.ceil(self.values() / 4) + (self.kind == "cpca")
 
     def label(self) -> str:
         if self.kind == "none":
             return "none"
         if self.kind == "raw":
             return f"raw order {self.order}"
+        if self.kind == "cpca":
+            return f"CPCA {self.clusters} x {self.components} of order {self.order}"
         return f"PCA {self.components} of order {self.order}"
 
     def cost(self, value_bytes: int = 2) -> tuple:
-        """Sort key: bytes per texel, then coefficients shaded, then raw before PCA."""
-        shaded = {"raw": self.order * self.order, "pca": self.components, "none": 0}[self.kind]
-        return (self.bytes_per_texel(value_bytes), shaded, self.kind != "raw", self.order)
+        """Sort key: bytes per texel, then coefficients shaded, then raw, PCA, CPCA."""
+        return (self.bytes_per_texel(value_bytes), self.values(), ("raw", "none", "pca", "cpca").index(self.kind),
+                self.order, self.clusters)
 
 
-def candidates(orders, pca: bool, raw: bool = True, none: bool = False) -> list[Candidate]:
+CPCA_CLUSTERS = (4, 16)
+CPCA_COMPONENTS = (4, 8)
+CPCA_ORDERS = (4, 6, 8)  # the selection's time goes mostly to CPCA fits: not every order
+
+
+def candidates(orders, pca: bool, raw: bool = True, none: bool = False, cpca: bool = False) -> list[Candidate]:
     """Raw order N for N in `orders`, PCA M (multiples of 4 below N², as layers hold four)
-    of each of them, and none."""
+    of each of them, CPCA with CPCA_CLUSTERS clusters of CPCA_COMPONENTS components (orders
+    CPCA_ORDERS), and none."""
     found = [Candidate("none", 0, 0)] if none else []
     for order in orders:
         if raw:
             found.append(Candidate("raw", order, order * order))
         if pca:
             found += [Candidate("pca", order, m) for m in range(4, order * order, 4)]
+        if cpca and order in CPCA_ORDERS:
+            found += [Candidate("cpca", order, m, k) for k in CPCA_CLUSTERS for m in CPCA_COMPONENTS
+                      if m < order * order]
     return sorted(found, key=Candidate.cost)
 
 
@@ -147,7 +162,9 @@ def relative_error(shaded: np.ndarray, truth: np.ndarray, noise: np.ndarray) -> 
 
 def reconstruct(candidate: Candidate, samples: np.ndarray, basis: dict, value_dtype) -> np.ndarray:
     """The candidate's visibility at the samples (S, 64), zero above its order, rounded as
-    stored. `basis[order]` = (mean, basis rows) of the PCA of that order."""
+    stored. `basis[order]` = (mean, basis rows) of the PCA of that order; `basis[(order,
+    clusters)]` = such a pair per CPCA cluster (each sample takes the cluster that
+    reconstructs it best, as CPCA assigns texels)."""
     out = np.zeros_like(samples)
     if candidate.kind == "none":
         return out  # shaded by the unshadowed formula, not from visibility
@@ -156,9 +173,15 @@ def reconstruct(candidate: Candidate, samples: np.ndarray, basis: dict, value_dt
     if candidate.kind == "raw":
         out[:, :count] = truncated.astype(value_dtype).astype(np.float64)
         return out
-    mean, rows = basis[candidate.order]
-    weights = ((truncated - mean) @ rows[:candidate.components].T).astype(np.float16).astype(np.float64)
-    out[:, :count] = mean + weights @ rows[:candidate.components]
+    pairs = [basis[candidate.order]] if candidate.kind == "pca" else basis[(candidate.order, candidate.clusters)]
+    best = np.full(len(samples), np.inf)
+    for mean, rows in pairs:
+        weights = ((truncated - mean) @ rows[:candidate.components].T).astype(np.float16).astype(np.float64)
+        rebuilt = mean + weights @ rows[:candidate.components]
+        residual = ((rebuilt - truncated) ** 2).sum(axis=1)
+        closer = residual < best
+        out[closer, :count] = rebuilt[closer]
+        best = np.minimum(best, residual)
     return out
 
 
@@ -172,6 +195,35 @@ def sample_pca(samples: np.ndarray, order: int) -> tuple[np.ndarray, np.ndarray]
     return mean, eigenvectors[:, np.argsort(eigenvalues)[::-1]].T
 
 
+def sample_cpca(samples: np.ndarray, order: int, clusters: int, iterations: int = 10) -> list[tuple]:
+    """Per cluster, sample_pca of its samples: k-means (Lloyd) on the order-`order`
+    truncation, started from the sample nearest the mean and then, one by one, the sample
+    farthest from the centres so far (deterministic). One cluster is sample_pca itself."""
+    if clusters == 1:
+        return [sample_pca(samples, order)]
+    truncated = samples[:, :order * order]
+    centres = [truncated[np.argmin(((truncated - truncated.mean(axis=0)) ** 2).sum(axis=1))]]
+    distance = ((truncated - centres[0]) ** 2).sum(axis=1)
+    for _ in range(1, min(clusters, len(truncated))):
+        centres.append(truncated[np.argmax(distance)])
+        distance = np.minimum(distance, ((truncated - centres[-1]) ** 2).sum(axis=1))
+    centres = np.array(centres)
+    squares = (truncated ** 2).sum(axis=1, keepdims=True)
+
+    def nearest(centres):  # |x - c|² = |x|² - 2 x.c + |c|²
+        return np.argmin(squares - 2.0 * truncated @ centres.T + (centres ** 2).sum(axis=1), axis=1)
+
+    for _ in range(iterations):
+        member = nearest(centres)
+        one_hot = member[None, :] == np.arange(len(centres))[:, None]
+        counts = one_hot.sum(axis=1)
+        sums = one_hot.astype(np.float64) @ truncated
+        filled = counts > 0
+        centres[filled] = sums[filled] / counts[filled, None]
+    member = nearest(centres)
+    return [sample_pca(samples[member == k], order) for k in range(len(centres)) if np.any(member == k)]
+
+
 def evaluate(samples: np.ndarray, references: list[tuple], options: list[Candidate], value_dtype,
              basis: dict | None = None) -> list[dict]:
     """Every option's errors on one mesh's samples (S, 64), cheapest first: "total" (the
@@ -180,6 +232,7 @@ def evaluate(samples: np.ndarray, references: list[tuple], options: list[Candida
     noise (S, T)). PCA bases are fitted on the samples unless `basis` is given."""
     if basis is None:
         basis = {order: sample_pca(samples, order) for order in {c.order for c in options if c.kind == "pca"}}
+        basis |= {(c.order, c.clusters): sample_cpca(samples, c.order, c.clusters) for c in options if c.kind == "cpca"}
     value_bytes = np.dtype(value_dtype).itemsize
     found = []
     for c in sorted(options, key=lambda c: c.cost(value_bytes)):

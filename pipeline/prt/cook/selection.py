@@ -9,8 +9,9 @@ mesh's fraction of the lightmap texels), so that a mesh counts by its texels, no
 brightness (a dark room's large relative error does not decide the whole level, and the
 worst mesh is reported beside it). Its PCA bases are fitted on the samples of all meshes,
 weighted the same way. Each
-mesh's own cheapest candidate (with "none" among them and a basis of its own) is reported
-beside it: what a bundle with a representation per mesh would store."""
+mesh's own cheapest candidate (with "none" and clustered PCA among them, and PCA bases of
+its own) is reported beside it: what a bundle with a representation per mesh would store.
+Neither "none" nor CPCA can be stored yet, so neither is a candidate for the scene."""
 
 from __future__ import annotations
 
@@ -94,7 +95,7 @@ def select(*, coefficients: np.ndarray, validity: np.ndarray, positions: np.ndar
         orders = list(rep.orders_from()) if order_auto else [fixed_order]
         matrices = rep.shading_matrices(lightings)
         scene_options = rep.candidates(orders, pca=pca_auto, raw=True)
-        mesh_options = rep.candidates(orders, pca=True, raw=True, none=True)
+        mesh_options = rep.candidates(orders, pca=True, raw=True, none=True, cpca=True)
         rng = np.random.default_rng(seed)
         present = [number for number in range(len(entries)) if np.any(triangle_entry == number)]
         per_mesh = max(MIN_SAMPLES_PER_MESH, min(rep.SAMPLES_PER_MESH, TOTAL_SAMPLES // max(len(present), 1)))
@@ -152,6 +153,8 @@ def select(*, coefficients: np.ndarray, validity: np.ndarray, positions: np.ndar
         rows = []
         for mesh in meshes:
             own_basis = {order: rep.sample_pca(mesh["fit"], order) for order in orders}
+            own_basis |= {(c.order, c.clusters): rep.sample_cpca(mesh["fit"], c.order, c.clusters)
+                          for c in mesh_options if c.kind == "cpca"}
             own = rep.evaluate(mesh["samples"], mesh["references"], mesh_options, storage_dtype, own_basis)
             chosen = rep.cheapest(own, budget)
             floor = min(e["total"] for e in own)
