@@ -297,3 +297,22 @@ def test_cpca_clusters_fit_a_mixture_better():
     clustered = rep.reconstruct(rep.Candidate("cpca", 3, 2, 2), samples, basis, np.float16)
     single = rep.reconstruct(rep.Candidate("pca", 3, 2), samples, basis, np.float16)
     assert np.abs(clustered - samples).max() < 0.02 < np.abs(single - samples).max()
+
+
+def test_selection_on_a_paged_lightmap(tmp_path):
+    """Pages: each sample reads the page of its triangle; the choice and report are made as
+    for one page."""
+    text = WELL.replace("texels_per_metre = 4", "texels_per_metre = 8\nmax_page_size = 64")
+    bundle = cooked(tmp_path, text)
+    assert bundle.pages > 1
+    report = bundle.metadata["selection"]
+    assert len(report["meshes"]) == 5 and report["scene"]["choice"].startswith("raw order")
+
+
+def test_a_bad_selection_probe_is_named(tmp_path):
+    (tmp_path / "broken.exr").write_bytes(b"not an OpenEXR file")
+    manifest = tmp_path / "bad.toml"
+    manifest.write_text(PLANE.replace("[[materials]]", '[selection]\nprobes = ["broken.exr"]\n[[materials]]'))
+    with pytest.raises(CookError, match="broken.exr"):
+        cook(manifest, tmp_path / "bad.prtb")
+    assert not (tmp_path / "bad.prtb").exists()

@@ -770,6 +770,10 @@ def cook(manifest_path, output, *, jobs: int = 0, force: bool = False, quiet: bo
         from .distributed import check_scheduler
 
         check_scheduler(scheduler)  # an unreachable cluster fails now, not after the unwrap
+    if manifest.selects:
+        from .selection import check_probes
+
+        check_probes(manifest)
     cache = StageCache(absolute(cache_dir) if cache_dir else output.parent / ".prt-cook-cache", force=force)
     root = manifest.path.parent
     inputs = sorted(roles)

@@ -63,6 +63,19 @@ def selection_lightings(selection: dict) -> tuple[list, list, list[str]]:
     return sh, truth, names
 
 
+def check_probes(manifest) -> None:
+    """Read every [selection] probe before the cook's long stages: a bad file is a CookError
+    naming it now, not after the bake."""
+    from ..lighting import read_probe
+    from .errors import CookError
+
+    for probe in manifest.selection.get("probes", []):
+        try:
+            read_probe(probe, warn=False)
+        except ValueError as error:
+            raise CookError(f"{manifest.path}: selection.probes: {error}") from None
+
+
 def mesh_label(entry, number: int) -> str:
     source = entry.file.name if entry.file is not None else entry.primitive
     return f"{number}: {source}"
