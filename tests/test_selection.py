@@ -316,3 +316,20 @@ def test_a_bad_selection_probe_is_named(tmp_path):
     with pytest.raises(CookError, match="broken.exr"):
         cook(manifest, tmp_path / "bad.prtb")
     assert not (tmp_path / "bad.prtb").exists()
+
+
+def test_ratio_standard_error_matches_the_spread_over_draws():
+    """The delta-method standard error of e² = Σ a / Σ b agrees with the spread of e² over
+    400 independent draws of 500 points (within 20%: the spread's own relative error is
+    about 1/sqrt(2 x 400) = 3.5%, the first-order formula's bias a few percent at n = 500)."""
+    rng = np.random.default_rng(7)
+    squares, errors = [], []
+    for _ in range(400):
+        truth = rng.uniform(0.2, 2.0, (500, 5))
+        sigma = 0.05 * truth
+        measured = truth + sigma * rng.normal(size=truth.shape)
+        shaded = truth * (1 + 0.1 * rng.normal(size=(500, 1)))  # a 10% error, shared by a point's normals
+        a, b = rep.point_terms(shaded, measured, sigma)
+        squares.append(rep.ratio(a, b))
+        errors.append(rep.ratio_standard_error(a, b))
+    assert abs(np.mean(errors) / np.std(squares) - 1) < 0.2

@@ -92,7 +92,8 @@ def format_selection(report: dict) -> str:
              f"{len(report['lightings'])} lightings ({', '.join(report['lightings'])}), "
              f"{report['samples_per_mesh']} points per mesh",
              f"             scene: {scene['choice']}, {scene['bytes_per_texel']} bytes/texel, error "
-             f"{100 * scene['error']:.2f}% (worst mesh {100 * scene['worst_mesh_error']:.2f}%){met}; "
+             f"{100 * scene['error']:.2f}% ± {100 * scene.get('standard_error', 0.0):.2f} "
+             f"(worst mesh {100 * scene['worst_mesh_error']:.2f}%){met}; "
              f"raw order 6: {report['raw_order_6_bytes_per_texel']} bytes/texel; "
              f"a choice per mesh: {report['per_mesh_bytes_per_texel']:.1f}",
              "             scene candidates: " + "; ".join(
@@ -101,6 +102,8 @@ def format_selection(report: dict) -> str:
         tried = ", ".join(f"{c['label']} {100 * c['error']:.1f}%" for c in row["candidates"]
                           if c["bytes_per_texel"] <= row["choice_bytes_per_texel"])
         lines.append(f"             mesh {row['mesh']} ({100 * row['texel_share']:.1f}% of texels): "
-                     f"{row['choice']} +{100 * row['choice_error']:.2f}% over a floor of {100 * row['floor']:.1f}% "
+                     f"{row['choice']} +{100 * row['choice_error']:.2f}% "
+                     f"± {100 * row.get('choice_standard_error', 0.0):.2f} "
+                     f"over a floor of {100 * row['floor']:.1f}% "
                      f"(tried {tried})")
     return "\n".join(lines)

@@ -154,10 +154,31 @@ def candidate_shading(candidate: Candidate, visibility: np.ndarray, shading: np.
 
 def relative_error(shaded: np.ndarray, truth: np.ndarray, noise: np.ndarray) -> float:
     """sqrt(max(Σ (S̃ - S)² - Σ σ², 0) / Σ S²)."""
-    energy = float((truth ** 2).sum())
+    a, b = point_terms(shaded, truth, noise)
+    return math.sqrt(ratio(a, b))
+
+
+def point_terms(shaded: np.ndarray, truth: np.ndarray, noise: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per sample point (rows; a point's normals together): a_j = Σ_t (d² - σ²) and
+    b_j = Σ_t S², so that e² = Σ a / Σ b."""
+    a = (((shaded - truth) ** 2) - noise ** 2).reshape(len(truth), -1).sum(axis=1)
+    return a, (truth ** 2).reshape(len(truth), -1).sum(axis=1)
+
+
+def ratio(a: np.ndarray, b: np.ndarray) -> float:
+    """max(Σ a / Σ b, 0) (the debiasing can overshoot below zero)."""
+    energy = float(b.sum())
+    return max(float(a.sum()) / energy, 0.0) if energy > 0 else 0.0
+
+
+def ratio_standard_error(a: np.ndarray, b: np.ndarray) -> float:
+    """Standard error of Σ a / Σ b over points drawn at random: sqrt(Σ_j (a_j - r b_j)²) / Σ b
+    to first order (the delta method)."""
+    energy = float(b.sum())
     if not energy > 0:
         return 0.0
-    return math.sqrt(max(float(((shaded - truth) ** 2).sum() - (noise ** 2).sum()), 0.0) / energy)
+    r = float(a.sum()) / energy
+    return math.sqrt(float(((a - r * b) ** 2).sum())) / energy
 
 
 def reconstruct(candidate: Candidate, samples: np.ndarray, basis: dict, value_dtype) -> np.ndarray:
@@ -227,9 +248,10 @@ def sample_cpca(samples: np.ndarray, order: int, clusters: int, iterations: int 
 def evaluate(samples: np.ndarray, references: list[tuple], options: list[Candidate], value_dtype,
              basis: dict | None = None) -> list[dict]:
     """Every option's errors on one mesh's samples (S, 64), cheapest first: "total" (the
-    worst over lightings of e) and "error", its share beyond the most accurate option,
-    sqrt(max(total² - best², 0)). `references`: per lighting (G (S, T, 64), truth (S, T),
-    noise (S, T)). PCA bases are fitted on the samples unless `basis` is given."""
+    worst over lightings of e), "error", its share beyond the most accurate option,
+    sqrt(max(total² - best², 0)), and "standard_error" of that (over the points).
+    `references`: per lighting (G (S, T, 64), truth (S, T), noise (S, T)). PCA bases are
+    fitted on the samples unless `basis` is given."""
     if basis is None:
         basis = {order: sample_pca(samples, order) for order in {c.order for c in options if c.kind == "pca"}}
         basis |= {(c.order, c.clusters): sample_cpca(samples, c.order, c.clusters) for c in options if c.kind == "cpca"}
@@ -237,14 +259,35 @@ def evaluate(samples: np.ndarray, references: list[tuple], options: list[Candida
     found = []
     for c in sorted(options, key=lambda c: c.cost(value_bytes)):
         visibility = reconstruct(c, samples, basis, value_dtype)
-        total = max(relative_error(candidate_shading(c, visibility, shading), truth, noise)
-                    for shading, truth, noise in references)
+        terms = [point_terms(candidate_shading(c, visibility, shading), truth, noise)
+                 for shading, truth, noise in references]
+        squares = [ratio(a, b) for a, b in terms]
+        worst = int(np.argmax(squares))
         found.append({"candidate": c, "label": c.label(), "bytes_per_texel": c.bytes_per_texel(value_bytes),
-                      "total": total})
-    best = min(entry["total"] for entry in found)
+                      "total": math.sqrt(squares[worst]), "terms": terms, "worst_lighting": worst})
+    best = min(found, key=lambda entry: entry["total"])
     for entry in found:
-        entry["error"] = math.sqrt(max(entry["total"] ** 2 - best ** 2, 0.0))
+        entry["error"] = added_error(entry["total"], best["total"])
+        # e_added² - e_best² over the same points and lighting: a paired difference, so the
+        # points' shared floor does not count as uncertainty of the added part
+        a, b = entry["terms"][entry["worst_lighting"]]
+        floor_a, _ = best["terms"][entry["worst_lighting"]]
+        entry["squared_spread"] = ratio_standard_error(a - floor_a, b)
+        entry["standard_error"] = added_standard_error(entry["error"], entry["squared_spread"])
+    for entry in found:
+        del entry["terms"]
     return found
+
+
+def added_error(total: float, floor: float) -> float:
+    """sqrt(max(total² - floor², 0))."""
+    return math.sqrt(max(total ** 2 - floor ** 2, 0.0))
+
+
+def added_standard_error(added: float, squared_spread: float) -> float:
+    """The standard error of e_added from that of e_added² (`squared_spread`): d e_added =
+    d e_added² / (2 e_added), and sqrt(SE(e_added²)) where e_added is near 0."""
+    return squared_spread / (2 * added) if added > math.sqrt(squared_spread) else math.sqrt(squared_spread)
 
 
 def cheapest(evaluated: list[dict], budget: float) -> dict:

@@ -162,6 +162,7 @@ def select(*, coefficients: np.ndarray, validity: np.ndarray, positions: np.ndar
         value_bytes = np.dtype(storage_dtype).itemsize
         scene_squares = {c: 0.0 for c in scene_options}  # Σ share e², then its root
         worst = {c: 0.0 for c in scene_options}
+        scene_spread = {c: 0.0 for c in scene_options}
         total_weight = sum(texel_weights[m["number"]] for m in meshes)
         rows = []
         for mesh in meshes:
@@ -174,18 +175,22 @@ def select(*, coefficients: np.ndarray, validity: np.ndarray, positions: np.ndar
             for entry in rep.evaluate(mesh["samples"], mesh["references"], scene_options, storage_dtype,
                                       scene_basis):
                 # the floor is the mesh's most accurate candidate of all, "none" and its own PCA included
-                added = math.sqrt(max(entry["total"] ** 2 - floor ** 2, 0.0))
+                added = rep.added_error(entry["total"], floor)
                 share = texel_weights[mesh["number"]] / total_weight
                 scene_squares[entry["candidate"]] += share * added ** 2
+                # SE of Σ share e², the meshes' points independent
+                scene_spread[entry["candidate"]] += (share * entry["squared_spread"]) ** 2
                 worst[entry["candidate"]] = max(worst[entry["candidate"]], added)
             rows.append({"mesh": mesh_label(entries[mesh["number"]], mesh["number"]),
                          "texel_share": texel_weights[mesh["number"]] / total_weight,
                          "choice": chosen["label"], "choice_bytes_per_texel": chosen["bytes_per_texel"],
-                         "choice_error": chosen["error"],
+                         "choice_error": chosen["error"], "choice_standard_error": chosen["standard_error"],
                          "choice_total": chosen["total"], "floor": floor,
                          "candidates": [{"label": e["label"], "bytes_per_texel": e["bytes_per_texel"],
-                                         "error": e["error"], "total": e["total"]} for e in own]})
+                                         "error": e["error"], "standard_error": e["standard_error"],
+                                         "total": e["total"]} for e in own]})
     scene_errors = {c: math.sqrt(value) for c, value in scene_squares.items()}
+    scene_errors_se = {c: rep.added_standard_error(scene_errors[c], math.sqrt(scene_spread[c])) for c in scene_options}
     ordered = sorted(scene_options, key=lambda c: c.cost(value_bytes))
     within = [c for c in ordered if scene_errors[c] <= budget]
     scene_choice = within[0] if within else min(ordered, key=lambda c: scene_errors[c])
@@ -195,9 +200,11 @@ def select(*, coefficients: np.ndarray, validity: np.ndarray, positions: np.ndar
         "budget": budget, "met": bool(within), "samples_per_mesh": per_mesh, "truth_samples": rep.TRUTH_SAMPLES,
         "normal_tilt_degrees": rep.NORMAL_TILT_DEGREES, "lightings": lighting_names,
         "scene": {"choice": scene_choice.label(), "bytes_per_texel": scene_choice.bytes_per_texel(value_bytes),
-                  "error": scene_errors[scene_choice], "worst_mesh_error": worst[scene_choice],
+                  "error": scene_errors[scene_choice], "standard_error": scene_errors_se[scene_choice],
+                  "worst_mesh_error": worst[scene_choice],
                   "candidates": [{"label": c.label(), "bytes_per_texel": c.bytes_per_texel(value_bytes),
-                                  "error": scene_errors[c], "worst_mesh_error": worst[c]} for c in ordered]},
+                                  "error": scene_errors[c], "standard_error": scene_errors_se[c],
+                                  "worst_mesh_error": worst[c]} for c in ordered]},
         "raw_order_6_bytes_per_texel": raw_order_6,
         "per_mesh_bytes_per_texel": per_mesh_bytes,
         "meshes": rows,
