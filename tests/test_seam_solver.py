@@ -5,7 +5,8 @@ CG's stopping error (relative residual 1e-10, times the condition number, at mos
 (λ + 4) / λ ≈ 4,000 for λ = 1e-3 with bilinear weights of unit sum per side) plus the
 float32 rounding of each (2 ulp): 5e-7 of the largest coefficient. The mismatch after
 stitching agrees to the same precision, the direct solve is deterministic whatever the
-thread count, and an unknown solver name is refused."""
+thread count, and an unknown solver name is refused. Components above seam_direct_limit
+unknowns go to preconditioned CG, which equals the direct solve within its stopping bound."""
 
 import numpy as np
 import pytest
@@ -46,3 +47,22 @@ def test_unknown_solver_is_refused():
     positions, normals, uvs, indices = split_block()
     with pytest.raises(ValueError, match="seam_solver must be 'direct' or 'cg'"):
         bake_visibility(positions, normals, uvs, indices, lightmap_size=(96, 96), seam_solver="jacobi")
+
+
+@pytest.mark.parametrize("order", [2, 4])
+def test_large_components_by_preconditioned_cg_equal_the_direct_solve(order):
+    """seam_direct_limit = 0 sends every component to incomplete-Cholesky CG (what a
+    component above the limit gets: cuts through dense geometry joined 91,697 unknowns into
+    one component of the 2CylinderEngine, whose LDL^T ran for over 10 minutes). Its stopping
+    error, a 1e-8 relative residual times the condition number (<= (λ + 4) / λ ≈ 4,000),
+    bounds the difference from the direct solve by 4e-5 of the largest coefficient, plus
+    float32 rounding; and it does not depend on the thread count."""
+    positions, normals, uvs, indices = split_block()
+    settings = dict(lightmap_size=(96, 96), order=order, rays_per_texel=64, seed=3)
+    direct = bake_visibility(positions, normals, uvs, indices, **settings)
+    iterative = bake_visibility(positions, normals, uvs, indices, seam_direct_limit=0, threads=2, **settings)
+    single = bake_visibility(positions, normals, uvs, indices, seam_direct_limit=0, threads=1, **settings)
+    scale = float(np.abs(direct["coefficients"]).max())
+    assert np.abs(direct["coefficients"] - iterative["coefficients"]).max() <= 4e-5 * scale + 5e-7 * scale
+    assert np.array_equal(iterative["coefficients"], single["coefficients"])
+    assert iterative["stats"]["seam_mismatch_after"] < 0.01 * iterative["stats"]["seam_mismatch_before"]

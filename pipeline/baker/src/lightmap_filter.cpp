@@ -1,5 +1,6 @@
 #include "lightmap_filter.h"
 
+#include <Eigen/IterativeLinearSolvers>
 #include <Eigen/SparseCholesky>
 #include <Eigen/SparseCore>
 #include <tbb/parallel_for.h>
@@ -227,10 +228,11 @@ std::vector<double> solve_seams_cg(const std::vector<Constraint>& constraints, c
 
 // Direct: the constraint graph falls into connected components (one per seam, mostly a few
 // dozen texels); each component's normal matrix is factorised once by sparse LDL^T (Eigen,
-// AMD ordering) and solved for all channels, components in parallel. Components touch
+// AMD ordering) and solved for all channels, components in parallel; a component above
+// seam_direct_limit unknowns goes to preconditioned conjugate gradients instead. Components touch
 // disjoint texels, so the result does not depend on the thread count.
 std::vector<double> solve_seams_direct(const std::vector<Constraint>& constraints, const std::vector<float>& baked,
-                                       std::size_t n, int channels, double lambda, int threads) {
+                                       std::size_t n, int channels, double lambda, int threads, int direct_limit) {
   std::vector<std::int32_t> parent(n);
   for (std::size_t i = 0; i < n; ++i) parent[i] = std::int32_t(i);
   auto root = [&](std::int32_t i) {
@@ -283,12 +285,30 @@ std::vector<double> solve_seams_direct(const std::vector<Constraint>& constraint
       for (Eigen::Index i = 0; i < m; ++i)
         for (int ch = 0; ch < channels; ++ch)
           rhs(i, ch) = lambda * double(baked[std::size_t(unknowns[std::size_t(i)]) * std::size_t(channels) + std::size_t(ch)]);
-      Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> factor(normal);
-      if (factor.info() != Eigen::Success) {
-        failed = true;
-        return;
+      Eigen::MatrixXd solution;
+      if (m <= Eigen::Index(direct_limit)) {
+        Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> factor(normal);
+        if (factor.info() != Eigen::Success) {
+          failed = true;
+          return;
+        }
+        solution = factor.solve(rhs);
+      } else {
+        // A large component (cuts through dense geometry join many seams into one). A
+        // relative residual of 1e-8 times the condition number (at most (λ + 4) / λ ≈ 4,000,
+        // docs/baker.md) bounds the relative error by 4e-5, a sixth of half the float16 step
+        // (2^-12) of the stored values.
+        Eigen::ConjugateGradient<Eigen::SparseMatrix<double>, Eigen::Lower | Eigen::Upper,
+                                 Eigen::IncompleteCholesky<double>> solver;
+        solver.setTolerance(1e-8);
+        solver.setMaxIterations(4000);
+        solver.compute(normal);
+        if (solver.info() != Eigen::Success) {
+          failed = true;
+          return;
+        }
+        solution = solver.solveWithGuess(rhs, rhs / lambda);  // the baked values: where stitching starts
       }
-      const Eigen::MatrixXd solution = factor.solve(rhs);
       for (Eigen::Index i = 0; i < m; ++i)
         for (int ch = 0; ch < channels; ++ch)
           x[std::size_t(unknowns[std::size_t(i)]) * std::size_t(channels) + std::size_t(ch)] = solution(i, ch);
@@ -355,7 +375,7 @@ void stitch_seams(const TriangleMesh& mesh, const BakeSettings& settings, Lightm
   const std::vector<double> x = settings.seam_solver == SeamSolver::conjugate_gradient
                                      ? solve_seams_cg(constraints, baked, n, channels, settings.seam_regularization)
                                      : solve_seams_direct(constraints, baked, n, channels, settings.seam_regularization,
-                                                          settings.threads);
+                                                          settings.threads, settings.seam_direct_limit);
   std::vector<float> stitched(x.begin(), x.end());
   stats.seam_mismatch_after = mismatch_rms(constraints, stitched, channels);
   for (std::size_t i = 0; i < n; ++i) std::copy(&stitched[i * channels], &stitched[(i + 1) * channels], map.at(texels[i]));

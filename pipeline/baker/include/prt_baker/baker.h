@@ -53,6 +53,10 @@ struct BakeSettings {
   bool stitch_seams = true;
   float seam_regularization = 1e-3f;  // weight keeping stitched texels near their baked values
   SeamSolver seam_solver = SeamSolver::direct;
+  // direct solver: a component with more unknowns than this is solved by conjugate gradients
+  // preconditioned with an incomplete Cholesky factor instead of LDL^T, whose fill-in grows
+  // past minutes on large components (lightmap_filter.cpp)
+  int seam_direct_limit = 8192;
   int threads = 0;                    // 0: all cores
   std::string embree_config;          // passed to rtcNewDevice
   // Lightmap pages: when triangle_pages is given (one entry per triangle), only the
