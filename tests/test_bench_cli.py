@@ -38,3 +38,18 @@ def test_bake_scenes_writes_its_table_as_json(tmp_path, capsys):
     printed = capsys.readouterr().out
     assert len(rows) == 4 and all(row["scene"] in printed for row in rows)
     assert all(row["covered_texels"] > 0 and row["unfilled_texels"] == 0 for row in rows)
+
+
+def test_selection_writes_its_rows_as_json(tmp_path, capsys):
+    """The corner, one held-out hour and no probes: the row has the choice, its bytes against
+    raw order 6, and errors on the selection lightings and the held-out ones."""
+    from prt.bench.selection import SCENES
+
+    corner = next(scene for scene in SCENES if scene.stem == "corner")
+    arguments = ["selection", "--scenes", str(corner), "--held-out-hours", "9", "--held-out-probes", "--rays", "32",
+                 "--json", str(tmp_path / "selection.json")]
+    assert bench.main(arguments) == 0
+    (row,) = json.loads((tmp_path / "selection.json").read_text())["rows"]
+    assert row["scene"] == "corner" and row["raw_order_6_bytes_per_texel"] == 72
+    assert 0 < row["bytes_per_texel"] <= 128 and row["held_out_lightings"] == ["sky 9 h"]
+    assert row["error"] >= 0 and row["held_out_error"] >= 0 and "corner:" in capsys.readouterr().out
