@@ -92,10 +92,12 @@ const char* phase_name(int phase) {
 }
 
 template <class T>
-py::array_t<T> to_array(const std::vector<T>& values, std::vector<py::ssize_t> shape) {
-  py::array_t<T> out(shape);
-  std::copy(values.begin(), values.end(), out.mutable_data());
-  return out;
+py::array_t<T> to_array(std::vector<T>&& values, std::vector<py::ssize_t> shape) {
+  // The array takes the vector over (no copy: a 2048² page at order 8 is 1 GiB of float32),
+  // and the capsule frees it with the last reference.
+  auto* owned = new std::vector<T>(std::move(values));
+  py::capsule free_when_done(owned, [](void* data) { delete static_cast<std::vector<T>*>(data); });
+  return py::array_t<T>(shape, owned->data(), free_when_done);
 }
 
 py::dict bake(Array<float> positions, Array<float> normals, Array<float> lightmap_uvs, Array<std::uint32_t> indices,
@@ -182,12 +184,12 @@ py::dict bake(Array<float> positions, Array<float> normals, Array<float> lightma
   stats["occlusion_rays_per_second"] = s.occlusion_seconds > 0 ? double(s.occlusion_rays) / s.occlusion_seconds : 0.0;
 
   py::dict out;
-  out["coefficients"] = to_array(result.coefficients, {h, w, n});
-  out["validity"] = to_array(result.validity, {h, w}).attr("astype")("bool");
-  out["coverage"] = to_array(result.coverage, {h, w}).attr("astype")("bool");
-  out["charts"] = to_array(result.charts, {h, w});
-  out["sample_positions"] = to_array(result.sample_positions, {h, w, 3});
-  out["sample_normals"] = to_array(result.sample_normals, {h, w, 3});
+  out["coefficients"] = to_array(std::move(result.coefficients), {h, w, n});
+  out["validity"] = to_array(std::move(result.validity), {h, w}).attr("astype")("bool");
+  out["coverage"] = to_array(std::move(result.coverage), {h, w}).attr("astype")("bool");
+  out["charts"] = to_array(std::move(result.charts), {h, w});
+  out["sample_positions"] = to_array(std::move(result.sample_positions), {h, w, 3});
+  out["sample_normals"] = to_array(std::move(result.sample_normals), {h, w, 3});
   out["stats"] = stats;
   return out;
 }

@@ -438,6 +438,10 @@ class _PageResults:
 
     def add(self, page: int, result: dict) -> None:
         coefficients = result.pop("coefficients")
+        if self.pages == 1:  # the baker's own array (it hands it over without a copy): keep it
+            self.coefficients, self.validity = coefficients[None], result.pop("validity")[None]
+            self.stats.append(result["stats"])
+            return
         if self.coefficients is None:
             self.coefficients = np.empty((self.pages, *coefficients.shape), coefficients.dtype)
             self.validity = np.empty((self.pages, *result["validity"].shape), bool)
