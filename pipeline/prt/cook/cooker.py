@@ -437,17 +437,16 @@ class _PageResults:
         self.pages, self.coefficients, self.validity, self.stats = pages, None, None, []
 
     def add(self, page: int, result: dict) -> None:
-        coefficients = result.pop("coefficients")
+        coefficients, validity = result.pop("coefficients"), result.pop("validity")
+        self.stats.append(result["stats"])
         if self.pages == 1:  # the baker's own array (it hands it over without a copy): keep it
-            self.coefficients, self.validity = coefficients[None], result.pop("validity")[None]
-            self.stats.append(result["stats"])
+            self.coefficients, self.validity = coefficients[None], validity[None]
             return
         if self.coefficients is None:
             self.coefficients = np.empty((self.pages, *coefficients.shape), coefficients.dtype)
-            self.validity = np.empty((self.pages, *result["validity"].shape), bool)
+            self.validity = np.empty((self.pages, *validity.shape), bool)
         self.coefficients[page] = coefficients
-        self.validity[page] = result.pop("validity")
-        self.stats.append(result["stats"])
+        self.validity[page] = validity
 
     def merged(self) -> dict:
         if self.pages == 1:

@@ -206,13 +206,22 @@ def reconstruct(candidate: Candidate, samples: np.ndarray, basis: dict, value_dt
     return out
 
 
-def sample_pca(samples: np.ndarray, order: int) -> tuple[np.ndarray, np.ndarray]:
+def sample_pca(samples: np.ndarray, order: int, weights: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """(mean, basis rows by decreasing variance) of the order-`order` truncation of the
-    samples: the basis a mesh of its own would get."""
+    samples, each weighted by `weights` (default: equally): the basis a mesh of its own
+    would get, or with texel shares the scene's. (A row's sign is left as eigh gives it: the
+    reconstruction, (x - mean) . b b, does not depend on it.)"""
     truncated = samples[:, :order * order]
-    mean = truncated.mean(axis=0)
-    centred = truncated - mean
-    eigenvalues, eigenvectors = np.linalg.eigh(centred.T @ centred / max(len(samples), 1))
+    if weights is None:
+        mean = truncated.mean(axis=0)
+        centred = truncated - mean
+        covariance = centred.T @ centred / max(len(samples), 1)
+    else:
+        w = weights / weights.sum()
+        mean = w @ truncated
+        centred = truncated - mean
+        covariance = (centred * w[:, None]).T @ centred
+    eigenvalues, eigenvectors = np.linalg.eigh(covariance)
     return mean, eigenvectors[:, np.argsort(eigenvalues)[::-1]].T
 
 

@@ -8,8 +8,7 @@ weighted mean of the meshes' squared errors, e_scene² = Σ_m share_m e_m² (sha
 mesh's fraction of the lightmap texels), so that a mesh counts by its texels, not by its
 brightness (a dark room's large relative error does not decide the whole level, and the
 worst mesh is reported beside it). Its PCA bases are fitted on the samples of all meshes,
-weighted the same way. Each
-mesh's own cheapest candidate (with "none" and clustered PCA among them, and PCA bases of
+weighted the same way. Each mesh's own cheapest candidate (with "none" and clustered PCA among them, and PCA bases of
 its own) is reported beside it: what a bundle with a representation per mesh would store.
 Neither "none" nor CPCA can be stored yet, so neither is a candidate for the scene."""
 
@@ -22,6 +21,7 @@ import numpy as np
 from threadpoolctl import threadpool_limits
 
 from . import representation as rep
+from .meshdata import triangles_by_entry
 
 TOTAL_SAMPLES = 1 << 16  # points over the scene (x 5 normals): many meshes get fewer each
 MIN_SAMPLES_PER_MESH = 32
@@ -81,17 +81,6 @@ def mesh_label(entry, number: int) -> str:
     return f"{number}: {source}"
 
 
-def _weighted_pca(samples: np.ndarray, weights: np.ndarray, order: int) -> tuple[np.ndarray, np.ndarray]:
-    truncated = samples[:, :order * order]
-    w = weights / weights.sum()
-    mean = w @ truncated
-    centred = truncated - mean
-    eigenvalues, eigenvectors = np.linalg.eigh((centred * w[:, None]).T @ centred)
-    rows = eigenvectors[:, np.argsort(eigenvalues)[::-1]].T
-    largest = np.argmax(np.abs(rows), axis=1)
-    return mean, rows * np.sign(rows[np.arange(len(rows)), largest])[:, None]
-
-
 def select(*, coefficients: np.ndarray, validity: np.ndarray, positions: np.ndarray, normals: np.ndarray,
            uv1: np.ndarray, page: np.ndarray, indices: np.ndarray, triangle_entry: np.ndarray, entries: list,
            texel_weights: list,
@@ -110,13 +99,11 @@ def select(*, coefficients: np.ndarray, validity: np.ndarray, positions: np.ndar
         scene_options = rep.candidates(orders, pca=pca_auto, raw=True)
         mesh_options = rep.candidates(orders, pca=True, raw=True, none=True, cpca=True)
         rng = np.random.default_rng(seed)
-        present = [number for number in range(len(entries)) if np.any(triangle_entry == number)]
+        present = [(number, triangles) for number, triangles in
+                   enumerate(triangles_by_entry(triangle_entry, len(entries))) if len(triangles)]
         per_mesh = max(MIN_SAMPLES_PER_MESH, min(rep.SAMPLES_PER_MESH, TOTAL_SAMPLES // max(len(present), 1)))
         meshes = []
-        by_entry = np.argsort(triangle_entry, kind="stable")
-        bounds = np.searchsorted(triangle_entry[by_entry], np.arange(len(entries) + 1))
-        for number in present:
-            triangles = by_entry[bounds[number]:bounds[number + 1]]
+        for number, triangles in present:
             drawn = rep.surface_samples(positions, normals, uv1, page, indices, triangles,
                                         (1 + FIT_SAMPLES_FACTOR) * 2 * per_mesh, rng)
             if drawn is None:
@@ -141,9 +128,10 @@ def select(*, coefficients: np.ndarray, validity: np.ndarray, positions: np.ndar
     geometric = np.repeat(np.concatenate([m["normals"] for m in meshes]), tilts, axis=0).astype(np.float32)
     shading = np.concatenate([m["shading_normals"].reshape(-1, 3) for m in meshes]).astype(np.float32)
     truths = []
+    scene_positions, scene_indices = positions.astype(np.float32), indices.astype(np.uint32)
     for lighting in truth_lightings:
-        mean, error = gt.shading(positions.astype(np.float32), indices.astype(np.uint32), points, geometric,
-                                 shading, lighting, samples=rep.TRUTH_SAMPLES, seed=seed)
+        mean, error = gt.shading(scene_positions, scene_indices, points, geometric, shading, lighting,
+                                 samples=rep.TRUTH_SAMPLES, seed=seed)
         # luminance; the channels come from the same rays, so their errors add (full correlation)
         truths.append((mean.astype(np.float64) @ rep.LUMINANCE, error.astype(np.float64) @ rep.LUMINANCE))
     start = 0
@@ -157,7 +145,7 @@ def select(*, coefficients: np.ndarray, validity: np.ndarray, positions: np.ndar
     with threadpool_limits(limits=1):
         weights = np.concatenate([np.full(len(m["fit"]), texel_weights[m["number"]]) for m in meshes])
         pooled = np.concatenate([m["fit"] for m in meshes])
-        scene_basis = {order: _weighted_pca(pooled, weights, order)
+        scene_basis = {order: rep.sample_pca(pooled, order, weights)
                        for order in {c.order for c in scene_options if c.kind == "pca"}}
         value_bytes = np.dtype(storage_dtype).itemsize
         scene_squares = {c: 0.0 for c in scene_options}  # Σ share e², then its root
@@ -172,17 +160,17 @@ def select(*, coefficients: np.ndarray, validity: np.ndarray, positions: np.ndar
             own = rep.evaluate(mesh["samples"], mesh["references"], mesh_options, storage_dtype, own_basis)
             chosen = rep.cheapest(own, budget)
             floor = min(e["total"] for e in own)
+            share = texel_weights[mesh["number"]] / total_weight
             for entry in rep.evaluate(mesh["samples"], mesh["references"], scene_options, storage_dtype,
                                       scene_basis):
                 # the floor is the mesh's most accurate candidate of all, "none" and its own PCA included
                 added = rep.added_error(entry["total"], floor)
-                share = texel_weights[mesh["number"]] / total_weight
                 scene_squares[entry["candidate"]] += share * added ** 2
                 # SE of Σ share e², the meshes' points independent
                 scene_spread[entry["candidate"]] += (share * entry["squared_spread"]) ** 2
                 worst[entry["candidate"]] = max(worst[entry["candidate"]], added)
             rows.append({"mesh": mesh_label(entries[mesh["number"]], mesh["number"]),
-                         "texel_share": texel_weights[mesh["number"]] / total_weight,
+                         "texel_share": share,
                          "choice": chosen["label"], "choice_bytes_per_texel": chosen["bytes_per_texel"],
                          "choice_error": chosen["error"], "choice_standard_error": chosen["standard_error"],
                          "choice_total": chosen["total"], "floor": floor,

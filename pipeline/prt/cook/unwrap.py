@@ -32,6 +32,7 @@ import numpy as np
 
 from .._runtime import MAX_TEXTURE_SIZE
 from .errors import CookError
+from .meshdata import triangles_by_entry
 
 PART_TRIANGLES = 1024  # triangles per xatlas part (module constant: tests and benchmarks change it)
 PACKINGS = ("tight", "fast")
@@ -278,10 +279,7 @@ def xatlas_unwrap(positions, normals, indices, density: float, padding: int, *, 
     count = int(entries.max()) + 1 if len(entries) else 0
     scales = [1.0] * count if scales is None else list(scales)
     meshes, vertex_sets, triangle_sets = [], [], []
-    by_mesh = np.argsort(entries, kind="stable")  # each mesh's triangles, in order, found in one pass
-    bounds = np.searchsorted(entries[by_mesh], np.arange(count + 1))
-    for number in range(count):
-        triangles = by_mesh[bounds[number]:bounds[number + 1]]
+    for number, triangles in enumerate(triangles_by_entry(entries, count)):
         if not len(triangles):
             continue
         used, local = np.unique(indices[triangles], return_inverse=True)
