@@ -13,9 +13,9 @@ bake_visibility(positions, normals, lightmap_uvs, indices, *, lightmap_size=(W, 
     uint32 with counter-clockwise front faces. progress(done, total, phase) is called
     from the calling thread about every 50 ms. triangle_pages ((T,) uint32) with page:
     only that page's triangles are rasterised and stitched; all occlude. noise_tolerance > 0:
-    each texel stops tracing at the first of 128, 256, ... rays (<= rays_per_texel) where its
-    cosine-weighted visibility moved by at most that fraction (of itself, or of 0.1 pi) since
-    half as many (baker.h); stats "occlusion_rays" counts the rays traced. seam_direct_limit:
+    each texel stops tracing at the first of 256, 512, ... rays (<= rays_per_texel) where its
+    cosine-weighted visibility moved by at most that fraction (of itself, or of 0.1 pi) over
+    each of the last two doublings (baker.h); stats "occlusion_rays" counts the rays traced. seam_direct_limit:
     seam components with more unknowns are solved by preconditioned conjugate gradients
     instead of sparse LDL^T. Returns "coefficients" (H, W, order^2)
     float32 in world space, "validity", "coverage" (H, W) bool, "charts" (H, W) int32,

@@ -256,7 +256,8 @@ BakeResult bake_visibility(const TriangleMesh& mesh, const BakeSettings& setting
   stats.classification_seconds = seconds_since(phase_start);
 
   // Occlusion rays projected onto SH: v_i = (2 pi / n) Σ_k V(w_k) y_i(w_k), n = K, or with
-  // noise_tolerance the first of 128, 256, ... (<= K) at which the texel's estimate settled.
+  // noise_tolerance the first of 256, 512, ... (<= K) at which the texel's estimate settled
+  // over two doublings in a row.
   if (progress) progress->phase = 3;
   phase_start = std::chrono::steady_clock::now();
   const ShEvaluator<float> evaluate = sh_evaluator<float>(order);

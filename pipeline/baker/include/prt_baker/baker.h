@@ -39,9 +39,10 @@ struct BakeSettings {
   int visibility_order = 4;           // 2..8
   int rays_per_texel = 256;           // K (with noise_tolerance: the most a texel traces)
   // > 0: adaptive ray counts. A texel traces 64, 128, 256, ... rays (each a prefix of its
-  // sequence) and stops at the first count n >= 128 where its cosine-weighted visibility
-  // E_n = (2 pi / n) Σ V(w_k) max(0, n_g . w_k) (its shading under uniform light) moved by at
-  // most noise_tolerance x max(E_n, 0.1 pi) since n / 2 rays; at K rays at the latest.
+  // sequence) and stops at the first count n (256 at the least) where its cosine-weighted
+  // visibility E_n = (2 pi / n) Σ V(w_k) max(0, n_g . w_k) (its shading under uniform light)
+  // moved by at most noise_tolerance x max(E_n, 0.1 pi) over each of the last two doublings
+  // (n / 4 -> n / 2 -> n); at K rays at the latest.
   float noise_tolerance = 0.0f;
   std::uint32_t seed = 0;
   int supersamples = 1;               // s: s x s sub-samples per texel
