@@ -31,7 +31,7 @@ def cook_one(manifest: str, output: str) -> int:
 
     summary = cook(manifest, output, cache_dir=Path(output).parent / "cache", force=True)
     print(json.dumps({"seconds": summary.seconds, "stage_seconds": summary.stage_seconds,
-                      "stage_peak_rss": summary.stage_peak_rss,
+                      "stage_peak_rss": summary.stage_peak_rss, "xatlas_peak_rss": summary.xatlas_peak_rss,
                       "rays_traced": summary.rays_traced, "texels": summary.texels,
                       "lightmap": list(summary.lightmap), "pages": summary.pages,
                       "utilisation": summary.utilisation, "bake_rays_per_second": summary.rays_per_second}))

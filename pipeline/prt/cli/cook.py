@@ -158,7 +158,9 @@ def cook_command(arguments: argparse.Namespace) -> int:
             stages = summary.stage_seconds.items()
             print("stages: " + ", ".join(f"{stage} {seconds:.2f} s" for stage, seconds in stages))
             print("peak memory by the end of each stage: " + ", ".join(
-                f"{stage} {peak / 2**20:,.0f} MiB" for stage, peak in summary.stage_peak_rss.items()))
+                f"{stage} {peak / 2**20:,.0f} MiB" for stage, peak in summary.stage_peak_rss.items())
+                + (f"; the xatlas child process {summary.xatlas_peak_rss / 2**20:,.0f} MiB"
+                   if summary.xatlas_peak_rss else ""))
     return 0
 
 

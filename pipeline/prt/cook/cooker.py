@@ -30,7 +30,7 @@ from .manifest import Manifest, Material, load_manifest
 from .materials import ScenePlan, plan_scene
 from .pca import visibility_pca
 from .textures import build_texture, source_key, texture_bytes
-from . import unwrap
+from . import atlas_process, unwrap
 
 
 @dataclass
@@ -52,6 +52,7 @@ class CookSummary:
     rays_traced: int = 0  # every ray of the bake: placement, classification, occlusion (0 when cached)
     stage_seconds: dict = field(default_factory=dict)  # wall time per stage, in cook order
     stage_peak_rss: dict = field(default_factory=dict)  # the process's peak resident bytes by the end of each stage
+    xatlas_peak_rss: int = 0  # the xatlas child's peak resident bytes (atlas_process.py), beside the cooker's
     selection: dict | None = None  # the representation chosen against the budget (selection.py), if asked
     adaptive_rays: tuple | None = None  # rays_per_texel = "auto": (occlusion rays traced, covered texels x the most)
 
@@ -823,7 +824,7 @@ def cook(manifest_path, output, *, jobs: int = 0, force: bool = False, quiet: bo
                           degenerate_triangles=imported.degenerate_triangles,
                           ignored_gltf_extensions=plan.ignored_extensions, ignored_gltf_inputs=plan.ignored_inputs,
                           pages=unwrapped.pages, stage_seconds=stage_seconds, stage_peak_rss=stage_peak_rss,
-                          selection=selected,
+                          xatlas_peak_rss=atlas_process.shared().peak_rss_bytes, selection=selected,
                           adaptive_rays=(int(baked.stats["occlusion_rays"]),
                                          int(baked.stats["covered_texels"]) * manifest.rays_per_texel)
                           if manifest.rays_auto else None,

@@ -20,7 +20,8 @@ Unwrapping is two steps, so that it scales and caches per mesh (docs/cooker.md):
    "tight" packing (xatlas' brute-force placement) fills more of each page.
 
 xatlas gives the same bytes for the same input: that is checked by tests/test_unwrap.py,
-not by every cook."""
+not by every cook. Every xatlas call runs in a child process (atlas_process.py), because
+the xatlas wheel can hang for ever when an atlas is destroyed."""
 
 from __future__ import annotations
 
@@ -31,6 +32,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .._runtime import MAX_TEXTURE_SIZE
+from . import atlas_process
 from .errors import CookError
 from .meshdata import triangles_by_entry
 
@@ -194,30 +196,56 @@ def chart_mesh(positions, normals, indices, texels_per_unit: float, padding: int
     (Bounding chart area further with xatlas' max_chart_area made more, smaller charts
     whose borders cost more texels than the fuller pages saved: 9 pages instead of 8 on a
     100 m terrain at 10 texels/m in 512-texel pages.)"""
-    import xatlas
-
     limit = PART_TRIANGLES if part_triangles is None else part_triangles
-    atlas = xatlas.Atlas()
     parts = partition(positions, indices, limit)
-    used_vertices, arrays = [], []  # the arrays outlive generate (see pack_charts)
+    used_vertices, arrays = [], []
     for members in parts:
         used, local = np.unique(indices[members], return_inverse=True)
         used_vertices.append(used)
         arrays.append((positions[used].astype(np.float32), local.reshape(-1, 3).astype(np.uint32),
                        normals[used].astype(np.float32)))
-        atlas.add_mesh(*arrays[-1])
-    atlas.generate(xatlas.ChartOptions(), _pack_options(texels_per_unit, padding))
-    size = np.array([atlas.width, atlas.height], np.float64)
+    width, height, chart_count, charted = atlas_process.run(
+        "prt.cook.unwrap:_chart_job", arrays=arrays, texels_per_unit=texels_per_unit, padding=padding)
+    size = np.array([width, height], np.float64)
     vertex_maps, layouts = [], []
     new_indices = np.empty((len(indices), 3), np.int64)
     offset = 0
-    for number, (members, used) in enumerate(zip(parts, used_vertices)):
-        vertex_map, part_indices, uvs = atlas.get_mesh(number)
+    for members, used, (vertex_map, part_indices, uvs) in zip(parts, used_vertices, charted):
         vertex_maps.append(used[vertex_map.astype(np.int64)])
         layouts.append(uvs.astype(np.float64) * size / texels_per_unit)
         new_indices[members] = part_indices.astype(np.int64).reshape(-1, 3) + offset
         offset += len(vertex_map)
-    return Charts(np.concatenate(vertex_maps), new_indices, np.concatenate(layouts), int(atlas.chart_count))
+    return Charts(np.concatenate(vertex_maps), new_indices, np.concatenate(layouts), int(chart_count))
+
+
+def _chart_job(arrays, texels_per_unit: float, padding: int):
+    """In the xatlas child (atlas_process.py): chart every part as one xatlas mesh. Returns
+    ((width, height, chart count, per part (vertex map, indices, uvs)), the atlas)."""
+    import xatlas
+
+    atlas = xatlas.Atlas()
+    for part in arrays:
+        atlas.add_mesh(*part)
+    atlas.generate(xatlas.ChartOptions(), _pack_options(texels_per_unit, padding))
+    charted = [atlas.get_mesh(number) for number in range(len(arrays))]
+    return (int(atlas.width), int(atlas.height), int(atlas.chart_count), charted), atlas
+
+
+def _pack_job(arrays, density: float, padding: int, tight: bool, page_size: int):
+    """In the xatlas child: pack UV meshes. Returns ((width, height, page count, per mesh
+    (vertex map, indices, uvs, page of each vertex), utilisation per page), the atlas).
+    xatlas reads UV meshes during generate, not in add_uv_mesh: `arrays` outlives it."""
+    import xatlas
+
+    atlas = xatlas.Atlas()
+    for layout, indices in arrays:
+        atlas.add_uv_mesh(layout, indices)
+    atlas.generate(xatlas.ChartOptions(), _pack_options(density, padding, tight=tight, page_size=page_size))
+    meshes = [atlas.get_mesh(number) + (atlas.get_mesh_vertex_assignment(number)[0],)
+              for number in range(len(arrays))]
+    pages = int(atlas.atlas_count)
+    utilisation = [float(atlas.get_utilization(page)) for page in range(pages)]
+    return (int(atlas.width), int(atlas.height), pages, meshes, utilisation), atlas
 
 
 def pack_charts(meshes: list[Charts], density: float, padding: int, *, tight: bool = True,
@@ -226,17 +254,7 @@ def pack_charts(meshes: list[Charts], density: float, padding: int, *, tight: bo
     most `max_page_size` per side (0: one page as large as needed). Returns, per mesh,
     (vertex map into its Charts vertices, indices, UVs in [0, 1] of the page, page of each
     vertex), and the pages' (width, height, utilisation of each page)."""
-    import xatlas
-
-    # xatlas reads UV meshes during generate, not in add_uv_mesh: the arrays must outlive it
     arrays = [(mesh.layout.astype(np.float32), mesh.indices.astype(np.uint32)) for mesh in meshes]
-
-    def packed(page_size):
-        atlas = xatlas.Atlas()
-        for layout, indices in arrays:
-            atlas.add_uv_mesh(layout, indices)
-        atlas.generate(xatlas.ChartOptions(), _pack_options(density, padding, tight=tight, page_size=page_size))
-        return atlas
 
     # xatlas makes every page exactly page_size square. Its brute-force placement keeps the
     # charts of a page that is not full in its top-left corner (it minimises the atlas' extent),
@@ -245,12 +263,12 @@ def pack_charts(meshes: list[Charts], density: float, padding: int, *, tight: bo
     # what decides whether one page suffices: a tight packing without a page size grows its atlas
     # as a tall strip (969 x 2289 texels for the 1M-triangle level's charts, so a second page for
     # the rest), and a fast probe overestimates (it asked for two pages where one holds them all).
-    atlas = packed(max_page_size)
-    width, height = int(atlas.width), int(atlas.height)
-    if max_page_size and int(atlas.atlas_count) == 1:
+    width, height, page_count, packed, page_utilisation = atlas_process.run(
+        "prt.cook.unwrap:_pack_job", arrays=arrays, density=density, padding=padding, tight=tight,
+        page_size=max_page_size)
+    if max_page_size and page_count == 1:
         used = np.zeros(2)
-        for number in range(len(meshes)):
-            uvs = atlas.get_mesh(number)[2]
+        for _, _, uvs, _ in packed:
             if len(uvs):
                 used = np.maximum(used, uvs.max(axis=0) * [width, height])
         crop = [min(int(math.ceil((extent + padding) / 4.0)) * 4, side) for extent, side in zip(used, (width, height))]
@@ -258,13 +276,11 @@ def pack_charts(meshes: list[Charts], density: float, padding: int, *, tight: bo
     else:
         crop = [width, height]
     results = []
-    for number in range(len(meshes)):
-        vertex_map, indices, uvs = atlas.get_mesh(number)
-        pages, _ = atlas.get_mesh_vertex_assignment(number)
+    for vertex_map, indices, uvs, pages in packed:
         results.append((vertex_map.astype(np.int64), indices.astype(np.int64).reshape(-1, 3),
                         uvs.astype(np.float64) * [width / crop[0], height / crop[1]], pages.astype(np.int64)))
     chart_fraction = width * height / (crop[0] * crop[1])
-    utilisation = [float(atlas.get_utilization(page)) * chart_fraction for page in range(int(atlas.atlas_count))]
+    utilisation = [value * chart_fraction for value in page_utilisation]
     return results, (crop[0], crop[1], utilisation)
 
 
