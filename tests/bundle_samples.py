@@ -7,7 +7,8 @@ import zlib
 
 import numpy as np
 
-from prt.bundle import Bundle, PcaVisibility, Texture, build_mip_chain, material_record, submesh_records
+from prt.bundle import (Bundle, PcaVisibility, RepresentationSet, Texture, build_mip_chain, material_record,
+                        submesh_records)
 from prt.bundle import format as fmt
 
 
@@ -70,9 +71,37 @@ def sample_bundle(order=3, lightmap=(8, 6), visibility_dtype=np.float16, pca_com
         validity=validity, visibility=visibility, pca=pca, textures=texture_list, page=page)
 
 
+def sets_bundle(seed=0, visibility_dtype=np.float16, kinds=("raw", "pca", "none")) -> Bundle:
+    """Format 1.2: the sample grid's triangles in thirds, one representation set each (by
+    default raw order 3 on a 4x4 page, PCA order 4 with 2 components on two 2x3 pages, none)."""
+    rng = np.random.default_rng(seed)
+    bundle = sample_bundle(order=3, seed=seed)
+    sets = []
+    for kind in kinds:
+        if kind == "raw":
+            sets.append(RepresentationSet("raw", 3, rng.random((1, 4, 4)) > 0.1,
+                                          visibility=rng.normal(size=(1, 4, 4, 9)).astype(visibility_dtype)))
+        elif kind == "pca":
+            sets.append(RepresentationSet("pca", 4, rng.random((2, 3, 2)) > 0.1, pca=PcaVisibility(
+                mean=rng.normal(size=16).astype(np.float32), basis=rng.normal(size=(2, 16)).astype(np.float32),
+                weights=rng.normal(size=(2, 3, 2, 2)).astype(np.float16))))
+        else:
+            sets.append(RepresentationSet("none"))
+    triangles = len(bundle.indices)
+    cuts = np.linspace(0, triangles, len(sets) + 1).astype(int)
+    bundle.submeshes = submesh_records([(int(cuts[n]), int(cuts[n + 1] - cuts[n]), n % len(bundle.materials), n)
+                                        for n in range(len(sets))])
+    bundle.representation_sets = sets
+    bundle.visibility = bundle.pca = bundle.validity = None
+    bundle.visibility_order = max([item.visibility_order for item in sets], default=0)
+    pages = max([item.pages for item in sets] + [1])
+    bundle.page = (np.arange(len(bundle.positions)) // 5 % pages).astype(np.uint16)
+    return bundle
+
+
 def write_fuzz_seeds(directory) -> list:
     """Seed bundles for prt_bundle_fuzz: raw float16 (with a camera hint) and float32, PCA
-    only, both, no textures, a paged lightmap (format 1.1)."""
+    only, both, no textures, a paged lightmap (format 1.1), representation sets (1.2)."""
     from pathlib import Path
 
     from prt.bundle import write_bundle
@@ -86,11 +115,12 @@ def write_fuzz_seeds(directory) -> list:
         "both_no_textures": dict(order=2, textures=False),
         "wide_lightmap": dict(order=3, lightmap=(17, 3)),
         "paged": dict(order=3, pages=3),
+        "sets": None,
     }
     paths = []
     for name, settings in variants.items():
         path = directory / f"{name}.prtb"
-        bundle = sample_bundle(**settings)
+        bundle = sets_bundle() if settings is None else sample_bundle(**settings)
         if name == "raw16":  # a camera hint for the viewers' JSON parsing (prt::bundle_view)
             bundle.metadata["camera"] = {"eye": [3.0, 2.0, 3.5], "target": [0.5, 0.0, 0.5], "fov": 45.0}
         write_bundle(path, bundle)
@@ -107,6 +137,22 @@ def assert_same(a, b):
         assert b.page is None
     else:
         np.testing.assert_array_equal(a.page, b.page)
+    _assert_same_visibility(a, b)
+    assert (a.representation_sets is None) == (b.representation_sets is None)
+    for set_a, set_b in zip(a.representation_sets or [], b.representation_sets or []):
+        assert (set_a.kind, set_a.visibility_order, set_a.pages) == (set_b.kind, set_b.visibility_order, set_b.pages)
+        if set_a.validity is not None:
+            np.testing.assert_array_equal(set_a.validity, set_b.validity)
+        _assert_same_visibility(set_a, set_b)
+    assert len(a.textures) == len(b.textures)
+    for ta, tb in zip(a.textures, b.textures):
+        assert ta.format == tb.format and len(ta.levels) == len(tb.levels)
+        for la, lb in zip(ta.levels, tb.levels):
+            np.testing.assert_array_equal(la, lb)
+
+
+def _assert_same_visibility(a, b):
+    """Raw and PCA visibility of two bundles or two representation sets."""
     if a.visibility is None:
         assert b.visibility is None
     else:
@@ -117,11 +163,6 @@ def assert_same(a, b):
     else:
         for name in ("mean", "basis", "weights"):
             np.testing.assert_array_equal(getattr(a.pca, name), getattr(b.pca, name), err_msg=name)
-    assert len(a.textures) == len(b.textures)
-    for ta, tb in zip(a.textures, b.textures):
-        assert ta.format == tb.format and len(ta.levels) == len(tb.levels)
-        for la, lb in zip(ta.levels, tb.levels):
-            np.testing.assert_array_equal(la, lb)
 
 
 def rewrite_header(data: bytearray, **fields):

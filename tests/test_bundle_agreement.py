@@ -6,8 +6,8 @@ give the same verdict on every file, and read accepted files to identical Bundle
 - on each rule of docs/bundle-format.md that the two readers once disagreed on or both
   ignored (zero reserved fields and padding, no trailing bytes, finite materials, META a
   strict JSON object without a byte-order mark, unit normals and tangents, handedness +-1,
-  lightmap UVs in [0, 1], the paged lightmap's flag, page count and vertex pages), with
-  the same message;
+  lightmap UVs in [0, 1], the paged lightmap's flag, page count and vertex pages, and each
+  rule of the representation sets of format 1.2), with the same message;
 - harmless changes (an unknown chunk, optional flag bits, a newer minor version, a finite
   vertex moved) are still accepted by both."""
 
@@ -20,7 +20,7 @@ import numpy as np
 import pytest
 
 import prt
-from bundle_samples import assert_same, fix_chunk_crc, rewrite_header, sample_bundle
+from bundle_samples import assert_same, fix_chunk_crc, rewrite_header, sample_bundle, sets_bundle
 from prt.bundle import BundleError, encode_bundle, parse_bundle, parse_layout
 from prt.bundle import format as fmt
 from prt.bundle.native import bundle_from_reader
@@ -59,13 +59,19 @@ def write_table(data: bytearray, table: np.ndarray) -> None:
 
 
 SAMPLES = {"raw16 + PCA": dict(), "raw32, order 6": dict(order=6, visibility_dtype=np.float32, pca_components=0),
-           "PCA only": dict(raw=False, pca_components=3), "paged (1.1)": dict(pages=3)}
+           "PCA only": dict(raw=False, pca_components=3), "paged (1.1)": dict(pages=3),
+           "representation sets (1.2)": None}
+
+
+def sample_bytes(name: str) -> bytes:
+    settings = SAMPLES[name]
+    return encode_bundle(sets_bundle() if settings is None else sample_bundle(**settings))
 
 
 @pytest.mark.parametrize("sample", SAMPLES)
 @pytest.mark.parametrize("seed", range(12))
 def test_byte_flips_get_the_same_verdict(sample, seed):
-    data = encode_bundle(sample_bundle(**SAMPLES[sample]))
+    data = sample_bytes(sample)
     layout = parse_layout(memoryview(data))
     entries = list(layout.chunks.values())
     rng = np.random.default_rng(seed)
@@ -92,11 +98,12 @@ def interesting(rng, old: int, bits: int) -> int:
     return int(choices[int(rng.integers(len(choices)))]) % (1 << bits)
 
 
+@pytest.mark.parametrize("sample", ["raw16 + PCA", "representation sets (1.2)"])
 @pytest.mark.parametrize("seed", range(25))
-def test_structural_mutations_get_the_same_verdict(seed):
+def test_structural_mutations_get_the_same_verdict(sample, seed):
     """Header and chunk-table fields set to edge values with every CRC recomputed, so that the
     checks behind the CRCs run: the fuzzer's moves, here through both readers."""
-    data = encode_bundle(sample_bundle())
+    data = sample_bytes(sample)
     rng = np.random.default_rng(1000 + seed)
     for case in range(40):
         corrupted = bytearray(data)
@@ -191,6 +198,81 @@ RULES = {
     "META nested 65 deep": (lambda: with_metadata(b'{"a": ' + b"[" * 64 + b"]" * 64 + b"}"),
                             "metadata nests deeper than 64 levels"),
 }
+
+
+def sets_patched(fourcc: bytes, offset: int, value: bytes) -> bytes:
+    """The representation-sets sample with `value` written at `offset` in `fourcc`, CRCs fixed."""
+    data = bytearray(encode_bundle(sets_bundle()))
+    at = parse_layout(memoryview(bytes(data))).chunks[fourcc].offset + offset
+    data[at:at + len(value)] = value
+    fix_chunk_crc(data, fourcc)
+    return bytes(data)
+
+
+def renamed(data: bytes, fourcc: bytes, to: bytes = b"XTRA") -> bytes:
+    """`fourcc` renamed to an unknown four-cc: as if the chunk were missing (unknown chunks are skipped)."""
+    data = bytearray(data)
+    table = table_of(data)
+    for row in table:
+        if bytes(row["fourcc"]) == fourcc:
+            row["fourcc"] = to
+    write_table(data, table)
+    return bytes(data)
+
+
+def u32(value: int) -> bytes:
+    return np.uint32(value).tobytes()
+
+
+# the sample's sets: 0 raw order 3 on one 4x4 page, 1 PCA order 4 with 2 components on two 2x3 pages, 2 none
+SET_RULES = {
+    "both flags": (lambda: bytes(rewrite_header(bytearray(encode_bundle(sets_bundle())), flags=3)),
+                   "the paged-lightmap and representation-sets flags are exclusive"),
+    "flag without REPS": (lambda: bytes(rewrite_header(bytearray(encode_bundle(sample_bundle())), flags=2)),
+                          "the representation-sets flag needs chunk REPS"),
+    "REPS without the flag": (lambda: bytes(rewrite_header(bytearray(encode_bundle(sets_bundle())), flags=0)),
+                              "chunk REPS belongs to a bundle with representation sets only"),
+    "unknown kind": (lambda: sets_patched(b"REPS", 0, u32(0)),
+                     r"representation set 0: kind 0 is not 1 \(raw\), 2 \(PCA\) or 3 \(none\)"),
+    "set reserved": (lambda: sets_patched(b"REPS", 32 + 24, u32(1)),
+                     "representation set 1: reserved fields are not zero"),
+    "none with an order": (lambda: sets_patched(b"REPS", 64 + 4, u32(3)),
+                           "representation set 2: a set of kind none has no order, components or texels"),
+    "order 9": (lambda: sets_patched(b"REPS", 4, u32(9)), "representation set 0: visibility order 9 outside 2..8"),
+    "raw with components": (lambda: sets_patched(b"REPS", 8, u32(1)),
+                            "representation set 0: only a PCA set has components"),
+    "65 components": (lambda: sets_patched(b"REPS", 32 + 8, u32(65)),
+                      "representation set 1: 65 PCA components outside 1..64"),
+    "zero width": (lambda: sets_patched(b"REPS", 12, u32(0)),
+                   "representation set 0: lightmap 0x4 x 1 pages is invalid"),
+    "LMAP order": (lambda: sets_patched(b"LMAP", 8, u32(3)),
+                   "chunk LMAP of a bundle with representation sets must have width, height and pages 0"),
+    "LMAP width": (lambda: sets_patched(b"LMAP", 0, u32(4)),
+                   "chunk LMAP of a bundle with representation sets must have width, height and pages 0"),
+    "no VPAG": (lambda: renamed(encode_bundle(sets_bundle()), b"VPAG"),
+                "a bundle with representation sets needs chunk VPAG"),
+    "mask of another size": (lambda: sets_patched(b"REPS", 16, u32(3)), "chunk VMSK does not match the lightmap size"),
+    "no VISR": (lambda: renamed(encode_bundle(sets_bundle()), b"VISR"), "a raw representation set needs chunk VISR"),
+    "no PCA chunks": (lambda: renamed(renamed(renamed(encode_bundle(sets_bundle()), b"PCAM", b"XTRA"), b"PCAB",
+                                              b"XTRB"), b"PCAW", b"XTRC"),
+                      "a PCA representation set needs chunks PCAM, PCAB and PCAW"),
+    "PCA chunks of other sizes": (lambda: sets_patched(b"REPS", 32 + 8, u32(1)),
+                                  "chunk PCAB does not match the representation sets"),
+    "submesh names a missing set": (lambda: sets_patched(b"SUBM", 12, u32(5)),
+                                    "submesh 0 names representation set 5, but there are 3"),
+    "page of a set out of range": (lambda: sets_patched(b"VPAG", 0, np.uint16(2).tobytes()),
+                                   "chunk VPAG names page 2 of 2"),
+}
+
+
+@pytest.mark.parametrize("rule", SET_RULES)
+def test_both_readers_refuse_what_representation_sets_forbid(rule):
+    make, message = SET_RULES[rule]
+    data = make()
+    with pytest.raises(BundleError, match=message):
+        parse_bundle(memoryview(data))
+    with pytest.raises(BundleError, match=message):
+        bundle_from_reader(prt.BundleReader.from_bytes(data))
 
 
 def _entry_reserved() -> bytes:

@@ -12,7 +12,7 @@ from prt.bundle import (BundleError, build_mip_chain, encode_bundle, parse_bundl
                         write_bundle)
 from prt.bundle import format as fmt
 from prt.bundle.writer import to_layers
-from bundle_samples import assert_same, rewrite_header, sample_bundle
+from bundle_samples import assert_same, rewrite_header, sample_bundle, sets_bundle
 
 
 @pytest.mark.parametrize("order", [2, 3, 6, 8])
@@ -43,6 +43,57 @@ def test_paged_lightmap_round_trips_as_format_1_1(tmp_path, kind):
     assert (layout.minor, layout.flags) == (1, fmt.FLAG_PAGED_LIGHTMAP) and b"VPAG" in layout.chunks
     single = parse_layout(memoryview(encode_bundle(sample_bundle())))
     assert (single.minor, single.flags) == (0, 0) and b"VPAG" not in single.chunks
+
+
+@pytest.mark.parametrize("kinds", [("raw", "pca", "none"), ("none",), ("pca", "pca"), ("raw", "none", "raw")])
+@pytest.mark.parametrize("dtype", [np.float16, np.float32])
+def test_representation_sets_round_trip_as_format_1_2(tmp_path, kinds, dtype):
+    """Each set keeps its own kind, order, size, pages and data; the file is 1.2 with the
+    representation-sets flag, REPS and VPAG, LMAP zero but for the sets' largest order, and
+    each submesh names its set."""
+    bundle = sets_bundle(kinds=kinds, visibility_dtype=dtype)
+    path = tmp_path / "sets.prtb"
+    write_bundle(path, bundle)
+    back = read_bundle(path)
+    assert_same(bundle, back)
+    assert [item.kind for item in back.representation_sets] == list(kinds)
+    assert back.metadata["format_version"] == "1.2" and back.validity is None
+    np.testing.assert_array_equal(back.submeshes["representation_set"], np.arange(len(kinds)))
+    layout = parse_layout(memoryview(path.read_bytes()))
+    assert (layout.minor, layout.flags) == (2, fmt.FLAG_REPRESENTATION_SETS)
+    assert b"REPS" in layout.chunks and b"VPAG" in layout.chunks
+    assert (b"VISR" in layout.chunks) == ("raw" in kinds) and (b"PCAW" in layout.chunks) == ("pca" in kinds)
+
+
+def test_set_data_lies_in_set_order():
+    """A set's slice of a shared chunk starts where the previous set of its kind ends: the
+    second raw set's layers follow the first's."""
+    bundle = sets_bundle(kinds=("raw", "none", "raw"))
+    layout = parse_layout(memoryview(encode_bundle(bundle)))
+    first, second = (item.visibility for item in bundle.representation_sets if item.kind == "raw")
+    assert layout.chunks[b"VISR"].rows == len(to_layers(first)) + len(to_layers(second))
+    data = encode_bundle(bundle)
+    rows = np.frombuffer(data, "<f2", count=layout.chunks[b"VISR"].rows * 4,
+                         offset=layout.chunks[b"VISR"].offset).reshape(-1, 4)
+    np.testing.assert_array_equal(rows[len(to_layers(first)):], to_layers(second))
+
+
+@pytest.mark.parametrize("mutate,message", [
+    (lambda b: b.submeshes["representation_set"].__setitem__(0, 7), "names a representation set that does not exist"),
+    (lambda b: setattr(b, "visibility_order", 8), "is not the sets' largest"),
+    (lambda b: setattr(b.representation_sets[1].pca, "basis", np.zeros((65, 16), np.float32)),
+     "PCA components outside 1..64"),
+    (lambda b: setattr(b.representation_sets[0], "visibility_order", 9), "visibility order 9 outside 2..8"),
+    (lambda b: setattr(b.representation_sets[2], "visibility_order", 3), "a set of kind none has no order"),
+    (lambda b: setattr(b, "page", None), "lightmap pages must be a numpy array"),
+    (lambda b: setattr(b, "representation_sets", []), "1..4096 representation sets"),
+])
+def test_writer_refuses_bad_sets(tmp_path, mutate, message):
+    bundle = sets_bundle()
+    mutate(bundle)
+    with pytest.raises(BundleError, match=message):
+        write_bundle(tmp_path / "bad.prtb", bundle)
+    assert list(tmp_path.iterdir()) == []
 
 
 def test_paged_layers_are_page_major():

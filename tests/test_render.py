@@ -8,7 +8,8 @@ float32 rounding. Also: PCA with M = N² matches raw within storage
 precision plus the measured table error; a constant white environment on an unoccluded
 flat plane renders as its albedo; SH-rotated lighting renders like lighting projected from
 the rotated source; corrupt or newer bundles raise BundleError with the reason; a paged
-lightmap draws each triangle from its own page."""
+lightmap draws each triangle from its own page; a bundle of mixed representations (format
+1.2) draws each submesh in its own set's."""
 
 from __future__ import annotations
 
@@ -21,10 +22,11 @@ import numpy as np
 import pytest
 
 import prt
-from prt.bundle import BundleError, read_bundle, write_bundle
+from prt.bundle import BundleError, RepresentationSet, read_bundle, submesh_records, write_bundle
 from prt.cook import cook
 from render_reference import RENDER_SIZE as SIZE
-from render_reference import Evaluation, IndependentLhTable, open_plane_tolerance, setup_view, sun_lighting
+from render_reference import (Evaluation, IndependentLhTable, open_plane_tolerance, setup_view, sun_lighting,
+                              uv_lookup)
 from bundle_samples import rewrite_header
 
 # Filtering precision of 8-bit textures on llvmpipe: a filtered unorm8 (or sRGB8) value is
@@ -318,12 +320,86 @@ def test_every_render_method_draws(renderer, scene):
     assert prt.render.RENDER_METHODS[:5] == ("raw", "pca", "unshadowed", "ambient_occlusion", "classic_prt")
     drawn = renderer.render_image("material", alpha=True)[..., 3] > 0.5
     for method in prt.render.RENDER_METHODS:
+        if method == "per_mesh":  # a bundle with representation sets only (test_per_mesh_draws_each_set...)
+            with pytest.raises(RuntimeError, match="per_mesh needs a bundle with representation sets"):
+                renderer.render(method)
+            continue
         renderer.render(method)
         image = renderer.read_pixels()
         assert np.isfinite(image).all(), method
         np.testing.assert_array_equal(image, renderer.render_image(method), err_msg=method)
         if method in prt.render.RENDER_METHODS[:5]:
             assert image[drawn].mean() > 0.01, method
+
+
+def _sets_copy(bundle, order):
+    """`bundle` (raw order `order` and PCA) as format 1.2 with three sets over the same
+    lightmap: the floor (submesh 0) raw cut to order 3, the box's first half of triangles
+    PCA (the bundle's own), its second half none."""
+    first, count = (int(v) for v in bundle.submeshes[1].tolist()[:2])
+    half = count // 2
+    submeshes = submesh_records([(*bundle.submeshes[0].tolist()[:3], 0),
+                                 (first, half, int(bundle.submeshes[1]["material"]), 1),
+                                 (first + half, count - half, int(bundle.submeshes[1]["material"]), 2)])
+    validity = bundle.validity[None]
+    sets = [RepresentationSet("raw", 3, validity, visibility=np.ascontiguousarray(bundle.visibility[None, ..., :9])),
+            RepresentationSet("pca", order, validity, pca=dataclasses.replace(bundle.pca,
+                                                                               weights=bundle.pca.weights[None])),
+            RepresentationSet("none")]
+    return dataclasses.replace(bundle, submeshes=submeshes, visibility=None, pca=None, validity=None,
+                               visibility_order=order, page=np.zeros(len(bundle.positions), np.uint16),
+                               representation_sets=sets)
+
+
+def test_per_mesh_draws_each_set_in_its_representation(renderer, scene, tmp_path):
+    """A bundle of mixed representations (format 1.2) in one frame: each pixel equals the
+    float64 CPU formula of its set's representation - raw order 3 against an independent
+    order-3 LH table (the renderer reads the first layers of its order-N table: that they
+    are the order-3 table is what this checks), PCA against M_L^T b_m, none as
+    albedo/pi sqrt(4 pi) LH_0 - within the bounds of test_methods_match_cpu_evaluation; the
+    PCA and none pixels are also bit for bit the one-representation bundle's pca and
+    unoccluded images (the same shader code with that set's textures)."""
+    order, path, bundle = scene
+    file = tmp_path / "sets.prtb"
+    write_bundle(file, _sets_copy(bundle, order))
+    lighting = sun_lighting(order + 2)
+    setup_view(renderer, path, lighting)
+    whole = {method: renderer.render_image(method) for method in ("pca", "unoccluded")}
+    setup_view(renderer, file, lighting)
+    assert renderer.has_representation_sets and renderer.default_method == "per_mesh"
+    with pytest.raises(RuntimeError, match="draw per_mesh"):
+        renderer.render("raw")
+    rows, columns = interior_pixels(renderer)
+    attributes = attributes_at(renderer, rows, columns)
+    which = np.round(attributes["material"][:, 1]).astype(int)
+    assert set(which) == {0, 1, 2}
+    evaluation = Evaluation(bundle, attributes)
+    # the independent tables of orders 3 and 2 from the lighting they need (a prefix of the
+    # frame's), the rounding bounds from the renderer's own order-N table
+    order_3, unit = IndependentLhTable(3, 3, lighting[:25]), IndependentLhTable(2, 3, lighting[:16])
+    full = IndependentLhTable(order, 3, lighting)
+    raw_3 = uv_lookup(bundle.visibility[..., :9].astype(np.float64), evaluation.lightmap_uv, wrap=False)
+    formulas = {
+        0: lambda e: e.albedo / np.pi * np.einsum("pi,pic->pc", raw_3, e.lh_table(order_3)),
+        1: lambda e: e.pca(lighting, order),
+        2: lambda e: e.albedo / np.pi * np.sqrt(4 * np.pi) * e.lh_table(unit)[:, 0],
+    }
+    bound = full.lookup(evaluation.shading, full.bound)
+    rounding = {0: evaluation.albedo / np.pi * np.einsum("pi,pic->pc", np.abs(raw_3), bound[:, :9]),
+                1: 0.0, 2: evaluation.albedo / np.pi * np.sqrt(4 * np.pi) * bound[:, 0]}
+    gpu = renderer.render_image("per_mesh")[rows, columns].astype(np.float64)
+    for number, formula in formulas.items():
+        cpu = formula(evaluation)
+        bound = (ALBEDO_STEP * evaluation.textured[:, None] * np.abs(cpu / np.maximum(evaluation.albedo, 1e-12))
+                 + evaluation.tilt_spread(formula, NORMAL_TILT) + rounding[number] + 1e-5 * np.abs(cpu) + 1e-6)
+        error = np.abs(gpu - cpu)[which == number]
+        assert np.all(error <= bound[which == number]), (number, float(error.max()))
+    image = renderer.render_image("per_mesh")
+    set_of_pixel = np.round(renderer.render_image("material", alpha=True)[..., 1]).astype(int)
+    drawn = renderer.render_image("material", alpha=True)[..., 3] > 0.5
+    np.testing.assert_array_equal(image[drawn & (set_of_pixel == 1)], whole["pca"][drawn & (set_of_pixel == 1)])
+    np.testing.assert_array_equal(image[drawn & (set_of_pixel == 2)],
+                                  whole["unoccluded"][drawn & (set_of_pixel == 2)])
 
 
 def _paged_copy(bundle, pages, vertex_page, fill):

@@ -13,7 +13,10 @@ pipeline/prt/cook/representation.py and selection.py). What must hold:
   `prt-cook info`, and the same inputs give the same bytes whatever the thread count;
 - the default stores raw or PCA, not both, unless the manifest asks for both;
 - `rays_per_texel = "auto"` traces fewer than its 1,024 rays a texel and says how many;
-- manifest errors name the key and the problem."""
+- manifest errors name the key and the problem;
+- `representation = "per_mesh"` stores each mesh as chosen for it in a bundle of format 1.2
+  (the open field none, the well's floor order >= 5), which both readers read alike, the
+  renderer draws per mesh, and the same inputs cook to the same bytes.
 
 from __future__ import annotations
 
@@ -333,3 +336,98 @@ def test_ratio_standard_error_matches_the_spread_over_draws():
         squares.append(rep.ratio(a, b))
         errors.append(rep.ratio_standard_error(a, b))
     assert abs(np.mean(errors) / np.std(squares) - 1) < 0.2
+
+
+# The well with a lone plane 30 m away, open to the sky, each mesh stored as chosen for it.
+WELL_AND_FIELD = WELL.replace('order = "auto"\n', 'order = "auto"\nrepresentation = "per_mesh"\n') + """
+[[meshes]]
+primitive = "plane"
+size = [4.0, 4.0]
+translation = [30.0, 0.0, 0.0]
+"""
+
+
+@pytest.fixture(scope="module")
+def well_and_field(tmp_path_factory):
+    directory = tmp_path_factory.mktemp("per_mesh")
+    manifest = directory / "scene.toml"
+    manifest.write_text(WELL_AND_FIELD)
+    summary = cook(manifest, directory / "scene.prtb")
+    return summary, read_bundle(directory / "scene.prtb"), directory / "scene.prtb"
+
+
+def test_per_mesh_stores_each_mesh_as_chosen(well_and_field):
+    """representation = "per_mesh": a bundle of format 1.2 whose sets hold each mesh as the
+    selection stored it - the open field none, the well's floor raw of order >= 5 - each
+    submesh naming the set of its mesh, in less memory than raw order 6."""
+    summary, bundle, _ = well_and_field
+    assert bundle.metadata["format_version"] == "1.2" and bundle.representation_sets is not None
+    report = bundle.metadata["selection"]
+    stored = {row["number"]: row["stored"]["label"] for row in report["meshes"]}
+    records = bundle.metadata["representation_sets"]
+    assert len(records) == len(bundle.representation_sets)
+    for record, item in zip(records, bundle.representation_sets):
+        assert record["kind"] == item.kind and record["visibility_order"] == item.visibility_order
+        for label in record["meshes"]:
+            assert stored[int(label.split(":")[0])] == record["representation"]
+    field_set = next(n for n, r in enumerate(records) if any(m.startswith("5:") for m in r["meshes"]))
+    floor_set = next(n for n, r in enumerate(records) if any(m.startswith("0:") for m in r["meshes"]))
+    assert bundle.representation_sets[field_set].kind == "none"
+    assert bundle.representation_sets[floor_set].kind == "raw"
+    assert bundle.representation_sets[floor_set].visibility_order >= 5
+    stored_bytes = sum(r["visibility_bytes"] for r in records)
+    assert 0 < stored_bytes < summary.raw_order_6_bytes and "representation sets" in summary.line()
+    # every triangle of a mesh lies in that mesh's set: the field's 2 triangles in the none set
+    counts = {n: 0 for n in range(len(records))}
+    for submesh in bundle.submeshes:
+        counts[int(submesh["representation_set"])] += int(submesh["triangle_count"])
+    assert counts[field_set] == 2
+
+
+def test_per_mesh_bundle_reads_and_draws_alike(well_and_field, make_renderer):
+    """Both readers read it to the same bundle, and the renderer draws it per mesh: finite,
+    lit, the none set's pixels the unoccluded shading."""
+    from bundle_samples import assert_same
+    from prt.bundle.native import read_bundle_native
+    from render_reference import sun_lighting
+
+    _, bundle, path = well_and_field
+    assert_same(bundle, read_bundle_native(path))
+    renderer = make_renderer(96, 72)
+    renderer.load_bundle(str(path))
+    renderer.set_camera(eye=(15.0, 25.0, 25.0), target=(15.0, 0.0, 0.0))
+    renderer.set_lighting(sun_lighting(10))
+    image = renderer.render_image("per_mesh")
+    material = renderer.render_image("material", alpha=True)
+    drawn = material[..., 3] > 0.5
+    assert np.isfinite(image).all() and image[drawn].mean() > 0.01
+    none_set = next(n for n, item in enumerate(bundle.representation_sets) if item.kind == "none")
+    field = drawn & (np.round(material[..., 1]) == none_set)
+    assert field.any()
+    np.testing.assert_array_equal(image[field], renderer.render_image("unoccluded")[field])
+
+
+def test_per_mesh_cooks_are_deterministic(tmp_path, well_and_field):
+    """The same inputs give the same bytes (a fresh cache, one thread)."""
+    _, _, path = well_and_field
+    manifest = tmp_path / "scene.toml"
+    manifest.write_text(WELL_AND_FIELD)
+    cook(manifest, tmp_path / "scene.prtb", jobs=1)
+    assert (tmp_path / "scene.prtb").read_bytes() == path.read_bytes()
+
+
+@pytest.mark.parametrize("changes, message", [
+    ([('representation = "per_mesh"', 'representation = "mesh"')], "visibility.representation: must be one of"),
+    ([('order = "auto"\n', "order = 4\n"), ("error_budget = 0.03\n", "")],
+     '"per_mesh" needs order or pca_components = "auto"'),
+    ([('representation = "per_mesh"', 'representation = "per_mesh"\nraw = true')], "visibility.raw: applies to one"),
+])
+def test_per_mesh_manifest_errors(tmp_path, changes, message):
+    text = WELL_AND_FIELD
+    for change in changes:
+        text = text.replace(*change)
+    manifest = tmp_path / "bad.toml"
+    manifest.write_text(text)
+    with pytest.raises(CookError, match=message.replace("(", r"\(").replace(".", r"\.")):
+        cook(manifest, tmp_path / "bad.prtb")
+    assert not (tmp_path / "bad.prtb").exists()

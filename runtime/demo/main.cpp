@@ -5,7 +5,7 @@
 //                                                    [ ] time of day, A animates the day, P cycles
 //                                                    sky / each probe / probe day cycle,
 //                                                    S saves demo.png, Esc quits
-//   prt-demo BUNDLE --headless --out frame.png [--size WxH] [--method auto|raw|pca|unshadowed]
+//   prt-demo BUNDLE --headless --out frame.png [--size WxH] [--method auto|raw|pca|per_mesh|unshadowed]
 //   sky options everywhere: --hour H --turbidity T --latitude L --day D --sun-window W
 //   prt-demo BUNDLE --bench [--frames N] [--size WxH] [--json FILE]
 //   (in the window, --frames N closes it after N frames and --out saves the last one)
@@ -53,7 +53,7 @@ struct Options {
 
 [[noreturn]] void usage(const char* message) {
   std::fprintf(stderr, "prt-demo: %s\nusage: prt-demo BUNDLE [--headless --out FILE.png] [--bench [--frames N] [--json F]] "
-                       "[--size WxH] [--method auto|raw|pca|unshadowed] [--hour H] [--turbidity T] [--latitude L] [--day D] "
+                       "[--size WxH] [--method auto|raw|pca|per_mesh|unshadowed] [--hour H] [--turbidity T] [--latitude L] [--day D] "
                        "[--sun-window none|hann|lanczos|sinc4|nonnegative] [--cosine-order 3|5|7] [--probes DIR]\n", message);
   std::exit(2);
 }
@@ -80,7 +80,7 @@ Options parse(int argc, char** argv) {
     };
     if (a == "--help" || a == "-h") {
       std::printf("usage: prt-demo BUNDLE [--headless --out FILE.png] [--bench [--frames N] [--json F]] [--size WxH] "
-                  "[--method auto|raw|pca|unshadowed]\n"
+                  "[--method auto|raw|pca|per_mesh|unshadowed]\n"
                   "                [--hour H] [--turbidity T] [--latitude L] [--day D] [--sun-window W] [--probes DIR]\n"
                   "                [--cosine-order 3|5|7]   (clamped-cosine order of the LH table and PCA vectors)\n"
                   "Sky: Preetham 1999 at solar time H (default 10.5), turbidity T (3, in 1.7..12), latitude L\n"
@@ -123,13 +123,15 @@ Options parse(int argc, char** argv) {
   return o;
 }
 
-// "auto" (the default): ours as the bundle stores it, raw where it has raw visibility, else PCA.
+// "auto" (the default): ours as the bundle stores it: per_mesh for a bundle with
+// representation sets, raw where it has raw visibility, else PCA.
 prt::RenderMethod method_of(const std::string& name, const prt::Renderer& renderer) {
-  if (name == "auto") return renderer.has_raw() ? prt::RenderMethod::raw : prt::RenderMethod::pca;
+  if (name == "auto") return renderer.default_method();
   const auto method = prt::parse_render_method(name);
-  if (method == prt::RenderMethod::raw || method == prt::RenderMethod::pca || method == prt::RenderMethod::unshadowed)
+  if (method == prt::RenderMethod::raw || method == prt::RenderMethod::pca || method == prt::RenderMethod::unshadowed ||
+      method == prt::RenderMethod::per_mesh)
     return *method;
-  usage("--method must be auto, raw, pca or unshadowed");
+  usage("--method must be auto, raw, pca, per_mesh or unshadowed");
 }
 
 std::vector<float> daylight(int order, prt::SkySettings sky, double hour) {
@@ -259,6 +261,7 @@ int bench(const Options& o) {
   std::vector<std::pair<std::string, prt::RenderMethod>> methods = {{"unshadowed", prt::RenderMethod::unshadowed}};
   if (renderer.has_raw()) methods.push_back({"raw", prt::RenderMethod::raw});
   if (renderer.pca_components() > 0) methods.push_back({"pca", prt::RenderMethod::pca});
+  if (renderer.has_representation_sets()) methods.push_back({"per_mesh", prt::RenderMethod::per_mesh});
   bool first = true;
   for (const auto& [name, method] : methods) {
     double results[2];
@@ -354,7 +357,8 @@ int window(const Options& o) {
       }
       glfwPollEvents();
       if (glfwGetKey(handle, GLFW_KEY_ESCAPE) == GLFW_PRESS) break;
-      if (glfwGetKey(handle, GLFW_KEY_1) == GLFW_PRESS && renderer.has_raw()) method = prt::RenderMethod::raw;
+      if (glfwGetKey(handle, GLFW_KEY_1) == GLFW_PRESS && (renderer.has_raw() || renderer.has_representation_sets()))
+        method = renderer.has_raw() ? prt::RenderMethod::raw : prt::RenderMethod::per_mesh;
       if (glfwGetKey(handle, GLFW_KEY_2) == GLFW_PRESS && renderer.pca_components() > 0) method = prt::RenderMethod::pca;
       if (glfwGetKey(handle, GLFW_KEY_3) == GLFW_PRESS) method = prt::RenderMethod::unshadowed;
       static bool l_down = false;
@@ -402,7 +406,8 @@ int window(const Options& o) {
       glfwSwapBuffers(handle);
       char title[200];
       std::snprintf(title, sizeof(title), "prt-demo — %s, %s, %.1f ms/frame%s", method == prt::RenderMethod::raw ? "raw"
-                    : method == prt::RenderMethod::pca ? "PCA" : "unshadowed", lighting_source.label(hour).c_str(), ms,
+                    : method == prt::RenderMethod::pca ? "PCA" : method == prt::RenderMethod::per_mesh ? "per mesh"
+                    : "unshadowed", lighting_source.label(hour).c_str(), ms,
                     update ? "" : " (LH update off)");
       glfwSetWindowTitle(handle, title);
     }

@@ -26,6 +26,15 @@ py::dtype numpy_dtype(ElementType type) {
   }
 }
 
+// The kind as prt.bundle names it (the reader has validated it at open).
+const char* representation_kind_name(std::uint32_t kind) {
+  switch (RepresentationKind(kind)) {
+    case RepresentationKind::raw: return "raw";
+    case RepresentationKind::pca: return "pca";
+    default: return "none";
+  }
+}
+
 // Owns the reader and, for in-memory bundles, the bytes it reads.
 class PyBundleReader {
  public:
@@ -109,6 +118,27 @@ void bind_bundle_reader(py::module_& m) {
         d["pages"] = self.reader().page_count();
         return d;
       })
+      .def_property_readonly("representation_sets", [](const PyBundleReader& self) {
+        py::list out;
+        for (const RepresentationSet& set : self.reader().representation_sets()) {
+          const RepresentationSetRecord& r = set.record;
+          py::dict d;
+          d["kind"] = representation_kind_name(r.kind);
+          d["visibility_order"] = r.visibility_order;
+          d["components"] = r.components;
+          d["width"] = r.width;
+          d["height"] = r.height;
+          d["pages"] = r.pages;
+          d["mask_row"] = set.mask_row;
+          d["visibility_row"] = set.visibility_row;
+          d["pca_mean_row"] = set.pca_mean_row;
+          d["pca_basis_row"] = set.pca_basis_row;
+          d["pca_weights_row"] = set.pca_weights_row;
+          out.append(d);
+        }
+        return out;
+      }, "Representation sets (format 1.2) as a list of dicts, each with the rows where its data starts\n"
+         "in VMSK, VISR, PCAM, PCAB and PCAW; empty for a bundle without them.")
       .def("chunks", [](const PyBundleReader& self) {
         py::list out;
         for (const ChunkEntry& e : self.reader().chunks()) {

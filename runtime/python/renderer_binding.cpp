@@ -109,6 +109,11 @@ void bind_renderer(py::module_& m) {
       .def_property_readonly("visibility_order", [](PyRenderer& self) { return self.renderer->visibility_order(); })
       .def_property_readonly("pca_components", [](PyRenderer& self) { return self.renderer->pca_components(); })
       .def_property_readonly("has_raw", [](PyRenderer& self) { return self.renderer->has_raw(); })
+      .def_property_readonly("has_representation_sets",
+                             [](PyRenderer& self) { return self.renderer->has_representation_sets(); })
+      .def_property_readonly("default_method",
+                             [](PyRenderer& self) { return std::string(render_method_name(self.renderer->default_method())); },
+                             "The method that means \"ours\" for the loaded bundle: per_mesh, raw or pca.")
       .def("load_bundle", [](PyRenderer& self, const std::string& path) {
         BundleResult result;
         std::unique_ptr<BundleReader> reader = BundleReader::open(path, &result);

@@ -6,14 +6,16 @@
 // that AddressSanitizer catches any read past the end, applies one mutation, and runs
 // the reader: open, validate_all and, when the bundle is accepted, every access a
 // renderer would make (every chunk byte, every index into the vertex arrays, every
-// submesh's triangles, every texture level). Mutations:
+// submesh's triangles, every texture level, every representation set's slice of the mask
+// and visibility chunks). Mutations:
 //   truncate        cut the file at a random length
 //   flip            flip 1-16 random bytes anywhere (CRCs left stale)
 //   chunk-flip      flip bytes inside one chunk and fix its CRC (content checks run)
 //   table-field     set one chunk-table field to a hostile value, fix the table CRC
 //   header-field    set one header field to a hostile value, fix the header CRC
-//   record-field    set one field of an LMAP/SUBM/MATL/TXTR record or an index to a
-//                   hostile value, fix CRCs
+//   record-field    set one field of an LMAP/REPS/SUBM/MATL/TXTR record or an index to a
+//                   hostile value (REPS: kind, order, components, size and pages near
+//                   their limits), fix CRCs
 //   duplicate       copy one table entry over another, fix CRCs
 // Deterministic for a given --seed. Exit status 0 unless a seed is not a valid bundle;
 // a crash or sanitizer report is the failure this program exists to find.
@@ -154,9 +156,14 @@ class Mutator {
       }
       case 5: {
         const std::uint32_t targets[] = {prt::chunk::lightmap, prt::chunk::submeshes, prt::chunk::materials,
-                                         prt::chunk::textures, prt::chunk::indices};
+                                         prt::chunk::textures, prt::chunk::indices, prt::chunk::representation_sets};
         const int index = find_chunk(b, targets[below(std::size(targets))]);
         if (index < 0 || table[index].size < 4) return "record-field";
+        if (table[index].fourcc == prt::chunk::representation_sets) {
+          mutate_set_record(b, table[index]);
+          fix_chunk_crc(b, std::size_t(index));
+          return "record-field";
+        }
         // Overwrite one aligned 4- or 8-byte field with a hostile value.
         const bool wide = table[index].size >= 8 && below(2) == 0;
         const std::uint64_t width = wide ? 8 : 4;
@@ -176,10 +183,59 @@ class Mutator {
   }
 
  private:
+  // One u32 field of one REPS record (kind, order, components, size, pages, reserved):
+  // kinds 0..4 and values at the edges of the order, component, size and page limits, so
+  // that each record rule is crossed from both sides.
+  void mutate_set_record(Bytes& b, const ChunkEntry& e) {
+    const std::uint64_t records = e.size / sizeof(prt::RepresentationSetRecord);
+    if (records == 0) return;
+    const std::uint64_t at = e.offset + below(records) * sizeof(prt::RepresentationSetRecord) +
+                             below(sizeof(prt::RepresentationSetRecord) / 4) * 4;
+    const std::uint32_t edges[] = {0, 1, 2, 3, 4, 7, 8, 9, 63, 64, 65, 2047, 2048, 2049, 16383, 16384, 16385,
+                                   0xFFFFFFFFu, std::uint32_t(rng_())};
+    const std::uint32_t value = edges[below(std::size(edges))];
+    std::memcpy(b.data() + at, &value, 4);
+  }
+
   std::mt19937_64 rng_;
 };
 
 volatile std::uint64_t g_sink = 0;
+
+// The bytes of rows [row, row + rows) of a chunk, which must lie inside it: a set's
+// slice as the renderer uploads it.
+std::uint64_t slice_sum(const prt::BundleReader& reader, std::uint32_t fourcc, std::uint64_t row, std::uint64_t rows) {
+  if (rows == 0) return 0;
+  prt::ChunkView view;
+  if (!reader.chunk(fourcc, &view)) std::abort();  // a set with rows here needs the chunk
+  if (row > view.rows || rows > view.rows - row) std::abort();  // the reader placed a slice outside its chunk
+  const std::uint64_t row_bytes = std::uint64_t(view.columns) * prt::element_size(std::uint16_t(view.element_type));
+  std::uint64_t sum = 0;
+  for (std::uint64_t i = row * row_bytes; i < (row + rows) * row_bytes; ++i) sum += view.data[i];
+  return sum;
+}
+
+// Each representation set's mask, visibility and PCA slices (their lengths derived here
+// from the record, independently of the reader's offsets).
+std::uint64_t consume_sets(const prt::BundleReader& reader) {
+  std::uint64_t sum = 0;
+  for (const prt::RepresentationSet& set : reader.representation_sets()) {
+    const prt::RepresentationSetRecord& r = set.record;
+    const auto kind = prt::RepresentationKind(r.kind);
+    if (kind == prt::RepresentationKind::none) continue;
+    const std::uint64_t texels = std::uint64_t(r.pages) * r.width * r.height;
+    const std::uint64_t coefficients = std::uint64_t(r.visibility_order) * r.visibility_order;
+    sum += slice_sum(reader, prt::chunk::validity, set.mask_row, texels);
+    if (kind == prt::RepresentationKind::raw) {
+      sum += slice_sum(reader, prt::chunk::visibility_raw, set.visibility_row, prt::layer_count(coefficients) * texels);
+    } else {
+      sum += slice_sum(reader, prt::chunk::pca_mean, set.pca_mean_row, coefficients);
+      sum += slice_sum(reader, prt::chunk::pca_basis, set.pca_basis_row, r.components * coefficients);
+      sum += slice_sum(reader, prt::chunk::pca_weights, set.pca_weights_row, prt::layer_count(r.components) * texels);
+    }
+  }
+  return sum;
+}
 
 // Everything a renderer reads from an accepted bundle.
 void consume(const prt::BundleReader& reader) {
@@ -203,6 +259,10 @@ void consume(const prt::BundleReader& reader) {
         std::memcpy(&p, positions.data + (std::uint64_t(vertex) * 3 + 2) * 4, 4);
         sum += std::uint64_t(p != p);
       }
+    if (reader.has_representation_sets()) {  // the submesh draws from its set
+      if (submesh.reserved >= reader.representation_sets().size()) std::abort();
+      sum += reader.representation_sets()[submesh.reserved].record.kind;
+    }
     const prt::MaterialRecord& material = materials.as<prt::MaterialRecord>()[submesh.material];
     for (std::int32_t texture : {material.albedo_texture, material.normal_texture}) {
       if (texture < 0) continue;
@@ -212,6 +272,7 @@ void consume(const prt::BundleReader& reader) {
       sum += texel_data.data[record.data_offset + record.data_size - 1];
     }
   }
+  sum += consume_sets(reader);
   // The viewers' camera: JSON metadata and vertex bounds, whatever they hold.
   const prt::OrbitView orbit = prt::bundle_view(reader, 1.5f);
   const prt::Camera camera = prt::orbit_camera(orbit, orbit.yaw, orbit.pitch);

@@ -1,4 +1,4 @@
-"""Constants and record layouts of the .prtb bundle format, version 1.1.
+"""Constants and record layouts of the .prtb bundle format, version 1.2.
 
 docs/bundle-format.md is the specification; this module and
 runtime/bundle/include/prt/bundle_format.h are its two encodings and must agree (the round-trip
@@ -20,15 +20,20 @@ from .._runtime import BUNDLE_UNIT_TOLERANCE as UNIT_TOLERANCE  # noqa: F401
 
 MAGIC = b"PRTB\r\n\x1a\n"
 VERSION_MAJOR = 1
-VERSION_MINOR = 1
+VERSION_MINOR = 2
 HEADER_SIZE = 64
 CHUNK_ENTRY_SIZE = 48
 ALIGNMENT = 64
 MAX_CHUNKS = 4096
 REQUIRED_FLAGS_MASK = 0x0000FFFF
 FLAG_PAGED_LIGHTMAP = 1 << 0  # 1.1: LMAP pages > 1 and VPAG present
-KNOWN_REQUIRED_FLAGS = FLAG_PAGED_LIGHTMAP
+FLAG_REPRESENTATION_SETS = 1 << 1  # 1.2: REPS present, each submesh names its set
+KNOWN_REQUIRED_FLAGS = FLAG_PAGED_LIGHTMAP | FLAG_REPRESENTATION_SETS
 MAX_LIGHTMAP_PAGES = 2048
+MAX_REPRESENTATION_SETS = 4096
+MAX_SET_PCA_COMPONENTS = 64  # what the renderer draws (renderer.h kMaxPcaComponents)
+KIND_RAW, KIND_PCA, KIND_NONE = 1, 2, 3
+KIND_NAMES = {KIND_RAW: "raw", KIND_PCA: "pca", KIND_NONE: "none"}
 
 HEADER = np.dtype([
     ("magic", "S8"), ("major", "<u2"), ("minor", "<u2"), ("flags", "<u4"), ("header_size", "<u4"),
@@ -49,15 +54,18 @@ ELEMENT_DTYPES = {
 }
 
 LIGHTMAP_RECORD = np.dtype([("width", "<u4"), ("height", "<u4"), ("visibility_order", "<u4"), ("pages", "<u4")])
+# the last field is reserved (zero) in 1.0/1.1 and the submesh's representation set in 1.2
 SUBMESH_RECORD = np.dtype([("first_triangle", "<u4"), ("triangle_count", "<u4"), ("material", "<u4"),
-                           ("reserved", "<u4")])
+                           ("representation_set", "<u4")])
+REPRESENTATION_SET_RECORD = np.dtype([("kind", "<u4"), ("visibility_order", "<u4"), ("components", "<u4"),
+                                      ("width", "<u4"), ("height", "<u4"), ("pages", "<u4"), ("reserved", "<u4", 2)])
 MATERIAL_RECORD = np.dtype([("albedo", "<f4", 4), ("uv_scale", "<f4", 2), ("uv_offset", "<f4", 2),
                             ("albedo_texture", "<i4"), ("normal_texture", "<i4"), ("normal_strength", "<f4"),
                             ("reserved", "<u4")])
 TEXTURE_RECORD = np.dtype([("width", "<u4"), ("height", "<u4"), ("levels", "<u4"), ("format", "<u4"),
                            ("data_offset", "<u8"), ("data_size", "<u8")])
-assert (LIGHTMAP_RECORD.itemsize, SUBMESH_RECORD.itemsize, MATERIAL_RECORD.itemsize, TEXTURE_RECORD.itemsize) == (
-    16, 16, 48, 32)
+assert (LIGHTMAP_RECORD.itemsize, SUBMESH_RECORD.itemsize, MATERIAL_RECORD.itemsize, TEXTURE_RECORD.itemsize,
+        REPRESENTATION_SET_RECORD.itemsize) == (16, 16, 48, 32, 32)
 
 TEXTURE_FORMAT_ALBEDO_SRGB8 = 1
 TEXTURE_FORMAT_NORMAL_RGBA8 = 2
@@ -82,6 +90,7 @@ CHUNKS = {
     b"PCAB": ((F32,), None),
     b"PCAW": ((F16,), 4),
     b"VPAG": ((U16,), 1),
+    b"REPS": ((RECORD,), REPRESENTATION_SET_RECORD.itemsize),
 }
 REQUIRED_CHUNKS = (b"META", b"LMAP", b"VPOS", b"VNRM", b"VTAN", b"VUV0", b"VUV1", b"INDX", b"SUBM", b"MATL",
                    b"VMSK")

@@ -44,6 +44,38 @@ class PcaVisibility:
 
 
 @dataclass
+class RepresentationSet:
+    """One lightmap of a bundle with representation sets (format 1.2): the submeshes that
+    name it draw with its representation. Kind "none" has no texels (unshadowed)."""
+
+    kind: str                              # "raw", "pca" or "none"
+    visibility_order: int = 0              # N (0 for none)
+    validity: np.ndarray | None = None     # (P, H, W) bool; None for none
+    visibility: np.ndarray | None = None   # raw: (P, H, W, N²) float16 or float32
+    pca: PcaVisibility | None = None       # pca: weights (P, H, W, M)
+
+    @property
+    def lightmap_size(self) -> tuple[int, int]:
+        return (0, 0) if self.validity is None else (int(self.validity.shape[2]), int(self.validity.shape[1]))
+
+    @property
+    def pages(self) -> int:
+        return 0 if self.validity is None else int(self.validity.shape[0])
+
+    @property
+    def components(self) -> int:
+        return self.pca.components if self.pca is not None else 0
+
+    def bytes_per_texel(self, raw_bytes: int = 2) -> int:
+        """Visibility bytes per lightmap texel as stored (layers of four), mask excluded."""
+        if self.kind == "raw":
+            return 4 * ((self.visibility_order ** 2 + 3) // 4) * raw_bytes
+        if self.kind == "pca":
+            return 4 * ((self.components + 3) // 4) * 2
+        return 0
+
+
+@dataclass
 class Bundle:
     metadata: dict[str, Any]
     positions: np.ndarray           # (V, 3) float32
@@ -54,28 +86,34 @@ class Bundle:
     indices: np.ndarray             # (T, 3) uint32
     submeshes: np.ndarray           # structured, format.SUBMESH_RECORD
     materials: np.ndarray           # structured, format.MATERIAL_RECORD
-    visibility_order: int
-    validity: np.ndarray            # (H, W) bool; (P, H, W) for a paged lightmap
+    visibility_order: int           # with representation sets: the largest order of the sets (0: all none)
+    validity: np.ndarray | None     # (H, W) bool; (P, H, W) for a paged lightmap; None with representation sets
     visibility: np.ndarray | None = None   # (H, W, N²) float16 or float32; (P, H, W, N²) paged
     pca: PcaVisibility | None = None
     textures: list[Texture] = field(default_factory=list)
-    page: np.ndarray | None = None  # (V,) uint16 lightmap page of each vertex; None: one page (format 1.0)
+    page: np.ndarray | None = None  # (V,) uint16 lightmap page of each vertex (of its set, with sets); None: one page
+    representation_sets: list[RepresentationSet] | None = None  # format 1.2: the submeshes' lightmaps
 
     @property
     def lightmap_size(self) -> tuple[int, int]:
-        """(width, height) of a page, in texels."""
+        """(width, height) of a page, in texels ((0, 0) with representation sets: see each set)."""
+        if self.validity is None:
+            return 0, 0
         return int(self.validity.shape[-1]), int(self.validity.shape[-2])
 
     @property
     def pages(self) -> int:
+        if self.representation_sets is not None:
+            return max([s.pages for s in self.representation_sets] + [1])
         return 1 if self.page is None else int(self.validity.shape[0])
 
 
-def submesh_records(submeshes: list[tuple[int, int, int]]) -> np.ndarray:
-    """[(first_triangle, triangle_count, material), ...] -> records."""
+def submesh_records(submeshes: list[tuple]) -> np.ndarray:
+    """[(first_triangle, triangle_count, material[, representation set]), ...] -> records."""
     records = np.zeros(len(submeshes), dtype=fmt.SUBMESH_RECORD)
-    for record, (first, count, material) in zip(records, submeshes):
+    for record, (first, count, material, *representation) in zip(records, submeshes):
         record["first_triangle"], record["triangle_count"], record["material"] = first, count, material
+        record["representation_set"] = representation[0] if representation else 0
     return records
 
 

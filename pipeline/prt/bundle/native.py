@@ -10,7 +10,7 @@ import numpy as np
 
 from .. import _runtime
 from . import format as fmt
-from .model import Bundle, PcaVisibility, Texture
+from .model import Bundle, PcaVisibility, RepresentationSet, Texture
 from .reader import from_layers
 
 
@@ -38,11 +38,12 @@ def bundle_from_reader(reader) -> Bundle:
             layout = fmt.mip_level_layout(int(record["width"]), int(record["height"]), int(record["levels"]))
             textures.append(Texture(int(record["format"]), [texel_data[start + o:start + o + s].reshape(h, w, 4)
                                                             for o, s, w, h in layout]))
+    sets = _sets_from_reader(reader) if reader.representation_sets else None
     visibility = None
-    if reader.has("VISR"):
+    if sets is None and reader.has("VISR"):
         visibility = from_layers(np.array(reader.array("VISR")), height, width, order * order, "VISR", pages)
     pca = None
-    if reader.has("PCAM"):
+    if reader.has("PCAM") and sets is None:
         basis = np.array(reader.array("PCAB")).reshape(-1, order * order)
         pca = PcaVisibility(np.array(reader.array("PCAM")).reshape(-1), basis,
                             from_layers(np.array(reader.array("PCAW")), height, width, len(basis), "PCAW", pages))
@@ -52,7 +53,37 @@ def bundle_from_reader(reader) -> Bundle:
         tangents=np.array(reader.array("VTAN")), uv0=np.array(reader.array("VUV0")), uv1=np.array(reader.array("VUV1")),
         indices=np.array(reader.array("INDX")), submeshes=records("SUBM", fmt.SUBMESH_RECORD),
         materials=records("MATL", fmt.MATERIAL_RECORD), visibility_order=order,
-        validity=np.array(reader.array("VMSK")).reshape(
-            (pages, height, width) if paged else (height, width)).astype(bool),
+        validity=None if sets is not None else np.array(reader.array("VMSK")).reshape(
+            (pages, height, width) if pages else (height, width)).astype(bool),
         visibility=visibility, pca=pca, textures=textures,
-        page=np.array(reader.array("VPAG")).reshape(-1) if paged else None)
+        page=np.array(reader.array("VPAG")).reshape(-1) if paged else None, representation_sets=sets)
+
+
+def _sets_from_reader(reader) -> list[RepresentationSet]:
+    """Each set's slices, at the row offsets the C++ reader derived (not recomputed here, so
+    that the comparison with the Python reader tests them)."""
+    sets = []
+    for item in reader.representation_sets:
+        kind, order = item["kind"], item["visibility_order"]
+        if kind == "none":
+            sets.append(RepresentationSet("none"))
+            continue
+        pages, height, width = item["pages"], item["height"], item["width"]
+        texels = pages * height * width
+        validity = np.array(reader.array("VMSK")).reshape(-1)[item["mask_row"]:item["mask_row"] + texels]
+        validity = validity.reshape(pages, height, width).astype(bool)
+        if kind == "raw":
+            rows = texels * fmt.layer_count(order * order)
+            layers = np.array(reader.array("VISR"))[item["visibility_row"]:item["visibility_row"] + rows]
+            sets.append(RepresentationSet("raw", order, validity, visibility=from_layers(
+                layers, height, width, order * order, "VISR", pages)))
+            continue
+        components, count = item["components"], order * order
+        mean = np.array(reader.array("PCAM")).reshape(-1)[item["pca_mean_row"]:item["pca_mean_row"] + count]
+        basis = np.array(reader.array("PCAB")).reshape(-1)[
+            item["pca_basis_row"]:item["pca_basis_row"] + components * count].reshape(components, count)
+        rows = texels * fmt.layer_count(components)
+        layers = np.array(reader.array("PCAW"))[item["pca_weights_row"]:item["pca_weights_row"] + rows]
+        sets.append(RepresentationSet("pca", order, validity, pca=PcaVisibility(
+            mean, basis, from_layers(layers, height, width, components, "PCAW", pages))))
+    return sets

@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from . import format as fmt
-from .model import Bundle, BundleError, PcaVisibility, Texture
+from .model import Bundle, BundleError, PcaVisibility, RepresentationSet, Texture
 
 
 @dataclass(frozen=True)
@@ -249,16 +249,24 @@ def parse_bundle(data: bytes | memoryview) -> Bundle:
         _fail("chunk LMAP must hold exactly one record")
     width, height, order, page_field = (int(lightmap[0][k]) for k in ("width", "height", "visibility_order", "pages"))
     paged = bool(layout.flags & fmt.FLAG_PAGED_LIGHTMAP)
-    if paged != (page_field > 1):
-        _fail("paged-lightmap flag set but chunk LMAP has one page" if paged
-              else "chunk LMAP has several pages but the paged-lightmap flag is clear")
-    if page_field > fmt.MAX_LIGHTMAP_PAGES:
-        _fail(f"chunk LMAP has {page_field} pages, more than {fmt.MAX_LIGHTMAP_PAGES}")
-    pages = max(page_field, 1)
-    if not (fmt.MIN_VISIBILITY_ORDER <= order <= fmt.MAX_VISIBILITY_ORDER):
-        _fail(f"visibility order {order} outside {fmt.MIN_VISIBILITY_ORDER}..{fmt.MAX_VISIBILITY_ORDER}")
-    if width < 1 or height < 1 or width * height > 1 << 32:
-        _fail(f"lightmap size {width}x{height} is invalid")
+    with_sets = bool(layout.flags & fmt.FLAG_REPRESENTATION_SETS)
+    if paged and with_sets:
+        _fail("the paged-lightmap and representation-sets flags are exclusive")
+    if contents.has(b"REPS") != with_sets:
+        _fail("the representation-sets flag needs chunk REPS" if with_sets
+              else "chunk REPS belongs to a bundle with representation sets only")
+    set_records = _set_records(contents, (width, height, order, page_field)) if with_sets else None
+    if not with_sets:
+        if paged != (page_field > 1):
+            _fail("paged-lightmap flag set but chunk LMAP has one page" if paged
+                  else "chunk LMAP has several pages but the paged-lightmap flag is clear")
+        if page_field > fmt.MAX_LIGHTMAP_PAGES:
+            _fail(f"chunk LMAP has {page_field} pages, more than {fmt.MAX_LIGHTMAP_PAGES}")
+        if not (fmt.MIN_VISIBILITY_ORDER <= order <= fmt.MAX_VISIBILITY_ORDER):
+            _fail(f"visibility order {order} outside {fmt.MIN_VISIBILITY_ORDER}..{fmt.MAX_VISIBILITY_ORDER}")
+        if width < 1 or height < 1 or width * height > 1 << 32:
+            _fail(f"lightmap size {width}x{height} is invalid")
+    pages = max(page_field, 1) if not with_sets else max([int(r["pages"]) for r in set_records] + [1])
 
     positions = contents.array(b"VPOS")
     vertices = len(positions)
@@ -285,8 +293,11 @@ def parse_bundle(data: bytes | memoryview) -> Bundle:
         if int(material["reserved"]):
             _fail(f"material {number} reserved field is not zero")
     for number, submesh in enumerate(submeshes):
-        if int(submesh["reserved"]):
+        named = int(submesh["representation_set"])
+        if not with_sets and named:
             _fail(f"submesh {number} reserved field is not zero")
+        if with_sets and named >= len(set_records):
+            _fail(f"submesh {number} names representation set {named}, but there are {len(set_records)}")
         if int(submesh["first_triangle"]) + int(submesh["triangle_count"]) > len(indices):
             _fail(f"submesh {number} runs past the last triangle")
         if int(submesh["material"]) >= len(materials):
@@ -310,45 +321,148 @@ def parse_bundle(data: bytes | memoryview) -> Bundle:
                 _fail(f"material {number}: {slot} {index} has the wrong format")
 
     page = None
-    if contents.has(b"VPAG") != paged:
+    if with_sets:
+        if not contents.has(b"VPAG"):
+            _fail("a bundle with representation sets needs chunk VPAG")
+    elif contents.has(b"VPAG") != paged:
         _fail("a paged lightmap needs chunk VPAG" if paged else "chunk VPAG belongs to a paged lightmap only")
-    if paged:
+    if paged or with_sets:
         page = contents.array(b"VPAG").reshape(-1)
         if len(page) != vertices:
             _fail("chunk VPAG has a different vertex count than VPOS")
         if len(page) and int(page.max()) >= pages:
             _fail(f"chunk VPAG names page {int(page.max())} of {pages}")
-    shape = (pages, height, width) if paged else (height, width)
     mask = contents.array(b"VMSK")
-    if mask.size != pages * width * height:
-        _fail(f"chunk VMSK has {mask.size} texels, the lightmap has {pages * width * height}")
     if mask.size and int(mask.max()) > 1:
         _fail("chunk VMSK holds values other than 0 and 1")
-    validity = mask.reshape(shape).astype(bool)
-
-    visibility = None
-    if contents.has(b"VISR"):
-        visibility = from_layers(contents.array(b"VISR"), height, width, order * order, "VISR", pages if paged else 0)
-    pca = None
-    pca_chunks = [contents.has(f) for f in (b"PCAM", b"PCAB", b"PCAW")]
-    if any(pca_chunks) and not all(pca_chunks):
-        _fail("PCA visibility needs all of PCAM, PCAB and PCAW")
-    if all(pca_chunks):
-        mean, basis = contents.array(b"PCAM"), contents.array(b"PCAB")
-        if contents.entry(b"PCAM").columns != order * order or contents.entry(b"PCAM").rows != 1:
-            _fail(f"chunk PCAM must be one row of {order * order} values")
-        if contents.entry(b"PCAB").columns != order * order or contents.entry(b"PCAB").rows < 1:
-            _fail(f"chunk PCAB must have rows of {order * order} values")
-        basis = basis.reshape(-1, order * order)
-        weights = from_layers(contents.array(b"PCAW"), height, width, len(basis), "PCAW", pages if paged else 0)
-        pca = PcaVisibility(mean.reshape(-1), basis, weights)
-    if visibility is None and pca is None:
-        _fail("bundle has neither raw (VISR) nor PCA visibility")
+    sets, validity, visibility, pca = None, None, None, None
+    if with_sets:
+        sets = _read_sets(contents, set_records, mask)
+    else:
+        shape = (pages, height, width) if paged else (height, width)
+        if mask.size != pages * width * height:
+            _fail(f"chunk VMSK has {mask.size} texels, the lightmap has {pages * width * height}")
+        validity = mask.reshape(shape).astype(bool)
+        if contents.has(b"VISR"):
+            visibility = from_layers(contents.array(b"VISR"), height, width, order * order, "VISR",
+                                     pages if paged else 0)
+        pca_chunks = [contents.has(f) for f in (b"PCAM", b"PCAB", b"PCAW")]
+        if any(pca_chunks) and not all(pca_chunks):
+            _fail("PCA visibility needs all of PCAM, PCAB and PCAW")
+        if all(pca_chunks):
+            mean, basis = contents.array(b"PCAM"), contents.array(b"PCAB")
+            if contents.entry(b"PCAM").columns != order * order or contents.entry(b"PCAM").rows != 1:
+                _fail(f"chunk PCAM must be one row of {order * order} values")
+            if contents.entry(b"PCAB").columns != order * order or contents.entry(b"PCAB").rows < 1:
+                _fail(f"chunk PCAB must have rows of {order * order} values")
+            basis = basis.reshape(-1, order * order)
+            weights = from_layers(contents.array(b"PCAW"), height, width, len(basis), "PCAW", pages if paged else 0)
+            pca = PcaVisibility(mean.reshape(-1), basis, weights)
+        if visibility is None and pca is None:
+            _fail("bundle has neither raw (VISR) nor PCA visibility")
 
     return Bundle(metadata=metadata, positions=positions, normals=attributes[b"VNRM"], tangents=attributes[b"VTAN"],
                   uv0=attributes[b"VUV0"], uv1=attributes[b"VUV1"], indices=indices, submeshes=submeshes,
                   materials=materials, visibility_order=order, validity=validity, visibility=visibility, pca=pca,
-                  textures=textures, page=page)
+                  textures=textures, page=page, representation_sets=sets)
+
+
+def _set_records(contents: _Contents, lightmap: tuple[int, int, int, int]) -> np.ndarray:
+    """The REPS records, each checked on its own, and LMAP against them (format 1.2)."""
+    records = contents.array(b"REPS", fmt.REPRESENTATION_SET_RECORD)
+    if not 1 <= len(records) <= fmt.MAX_REPRESENTATION_SETS:
+        _fail(f"chunk REPS must hold 1..{fmt.MAX_REPRESENTATION_SETS} records")
+    for number, record in enumerate(records):
+        kind, order, components, width, height, pages = (int(record[k]) for k in (
+            "kind", "visibility_order", "components", "width", "height", "pages"))
+        where = f"representation set {number}"
+        if kind not in fmt.KIND_NAMES:
+            _fail(f"{where}: kind {kind} is not 1 (raw), 2 (PCA) or 3 (none)")
+        if record["reserved"].any():
+            _fail(f"{where}: reserved fields are not zero")
+        if kind == fmt.KIND_NONE:
+            if order or components or width or height or pages:
+                _fail(f"{where}: a set of kind none has no order, components or texels")
+            continue
+        if not fmt.MIN_VISIBILITY_ORDER <= order <= fmt.MAX_VISIBILITY_ORDER:
+            _fail(f"{where}: visibility order {order} outside 2..8")
+        if kind == fmt.KIND_RAW and components:
+            _fail(f"{where}: only a PCA set has components")
+        if kind == fmt.KIND_PCA and not 1 <= components <= fmt.MAX_SET_PCA_COMPONENTS:
+            _fail(f"{where}: {components} PCA components outside 1..{fmt.MAX_SET_PCA_COMPONENTS}")
+        if not (1 <= width <= fmt.MAX_TEXTURE_SIZE and 1 <= height <= fmt.MAX_TEXTURE_SIZE
+                and 1 <= pages <= fmt.MAX_LIGHTMAP_PAGES):
+            _fail(f"{where}: lightmap {width}x{height} x {pages} pages is invalid")
+    largest = max([int(r["visibility_order"]) for r in records], default=0)
+    if lightmap != (0, 0, largest, 0):
+        _fail("chunk LMAP of a bundle with representation sets must have width, height and pages 0 and the sets' "
+              "largest order")
+    return records
+
+
+def _read_sets(contents: _Contents, records: np.ndarray, mask: np.ndarray) -> list[RepresentationSet]:
+    """Each set's slice of VMSK, VISR and the PCA chunks, in set order (docs/bundle-format.md)."""
+    def shape(record):
+        return tuple(int(record[k]) for k in ("pages", "height", "width"))
+
+    kinds = [fmt.KIND_NAMES[int(r["kind"])] for r in records]
+    texels = sum(int(np.prod(shape(r))) for r, kind in zip(records, kinds) if kind != "none")
+    if mask.size != texels:
+        _fail("chunk VMSK does not match the lightmap size")
+    raw_rows = sum(int(np.prod(shape(r))) * fmt.layer_count(int(r["visibility_order"]) ** 2)
+                   for r, kind in zip(records, kinds) if kind == "raw")
+    if ("raw" in kinds) != contents.has(b"VISR"):
+        _fail("a raw representation set needs chunk VISR" if "raw" in kinds
+              else "chunk VISR without a raw representation set")
+    pca_chunks = [contents.has(f) for f in (b"PCAM", b"PCAB", b"PCAW")]
+    if any(pca_chunks) and not all(pca_chunks):
+        _fail("PCA visibility needs all of PCAM, PCAB and PCAW")
+    if ("pca" in kinds) != all(pca_chunks):
+        _fail("a PCA representation set needs chunks PCAM, PCAB and PCAW" if "pca" in kinds
+              else "PCA chunks without a PCA representation set")
+    raw = contents.array(b"VISR") if raw_rows else None
+    if raw is not None and len(raw) != raw_rows:
+        _fail("chunk VISR does not match the representation sets")
+    mean = basis = weights = None
+    if "pca" in kinds:
+        for fourcc in (b"PCAM", b"PCAB"):
+            if contents.entry(fourcc).columns != 1:
+                _fail(f"chunk {fourcc.decode()} must have one column in a bundle with representation sets")
+        pca_records = [r for r, kind in zip(records, kinds) if kind == "pca"]
+        expected = {b"PCAM": sum(int(r["visibility_order"]) ** 2 for r in pca_records),
+                    b"PCAB": sum(int(r["components"]) * int(r["visibility_order"]) ** 2 for r in pca_records),
+                    b"PCAW": sum(int(np.prod(shape(r))) * fmt.layer_count(int(r["components"])) for r in pca_records)}
+        for fourcc, rows in expected.items():
+            if contents.entry(fourcc).rows != rows:
+                _fail(f"chunk {fourcc.decode()} does not match the representation sets")
+        mean, basis, weights = (contents.array(f).reshape(-1) if f != b"PCAW" else contents.array(f)
+                                for f in (b"PCAM", b"PCAB", b"PCAW"))
+    sets, at = [], {"mask": 0, "raw": 0, "mean": 0, "basis": 0, "weights": 0}
+
+    def take(name: str, count: int, source: np.ndarray) -> np.ndarray:
+        start = at[name]
+        at[name] = start + count
+        return source[start:start + count]
+
+    for record, kind in zip(records, kinds):
+        if kind == "none":
+            sets.append(RepresentationSet("none"))
+            continue
+        pages, height, width = shape(record)
+        order = int(record["visibility_order"])
+        validity = take("mask", pages * height * width, mask).reshape(pages, height, width).astype(bool)
+        if kind == "raw":
+            layers = take("raw", pages * height * width * fmt.layer_count(order * order), raw)
+            sets.append(RepresentationSet("raw", order, validity,
+                                          visibility=from_layers(layers, height, width, order * order, "VISR", pages)))
+        else:
+            components = int(record["components"])
+            set_mean = take("mean", order * order, mean)
+            set_basis = take("basis", components * order * order, basis).reshape(components, order * order)
+            layers = take("weights", pages * height * width * fmt.layer_count(components), weights)
+            sets.append(RepresentationSet("pca", order, validity, pca=PcaVisibility(
+                set_mean.copy(), set_basis.copy(), from_layers(layers, height, width, components, "PCAW", pages))))
+    return sets
 
 
 def _check_vertex_attributes(attributes: dict) -> None:

@@ -20,9 +20,14 @@ def summarize(path: str | os.PathLike) -> dict:
     except BundleError as error:
         raise BundleError(f"{path}: {error}") from None
     width, height = bundle.lightmap_size
-    texels = width * height * bundle.pages
+    sets = bundle.representation_sets
+    texels = width * height * bundle.pages if sets is None else sum(
+        item.lightmap_size[0] * item.lightmap_size[1] * item.pages for item in sets)
     visibility_bytes = sum(layout.chunks[f].size for f in (b"VISR", b"PCAM", b"PCAB", b"PCAW") if f in layout.chunks)
-    per_texel = sum(layout.chunks[f].size for f in (b"VISR", b"PCAW", b"VMSK") if f in layout.chunks) / texels
+    per_texel = sum(layout.chunks[f].size for f in (b"VISR", b"PCAW", b"VMSK") if f in layout.chunks) / max(texels, 1)
+    named = bundle.submeshes["representation_set"]
+    valid = int(bundle.validity.sum()) if sets is None else sum(
+        int(item.validity.sum()) for item in sets if item.validity is not None)
     return {
         "path": str(path),
         "format_version": f"{layout.major}.{layout.minor}",
@@ -33,9 +38,14 @@ def summarize(path: str | os.PathLike) -> dict:
         "materials": int(len(bundle.materials)),
         "textures": [{"width": t.width, "height": t.height, "levels": len(t.levels),
                       "format": {1: "albedo-srgb8", 2: "normal-rgba8"}[t.format]} for t in bundle.textures],
-        "lightmap": {"width": width, "height": height, "pages": bundle.pages,
-                     "valid_texels": int(bundle.validity.sum()),
-                     "invalid_fraction": float(1.0 - bundle.validity.mean())},
+        "lightmap": {"width": width, "height": height, "pages": bundle.pages if sets is None else 0,
+                     "valid_texels": valid, "invalid_fraction": float(1.0 - valid / max(texels, 1))},
+        "representation_sets": None if sets is None else [
+            {"kind": item.kind, "order": item.visibility_order, "components": item.components,
+             "width": item.lightmap_size[0], "height": item.lightmap_size[1], "pages": item.pages,
+             "submeshes": int((named == number).sum()),
+             "triangles": int(bundle.submeshes["triangle_count"][named == number].sum())}
+            for number, item in enumerate(sets)],
         "visibility": {
             "order": bundle.visibility_order,
             "raw": None if bundle.visibility is None else str(bundle.visibility.dtype),
@@ -51,7 +61,7 @@ def summarize(path: str | os.PathLike) -> dict:
 
 
 def format_summary(summary: dict) -> str:
-    lightmap, visibility = summary["lightmap"], summary["visibility"]
+    visibility = summary["visibility"]
     kinds = []
     if visibility["raw"]:
         kinds.append(f"raw {visibility['raw']}")
@@ -64,11 +74,9 @@ def format_summary(summary: dict) -> str:
         f"  textures   {len(summary['textures'])}"
         + "".join(f"\n             {t['width']}x{t['height']} {t['format']}, {t['levels']} levels"
                   for t in summary["textures"]),
-        f"  lightmap   {lightmap['width']}x{lightmap['height']}"
-        + (f" x {lightmap['pages']} pages" if lightmap["pages"] > 1 else "")
-        + f", {lightmap['valid_texels']:,} valid texels "
-        f"({100 * (1 - lightmap['invalid_fraction']):.1f}% of the lightmap; the rest is gutter or invalid)",
-        f"  visibility order {visibility['order']} ({visibility['order'] ** 2} coefficients), {', '.join(kinds)}; "
+        _lightmap_line(summary),
+        f"  visibility order {visibility['order']} ({visibility['order'] ** 2} coefficients)"
+        + (f", {', '.join(kinds)}" if kinds else "") + f"; "
         f"{visibility['bytes']:,} bytes, {visibility['bytes_per_texel']:.1f} bytes per texel",
         "  chunks     " + " ".join(f"{c['fourcc']}({c['size']:,})" for c in summary["chunks"]),
     ]
@@ -78,6 +86,24 @@ def format_summary(summary: dict) -> str:
             lines.append(format_selection(selection))
         except (KeyError, TypeError, ValueError):
             lines.append("  selection  (metadata present but not in the form this reader knows)")
+    return "\n".join(lines)
+
+
+def _lightmap_line(summary: dict) -> str:
+    lightmap, sets = summary["lightmap"], summary.get("representation_sets")
+    share = (f"{lightmap['valid_texels']:,} valid texels ({100 * (1 - lightmap['invalid_fraction']):.1f}% of the "
+             f"lightmap{'s' if sets else ''}; the rest is gutter or invalid)")
+    if not sets:
+        return (f"  lightmap   {lightmap['width']}x{lightmap['height']}"
+                + (f" x {lightmap['pages']} pages" if lightmap["pages"] > 1 else "") + f", {share}")
+    lines = [f"  lightmaps  {len(sets)} representation sets (format 1.2), {share}"]
+    for number, item in enumerate(sets):
+        kind = {"raw": f"raw order {item['order']}", "pca": f"PCA {item['components']} of order {item['order']}",
+                "none": "none (unoccluded)"}[item["kind"]]
+        size = (f", {item['width']}x{item['height']}" + (f" x {item['pages']} pages" if item["pages"] > 1 else "")
+                if item["pages"] else "")
+        lines.append(f"             set {number}: {kind}{size}, {item['triangles']:,} triangles in "
+                     f"{item['submeshes']} submeshes")
     return "\n".join(lines)
 
 
@@ -101,9 +127,12 @@ def format_selection(report: dict) -> str:
     for row in report["meshes"]:
         tried = ", ".join(f"{c['label']} {100 * c['error']:.1f}%" for c in row["candidates"]
                           if c["bytes_per_texel"] <= row["choice_bytes_per_texel"])
+        stored = row.get("stored")
+        kept = (f"; stored: {stored['label']} +{100 * stored['error']:.2f}%"
+                if isinstance(stored, dict) and stored.get("label") != row["choice"] else "")
         lines.append(f"             mesh {row['mesh']} ({100 * row['texel_share']:.1f}% of texels): "
                      f"{row['choice']} +{100 * row['choice_error']:.2f}% "
                      f"± {100 * row.get('choice_standard_error', 0.0):.2f} "
                      f"over a floor of {100 * row['floor']:.1f}% "
-                     f"(tried {tried})")
+                     f"(tried {tried}){kept}")
     return "\n".join(lines)

@@ -63,6 +63,83 @@ def _check_paths(value, where: str) -> None:
         _require(not _ABSOLUTE_PATH.match(value), f"metadata {where}: absolute path {value!r}")
 
 
+def _validate_lightmap(bundle: Bundle) -> None:
+    order = bundle.visibility_order
+    _require(isinstance(order, (int, np.integer)) and fmt.MIN_VISIBILITY_ORDER <= order <= fmt.MAX_VISIBILITY_ORDER,
+             f"visibility order {order} outside {fmt.MIN_VISIBILITY_ORDER}..{fmt.MAX_VISIBILITY_ORDER}")
+    paged = bundle.page is not None
+    _require(isinstance(bundle.validity, np.ndarray) and bundle.validity.dtype == np.bool_
+             and bundle.validity.ndim == (3 if paged else 2) and min(bundle.validity.shape) >= 1,
+             "validity must be a non-empty (P, H, W) bool array for a paged lightmap, (H, W) otherwise")
+    width, height = bundle.lightmap_size
+    pages = bundle.pages
+    lead = (pages,) if paged else ()
+    if paged:
+        _require(2 <= pages <= fmt.MAX_LIGHTMAP_PAGES, f"a paged lightmap has 2..{fmt.MAX_LIGHTMAP_PAGES} pages, "
+                 f"not {pages} (one page: page = None)")
+        _check_array("lightmap pages", bundle.page, np.uint16, (len(bundle.positions),))
+        _require(int(bundle.page.max(initial=0)) < pages, "a vertex names a lightmap page that does not exist")
+    _require(bundle.visibility is not None or bundle.pca is not None, "bundle has neither raw nor PCA visibility")
+    if bundle.visibility is not None:
+        _require(isinstance(bundle.visibility, np.ndarray) and bundle.visibility.dtype in (np.float16, np.float32),
+                 "raw visibility must be float16 or float32")
+        _check_array("raw visibility", bundle.visibility, bundle.visibility.dtype,
+                     (*lead, height, width, order * order))
+    if bundle.pca is not None:
+        _check_array("PCA mean", bundle.pca.mean, np.float32, (order * order,))
+        _check_array("PCA basis", bundle.pca.basis, np.float32, (None, order * order))
+        _require(bundle.pca.components >= 1, "PCA needs at least one component")
+        _check_array("PCA weights", bundle.pca.weights, np.float16, (*lead, height, width, bundle.pca.components))
+
+
+
+def _validate_sets(bundle: Bundle) -> None:
+    """Format 1.2: every submesh names one of the sets; each set is a lightmap of its own."""
+    sets = bundle.representation_sets
+    _require(1 <= len(sets) <= fmt.MAX_REPRESENTATION_SETS,
+             f"a bundle has 1..{fmt.MAX_REPRESENTATION_SETS} representation sets, not {len(sets)}")
+    _require(bundle.visibility is None and bundle.pca is None and bundle.validity is None,
+             "with representation sets, visibility, PCA and validity belong to the sets")
+    _require(int(bundle.submeshes["representation_set"].max()) < len(sets),
+             "a submesh names a representation set that does not exist")
+    _check_array("lightmap pages", bundle.page, np.uint16, (len(bundle.positions),))
+    _require(int(bundle.page.max(initial=0)) < bundle.pages, "a vertex names a lightmap page that does not exist")
+    raw_types = {s.visibility.dtype for s in sets if s.kind == "raw" and s.visibility is not None}
+    _require(len(raw_types) <= 1, "every raw set stores the same precision (one VISR chunk)")
+    for number, item in enumerate(sets):
+        where = f"representation set {number}"
+        _require(item.kind in ("raw", "pca", "none"), f"{where}: kind {item.kind!r} is not raw, pca or none")
+        if item.kind == "none":
+            _require(item.validity is None and item.visibility is None and item.pca is None
+                     and item.visibility_order == 0, f"{where}: a set of kind none has no order, components or texels")
+            continue
+        order = item.visibility_order
+        _require(isinstance(order, (int, np.integer)) and fmt.MIN_VISIBILITY_ORDER <= order
+                 <= fmt.MAX_VISIBILITY_ORDER, f"{where}: visibility order {order} outside 2..8")
+        _require(isinstance(item.validity, np.ndarray) and item.validity.dtype == np.bool_
+                 and item.validity.ndim == 3 and min(item.validity.shape) >= 1,
+                 f"{where}: validity must be a non-empty (P, H, W) bool array")
+        pages, height, width = item.validity.shape
+        _require(pages <= fmt.MAX_LIGHTMAP_PAGES and max(width, height) <= fmt.MAX_TEXTURE_SIZE,
+                 f"{where}: lightmap {width}x{height} x {pages} pages is invalid")
+        if item.kind == "raw":
+            _require(item.pca is None and isinstance(item.visibility, np.ndarray)
+                     and item.visibility.dtype in (np.float16, np.float32),
+                     f"{where}: a raw set has float16 or float32 visibility and no PCA")
+            _check_array(f"{where} visibility", item.visibility, item.visibility.dtype,
+                         (pages, height, width, order * order))
+        else:
+            _require(item.visibility is None and item.pca is not None, f"{where}: a PCA set has PCA and no raw")
+            _check_array(f"{where} PCA mean", item.pca.mean, np.float32, (order * order,))
+            _check_array(f"{where} PCA basis", item.pca.basis, np.float32, (None, order * order))
+            _require(1 <= item.pca.components <= fmt.MAX_SET_PCA_COMPONENTS,
+                     f"{where}: {item.pca.components} PCA components outside 1..{fmt.MAX_SET_PCA_COMPONENTS}")
+            _check_array(f"{where} PCA weights", item.pca.weights, np.float16,
+                         (pages, height, width, item.pca.components))
+    orders = [s.visibility_order for s in sets if s.kind != "none"]
+    _require(bundle.visibility_order == max(orders, default=0),
+             f"visibility order {bundle.visibility_order} is not the sets' largest ({max(orders, default=0)})")
+
 def validate(bundle: Bundle) -> None:
     vertices = len(bundle.positions)
     _require(vertices >= 1, "bundle has no vertices")
@@ -113,41 +190,29 @@ def validate(bundle: Bundle) -> None:
                          f"material {number}: {slot} {index} has format {bundle.textures[index].format}, "
                          f"needs {wanted}")
 
-    order = bundle.visibility_order
-    _require(isinstance(order, (int, np.integer)) and fmt.MIN_VISIBILITY_ORDER <= order <= fmt.MAX_VISIBILITY_ORDER,
-             f"visibility order {order} outside {fmt.MIN_VISIBILITY_ORDER}..{fmt.MAX_VISIBILITY_ORDER}")
-    paged = bundle.page is not None
-    _require(isinstance(bundle.validity, np.ndarray) and bundle.validity.dtype == np.bool_
-             and bundle.validity.ndim == (3 if paged else 2) and min(bundle.validity.shape) >= 1,
-             "validity must be a non-empty (P, H, W) bool array for a paged lightmap, (H, W) otherwise")
-    width, height = bundle.lightmap_size
-    pages = bundle.pages
-    lead = (pages,) if paged else ()
-    if paged:
-        _require(2 <= pages <= fmt.MAX_LIGHTMAP_PAGES, f"a paged lightmap has 2..{fmt.MAX_LIGHTMAP_PAGES} pages, "
-                 f"not {pages} (one page: page = None)")
-        _check_array("lightmap pages", bundle.page, np.uint16, (len(bundle.positions),))
-        _require(int(bundle.page.max(initial=0)) < pages, "a vertex names a lightmap page that does not exist")
-    _require(bundle.visibility is not None or bundle.pca is not None, "bundle has neither raw nor PCA visibility")
-    if bundle.visibility is not None:
-        _require(isinstance(bundle.visibility, np.ndarray) and bundle.visibility.dtype in (np.float16, np.float32),
-                 "raw visibility must be float16 or float32")
-        _check_array("raw visibility", bundle.visibility, bundle.visibility.dtype,
-                     (*lead, height, width, order * order))
-    if bundle.pca is not None:
-        _check_array("PCA mean", bundle.pca.mean, np.float32, (order * order,))
-        _check_array("PCA basis", bundle.pca.basis, np.float32, (None, order * order))
-        _require(bundle.pca.components >= 1, "PCA needs at least one component")
-        _check_array("PCA weights", bundle.pca.weights, np.float16, (*lead, height, width, bundle.pca.components))
+    if bundle.representation_sets is not None:
+        _validate_sets(bundle)
+    else:
+        _require(not bundle.submeshes["representation_set"].any(),
+                 "a submesh names a representation set, but the bundle has none")
+        _validate_lightmap(bundle)
 
     _require(isinstance(bundle.metadata, dict), "metadata must be a dict")
     _check_paths(bundle.metadata, "root")
 
 
 def format_minor(bundle: Bundle) -> int:
-    """1.1 only where its features are used: a one-page bundle is written as 1.0, which
-    every 1.x reader reads."""
+    """The lowest minor that holds the bundle: 1.2 for representation sets, 1.1 for a paged
+    lightmap, else 1.0, so every older 1.x reader reads what it can draw."""
+    if bundle.representation_sets is not None:
+        return 2
     return 1 if bundle.page is not None else 0
+
+
+def format_flags(bundle: Bundle) -> int:
+    if bundle.representation_sets is not None:
+        return fmt.FLAG_REPRESENTATION_SETS
+    return fmt.FLAG_PAGED_LIGHTMAP if bundle.page is not None else 0
 
 
 def encode_metadata(metadata: dict, minor: int = 0) -> bytes:
@@ -167,7 +232,7 @@ def build_chunks(bundle: Bundle) -> list[tuple[bytes, int, int, int, bytes]]:
     order = bundle.visibility_order
     lightmap = np.zeros(1, dtype=fmt.LIGHTMAP_RECORD)
     lightmap["width"], lightmap["height"], lightmap["visibility_order"] = width, height, order
-    lightmap["pages"] = bundle.pages if bundle.page is not None else 0
+    lightmap["pages"] = bundle.pages if bundle.page is not None and bundle.representation_sets is None else 0
     metadata = encode_metadata(bundle.metadata, format_minor(bundle))
     chunks = [
         (b"META", fmt.TEXT, 1, len(metadata), metadata),
@@ -196,18 +261,52 @@ def build_chunks(bundle: Bundle) -> list[tuple[bytes, int, int, int, bytes]]:
         chunks.append((b"TXDT", fmt.U8, 1, len(data), bytes(data)))
     if bundle.page is not None:
         chunks.append((b"VPAG", fmt.U16, 1, len(bundle.page), np.ascontiguousarray(bundle.page, "<u2").tobytes()))
+    if bundle.representation_sets is not None:
+        return chunks + _set_chunks(bundle.representation_sets)
     chunks.append((b"VMSK", fmt.U8, 1, bundle.pages * width * height,
                    _little_endian_bytes(bundle.validity.astype(np.uint8))))
     if bundle.visibility is not None:
-        layers = to_layers(bundle.visibility)
-        element = fmt.F16 if bundle.visibility.dtype == np.float16 else fmt.F32
-        chunks.append((b"VISR", element, 4, len(layers), _little_endian_bytes(layers)))
+        chunks.append(_raw_chunk([bundle.visibility]))
     if bundle.pca is not None:
         chunks.append((b"PCAM", fmt.F32, order * order, 1, np.ascontiguousarray(bundle.pca.mean, "<f4").tobytes()))
         chunks.append((b"PCAB", fmt.F32, order * order, bundle.pca.components,
                        np.ascontiguousarray(bundle.pca.basis, "<f4").tobytes()))
-        weights = to_layers(bundle.pca.weights)
-        chunks.append((b"PCAW", fmt.F16, 4, len(weights), _little_endian_bytes(weights.astype(np.float16, copy=False))))
+        chunks.append(_weights_chunk([bundle.pca.weights]))
+    return chunks
+
+
+def _raw_chunk(visibilities: list[np.ndarray]) -> tuple:
+    layers = np.concatenate([to_layers(values) for values in visibilities])
+    element = fmt.F16 if layers.dtype == np.float16 else fmt.F32
+    return b"VISR", element, 4, len(layers), _little_endian_bytes(layers)
+
+
+def _weights_chunk(weights: list[np.ndarray]) -> tuple:
+    layers = np.concatenate([to_layers(values) for values in weights]).astype(np.float16, copy=False)
+    return b"PCAW", fmt.F16, 4, len(layers), _little_endian_bytes(layers)
+
+
+def _set_chunks(sets: list) -> list[tuple]:
+    """REPS and, in set order, each set's mask, raw layers and PCA (docs/bundle-format.md)."""
+    records = np.zeros(len(sets), dtype=fmt.REPRESENTATION_SET_RECORD)
+    for record, item in zip(records, sets):
+        record["kind"] = {"raw": fmt.KIND_RAW, "pca": fmt.KIND_PCA, "none": fmt.KIND_NONE}[item.kind]
+        record["visibility_order"], record["components"] = item.visibility_order, item.components
+        record["width"], record["height"] = item.lightmap_size
+        record["pages"] = item.pages
+    chunks = [(b"REPS", fmt.RECORD, fmt.REPRESENTATION_SET_RECORD.itemsize, len(records), records.tobytes())]
+    textured = [item for item in sets if item.kind != "none"]
+    mask = np.concatenate([item.validity.reshape(-1) for item in textured] or [np.zeros(0, bool)]).astype(np.uint8)
+    chunks.append((b"VMSK", fmt.U8, 1, len(mask), _little_endian_bytes(mask)))
+    raw = [item.visibility for item in sets if item.kind == "raw"]
+    if raw:
+        chunks.append(_raw_chunk(raw))
+    pca = [item.pca for item in sets if item.kind == "pca"]
+    if pca:
+        mean = np.concatenate([p.mean for p in pca]).astype("<f4")
+        basis = np.concatenate([p.basis.reshape(-1) for p in pca]).astype("<f4")
+        chunks += [(b"PCAM", fmt.F32, 1, len(mean), mean.tobytes()), (b"PCAB", fmt.F32, 1, len(basis), basis.tobytes()),
+                   _weights_chunk([p.weights for p in pca])]
     return chunks
 
 
@@ -231,7 +330,7 @@ def encode_bundle(bundle: Bundle) -> bytes:
     table_end = fmt.HEADER_SIZE + len(table_bytes)
     header = np.zeros(1, dtype=fmt.HEADER)
     header["magic"], header["major"], header["minor"] = fmt.MAGIC, fmt.VERSION_MAJOR, format_minor(bundle)
-    header["flags"] = fmt.FLAG_PAGED_LIGHTMAP if bundle.page is not None else 0
+    header["flags"] = format_flags(bundle)
     header["header_size"], header["chunk_count"], header["chunk_table_offset"] = (
         fmt.HEADER_SIZE, len(chunks), fmt.HEADER_SIZE)
     header["file_size"] = len(out)

@@ -52,9 +52,9 @@ def parse_arguments(argv):
     parser.add_argument("-o", "--output", type=Path, required=True, help="PNG to write")
     parser.add_argument("--probes", type=Path, default=root / "assets" / "probes")
     parser.add_argument("--size", default="480x270", help="tile size")
-    parser.add_argument("--method", default="auto", choices=["auto", "raw", "pca", "unshadowed"],
-                        help="sky and probes sheets; auto: raw where the bundle has it, else PCA (the windows "
-                             "sheet draws that and unshadowed)")
+    parser.add_argument("--method", default="auto", choices=["auto", "raw", "pca", "per_mesh", "unshadowed"],
+                        help="sky and probes sheets; auto: per_mesh for a bundle with a representation per mesh, "
+                             "raw where the bundle has it, else PCA (the windows sheet draws that and unshadowed)")
     parser.add_argument("--exposure", type=float, default=1.0)
     parser.add_argument("--lighting", default="sky", choices=["sky", "probes", "windows"])
     parser.add_argument("--latitude", type=float, default=45.0, help="sky: degrees north (default 45)")
@@ -118,7 +118,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"prt-contact-sheet: {args.bundle}: {view.note}; framing the geometry")
     renderer.set_camera(view.camera())
     if args.method == "auto":
-        args.method = "raw" if renderer.has_raw else "pca"
+        args.method = renderer.default_method
     drawn = renderer.render_image("material", alpha=True)[..., 3] > 0.5
     tiles = tiles_for(args, renderer.lighting_order)
     columns = len(WINDOWS) if args.lighting == "windows" else 4

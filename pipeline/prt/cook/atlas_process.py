@@ -154,6 +154,13 @@ class AtlasProcess:
             self._idle = False
             return payload
 
+    def prewarm(self) -> None:
+        """Start the child now, without waiting for it: its imports (about 0.3 s) then overlap
+        the caller's work before the first job."""
+        with self._lock:
+            if self._child is None:
+                self._start()
+
     @property
     def pid(self) -> int | None:
         return None if self._child is None else self._child.pid

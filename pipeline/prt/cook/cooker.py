@@ -19,7 +19,7 @@ import numpy as np
 
 from .. import __version__
 from ..atomic import atomic_write_bytes, atomic_write_text
-from ..bundle import Bundle, PcaVisibility, encode_bundle, material_record, submesh_records
+from ..bundle import Bundle, PcaVisibility, RepresentationSet, encode_bundle, material_record, submesh_records
 from ..bundle import format as fmt
 from ..bundle.model import BundleError
 from .cache import StageCache, arrays_digest, file_hash, from_json_array, json_array
@@ -55,6 +55,9 @@ class CookSummary:
     xatlas_peak_rss: int = 0  # the xatlas child's peak resident bytes (atlas_process.py), beside the cooker's
     selection: dict | None = None  # the representation chosen against the budget (selection.py), if asked
     adaptive_rays: tuple | None = None  # rays_per_texel = "auto": (occlusion rays traced, covered texels x the most)
+    representation_sets: list | None = None  # representation = "per_mesh": each set's META record (mesh_sets.py)
+    set_rays: int = 0  # rays the sets' own bakes traced (included in rays_traced)
+    raw_order_6_bytes: int = 0  # the reference lightmap's visibility at raw order 6, to compare the sets with
 
     @property
     def utilisation(self) -> float:
@@ -81,6 +84,16 @@ class CookSummary:
                       f"{'within' if self.selection['met'] else 'ABOVE'} the {100 * self.selection['budget']:g}% "
                       f"budget; {scene['bytes_per_texel']} bytes/texel, raw order 6: "
                       f"{self.selection['raw_order_6_bytes_per_texel']})")
+        if self.representation_sets is not None:
+            stored = sum(item["visibility_bytes"] for item in self.representation_sets)
+            chosen += (f", {len(self.representation_sets)} representation sets ("
+                       + "; ".join(f"{item['representation']}: {len(item['meshes'])} mesh"
+                                   f"{'es' if len(item['meshes']) > 1 else ''}"
+                                   + (f", {item['lightmap'][0]}x{item['lightmap'][1]}"
+                                      f"{' x ' + str(item['pages']) if item['pages'] > 1 else ''}"
+                                      if item["pages"] else "") for item in self.representation_sets)
+                       + f"), {stored:,} bytes of visibility (raw order 6 in the scene's lightmap: "
+                       f"{self.raw_order_6_bytes:,}); the sets' bakes traced {self.set_rays:,} rays")
         if self.adaptive_rays is not None:
             traced, most = self.adaptive_rays
             chosen += (f", adaptive rays: {traced / max(self.texels, 1):.0f} per texel on average, "
@@ -461,27 +474,31 @@ class _PageResults:
 
 
 def _bake_stage(manifest: Manifest, cache: StageCache, unwrapped: UnwrappedMesh, jobs: int,
-                quiet: bool, textures: int = 0, cancel=None, scheduler: str | None = None) -> BakedLightmap:
+                quiet: bool, textures: int = 0, cancel=None, scheduler: str | None = None,
+                pages: int | None = None) -> BakedLightmap:
     """One bake per lightmap page (its triangles rasterised and stitched, every triangle
     occluding), here or, with `scheduler`, as one task per page on a Dask cluster
-    (distributed.py): the same calls, so the same bytes."""
+    (distributed.py): the same calls, so the same bytes. `pages`: bake only the first so
+    many (a representation set's, the rest of the scene on a page of its own that only
+    occludes)."""
     from tqdm import tqdm
 
     from .distributed import bake_page
 
     key = cache.key("bake", {"unwrap": unwrapped.key, "order": manifest.visibility_order,
                              "rays": manifest.rays_per_texel, "seed": manifest.seed, "baker": manifest.baker,
-                             "noise_tolerance": manifest.noise_tolerance})
+                             "noise_tolerance": manifest.noise_tolerance, "pages": pages})
     cached = cache.load("bake", key)
     if cached is not None:
         return BakedLightmap(key=key, coefficients=cached["coefficients"], validity=cached["validity"],
                              stats=from_json_array(cached["stats"]), rays_per_second=0.0)
     width, height = unwrapped.resolution
-    pages = unwrapped.pages
+    paged = unwrapped.pages > 1
+    pages = unwrapped.pages if pages is None else pages
     _check_memory(width, height * pages, manifest, str(manifest.path), textures)
     scene = {"positions": unwrapped.positions.astype(np.float32), "normals": unwrapped.normals.astype(np.float32),
              "uv1": unwrapped.uv1.astype(np.float32), "indices": unwrapped.indices.astype(np.uint32),
-             "triangle_pages": unwrapped.page[unwrapped.indices[:, 0]].astype(np.uint32) if pages > 1 else None}
+             "triangle_pages": unwrapped.page[unwrapped.indices[:, 0]].astype(np.uint32) if paged else None}
     settings = dict(lightmap_size=(width, height), order=manifest.visibility_order,
                     rays_per_texel=manifest.rays_per_texel, seed=manifest.seed, threads=jobs, **manifest.baker)
     if manifest.rays_auto:
@@ -580,6 +597,97 @@ def _selection_stage(manifest: Manifest, cache: StageCache, unwrapped: Unwrapped
     return chosen, baked, report
 
 
+@dataclass
+class CookedSets:
+    """The representation sets of a per-mesh cook (mesh_sets.py), with their geometry."""
+
+    sets: list            # RepresentationSet per set
+    summaries: list       # mesh_sets.set_summary per set
+    geometry: object      # mesh_sets.SetGeometry of every set, set after set
+    submeshes: list       # (first triangle, count, material, set)
+    bakes: list           # each set bake's statistics
+    rays_traced: int      # by the sets' bakes (beside the reference bake's)
+
+
+def _sets_stage(manifest: Manifest, cache: StageCache, imported: ImportedMesh, scene: UnwrappedMesh,
+                selected: dict, jobs: int, quiet: bool, textures: int, cancel, scheduler) -> CookedSets:
+    """Each set of mesh_sets.plan_sets cooked as a lightmap of its own: its meshes' charts
+    packed at the scene's density, baked at its order with the whole scene occluding, and
+    PCA-compressed when it is a PCA set."""
+    from . import mesh_sets
+    from .selection import mesh_label
+
+    dtype = np.float16 if manifest.storage == "float16" else np.float32
+    density = manifest.texels_per_metre
+    if density is None:
+        density = unwrap.density_for_resolution(imported.positions, imported.indices, scene.resolution,
+                                                imported.entry, [entry.lightmap_scale for entry in manifest.meshes])
+    present = set(int(n) for n in np.unique(imported.entry))
+    plans = mesh_sets.plan_sets(selected, len(manifest.meshes), present)
+    sets, summaries, pieces, bakes, rays = [], [], [], [], 0
+    for plan in plans:
+        triangles = np.flatnonzero(np.isin(imported.entry, plan.entries))
+        if plan.kind == "none":
+            representation = RepresentationSet("none")
+            pieces.append(mesh_sets.unlit_geometry(imported, triangles))
+        else:
+            own = dataclasses.replace(
+                imported, key=cache.key("subset", {"import": imported.key, "entries": plan.entries}),
+                indices=imported.indices[triangles], material=imported.material[triangles],
+                entry=imported.entry[triangles], uv1=None)
+            set_manifest = dataclasses.replace(manifest, uv_source="unwrap", texels_per_metre=density,
+                                               resolution=None, visibility_order=plan.order,
+                                               pca_components=plan.components)
+            unwrapped = _unwrap_stage(set_manifest, cache, own, quiet, textures)
+            baked = _bake_stage(set_manifest, cache, _with_occluders(cache, unwrapped, imported, triangles), jobs,
+                                quiet, textures, cancel, scheduler, pages=unwrapped.pages)
+            width, height = unwrapped.resolution
+            coefficients = baked.coefficients.reshape(-1, height, width, plan.order ** 2)
+            validity = baked.validity.reshape(-1, height, width).astype(bool)
+            if plan.kind == "raw":
+                representation = RepresentationSet("raw", plan.order, validity, visibility=coefficients.astype(dtype))
+            else:
+                key = cache.key("set_pca", {"bake": baked.key, "components": plan.components})
+                data = cache.load("set_pca", key)
+                if data is None:
+                    result = visibility_pca(coefficients, validity, plan.components, weights_dtype=np.float16)
+                    data = {"mean": result.mean, "basis": result.basis, "weights": result.weights}
+                    cache.store("set_pca", key, data)
+                representation = RepresentationSet("pca", plan.order, validity, pca=PcaVisibility(
+                    data["mean"].astype(np.float32), data["basis"].astype(np.float32),
+                    data["weights"].astype(np.float16).reshape(validity.shape + (plan.components,))))
+            pieces.append(mesh_sets.SetGeometry(
+                positions=unwrapped.positions, normals=unwrapped.normals, tangents=unwrapped.tangents,
+                uv0=unwrapped.uv0, uv1=unwrapped.uv1, page=unwrapped.page, indices=unwrapped.indices,
+                triangle_material=unwrapped.triangle_material))
+            bakes.append(baked.stats)
+            if baked.rays_per_second:
+                rays += sum(int(baked.stats.get(k, 0)) for k in ("occlusion_rays", "classification_rays",
+                                                                  "placement_rays"))
+        sets.append(representation)
+        summaries.append(mesh_sets.set_summary(plan, representation, manifest.meshes, mesh_label,
+                                               np.dtype(dtype).itemsize))
+    geometry, submeshes = mesh_sets.merged_geometry(pieces)
+    return CookedSets(sets, summaries, geometry, submeshes, bakes, rays)
+
+
+def _with_occluders(cache: StageCache, unwrapped: UnwrappedMesh, imported: ImportedMesh,
+                    triangles: np.ndarray) -> UnwrappedMesh:
+    """A set's unwrapped triangles plus every other triangle of the scene on page P (the
+    set's pages are 0..P-1), which the bake never rasterises but traces against."""
+    others = np.setdiff1d(np.arange(len(imported.indices)), triangles)
+    count = len(unwrapped.positions)
+    occluder_page = np.full(len(imported.positions), unwrapped.pages, np.int64)
+    return dataclasses.replace(
+        unwrapped, key=cache.key("subset", {"unwrap": unwrapped.key, "occluders": imported.key,
+                                            "triangles": int(len(triangles))}),
+        positions=np.concatenate([unwrapped.positions, imported.positions]),
+        normals=np.concatenate([unwrapped.normals, imported.normals]),
+        uv1=np.concatenate([unwrapped.uv1, np.zeros((len(imported.positions), 2))]),
+        page=np.concatenate([unwrapped.page, occluder_page]),
+        indices=np.concatenate([unwrapped.indices, imported.indices[others] + count]))
+
+
 def _textures_stage(plan: ScenePlan, cache, cancel=None) -> tuple[list, dict]:
     """Textures in material order; returns (textures, {(material index, slot): index})."""
     from ..bundle import Texture
@@ -626,37 +734,15 @@ def assemble_bundle(manifest: Manifest, unwrapped: UnwrappedMesh, baked: BakedLi
     `camera` from a glTF file, provenance; with glTF entries, the ignored glTF extensions
     and material inputs)."""
     plan = plan_scene(manifest) if plan is None else plan
-    materials = []
-    for index, material in enumerate(plan.materials):
-        materials.append(material_record(albedo=material.albedo, uv_scale=material.uv_scale,
-                                         uv_offset=material.uv_offset,
-                                         albedo_texture=slots.get((index, "albedo"), -1),
-                                         normal_texture=slots.get((index, "normal"), -1),
-                                         normal_strength=material.normal_strength))
     submeshes = []
     for index in range(len(plan.materials)):
         hits = np.flatnonzero(unwrapped.triangle_material == index)
         if len(hits):
             submeshes.append((int(hits[0]), int(len(hits)), index))
     dtype = np.float16 if manifest.storage == "float16" else np.float32
-    metadata = {
-        "scene": manifest.name,
-        "settings": manifest.settings(),
-        "lightmap_uv_source": unwrapped.uv_source,
-        "bake": baked.stats,
-        "provenance": provenance,
-    }
+    metadata = _metadata(manifest, plan, unwrapped.uv_source, baked.stats, provenance, camera, selected)
     if compressed is not None:
         metadata["pca"] = compressed.report
-    if selected is not None:
-        metadata["selection"] = selected
-    if manifest.camera is not None:
-        metadata["camera"] = manifest.camera
-    elif camera is not None:
-        metadata["camera"] = camera
-    if plan.has_gltf:
-        metadata["gltf"] = {"ignored_extensions": plan.ignored_extensions,
-                            "ignored_material_inputs": plan.ignored_inputs}
     pca = None
     if compressed is not None:
         pca = PcaVisibility(compressed.mean.astype(np.float32), compressed.basis.astype(np.float32),
@@ -666,10 +752,70 @@ def assemble_bundle(manifest: Manifest, unwrapped: UnwrappedMesh, baked: BakedLi
         positions=unwrapped.positions.astype(np.float32), normals=unwrapped.normals.astype(np.float32),
         tangents=unwrapped.tangents.astype(np.float32), uv0=unwrapped.uv0.astype(np.float32),
         uv1=unwrapped.uv1.astype(np.float32), indices=unwrapped.indices.astype(np.uint32),
-        submeshes=submesh_records(submeshes), materials=np.array(materials, dtype=fmt.MATERIAL_RECORD),
+        submeshes=submesh_records(submeshes), materials=_materials(plan, slots),
         visibility_order=manifest.visibility_order, validity=baked.validity.astype(bool),
         visibility=baked.coefficients.astype(dtype) if manifest.store_raw else None, pca=pca, textures=textures,
         page=unwrapped.page.astype(np.uint16) if unwrapped.pages > 1 else None)
+
+
+def assemble_sets_bundle(manifest: Manifest, cooked: CookedSets, reference: BakedLightmap, textures: list,
+                         slots: dict, provenance: dict, plan: ScenePlan, camera: dict | None,
+                         selected: dict) -> Bundle:
+    """A per-mesh cook's bundle (format 1.2): the sets' geometry and lightmaps, submeshes by
+    set and material; META as assemble_bundle's, the reference bake's statistics under
+    "bake", and each set's under "representation_sets"."""
+    metadata = _metadata(manifest, plan, "xatlas", reference.stats, provenance, camera, selected)
+    metadata["representation_sets"] = [summary | {"bake": bake} for summary, bake in
+                                       zip(cooked.summaries, _bakes_by_set(cooked))]
+    geometry = cooked.geometry
+    orders = [item.visibility_order for item in cooked.sets if item.kind != "none"]
+    return Bundle(
+        metadata=metadata,
+        positions=geometry.positions.astype(np.float32), normals=geometry.normals.astype(np.float32),
+        tangents=geometry.tangents.astype(np.float32), uv0=geometry.uv0.astype(np.float32),
+        uv1=geometry.uv1.astype(np.float32), indices=geometry.indices.astype(np.uint32),
+        submeshes=submesh_records(cooked.submeshes), materials=_materials(plan, slots),
+        visibility_order=max(orders, default=0), validity=None, textures=textures,
+        page=geometry.page.astype(np.uint16), representation_sets=cooked.sets)
+
+
+def _bakes_by_set(cooked: CookedSets) -> list:
+    """Each set's bake statistics, None for a set without texels."""
+    bakes = iter(cooked.bakes)
+    return [None if item.kind == "none" else next(bakes) for item in cooked.sets]
+
+
+def _materials(plan: ScenePlan, slots: dict) -> np.ndarray:
+    """The material records in the plan's order, with their texture slots."""
+    materials = []
+    for index, material in enumerate(plan.materials):
+        materials.append(material_record(albedo=material.albedo, uv_scale=material.uv_scale,
+                                         uv_offset=material.uv_offset,
+                                         albedo_texture=slots.get((index, "albedo"), -1),
+                                         normal_texture=slots.get((index, "normal"), -1),
+                                         normal_strength=material.normal_strength))
+    return np.array(materials, dtype=fmt.MATERIAL_RECORD)
+
+
+def _metadata(manifest: Manifest, plan: ScenePlan, uv_source: str, bake_stats: dict, provenance: dict,
+              camera: dict | None, selected: dict | None) -> dict:
+    metadata = {
+        "scene": manifest.name,
+        "settings": manifest.settings(),
+        "lightmap_uv_source": uv_source,
+        "bake": bake_stats,
+        "provenance": provenance,
+    }
+    if selected is not None:
+        metadata["selection"] = selected
+    if manifest.camera is not None:
+        metadata["camera"] = manifest.camera
+    elif camera is not None:
+        metadata["camera"] = camera
+    if plan.has_gltf:
+        metadata["gltf"] = {"ignored_extensions": plan.ignored_extensions,
+                            "ignored_material_inputs": plan.ignored_inputs}
+    return metadata
 
 
 def write_depfile(depfile: Path, output: Path, inputs: list[Path]) -> None:
@@ -799,18 +945,29 @@ def cook(manifest_path, output, *, jobs: int = 0, force: bool = False, quiet: bo
         stage_peak_rss[stage] = _peak_rss()
         return result
 
+    if manifest.uv_source != "texcoord1":
+        atlas_process.shared().prewarm()  # the xatlas child imports while the meshes load
     imported = timed("import", _import_stage, manifest, cache, hashes, external, plan)
     unwrapped = timed("unwrap", _unwrap_stage, manifest, cache, imported, quiet, texture_memory)
     baked = timed("bake", _bake_stage, manifest, cache, unwrapped, jobs, quiet, texture_memory, check, scheduler)
     manifest, baked, selected = timed("selection", _selection_stage, manifest, cache, unwrapped, baked, hashes)
-    compressed = timed("pca", _pca_stage, manifest, cache, baked)
+    cooked_sets = compressed = None
+    if manifest.per_mesh:
+        cooked_sets = timed("sets", _sets_stage, manifest, cache, imported, unwrapped, selected, jobs, quiet,
+                            texture_memory, check, scheduler)
+    else:
+        compressed = timed("pca", _pca_stage, manifest, cache, baked)
     textures, slots = timed("textures", _textures_stage, plan, cache, check)
     begin = time.perf_counter()
     provenance = {"inputs": {_relative(Path(p), root): h for p, h in hashes.items()},
                   "tools": {"prt": __version__, "numpy": np.__version__}}
     camera = gltf_camera(plan, imported.positions) if manifest.camera is None else None
-    bundle = assemble_bundle(manifest, unwrapped, baked, compressed, textures, slots, provenance, plan, camera,
-                             selected)
+    if cooked_sets is not None:
+        bundle = assemble_sets_bundle(manifest, cooked_sets, baked, textures, slots, provenance, plan, camera,
+                                      selected)
+    else:
+        bundle = assemble_bundle(manifest, unwrapped, baked, compressed, textures, slots, provenance, plan, camera,
+                                 selected)
     # the bundle holds what is stored (float16): drop the float32 bake before encoding the file
     baked = dataclasses.replace(baked, coefficients=None)
     try:
@@ -831,6 +988,12 @@ def cook(manifest_path, output, *, jobs: int = 0, force: bool = False, quiet: bo
                           rays_traced=0 if not baked.rays_per_second else sum(
                               int(baked.stats.get(kind, 0)) for kind in
                               ("occlusion_rays", "classification_rays", "placement_rays")))
+    if cooked_sets is not None:
+        summary.representation_sets = [dict(item) for item in bundle.metadata["representation_sets"]]
+        summary.set_rays = cooked_sets.rays_traced
+        summary.rays_traced += cooked_sets.rays_traced
+        summary.raw_order_6_bytes = unwrapped.resolution[0] * unwrapped.resolution[1] * unwrapped.pages * (
+            4 * 9 * np.dtype(np.float16 if manifest.storage == "float16" else np.float32).itemsize)
     digest = "sha256:" + hashlib.sha256(contents).hexdigest()
     check()
     if output.is_file() and not force and file_hash(output) == digest:

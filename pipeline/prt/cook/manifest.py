@@ -92,6 +92,7 @@ class Manifest:
     rays_auto: bool = False            # rays_per_texel = "auto": up to AUTO_MAX_RAYS, adaptive per texel
     error_budget: float = 0.05
     selection: dict[str, Any] = field(default_factory=dict)  # latitude, day_of_year, turbidity, hours, probes
+    per_mesh: bool = False             # representation = "per_mesh": each mesh its own choice (mesh_sets.py)
 
     @property
     def selects(self) -> bool:
@@ -113,6 +114,7 @@ class Manifest:
             "storage": self.storage, "store_raw": self.store_raw, "baker": dict(sorted(self.baker.items())),
         } | ({"rays_auto": True, "noise_tolerance": self.noise_tolerance} if self.rays_auto else {}) | (
             {"order_auto": self.order_auto, "pca_auto": self.pca_auto, "error_budget": self.error_budget,
+             **({"representation": "per_mesh"} if self.per_mesh else {}),
               "selection": {key: [os.path.relpath(v, self.path.parent) for v in value] if key == "probes"
                             else value for key, value in self.selection.items()}} if self.selects else {})
 
@@ -265,7 +267,8 @@ def load_manifest(path: str | Path) -> Manifest:
         r.fail("lightmap.max_page_size", "applies to texels_per_metre (a given resolution is one page)")
 
     visibility = r.table(data.get("visibility", {}), "visibility",
-                         {"order", "pca_components", "rays_per_texel", "seed", "storage", "raw", "error_budget"})
+                         {"order", "pca_components", "rays_per_texel", "seed", "storage", "raw", "error_budget",
+                          "representation"})
     order_auto = visibility.get("order") == "auto"
     pca_auto = visibility.get("pca_components") == "auto"
     rays_auto = visibility.get("rays_per_texel") == "auto"
@@ -291,6 +294,12 @@ def load_manifest(path: str | Path) -> Manifest:
     budget = r.number(visibility, "error_budget", "visibility", 0.05, float, 1e-4, 1.0)
     if "error_budget" in visibility and not (order_auto or pca_auto or rays_auto):
         r.fail("visibility.error_budget", 'applies to order, pca_components or rays_per_texel = "auto"')
+    per_mesh = r.choice(visibility, "representation", "visibility", "scene", {"scene", "per_mesh"}) == "per_mesh"
+    if per_mesh and not (order_auto or pca_auto):
+        r.fail("visibility.representation", '"per_mesh" needs order or pca_components = "auto" (it stores each '
+               "mesh's own choice)")
+    if per_mesh and "raw" in visibility:
+        r.fail("visibility.raw", 'applies to one representation for the scene, not to representation = "per_mesh"')
     selection = _selection(r, data.get("selection"), order_auto or pca_auto)
 
     baker_table = r.table(data.get("baker", {}), "baker", set(BAKER_KEYS))
@@ -369,7 +378,7 @@ def load_manifest(path: str | Path) -> Manifest:
                     pca_components=pca, rays_per_texel=rays, seed=seed, storage=storage, store_raw=store_raw,
                     baker=baker, camera=camera, order_auto=order_auto, pca_auto=pca_auto, rays_auto=rays_auto,
                     error_budget=budget,
-                    selection=selection)
+                    selection=selection, per_mesh=per_mesh)
 
 
 SELECTION_HOURS = (7.0, 9.5, 12.0, 14.5, 17.0)

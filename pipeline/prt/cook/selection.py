@@ -10,7 +10,10 @@ brightness (a dark room's large relative error does not decide the whole level, 
 worst mesh is reported beside it). Its PCA bases are fitted on the samples of all meshes,
 weighted the same way. Each mesh's own cheapest candidate (with "none" and clustered PCA among them, and PCA bases of
 its own) is reported beside it: what a bundle with a representation per mesh would store.
-Neither "none" nor CPCA can be stored yet, so neither is a candidate for the scene."""
+Neither "none" nor CPCA can be stored for the whole scene, so neither is a candidate for it.
+With `[visibility] representation = "per_mesh"` each mesh stores its own cheapest
+candidate within the budget instead (CPCA left out: it is not storable), as a
+representation set of the bundle (mesh_sets.py, format 1.2)."""
 
 from __future__ import annotations
 
@@ -159,6 +162,10 @@ def select(*, coefficients: np.ndarray, validity: np.ndarray, positions: np.ndar
                           for c in mesh_options if c.kind == "cpca"}
             own = rep.evaluate(mesh["samples"], mesh["references"], mesh_options, storage_dtype, own_basis)
             chosen = rep.cheapest(own, budget)
+            # what a bundle with representation sets stores for it (mesh_sets.py): CPCA is not
+            # storable, and PCA only where the manifest lets the selection choose it
+            stored = rep.cheapest([e for e in own if e["candidate"].kind != "cpca"
+                                   and (pca_auto or e["candidate"].kind != "pca")], budget)
             floor = min(e["total"] for e in own)
             share = texel_weights[mesh["number"]] / total_weight
             for entry in rep.evaluate(mesh["samples"], mesh["references"], scene_options, storage_dtype,
@@ -169,11 +176,15 @@ def select(*, coefficients: np.ndarray, validity: np.ndarray, positions: np.ndar
                 # SE of Σ share e², the meshes' points independent
                 scene_spread[entry["candidate"]] += (share * entry["squared_spread"]) ** 2
                 worst[entry["candidate"]] = max(worst[entry["candidate"]], added)
-            rows.append({"mesh": mesh_label(entries[mesh["number"]], mesh["number"]),
+            rows.append({"mesh": mesh_label(entries[mesh["number"]], mesh["number"]), "number": mesh["number"],
                          "texel_share": share,
                          "choice": chosen["label"], "choice_bytes_per_texel": chosen["bytes_per_texel"],
                          "choice_error": chosen["error"], "choice_standard_error": chosen["standard_error"],
                          "choice_total": chosen["total"], "floor": floor,
+                         "stored": {"kind": stored["candidate"].kind, "order": stored["candidate"].order,
+                                    "components": stored["candidate"].components if stored["candidate"].kind == "pca"
+                                    else 0, "label": stored["label"], "bytes_per_texel": stored["bytes_per_texel"],
+                                    "error": stored["error"], "standard_error": stored["standard_error"]},
                          "candidates": [{"label": e["label"], "bytes_per_texel": e["bytes_per_texel"],
                                          "error": e["error"], "standard_error": e["standard_error"],
                                          "total": e["total"]} for e in own]})

@@ -328,6 +328,15 @@ def xatlas_unwrap(positions, normals, indices, density: float, padding: int, *, 
                      sum(mesh.charts for mesh in meshes), page if page.max(initial=0) > 0 else None, utilisation)
 
 
+def density_for_resolution(positions, indices, resolution: tuple[int, int], entries=None, scales=None) -> float:
+    """Texels per metre that fill an explicit `resolution` at xatlas' usual utilisation (0.75)."""
+    area = surface_area(positions, indices)
+    if scales is not None and entries is not None:
+        area = sum(surface_area(positions, indices[entries == number]) * scale * scale
+                   for number, scale in enumerate(scales))
+    return 0.75 * math.sqrt(resolution[0] * resolution[1] / max(area, 1e-12))
+
+
 def lightmap_uvs(positions, normals, indices, uv1, *, uv_source: str, density: float | None,
                  resolution: tuple[int, int] | None, padding: int, where: str, entries=None, scales=None,
                  tight: bool = True, max_page_size: int = 0, chart_cache=None) -> Unwrapped:
@@ -353,12 +362,7 @@ def lightmap_uvs(positions, normals, indices, uv1, *, uv_source: str, density: f
         if problem != "missing":
             warnings.warn(f"{where}: TEXCOORD_1 is {problem}; unwrapping with xatlas instead", stacklevel=2)
     if density is None:
-        # An explicit resolution: the density that fills it at xatlas's usual utilisation, one page.
-        area = surface_area(positions, indices)
-        if scales is not None and entries is not None:
-            area = sum(surface_area(positions, indices[entries == number]) * scale * scale
-                       for number, scale in enumerate(scales))
-        density = 0.75 * math.sqrt(resolution[0] * resolution[1] / max(area, 1e-12))
+        density = density_for_resolution(positions, indices, resolution, entries, scales)
         max_page_size = 0
     unwrapped = xatlas_unwrap(positions, normals, indices, density, padding, entries=entries, scales=scales,
                               tight=tight, max_page_size=max_page_size, chart_cache=chart_cache)

@@ -56,6 +56,8 @@ const KnownChunk kKnownChunks[] = {
     {chunk::pca_basis, {t(ElementType::f32), 0}, 0, false},
     {chunk::pca_weights, {t(ElementType::f16), 0}, 4, false},
     {chunk::vertex_pages, {t(ElementType::u16), 0}, 1, false},
+    // Required exactly when the representation-sets flag is set (validate_layout).
+    {chunk::representation_sets, {t(ElementType::record), 0}, sizeof(RepresentationSetRecord), false},
 };
 
 const KnownChunk* known_chunk(std::uint32_t fourcc) {
@@ -268,6 +270,8 @@ BundleResult BundleReader::validate_layout() {
     return fail(BundleStatus::corrupt_header, "header reserved bytes are not zero");
   if (header_.flags & kRequiredFlagsMask & ~kKnownRequiredFlags)
     return fail(BundleStatus::unsupported_version, "bundle requires features this reader does not know (flags)");
+  if ((header_.flags & kFlagPagedLightmap) && (header_.flags & kFlagRepresentationSets))
+    return fail(BundleStatus::corrupt_header, "the paged-lightmap and representation-sets flags are exclusive");
   if (header_.header_size < kBundleHeaderSize)
     return fail(BundleStatus::corrupt_header, "header size " + std::to_string(header_.header_size) + " is below 64");
   if (header_.file_size != size_)
@@ -337,15 +341,39 @@ BundleResult BundleReader::validate_layout() {
     if (known.required && find(known.fourcc) < 0)
       return fail(BundleStatus::missing_chunk, "required chunk " + fourcc_name(known.fourcc) + " is missing");
 
+  // REPS is required exactly when the flag is set, and belongs to such a bundle only.
+  const bool sets = (header_.flags & kFlagRepresentationSets) != 0;
+  if (has(chunk::representation_sets) != sets)
+    return fail(BundleStatus::missing_chunk, sets ? "the representation-sets flag needs chunk REPS"
+                                                  : "chunk REPS belongs to a bundle with representation sets only");
+
   checked_once_.reset(new std::once_flag[entries_.size()]);
   checked_.assign(entries_.size(), BundleResult{});
 
-  // The lightmap record sizes everything else.
+  // The lightmap record (and with representation sets, the REPS records) sizes everything else.
   const int lightmap_index = find(chunk::lightmap);
   if (entries_[lightmap_index].rows != 1) return fail(BundleStatus::bad_chunk, "chunk LMAP must hold exactly one record");
   ChunkView view;
   if (BundleResult r = chunk(chunk::lightmap, &view); !r) return r;
   std::memcpy(&lightmap_, view.data, sizeof(lightmap_));
+  if (BundleResult r = sets ? read_representation_sets() : validate_lightmap(); !r) return r;
+
+  const ChunkEntry& positions = entries_[find(chunk::positions)];
+  vertex_count_ = positions.rows;
+  triangle_count_ = entries_[find(chunk::indices)].rows;
+  if (vertex_count_ == 0 || triangle_count_ == 0) return fail(BundleStatus::bad_chunk, "bundle has no vertices or triangles");
+  for (std::uint32_t attribute : {chunk::normals, chunk::tangents, chunk::uv0, chunk::uv1})
+    if (entries_[find(attribute)].rows != vertex_count_)
+      return fail(BundleStatus::bad_chunk, "chunk " + fourcc_name(attribute) + " has a different vertex count than VPOS");
+  if (entries_[find(chunk::submeshes)].rows == 0 || entries_[find(chunk::materials)].rows == 0)
+    return fail(BundleStatus::bad_chunk, "bundle needs at least one submesh and one material");
+  if (has(chunk::textures) != has(chunk::texel_data))
+    return fail(BundleStatus::missing_chunk, "chunks TXTR and TXDT must come together");
+  return sets ? validate_set_chunks() : validate_visibility();
+}
+
+// LMAP of a 1.0/1.1 bundle: one lightmap, its pages agreeing with the paged flag.
+BundleResult BundleReader::validate_lightmap() {
   const bool paged = (header_.flags & kFlagPagedLightmap) != 0;
   if (paged != (lightmap_.pages > 1))
     return fail(BundleStatus::invalid_contents, paged ? "paged-lightmap flag set but chunk LMAP has one page"
@@ -361,19 +389,14 @@ BundleResult BundleReader::validate_layout() {
   if (page_texels == 0 || page_texels > (std::uint64_t(1) << 32))
     return fail(BundleStatus::invalid_contents, "lightmap size " + std::to_string(lightmap_.width) + "x" +
                                                     std::to_string(lightmap_.height) + " is invalid");
-  const std::uint64_t texels = page_texels * page_count();  // every page, page-major (< 2^43)
+  return BundleResult{};
+}
 
-  const ChunkEntry& positions = entries_[find(chunk::positions)];
-  vertex_count_ = positions.rows;
-  triangle_count_ = entries_[find(chunk::indices)].rows;
-  if (vertex_count_ == 0 || triangle_count_ == 0) return fail(BundleStatus::bad_chunk, "bundle has no vertices or triangles");
-  for (std::uint32_t attribute : {chunk::normals, chunk::tangents, chunk::uv0, chunk::uv1})
-    if (entries_[find(attribute)].rows != vertex_count_)
-      return fail(BundleStatus::bad_chunk, "chunk " + fourcc_name(attribute) + " has a different vertex count than VPOS");
-  if (entries_[find(chunk::submeshes)].rows == 0 || entries_[find(chunk::materials)].rows == 0)
-    return fail(BundleStatus::bad_chunk, "bundle needs at least one submesh and one material");
-  if (has(chunk::textures) != has(chunk::texel_data))
-    return fail(BundleStatus::missing_chunk, "chunks TXTR and TXDT must come together");
+// VPAG, VMSK and the visibility chunks of a 1.0/1.1 bundle against its one lightmap.
+BundleResult BundleReader::validate_visibility() {
+  const bool paged = (header_.flags & kFlagPagedLightmap) != 0;
+  const std::uint64_t page_texels = std::uint64_t(lightmap_.width) * lightmap_.height;
+  const std::uint64_t texels = page_texels * page_count();  // every page, page-major (< 2^43)
   if (has(chunk::vertex_pages) != paged)
     return fail(BundleStatus::missing_chunk, paged ? "a paged lightmap needs chunk VPAG"
                                                    : "chunk VPAG belongs to a paged lightmap only");
@@ -382,7 +405,8 @@ BundleResult BundleReader::validate_layout() {
   if (entries_[find(chunk::validity)].rows != texels)
     return fail(BundleStatus::bad_chunk, "chunk VMSK does not match the lightmap size");
 
-  const std::uint64_t coefficients = std::uint64_t(order) * order;
+  const std::uint64_t order = lightmap_.visibility_order;
+  const std::uint64_t coefficients = order * order;
   const bool raw = has(chunk::visibility_raw);
   if (raw && entries_[find(chunk::visibility_raw)].rows != layer_count(coefficients) * texels)
     return fail(BundleStatus::bad_chunk, "chunk VISR does not match the lightmap size and visibility order");
@@ -402,6 +426,145 @@ BundleResult BundleReader::validate_layout() {
   }
   if (!raw && pca_present == 0)
     return fail(BundleStatus::missing_chunk, "bundle has neither raw (VISR) nor PCA visibility");
+  return BundleResult{};
+}
+
+namespace {
+
+// A REPS record on its own (docs/bundle-format.md, "Representation set record").
+BundleResult check_set_record(std::size_t index, const RepresentationSetRecord& r) {
+  const std::string which = "representation set " + std::to_string(index) + ": ";
+  if (r.kind < std::uint32_t(RepresentationKind::raw) || r.kind > std::uint32_t(RepresentationKind::none))
+    return fail(BundleStatus::invalid_contents,
+                which + "kind " + std::to_string(r.kind) + " is not 1 (raw), 2 (PCA) or 3 (none)");
+  if (r.reserved[0] != 0 || r.reserved[1] != 0)
+    return fail(BundleStatus::invalid_contents, which + "reserved fields are not zero");
+  const RepresentationKind kind = RepresentationKind(r.kind);
+  if (kind == RepresentationKind::none) {
+    if (r.visibility_order | r.components | r.width | r.height | r.pages)
+      return fail(BundleStatus::invalid_contents, which + "a set of kind none has no order, components or texels");
+    return BundleResult{};
+  }
+  if (r.visibility_order < std::uint32_t(kMinVisibilityOrder) || r.visibility_order > std::uint32_t(kMaxVisibilityOrder))
+    return fail(BundleStatus::invalid_contents,
+                which + "visibility order " + std::to_string(r.visibility_order) + " outside 2..8");
+  if (kind == RepresentationKind::raw && r.components != 0)
+    return fail(BundleStatus::invalid_contents, which + "only a PCA set has components");
+  if (kind == RepresentationKind::pca && (r.components < 1 || r.components > kMaxPcaSetComponents))
+    return fail(BundleStatus::invalid_contents,
+                which + std::to_string(r.components) + " PCA components outside 1.." + std::to_string(kMaxPcaSetComponents));
+  const std::uint32_t size_limit = std::uint32_t(kMaxTextureSize);
+  if (r.width < 1 || r.width > size_limit || r.height < 1 || r.height > size_limit || r.pages < 1 ||
+      r.pages > kMaxLightmapPages)
+    return fail(BundleStatus::invalid_contents, which + "lightmap " + std::to_string(r.width) + "x" +
+                                                    std::to_string(r.height) + " x " + std::to_string(r.pages) +
+                                                    " pages is invalid");
+  return BundleResult{};
+}
+
+// Rows a valid set holds in each chunk. With the record limits one set holds at most
+// 2048 pages x 16384^2 texels x 16 layers = 2^43 rows, and 4096 sets 2^55: no overflow.
+struct SetRows {
+  std::uint64_t mask = 0, visibility = 0, mean = 0, basis = 0, weights = 0;
+
+  SetRows& operator+=(const SetRows& o) {
+    mask += o.mask, visibility += o.visibility, mean += o.mean, basis += o.basis, weights += o.weights;
+    return *this;
+  }
+};
+
+SetRows set_rows(const RepresentationSetRecord& r) {
+  SetRows rows;
+  if (RepresentationKind(r.kind) == RepresentationKind::none) return rows;
+  const std::uint64_t texels = std::uint64_t(r.pages) * r.width * r.height;
+  const std::uint64_t coefficients = std::uint64_t(r.visibility_order) * r.visibility_order;
+  rows.mask = texels;
+  if (RepresentationKind(r.kind) == RepresentationKind::raw) {
+    rows.visibility = layer_count(coefficients) * texels;
+  } else {
+    rows.mean = coefficients;
+    rows.basis = std::uint64_t(r.components) * coefficients;
+    rows.weights = layer_count(r.components) * texels;
+  }
+  return rows;
+}
+
+}  // namespace
+
+// REPS (read at open, like LMAP): every record valid, each set's rows placed after the
+// earlier sets', and LMAP a placeholder that names the sets' largest order.
+BundleResult BundleReader::read_representation_sets() {
+  const std::uint64_t count = entries_[find(chunk::representation_sets)].rows;
+  if (count == 0 || count > kMaxRepresentationSets)
+    return fail(BundleStatus::bad_chunk, "chunk REPS must hold 1.." + std::to_string(kMaxRepresentationSets) + " records");
+  ChunkView view;
+  if (BundleResult r = chunk(chunk::representation_sets, &view); !r) return r;
+  std::vector<RepresentationSet> sets(count);
+  SetRows before;
+  std::uint32_t largest_order = 0, most_pages = 1;
+  for (std::uint64_t i = 0; i < count; ++i) {
+    RepresentationSet& set = sets[i];
+    std::memcpy(&set.record, view.data + i * sizeof(set.record), sizeof(set.record));
+    if (BundleResult r = check_set_record(std::size_t(i), set.record); !r) return r;
+    set.mask_row = before.mask;
+    set.visibility_row = before.visibility;
+    set.pca_mean_row = before.mean;
+    set.pca_basis_row = before.basis;
+    set.pca_weights_row = before.weights;
+    before += set_rows(set.record);
+    largest_order = std::max(largest_order, set.record.visibility_order);
+    most_pages = std::max(most_pages, set.record.pages);
+  }
+  if (lightmap_.width != 0 || lightmap_.height != 0 || lightmap_.pages != 0 || lightmap_.visibility_order != largest_order)
+    return fail(BundleStatus::invalid_contents, "chunk LMAP of a bundle with representation sets must have width, height "
+                                                "and pages 0 and the sets' largest order");
+  sets_ = std::move(sets);
+  set_pages_ = most_pages;
+  return BundleResult{};
+}
+
+// VPAG, VMSK and the visibility chunks of a bundle with representation sets: each chunk
+// present exactly when some set needs it, its rows the sum of the sets' rows.
+BundleResult BundleReader::validate_set_chunks() {
+  if (!has(chunk::vertex_pages))
+    return fail(BundleStatus::missing_chunk, "a bundle with representation sets needs chunk VPAG");
+  if (entries_[find(chunk::vertex_pages)].rows != vertex_count_)
+    return fail(BundleStatus::bad_chunk, "chunk VPAG has a different vertex count than VPOS");
+  SetRows total;
+  bool raw = false, pca = false;
+  for (const RepresentationSet& set : sets_) {
+    total += set_rows(set.record);
+    raw = raw || RepresentationKind(set.record.kind) == RepresentationKind::raw;
+    pca = pca || RepresentationKind(set.record.kind) == RepresentationKind::pca;
+  }
+  if (entries_[find(chunk::validity)].rows != total.mask)
+    return fail(BundleStatus::bad_chunk, "chunk VMSK does not match the lightmap size");
+
+  const bool has_raw = has(chunk::visibility_raw);
+  if (raw && !has_raw) return fail(BundleStatus::missing_chunk, "a raw representation set needs chunk VISR");
+  if (has_raw && !raw) return fail(BundleStatus::bad_chunk, "chunk VISR without a raw representation set");
+  if (has_raw && entries_[find(chunk::visibility_raw)].rows != total.visibility)
+    return fail(BundleStatus::bad_chunk, "chunk VISR does not match the representation sets");
+
+  const int pca_present = int(has(chunk::pca_mean)) + int(has(chunk::pca_basis)) + int(has(chunk::pca_weights));
+  if (pca_present != 0 && pca_present != 3)
+    return fail(BundleStatus::missing_chunk, "PCA visibility needs all of PCAM, PCAB and PCAW");
+  if (pca && pca_present == 0)
+    return fail(BundleStatus::missing_chunk, "a PCA representation set needs chunks PCAM, PCAB and PCAW");
+  if (pca_present == 0) return BundleResult{};
+  if (!pca) return fail(BundleStatus::bad_chunk, "PCA chunks without a PCA representation set");
+  const ChunkEntry& mean = entries_[find(chunk::pca_mean)];
+  const ChunkEntry& basis = entries_[find(chunk::pca_basis)];
+  const ChunkEntry& weights = entries_[find(chunk::pca_weights)];
+  // One value per row: the sets' means and bases have different lengths (N^2 of each).
+  if (mean.columns != 1)
+    return fail(BundleStatus::bad_chunk, "chunk PCAM must have one column in a bundle with representation sets");
+  if (basis.columns != 1)
+    return fail(BundleStatus::bad_chunk, "chunk PCAB must have one column in a bundle with representation sets");
+  if (mean.rows != total.mean) return fail(BundleStatus::bad_chunk, "chunk PCAM does not match the representation sets");
+  if (basis.rows != total.basis) return fail(BundleStatus::bad_chunk, "chunk PCAB does not match the representation sets");
+  if (weights.rows != total.weights)
+    return fail(BundleStatus::bad_chunk, "chunk PCAW does not match the representation sets");
   return BundleResult{};
 }
 
@@ -493,8 +656,14 @@ BundleResult BundleReader::check_contents(std::size_t index) const {
           return fail(BundleStatus::invalid_contents, "submesh " + std::to_string(i) + " runs past the last triangle");
         if (s.material >= materials)
           return fail(BundleStatus::invalid_contents, "submesh " + std::to_string(i) + " uses a missing material");
-        if (s.reserved != 0)
+        if (has_representation_sets()) {
+          if (s.reserved >= sets_.size())  // 1.2: the set index
+            return fail(BundleStatus::invalid_contents, "submesh " + std::to_string(i) + " names representation set " +
+                                                            std::to_string(s.reserved) + ", but there are " +
+                                                            std::to_string(sets_.size()));
+        } else if (s.reserved != 0) {
           return fail(BundleStatus::invalid_contents, "submesh " + std::to_string(i) + " reserved field is not zero");
+        }
       }
       break;
     }

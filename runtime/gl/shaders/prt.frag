@@ -5,6 +5,9 @@
 //   I = albedo / pi * Σ_k L_k h_k(n)                               unshadowed (order-3 irradiance)
 //   I = AO(uv1) * unshadowed,  AO = 1/pi Σ_{k<9} v_k h_k(n_g)       ambient occlusion x unshadowed
 //   I = albedo / pi * Σ_i v_i LH_i(n_g)                            classic PRT (geometric normal)
+//   I = albedo / pi * sqrt(4 pi) LH_0(n)                           unoccluded (v = 1: v_0 = sqrt(4 pi))
+// per_mesh is not a code here: the renderer draws each submesh with its representation
+// set's raw, PCA or unoccluded code and that set's textures (format 1.2).
 // n is the normal-mapped normal (glTF tangent space, +Y green); h(n) the clamped cosine of
 // order N_H = cosine_order (3, 5 or 7; order 3 for unshadowed). Debug methods write
 // interpolated attributes for the CPU reference.
@@ -23,7 +26,9 @@ uniform int material_index;
 uniform int visibility_order;  // N
 uniform int pca_components;    // M
 uniform int lh_resolution;     // R (texels per tile side)
-uniform int lh_layers;         // ceil(N^2 / 4)
+uniform int lh_layers;         // ceil(N^2 / 4) of the LH table (the bundle's largest order)
+uniform int visibility_layers; // layers per page of the bound visibility: lh_layers, or a lower-order set's
+uniform int representation_set;  // the submesh's set (format 1.2; 0 otherwise), for the material debug output
 uniform bool base_level_only;  // tests: sample material textures at level 0
 
 uniform vec4 albedo_colour;
@@ -38,7 +43,7 @@ uniform float cosine_scale[49];     // h_lm factors per coefficient (runtime/gl/
 
 layout(binding = 0) uniform sampler2D albedo_map;
 layout(binding = 1) uniform sampler2D normal_map;
-layout(binding = 2) uniform sampler2DArray visibility;   // layer page * lh_layers + g: coefficients 4g..4g+3
+layout(binding = 2) uniform sampler2DArray visibility;   // layer page * visibility_layers + g: coefficients 4g..4g+3
 layout(binding = 3) uniform sampler2DArray lh_table;     // layer (colour * lh_layers + g)
 layout(binding = 4) uniform sampler2DArray pca_weights;  // layer page * ceil(M / 4) + g: components 4g..4g+3
 
@@ -141,7 +146,7 @@ void main() {
   if (method == METHOD_NORMAL) { radiance = vec4(world_normal, 1.0); return; }
   if (method == METHOD_TANGENT) { radiance = world_tangent; return; }
   if (method == METHOD_SHADING_NORMAL) { radiance = vec4(n, 1.0); return; }
-  if (method == METHOD_MATERIAL) { radiance = vec4(float(material_index), 0.0, 0.0, 1.0); return; }
+  if (method == METHOD_MATERIAL) { radiance = vec4(float(material_index), float(representation_set), 0.0, 1.0); return; }
 
   if (method == METHOD_POSITION) { radiance = vec4(world_position, 1.0); return; }
   if (method == METHOD_FACE_NORMAL) {
@@ -155,17 +160,24 @@ void main() {
   if (has_albedo_map) rho *= sample_material(albedo_map, uv).rgb;
   if (method == METHOD_ALBEDO) { radiance = vec4(rho, 1.0); return; }
   vec3 result = vec3(0.0);
-  int visibility_layer0 = int(lightmap_page) * lh_layers;            // this page's first slice
+  int visibility_layer0 = int(lightmap_page) * visibility_layers;    // this page's first slice
   int pca_layer0 = int(lightmap_page) * ((pca_components + 3) / 4);
   if (method == METHOD_RAW || method == METHOD_CLASSIC_PRT) {
     // classic PRT looks the table up with the interpolated geometric normal: no normal map
+    // a set of a lower order than the table reads the table's first layers: they are that
+    // order's table (docs/bundle-format.md), and its last layer is zero-padded past N^2
     vec2 lh_uv = lh_coordinates(method == METHOD_CLASSIC_PRT ? normalize(world_normal) : n);
-    for (int g = 0; g < lh_layers; ++g) {
+    for (int g = 0; g < visibility_layers; ++g) {
       vec4 v = texture(visibility, vec3(lightmap_uv, float(visibility_layer0 + g)));
       result.r += dot(v, texture(lh_table, vec3(lh_uv, float(g))));
       result.g += dot(v, texture(lh_table, vec3(lh_uv, float(lh_layers + g))));
       result.b += dot(v, texture(lh_table, vec3(lh_uv, float(2 * lh_layers + g))));
     }
+  } else if (method == METHOD_UNOCCLUDED) {
+    vec2 lh_uv = lh_coordinates(n);
+    const float sqrt_4pi = 3.54490770181103;
+    result = sqrt_4pi * vec3(texture(lh_table, vec3(lh_uv, 0.0)).x, texture(lh_table, vec3(lh_uv, float(lh_layers))).x,
+                             texture(lh_table, vec3(lh_uv, float(2 * lh_layers))).x);
   } else if (method == METHOD_PCA && cosine_order == 3) {
     float h[9];
     cosine_basis(n, h);
@@ -201,7 +213,7 @@ void main() {
       float hg[9];
       cosine_basis(normalize(world_normal), hg);
       float ao = 0.0;
-      for (int g = 0; g < lh_layers && 4 * g < 9; ++g) {
+      for (int g = 0; g < visibility_layers && 4 * g < 9; ++g) {
         vec4 v = texture(visibility, vec3(lightmap_uv, float(visibility_layer0 + g)));
         for (int c = 0; c < 4 && 4 * g + c < min(9, visibility_order * visibility_order); ++c) ao += v[c] * hg[4 * g + c];
       }

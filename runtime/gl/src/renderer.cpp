@@ -100,7 +100,24 @@ void check_drawable(const BundleReader& bundle) {
     }
   }
   const LightmapRecord& lightmap = bundle.lightmap();
-  const std::uint64_t coefficients = std::uint64_t(lightmap.visibility_order) * lightmap.visibility_order;
+  const std::uint64_t order = std::max<std::uint64_t>(lightmap.visibility_order, kMinVisibilityOrder);
+  const std::uint64_t coefficients = order * order;
+  if (bundle.has_representation_sets()) {
+    for (std::uint32_t fourcc : {chunk::validity, chunk::vertex_pages, chunk::visibility_raw, chunk::pca_mean,
+                                 chunk::pca_basis, chunk::pca_weights})
+      if (bundle.has(fourcc)) require(bundle, fourcc);
+    const std::vector<RepresentationSet>& sets = bundle.representation_sets();
+    for (std::size_t i = 0; i < sets.size(); ++i) {
+      const RepresentationSetRecord& r = sets[i].record;
+      if (r.kind == std::uint32_t(RepresentationKind::none)) continue;
+      const std::uint64_t values = r.kind == std::uint32_t(RepresentationKind::raw)
+                                       ? std::uint64_t(r.visibility_order) * r.visibility_order
+                                       : r.components;
+      fits(r.width, r.height, layer_count(values) * r.pages, "representation set " + std::to_string(i));
+    }
+    fits(1, 1, 3 * layer_count(coefficients), "the LH table");
+    return;
+  }
   if (bundle.has(chunk::visibility_raw))
     fits(lightmap.width, lightmap.height, layer_count(coefficients) * bundle.page_count(), "the raw visibility");
   if (bundle.has(chunk::pca_mean)) {
@@ -113,6 +130,21 @@ void check_drawable(const BundleReader& bundle) {
     fits(lightmap.width, lightmap.height, layer_count(basis.rows) * bundle.page_count(), "the PCA weights");
   }
   fits(1, 1, 3 * layer_count(coefficients), "the LH table");
+}
+
+// A lightmap's layers as one texture array, uploaded straight from the bundle (slice page *
+// layers_per_page + layer: docs/bundle-format.md), bilinear, clamped at the edges.
+void make_layer_array(unsigned& texture, const std::uint8_t* data, ElementType type, std::uint32_t width,
+                      std::uint32_t height, int layers) {
+  if (texture) glDeleteTextures(1, &texture);
+  glCreateTextures(GL_TEXTURE_2D_ARRAY, 1, &texture);
+  const bool half = type == ElementType::f16;
+  glTextureStorage3D(texture, 1, half ? GL_RGBA16F : GL_RGBA32F, GLsizei(width), GLsizei(height), layers);
+  glTextureSubImage3D(texture, 0, 0, 0, 0, GLsizei(width), GLsizei(height), layers, GL_RGBA,
+                      half ? GL_HALF_FLOAT : GL_FLOAT, data);
+  for (GLenum wrap : {GL_TEXTURE_WRAP_S, GL_TEXTURE_WRAP_T}) glTextureParameteri(texture, wrap, GL_CLAMP_TO_EDGE);
+  glTextureParameteri(texture, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+  glTextureParameteri(texture, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
 }
 
 // Column-major 4x4 perspective x look-at, as GL expects.
@@ -184,6 +216,7 @@ Renderer::Renderer(int width, int height) : width_(width), height_(height) {
 }
 
 Renderer::~Renderer() {
+  release_sets();
   glDeleteBuffers(7, buffers_);
   if (pca_buffer_) glDeleteBuffers(1, &pca_buffer_);
   for (unsigned t : {visibility_texture_, lh_texture_, pca_texture_, colour_})
@@ -198,7 +231,8 @@ Renderer::~Renderer() {
 void Renderer::load_bundle(const BundleReader& bundle) {
   check_drawable(bundle);
   const LightmapRecord& lightmap = bundle.lightmap();
-  visibility_order_ = int(lightmap.visibility_order);
+  // with representation sets: the largest order of the sets, the LH table's (0 when every set is none)
+  visibility_order_ = std::max(int(lightmap.visibility_order), kMinVisibilityOrder);
   const std::uint32_t attributes[5] = {chunk::positions, chunk::normals, chunk::tangents, chunk::uv0, chunk::uv1};
   const int components[5] = {3, 3, 4, 2, 2};
   glDeleteBuffers(7, buffers_);
@@ -231,7 +265,8 @@ void Renderer::load_bundle(const BundleReader& bundle) {
   submeshes_.clear();
   for (std::uint64_t s = 0; s < submeshes.rows; ++s) {
     const SubmeshRecord& r = submeshes.as<SubmeshRecord>()[s];
-    submeshes_.push_back({3 * r.first_triangle, 3 * r.triangle_count, r.material});
+    submeshes_.push_back({3 * r.first_triangle, 3 * r.triangle_count, r.material,
+                          bundle.has_representation_sets() ? r.reserved : 0u});  // 1.2: the set index
   }
   materials_.assign(materials.as<MaterialRecord>(), materials.as<MaterialRecord>() + materials.rows);
 
@@ -262,22 +297,17 @@ void Renderer::load_bundle(const BundleReader& bundle) {
 
   // Every page's layers in one array: slice page * layers + layer (docs/bundle-format.md).
   auto make_array = [&](unsigned& texture, const ChunkView& view, int layers_per_page) {
-    const int layers = layers_per_page * int(bundle.page_count());
-    if (texture) glDeleteTextures(1, &texture);
-    glCreateTextures(GL_TEXTURE_2D_ARRAY, 1, &texture);
-    const bool half = view.element_type == ElementType::f16;
-    glTextureStorage3D(texture, 1, half ? GL_RGBA16F : GL_RGBA32F, GLsizei(lightmap.width), GLsizei(lightmap.height), layers);
-    glTextureSubImage3D(texture, 0, 0, 0, 0, GLsizei(lightmap.width), GLsizei(lightmap.height), layers, GL_RGBA,
-                        half ? GL_HALF_FLOAT : GL_FLOAT, view.data);
-    for (GLenum wrap : {GL_TEXTURE_WRAP_S, GL_TEXTURE_WRAP_T}) glTextureParameteri(texture, wrap, GL_CLAMP_TO_EDGE);
-    glTextureParameteri(texture, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
-    glTextureParameteri(texture, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+    make_layer_array(texture, view.data, view.element_type, lightmap.width, lightmap.height,
+                     layers_per_page * int(bundle.page_count()));
   };
   const int coefficients = visibility_order_ * visibility_order_;
-  has_raw_ = bundle.has(chunk::visibility_raw);
+  release_sets();
+  has_raw_ = bundle.has(chunk::visibility_raw) && !bundle.has_representation_sets();
   if (has_raw_) make_array(visibility_texture_, require(bundle, chunk::visibility_raw), int(layer_count(coefficients)));
   pca_components_ = 0;
-  if (bundle.has(chunk::pca_mean)) {
+  if (bundle.has_representation_sets()) {
+    load_sets(bundle);
+  } else if (bundle.has(chunk::pca_mean)) {
     const ChunkView mean = require(bundle, chunk::pca_mean), basis = require(bundle, chunk::pca_basis);
     pca_components_ = int(basis.rows);
     make_array(pca_texture_, require(bundle, chunk::pca_weights), int(layer_count(basis.rows)));
@@ -297,6 +327,52 @@ void Renderer::load_bundle(const BundleReader& bundle) {
   check_gl("bundle upload");
 }
 
+void Renderer::load_sets(const BundleReader& bundle) {
+  // Each set's slice of the shared chunks starts at the row the reader derived for it.
+  auto slice = [&](std::uint32_t fourcc, std::uint64_t row) {
+    const ChunkView view = require(bundle, fourcc);
+    return view.data + row * view.columns * element_size(std::uint16_t(view.element_type));
+  };
+  for (const RepresentationSet& set : bundle.representation_sets()) {
+    SetResources resources;
+    const RepresentationSetRecord& r = set.record;
+    resources.kind = RepresentationKind(r.kind);
+    resources.visibility_order = int(r.visibility_order);
+    resources.components = int(r.components);
+    const int coefficients = resources.visibility_order * resources.visibility_order;
+    if (resources.kind == RepresentationKind::raw) {
+      resources.layers_per_page = int(layer_count(std::uint64_t(coefficients)));
+      make_layer_array(resources.texture, slice(chunk::visibility_raw, set.visibility_row),
+                       require(bundle, chunk::visibility_raw).element_type, r.width, r.height,
+                       resources.layers_per_page * int(r.pages));
+    } else if (resources.kind == RepresentationKind::pca) {
+      resources.layers_per_page = int(layer_count(r.components));
+      make_layer_array(resources.texture, slice(chunk::pca_weights, set.pca_weights_row), ElementType::f16,
+                       r.width, r.height, resources.layers_per_page * int(r.pages));
+      const float* mean = reinterpret_cast<const float*>(slice(chunk::pca_mean, set.pca_mean_row));
+      const float* basis = reinterpret_cast<const float*>(slice(chunk::pca_basis, set.pca_basis_row));
+      resources.pca_vectors_input.assign(mean, mean + coefficients);
+      resources.pca_vectors_input.insert(resources.pca_vectors_input.end(), basis,
+                                         basis + std::size_t(r.components) * coefficients);
+      glCreateBuffers(1, &resources.pca_buffer);
+    }
+    sets_.push_back(std::move(resources));
+  }
+}
+
+void Renderer::release_sets() {
+  for (SetResources& set : sets_) {
+    if (set.texture) glDeleteTextures(1, &set.texture);
+    if (set.pca_buffer) glDeleteBuffers(1, &set.pca_buffer);
+  }
+  sets_.clear();
+}
+
+RenderMethod Renderer::default_method() const {
+  if (!sets_.empty()) return RenderMethod::per_mesh;
+  return has_raw_ ? RenderMethod::raw : RenderMethod::pca;
+}
+
 void Renderer::build_lh_table() {
   // Keep the lighting across a change of cosine order (it is re-cut to the new order).
   const std::vector<float> previous = lighting_;
@@ -305,12 +381,18 @@ void Renderer::build_lh_table() {
                                         visibility_order_, cosine_order_);
   lh_rows_.assign(lh_table_->texel_count() * lh_table_->row_stride(), 0.0f);
   cosine_scales_ = cosine_scales(cosine_order_);
+  // N_H = 3: the shader's uniform block of (kMaxPcaComponents + 1) x 9 vec4; higher orders: a storage buffer
+  auto allocate = [&](unsigned buffer, int components) {
+    const GLsizeiptr bytes = cosine_order_ == 3 ? (kMaxPcaComponents + 1) * 9 * 16
+                                                : GLsizeiptr((components + 1) * cosine_order_ * cosine_order_ * 16);
+    glNamedBufferData(buffer, bytes, nullptr, GL_DYNAMIC_DRAW);
+  };
   if (pca_components_ > 0) {
     if (!pca_buffer_) glCreateBuffers(1, &pca_buffer_);
-    // N_H = 3: the shader's uniform block of (kMaxPcaComponents + 1) x 9 vec4; higher orders: a storage buffer
-    const GLsizeiptr bytes = cosine_order_ == 3 ? (kMaxPcaComponents + 1) * 9 * 16 : GLsizeiptr((pca_components_ + 1) * cosine_order_ * cosine_order_ * 16);
-    glNamedBufferData(pca_buffer_, bytes, nullptr, GL_DYNAMIC_DRAW);
+    allocate(pca_buffer_, pca_components_);
   }
+  for (const SetResources& set : sets_)
+    if (set.pca_buffer) allocate(set.pca_buffer, set.components);
   if (previous.empty()) {
     lighting_.assign(std::size_t(lh_table_->lighting_order()) * lh_table_->lighting_order() * 3, 0.0f);
     set_lighting(lighting_.data(), lh_table_->lighting_order());
@@ -361,24 +443,35 @@ void Renderer::set_lighting(const float* coefficients, int order, bool update_ta
   lh_table_->update(lighting_.data(), lh_rows_.data(), lh_path_);
   upload_lh_table();
   timings_.lh_update_us = microseconds_since(start);
-  if (pca_components_ > 0) {
-    start = std::chrono::steady_clock::now();
-    const std::size_t count = std::size_t(pca_components_) + 1, terms = std::size_t(cosine_order_) * cosine_order_;
-    std::vector<float> vectors(count * terms * 3);
-    pca_lighting_vectors(lighting_.data(), visibility_order_, cosine_order_, pca_vectors_input_.data(), count, vectors.data());
-    std::vector<float> packed(count * terms * 4, 0.0f);
-    for (std::size_t e = 0; e < count * terms; ++e)
-      for (int c = 0; c < 3; ++c) packed[e * 4 + std::size_t(c)] = vectors[e * 3 + std::size_t(c)];
-    glNamedBufferSubData(pca_buffer_, 0, GLsizeiptr(packed.size() * sizeof(float)), packed.data());
-    timings_.pca_update_us = microseconds_since(start);
-  }
+  start = std::chrono::steady_clock::now();
+  if (pca_components_ > 0) update_pca_buffer(pca_buffer_, visibility_order_, pca_components_, pca_vectors_input_);
+  for (const SetResources& set : sets_)
+    if (set.pca_buffer) update_pca_buffer(set.pca_buffer, set.visibility_order, set.components, set.pca_vectors_input);
+  timings_.pca_update_us = microseconds_since(start);
+}
+
+// c_m = M_L^T b_m for the mean and every basis vector of order `visibility_order`: the
+// lighting's first (N + N_H - 1)^2 coefficients are the lighting of that order, so a set of
+// a lower order than the table's reads a prefix of the same lighting.
+void Renderer::update_pca_buffer(unsigned buffer, int visibility_order, int components, const std::vector<float>& input) {
+  const std::size_t count = std::size_t(components) + 1, terms = std::size_t(cosine_order_) * cosine_order_;
+  std::vector<float> vectors(count * terms * 3);
+  pca_lighting_vectors(lighting_.data(), visibility_order, cosine_order_, input.data(), count, vectors.data());
+  std::vector<float> packed(count * terms * 4, 0.0f);
+  for (std::size_t e = 0; e < count * terms; ++e)
+    for (int c = 0; c < 3; ++c) packed[e * 4 + std::size_t(c)] = vectors[e * 3 + std::size_t(c)];
+  glNamedBufferSubData(buffer, 0, GLsizeiptr(packed.size() * sizeof(float)), packed.data());
 }
 
 void Renderer::render(RenderMethod method) {
   if (!lh_table_) throw std::runtime_error("render: load a bundle first");
-  if ((method == RenderMethod::raw || method == RenderMethod::ambient_occlusion || method == RenderMethod::classic_prt) &&
-      !has_raw_)
-    throw std::runtime_error("render: this bundle has no raw visibility");
+  const bool needs_raw =
+      method == RenderMethod::raw || method == RenderMethod::ambient_occlusion || method == RenderMethod::classic_prt;
+  if (!sets_.empty() && (needs_raw || method == RenderMethod::pca))
+    throw std::runtime_error("render: this bundle stores a representation per mesh (format 1.2): draw per_mesh");
+  if (sets_.empty() && method == RenderMethod::per_mesh)
+    throw std::runtime_error("render: per_mesh needs a bundle with representation sets; draw raw or pca");
+  if (needs_raw && !has_raw_) throw std::runtime_error("render: this bundle has no raw visibility");
   if (method == RenderMethod::pca && pca_components_ == 0) throw std::runtime_error("render: this bundle has no PCA visibility");
   const auto start = std::chrono::steady_clock::now();
   glBindFramebuffer(GL_FRAMEBUFFER, framebuffer_);
@@ -395,7 +488,10 @@ void Renderer::render(RenderMethod method) {
   glUniform1i(glGetUniformLocation(program_, "visibility_order"), visibility_order_);
   glUniform1i(glGetUniformLocation(program_, "pca_components"), pca_components_);
   glUniform1i(glGetUniformLocation(program_, "lh_resolution"), lh_table_->layout().resolution);
-  glUniform1i(glGetUniformLocation(program_, "lh_layers"), int(layer_count(std::uint64_t(visibility_order_) * visibility_order_)));
+  const int lh_layers = int(layer_count(std::uint64_t(visibility_order_) * visibility_order_));
+  glUniform1i(glGetUniformLocation(program_, "lh_layers"), lh_layers);
+  glUniform1i(glGetUniformLocation(program_, "visibility_layers"), lh_layers);
+  glUniform1i(glGetUniformLocation(program_, "representation_set"), 0);
   glUniform1i(glGetUniformLocation(program_, "base_level_only"), base_level_only_ ? 1 : 0);
   glUniform3fv(glGetUniformLocation(program_, "irradiance_light"), 9, irradiance_);
   glUniform1i(glGetUniformLocation(program_, "cosine_order"), cosine_order_);
@@ -408,22 +504,43 @@ void Renderer::render(RenderMethod method) {
     else glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, pca_buffer_);
   }
   for (const Submesh& s : submeshes_) {
-    const MaterialRecord& m = materials_[s.material];
-    glUniform1i(glGetUniformLocation(program_, "material_index"), int(s.material));
-    glUniform4fv(glGetUniformLocation(program_, "albedo_colour"), 1, m.albedo);
-    glUniform2fv(glGetUniformLocation(program_, "uv_scale"), 1, m.uv_scale);
-    glUniform2fv(glGetUniformLocation(program_, "uv_offset"), 1, m.uv_offset);
-    glUniform1i(glGetUniformLocation(program_, "has_albedo_map"), m.albedo_texture >= 0);
-    glUniform1i(glGetUniformLocation(program_, "has_normal_map"), m.normal_texture >= 0);
-    glUniform1f(glGetUniformLocation(program_, "normal_strength"), m.normal_strength);
-    glBindTextureUnit(0, m.albedo_texture >= 0 ? textures_[std::size_t(m.albedo_texture)] : 0);
-    glBindTextureUnit(1, m.normal_texture >= 0 ? textures_[std::size_t(m.normal_texture)] : 0);
-    glDrawElements(GL_TRIANGLES, GLsizei(s.index_count), GL_UNSIGNED_INT,
-                   reinterpret_cast<const void*>(std::uintptr_t(s.first_index) * sizeof(std::uint32_t)));
+    if (method == RenderMethod::per_mesh) {
+      // this submesh's set: its lightmap, its representation, its PCA lighting vectors
+      const SetResources& set = sets_[s.representation_set];
+      const RenderMethod drawn = set.kind == RepresentationKind::raw   ? RenderMethod::raw
+                                 : set.kind == RepresentationKind::pca ? RenderMethod::pca
+                                                                       : RenderMethod::unoccluded;
+      glUniform1i(glGetUniformLocation(program_, "method"), int(drawn));
+      glUniform1i(glGetUniformLocation(program_, "visibility_order"), set.visibility_order);
+      glUniform1i(glGetUniformLocation(program_, "visibility_layers"), set.layers_per_page);
+      glUniform1i(glGetUniformLocation(program_, "pca_components"), set.components);
+      glBindTextureUnit(set.kind == RepresentationKind::pca ? 4 : 2, set.texture);
+      if (set.pca_buffer) {
+        if (cosine_order_ == 3) glBindBufferBase(GL_UNIFORM_BUFFER, 0, set.pca_buffer);
+        else glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, set.pca_buffer);
+      }
+    }
+    glUniform1i(glGetUniformLocation(program_, "representation_set"), int(s.representation_set));
+    draw_submesh(s);
   }
   glFinish();
   timings_.draw_us = microseconds_since(start);
   check_gl("render");
+}
+
+void Renderer::draw_submesh(const Submesh& s) {
+  const MaterialRecord& m = materials_[s.material];
+  glUniform1i(glGetUniformLocation(program_, "material_index"), int(s.material));
+  glUniform4fv(glGetUniformLocation(program_, "albedo_colour"), 1, m.albedo);
+  glUniform2fv(glGetUniformLocation(program_, "uv_scale"), 1, m.uv_scale);
+  glUniform2fv(glGetUniformLocation(program_, "uv_offset"), 1, m.uv_offset);
+  glUniform1i(glGetUniformLocation(program_, "has_albedo_map"), m.albedo_texture >= 0);
+  glUniform1i(glGetUniformLocation(program_, "has_normal_map"), m.normal_texture >= 0);
+  glUniform1f(glGetUniformLocation(program_, "normal_strength"), m.normal_strength);
+  glBindTextureUnit(0, m.albedo_texture >= 0 ? textures_[std::size_t(m.albedo_texture)] : 0);
+  glBindTextureUnit(1, m.normal_texture >= 0 ? textures_[std::size_t(m.normal_texture)] : 0);
+  glDrawElements(GL_TRIANGLES, GLsizei(s.index_count), GL_UNSIGNED_INT,
+                 reinterpret_cast<const void*>(std::uintptr_t(s.first_index) * sizeof(std::uint32_t)));
 }
 
 void Renderer::read_pixels(float* rgba) const {

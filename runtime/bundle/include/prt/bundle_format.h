@@ -1,4 +1,4 @@
-// The .prtb bundle format, version 1.0: constants and record layouts.
+// The .prtb bundle format, version 1.2: constants and record layouts.
 //
 // docs/bundle-format.md is the specification; this header and
 // pipeline/prt/bundle/format.py are its two encodings. All fields are little-endian and
@@ -16,7 +16,7 @@ static_assert(__BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__, "the bundle reader maps
 
 inline constexpr unsigned char kBundleMagic[8] = {'P', 'R', 'T', 'B', '\r', '\n', 0x1a, '\n'};
 inline constexpr std::uint16_t kBundleVersionMajor = 1;
-inline constexpr std::uint16_t kBundleVersionMinor = 1;
+inline constexpr std::uint16_t kBundleVersionMinor = 2;
 inline constexpr std::size_t kBundleHeaderSize = 64;
 inline constexpr std::size_t kChunkEntrySize = 48;
 inline constexpr std::uint64_t kChunkAlignment = 64;
@@ -24,9 +24,15 @@ inline constexpr std::uint32_t kMaxChunks = 4096;
 inline constexpr std::uint32_t kRequiredFlagsMask = 0x0000FFFFu;  // unknown required bits: refuse
 // Required flag of 1.1: the lightmap has several pages (LMAP pages > 1, VPAG present).
 inline constexpr std::uint32_t kFlagPagedLightmap = 1u << 0;
-inline constexpr std::uint32_t kKnownRequiredFlags = kFlagPagedLightmap;
+// Required flag of 1.2: several lightmaps, one per representation set (REPS present);
+// exclusive with the paged-lightmap flag (each set has its own pages).
+inline constexpr std::uint32_t kFlagRepresentationSets = 1u << 1;
+inline constexpr std::uint32_t kKnownRequiredFlags = kFlagPagedLightmap | kFlagRepresentationSets;
 // Pages of a lightmap at most (a texture array of pages x layers slices; GL 4.5 guarantees 2048).
 inline constexpr std::uint32_t kMaxLightmapPages = 2048;
+// Records of REPS at most, and PCA components of one set at most (the renderer's limit).
+inline constexpr std::uint32_t kMaxRepresentationSets = 4096;
+inline constexpr std::uint32_t kMaxPcaSetComponents = 64;
 // Content rules (docs/bundle-format.md): META nests arrays and objects at most this deep;
 // normals and tangent xyz have a squared length within this of 1.
 inline constexpr int kMaxMetadataNesting = 64;
@@ -71,6 +77,7 @@ inline constexpr std::uint32_t pca_mean = make_fourcc("PCAM");
 inline constexpr std::uint32_t pca_basis = make_fourcc("PCAB");
 inline constexpr std::uint32_t pca_weights = make_fourcc("PCAW");
 inline constexpr std::uint32_t vertex_pages = make_fourcc("VPAG");
+inline constexpr std::uint32_t representation_sets = make_fourcc("REPS");
 }  // namespace chunk
 
 struct BundleHeader {
@@ -104,7 +111,20 @@ struct LightmapRecord {
 };
 
 struct SubmeshRecord {
-  std::uint32_t first_triangle, triangle_count, material, reserved;
+  std::uint32_t first_triangle, triangle_count, material;
+  std::uint32_t reserved;  // 1.2 with representation sets: the submesh's set index
+};
+
+enum class RepresentationKind : std::uint32_t { raw = 1, pca = 2, none = 3 };
+
+// One record of REPS (1.2): a lightmap of its own with raw, PCA or no visibility.
+struct RepresentationSetRecord {
+  std::uint32_t kind;              // RepresentationKind
+  std::uint32_t visibility_order;  // 2..8 for raw and PCA, 0 for none
+  std::uint32_t components;        // 1..64 for PCA, 0 otherwise
+  std::uint32_t width, height;     // 1..16384 for raw and PCA, 0 for none
+  std::uint32_t pages;             // 1..2048 for raw and PCA, 0 for none
+  std::uint32_t reserved[2];
 };
 
 struct MaterialRecord {
@@ -129,6 +149,7 @@ static_assert(sizeof(BundleHeader) == kBundleHeaderSize);
 static_assert(sizeof(ChunkEntry) == kChunkEntrySize);
 static_assert(sizeof(LightmapRecord) == 16 && sizeof(SubmeshRecord) == 16);
 static_assert(sizeof(MaterialRecord) == 48 && sizeof(TextureRecord) == 32);
+static_assert(sizeof(RepresentationSetRecord) == 32);
 
 // Coefficient layers of four (one RGBA texture-array slice each).
 constexpr std::uint64_t layer_count(std::uint64_t coefficients) { return (coefficients + 3) / 4; }

@@ -6,9 +6,11 @@
 // x element size, no overlaps, no duplicates, the required chunks, each known chunk's
 // element type and columns, and every shape relation (vertex counts agree, lightmap
 // size against the mask and visibility rows, PCA shapes). The small LMAP record is read
-// then. Each chunk's CRC and contents (index ranges, submesh ranges, texture records and
-// references, mask values, UTF-8 metadata) are verified on first access, once, so
-// opening a large bundle costs microseconds and nothing is copied.
+// then, and with representation sets (1.2) the REPS records, whose kinds and sizes place
+// every set's rows in VMSK, VISR and the PCA chunks. Each chunk's CRC and contents (index
+// ranges, submesh ranges and sets, texture records and references, mask values, UTF-8
+// metadata) are verified on first access, once, so opening a large bundle costs
+// microseconds and nothing is copied.
 //
 // Errors are values (BundleResult) with a message naming the problem; nothing here
 // throws except std::bad_alloc. A corrupt file never makes the reader read out of
@@ -59,6 +61,19 @@ struct ChunkView {
   const T* as() const { return reinterpret_cast<const T*>(data); }
 };
 
+// A representation set (1.2): its record and where its data starts, in rows, inside each
+// chunk. A set's data follows that of the earlier sets that have data in the same chunk
+// (docs/bundle-format.md), so each offset is the sum over the earlier sets of their rows
+// in that chunk, also for a set with none there (it then holds zero rows from that row).
+struct RepresentationSet {
+  RepresentationSetRecord record{};
+  std::uint64_t mask_row = 0;         // VMSK: P * W * H per set with pages
+  std::uint64_t visibility_row = 0;   // VISR: P * L(N^2) * H * W per raw set
+  std::uint64_t pca_mean_row = 0;     // PCAM: N^2 per PCA set
+  std::uint64_t pca_basis_row = 0;    // PCAB: M * N^2 per PCA set
+  std::uint64_t pca_weights_row = 0;  // PCAW: P * L(M) * H * W per PCA set
+};
+
 // The four-cc as printable text ("VPOS", or hex for unprintable bytes).
 std::string fourcc_name(std::uint32_t fourcc);
 
@@ -81,8 +96,16 @@ class BundleReader {
 
   // Lightmap record (validated at open).
   const LightmapRecord& lightmap() const { return lightmap_; }
-  // Lightmap pages (1 for 1.0 files); every page is width x height texels.
-  std::uint32_t page_count() const { return lightmap_.pages > 1 ? lightmap_.pages : 1; }
+  // Lightmap pages (1 for 1.0 files); every page is width x height texels. With
+  // representation sets: the most pages of any set (1 when no set has pages), the bound
+  // of VPAG.
+  std::uint32_t page_count() const {
+    if (has_representation_sets()) return set_pages_;
+    return lightmap_.pages > 1 ? lightmap_.pages : 1;
+  }
+  // Representation sets (1.2, validated at open); empty without the flag.
+  bool has_representation_sets() const { return !sets_.empty(); }
+  const std::vector<RepresentationSet>& representation_sets() const { return sets_; }
   std::uint64_t vertex_count() const { return vertex_count_; }
   std::uint64_t triangle_count() const { return triangle_count_; }
 
@@ -96,6 +119,10 @@ class BundleReader {
  private:
   BundleReader() = default;
   BundleResult validate_layout();
+  BundleResult validate_lightmap();
+  BundleResult validate_visibility();
+  BundleResult read_representation_sets();
+  BundleResult validate_set_chunks();
   BundleResult check_contents(std::size_t index) const;
   int find(std::uint32_t fourcc) const;
   ChunkView view_of(std::size_t index) const;
@@ -106,6 +133,8 @@ class BundleReader {
   BundleHeader header_{};
   std::vector<ChunkEntry> entries_;
   LightmapRecord lightmap_{};
+  std::vector<RepresentationSet> sets_;
+  std::uint32_t set_pages_ = 1;
   std::uint64_t vertex_count_ = 0, triangle_count_ = 0;
 
   // Per-chunk first-access checks.

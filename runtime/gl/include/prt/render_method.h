@@ -16,6 +16,8 @@ enum class RenderMethod : int {
   unshadowed = 2,         // baseline: order-3 irradiance with the normal maps, no visibility
   ambient_occlusion = 3,  // baseline: AO(uv1) x unshadowed
   classic_prt = 4,        // baseline: raw visibility with the geometric normal
+  unoccluded = 5,         // ours with visibility 1: I = albedo/pi sqrt(4 pi) LH_0(n) (a "none" set's shading)
+  per_mesh = 6,           // ours, each submesh as its representation set stores it (raw, PCA or none; format 1.2)
   uv0 = 10,               // debug outputs from here on
   uv1 = 11,
   normal = 12,
@@ -40,6 +42,8 @@ inline constexpr RenderMethodName kRenderMethods[] = {
     {RenderMethod::unshadowed, "unshadowed", "METHOD_UNSHADOWED"},
     {RenderMethod::ambient_occlusion, "ambient_occlusion", "METHOD_AMBIENT_OCCLUSION"},
     {RenderMethod::classic_prt, "classic_prt", "METHOD_CLASSIC_PRT"},
+    {RenderMethod::unoccluded, "unoccluded", "METHOD_UNOCCLUDED"},
+    {RenderMethod::per_mesh, "per_mesh", "METHOD_PER_MESH"},
     {RenderMethod::uv0, "uv0", "METHOD_UV0"},
     {RenderMethod::uv1, "uv1", "METHOD_UV1"},
     {RenderMethod::normal, "normal", "METHOD_NORMAL"},

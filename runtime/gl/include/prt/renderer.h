@@ -69,16 +69,34 @@ class Renderer {
   int visibility_order() const { return visibility_order_; }
   int pca_components() const { return pca_components_; }
   bool has_raw() const { return has_raw_; }
+  // A bundle of format 1.2 with representation sets: drawn by per_mesh (and the methods
+  // that need no visibility: unshadowed, unoccluded, the debug outputs).
+  bool has_representation_sets() const { return !sets_.empty(); }
+  // The method "ours" means for the loaded bundle: per_mesh with representation sets, else
+  // raw when the bundle has it, else pca.
+  RenderMethod default_method() const;
   const FrameTimings& timings() const { return timings_; }
   const LhTable* lh_table() const { return lh_table_.get(); }
   std::vector<float> lh_texture_layers() const;  // what the LH texture holds (for tests)
 
  private:
   struct Submesh {
-    std::uint32_t first_index, index_count, material;
+    std::uint32_t first_index, index_count, material, representation_set;
+  };
+  // One representation set's GPU data: its own texture array (raw coefficients or PCA
+  // weights, page-major layers) and, for PCA, its basis and per-frame lighting vectors.
+  struct SetResources {
+    RepresentationKind kind = RepresentationKind::none;
+    int visibility_order = 0, components = 0, layers_per_page = 0;
+    unsigned texture = 0, pca_buffer = 0;
+    std::vector<float> pca_vectors_input;  // (M + 1) x N^2: mean, then the basis
   };
   void upload_lh_table();
   void build_lh_table();
+  void load_sets(const BundleReader& bundle);
+  void release_sets();
+  void update_pca_buffer(unsigned buffer, int visibility_order, int components, const std::vector<float>& input);
+  void draw_submesh(const Submesh& submesh);
 
   int width_, height_;
   unsigned program_ = 0, framebuffer_ = 0, colour_ = 0, depth_ = 0, vertex_array_ = 0;
@@ -86,6 +104,7 @@ class Renderer {
   unsigned visibility_texture_ = 0, lh_texture_ = 0, pca_texture_ = 0, pca_buffer_ = 0;
   std::vector<unsigned> textures_;
   std::vector<Submesh> submeshes_;
+  std::vector<SetResources> sets_;
   std::vector<MaterialRecord> materials_;
   int visibility_order_ = 0, pca_components_ = 0, cosine_order_ = 3;
   std::vector<float> cosine_scales_;       // the shader's h_lm factors (renderer.cpp)
