@@ -47,9 +47,16 @@ def test_selection_writes_its_rows_as_json(tmp_path, capsys):
 
     corner = next(scene for scene in SCENES if scene.stem == "corner")
     arguments = ["selection", "--scenes", str(corner), "--held-out-hours", "9", "--held-out-probes", "--rays", "32",
-                 "--json", str(tmp_path / "selection.json")]
+                 "--stored-points", "128", "--json", str(tmp_path / "selection.json")]
     assert bench.main(arguments) == 0
     (row,) = json.loads((tmp_path / "selection.json").read_text())["rows"]
     assert row["scene"] == "corner" and row["raw_order_6_bytes_per_texel"] == 72
     assert 0 < row["bytes_per_texel"] <= 128 and row["held_out_lightings"] == ["sky 9 h"]
     assert row["error"] >= 0 and row["held_out_error"] >= 0 and "corner:" in capsys.readouterr().out
+    # the written bundles judged at the same points: the floor adds nothing to itself, and the
+    # per-mesh bundle stores less than raw order 6
+    stored = {entry["bundle"]: entry for entry in row["stored"]["bundles"]}
+    assert set(stored) == {"per mesh", "scene's choice", "raw order 6", "raw order 8", "the manifest's"}
+    assert stored["raw order 8"]["added"] == 0 and stored["raw order 8"]["held_out_added"] == 0
+    assert stored["per mesh"]["visibility_bytes"] < stored["raw order 6"]["visibility_bytes"]
+    assert all(entry["error"] > 0 and entry["held_out_error"] > 0 for entry in stored.values())

@@ -16,7 +16,9 @@ pipeline/prt/cook/representation.py and selection.py). What must hold:
 - manifest errors name the key and the problem;
 - `representation = "per_mesh"` stores each mesh as chosen for it in a bundle of format 1.2
   (the open field none, the well's floor order >= 5), which both readers read alike, the
-  renderer draws per mesh, and the same inputs cook to the same bytes.
+  renderer draws per mesh, and the same inputs cook to the same bytes;
+- prt.bench.stored, which judges written bundles against the ground truth, reads a
+  representation set as it reads the scene's lightmap."""
 
 from __future__ import annotations
 
@@ -431,3 +433,31 @@ def test_per_mesh_manifest_errors(tmp_path, changes, message):
     with pytest.raises(CookError, match=message.replace("(", r"\(").replace(".", r"\.")):
         cook(manifest, tmp_path / "bad.prtb")
     assert not (tmp_path / "bad.prtb").exists()
+
+
+def test_stored_error_reads_sets_as_the_scene_lightmap(well):
+    """prt.bench.stored judges a bundle as written: a bundle and its copy as one raw
+    representation set over the same lightmap (format 1.2) have the same error at the same
+    points, and the floor adds nothing to itself."""
+    import dataclasses
+
+    from prt.bench.stored import stored_errors
+    from prt.bundle import RepresentationSet
+    from prt.cook.selection import selection_lightings
+
+    assert well.visibility is not None
+    validity = well.validity if well.validity.ndim == 3 else well.validity[None]
+    visibility = well.visibility if well.visibility.ndim == 4 else well.visibility[None]
+    submeshes = well.submeshes.copy()
+    submeshes["representation_set"] = 0
+    as_set = dataclasses.replace(
+        well, validity=None, visibility=None, submeshes=submeshes,
+        page=np.zeros(len(well.positions), np.uint16) if well.page is None else well.page,
+        representation_sets=[RepresentationSet("raw", well.visibility_order, validity, visibility=visibility)])
+    sh, truth, names = selection_lightings({"hours": [9.0], "latitude": 45.0, "day_of_year": 172, "turbidity": 3.0,
+                                            "sun": False, "probes": []})
+    results = stored_errors({"scene": well, "set": as_set}, sh, truth, names, floor="scene", count=256,
+                            truth_samples=32)
+    assert results["points"] > 128
+    assert results["scene"]["added"] == 0.0 and results["set"]["added"] == 0.0
+    assert results["set"]["errors"] == results["scene"]["errors"] and results["scene"]["worst"] > 0

@@ -10,8 +10,11 @@ day --held-out-day, and the --held-out-probes (the cook's cache holds the bake, 
 selection stage runs again). Reported per scene: the scene's choice and each mesh's own,
 their bytes per lightmap texel against raw order 6 and against the manifest's own setting,
 the error they add (see pipeline/prt/cook/representation.py) on the selection lightings and
-on the held-out ones. Writes --json and a chart of error against bytes per scene (the
-candidates, their Pareto front, the choices marked)."""
+on the held-out ones. Then the bundles as written are judged at the same --stored-points
+points against the ground truth (prt.bench.stored): the per-mesh bundle (representation =
+"per_mesh", format 1.2), the scene's choice, raw order 6, the manifest's own setting and raw
+order 8 (the floor), under both sets of lightings. Writes --json and a chart of error
+against bytes per scene (the candidates, their Pareto front, the choices marked)."""
 
 from __future__ import annotations
 
@@ -63,6 +66,63 @@ def added_error(report: dict, label: str, per_mesh: list[str] | None = None) -> 
     return math.sqrt(total)
 
 
+def stored_validation(scene: Path, directory: Path, args, held_out: dict) -> dict:
+    """What the bundles store, judged against the ground truth at the same points
+    (prt.bench.stored): the per-mesh bundle (representation = "per_mesh"), the scene's
+    choice, raw order 6, the manifest's own setting, and raw order 8 as the floor, under the
+    selection's lightings and the held-out ones."""
+    from ..cook.manifest import SELECTION_HOURS
+    from ..cook.selection import selection_lightings
+    from .stored import stored_errors, visibility_bytes
+
+    variants = {"per mesh": {"order": "auto", "pca_components": "auto", "error_budget": args.budget,
+                             "representation": "per_mesh"},
+                "scene's choice": {"order": "auto", "pca_components": "auto", "error_budget": args.budget},
+                "raw order 6": {"order": 6, "pca_components": 0}, "raw order 8": {"order": 8, "pca_components": 0},
+                "the manifest's": None}
+    paths, bake_rays = {}, {}
+    for name, visibility in variants.items():
+        data = variant_data(scene, 4, 0, rays_per_texel=args.rays)
+        if visibility is None:
+            own = tomllib.loads(scene.read_text(encoding="utf-8")).get("visibility", {})
+            data["visibility"] = {**own, "rays_per_texel": args.rays}
+        else:
+            data["visibility"].pop("raw", None)
+            data["visibility"].update(visibility)
+        manifest = directory / f"{scene.stem}_stored_{len(paths)}.toml"
+        atomic_write_text(manifest, tomli_w.dumps(data))
+        paths[name] = directory / f"{scene.stem}_stored_{len(paths)}.prtb"
+        summary = cook(manifest, paths[name], cache_dir=directory / "cache")
+        bake_rays[name] = summary.set_rays
+    bundles = {name: read_bundle(path) for name, path in paths.items()}
+    judged = {}
+    for kind, selection in (("selection", {"hours": list(SELECTION_HOURS), "latitude": 45.0, "day_of_year": 172}),
+                            ("held_out", held_out)):
+        sh, truth, names = selection_lightings({"turbidity": 3.0, "sun": False, **selection,
+                                                "probes": [Path(p) for p in selection.get("probes", [])]})
+        judged[kind] = stored_errors(bundles, sh, truth, names, floor="raw order 8", count=args.stored_points)
+    rows = []
+    for name, path in paths.items():
+        rows.append({"bundle": name, "visibility_bytes": visibility_bytes(path),
+                     "set_bake_rays": bake_rays[name],
+                     "error": judged["selection"][name]["worst"], "added": judged["selection"][name]["added"],
+                     "added_standard_error": judged["selection"][name]["added_standard_error"],
+                     "held_out_error": judged["held_out"][name]["worst"],
+                     "held_out_added": judged["held_out"][name]["added"],
+                     "held_out_added_standard_error": judged["held_out"][name]["added_standard_error"],
+                     "held_out_worst_lighting": judged["held_out"][name]["worst_lighting"]})
+        print(f"  {scene.stem} stored, {name}: {rows[-1]['visibility_bytes']:,} bytes of visibility, adds "
+              f"{100 * rows[-1]['added']:.2f}% ± {100 * rows[-1]['added_standard_error']:.2f} (held out "
+              f"{100 * rows[-1]['held_out_added']:.2f}% ± {100 * rows[-1]['held_out_added_standard_error']:.2f}, "
+              f"worst {rows[-1]['held_out_worst_lighting']})", flush=True)
+    scene_lightmap = bundles["scene's choice"]
+    texels = scene_lightmap.lightmap_size[0] * scene_lightmap.lightmap_size[1] * scene_lightmap.pages
+    for row in rows:  # per texel of the scene's lightmap, to set beside the candidates' bytes per texel
+        row["bytes_per_scene_texel"] = row["visibility_bytes"] / texels
+    return {"points": judged["selection"]["points"], "bundles": rows, "scene_lightmap_texels": texels,
+            "per_mesh_sets": bundles["per mesh"].metadata["representation_sets"]}
+
+
 def run_scene(scene: Path, directory: Path, args) -> dict:
     path = auto_manifest(scene, directory, args.budget, args.rays, None)
     output = directory / f"{scene.stem}.prtb"
@@ -91,6 +151,8 @@ def run_scene(scene: Path, directory: Path, args) -> dict:
                           "error": r["choice_error"], "floor": r["floor"]} for r in report["meshes"]],
         "candidates": report["scene"]["candidates"],
     }
+    if args.stored_points:
+        row["stored"] = stored_validation(scene, directory, args, held_out)
     print(f"{scene.stem}: {choice} ({row['bytes_per_texel']} B/texel; per mesh {row['per_mesh_bytes_per_texel']:.1f}; "
           f"raw order 6 {row['raw_order_6_bytes_per_texel']}; the manifest's {row['manifest_bytes_per_texel']}) "
           f"adds {100 * row['error']:.2f}% (held out {100 * row['held_out_error']:.2f}%), per mesh "
@@ -130,6 +192,13 @@ def chart(path: Path, rows: list[dict], caption: str) -> None:
                      lw=2, label=f"scene's choice: {row['choice']}")
         axis.scatter([row["per_mesh_bytes_per_texel"]], [100 * row["per_mesh_error"]], s=120, marker="*",
                      color="tab:green", label="a choice per mesh (mean bytes)")
+        written = {entry["bundle"]: entry for entry in row.get("stored", {}).get("bundles", [])}
+        for name, colour in (("per mesh", "tab:green"), ("scene's choice", "tab:red")):
+            if name in written and written[name]["added"] > 0:
+                entry = written[name]
+                axis.errorbar([entry["bytes_per_scene_texel"]], [100 * entry["held_out_added"]],
+                              yerr=[100 * entry["held_out_added_standard_error"]], fmt="D", mfc="none", color=colour,
+                              ms=8, capsize=3, label=f"{name} as written, held-out lightings")
         axis.set_xscale("log", base=2)
         axis.set_yscale("log")
         axis.xaxis.set_major_formatter(FuncFormatter(lambda value, _: f"{value:g}"))
@@ -156,6 +225,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--held-out-latitude", type=float, default=30.0)
     parser.add_argument("--held-out-day", type=float, default=80.0)
     parser.add_argument("--held-out-probes", type=Path, nargs="*", default=PROBES)
+    parser.add_argument("--stored-points", type=int, default=1024,
+                        help="points at which the written bundles are judged against the ground truth (0: skip)")
     parser.add_argument("--json", type=Path)
     parser.add_argument("--chart", type=Path)
     parser.add_argument("--caption", default="", help="machine and date for the chart's caption")
