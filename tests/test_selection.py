@@ -461,3 +461,20 @@ def test_stored_error_reads_sets_as_the_scene_lightmap(well):
     assert results["points"] > 128
     assert results["scene"]["added"] == 0.0 and results["set"]["added"] == 0.0
     assert results["set"]["errors"] == results["scene"]["errors"] and results["scene"]["worst"] > 0
+
+
+def test_a_mesh_can_override_its_representation(tmp_path):
+    """[[meshes]] visibility overrides the selection's choice for that mesh alone: the field
+    raw order 3, a wall none, the rest as chosen; and it needs representation = "per_mesh"."""
+    text = WELL_AND_FIELD.replace('size = [4.0, 4.0]\ntranslation = [30.0, 0.0, 0.0]',
+                                  'size = [4.0, 4.0]\ntranslation = [30.0, 0.0, 0.0]\nvisibility = { order = 3 }')
+    text = text.replace('translation = [0.0, 3.0, -2.5]', 'translation = [0.0, 3.0, -2.5]\nvisibility = "none"')
+    bundle = cooked(tmp_path, text)
+    records = bundle.metadata["representation_sets"]
+    by_mesh = {int(label.split(":")[0]): record["representation"] for record in records for label in record["meshes"]}
+    assert by_mesh[5] == "raw order 3" and by_mesh[1] == "none"
+    assert by_mesh[0] != "none"  # the floor as the selection stored it
+    manifest = tmp_path / "bad.toml"
+    manifest.write_text(text.replace('representation = "per_mesh"\n', ""))
+    with pytest.raises(CookError, match=r"meshes\[1\]\.visibility: applies to \[visibility\] representation"):
+        cook(manifest, tmp_path / "bad.prtb")

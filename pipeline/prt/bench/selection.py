@@ -110,7 +110,11 @@ def stored_validation(scene: Path, directory: Path, args, held_out: dict) -> dic
                      "held_out_error": judged["held_out"][name]["worst"],
                      "held_out_added": judged["held_out"][name]["added"],
                      "held_out_added_standard_error": judged["held_out"][name]["added_standard_error"],
-                     "held_out_worst_lighting": judged["held_out"][name]["worst_lighting"]})
+                     "held_out_worst_lighting": judged["held_out"][name]["worst_lighting"],
+                     "errors_by_lighting": judged["selection"][name]["errors"]
+                     | judged["held_out"][name]["errors"],
+                     "added_by_lighting": judged["selection"][name]["added_by_lighting"]
+                     | judged["held_out"][name]["added_by_lighting"]})
         print(f"  {scene.stem} stored, {name}: {rows[-1]['visibility_bytes']:,} bytes of visibility, adds "
               f"{100 * rows[-1]['added']:.2f}% ± {100 * rows[-1]['added_standard_error']:.2f} (held out "
               f"{100 * rows[-1]['held_out_added']:.2f}% ± {100 * rows[-1]['held_out_added_standard_error']:.2f}, "
@@ -196,9 +200,10 @@ def chart(path: Path, rows: list[dict], caption: str) -> None:
         for name, colour in (("per mesh", "tab:green"), ("scene's choice", "tab:red")):
             if name in written and written[name]["added"] > 0:
                 entry = written[name]
-                axis.errorbar([entry["bytes_per_scene_texel"]], [100 * entry["held_out_added"]],
-                              yerr=[100 * entry["held_out_added_standard_error"]], fmt="D", mfc="none", color=colour,
-                              ms=8, capsize=3, label=f"{name} as written, held-out lightings")
+                axis.errorbar([entry["bytes_per_scene_texel"]], [100 * entry["added"]],
+                              yerr=[[min(100 * entry["added_standard_error"], 0.9 * 100 * entry["added"])],
+                                    [100 * entry["added_standard_error"]]], fmt="D", mfc="none", color=colour,
+                              ms=8, capsize=3, label=f"{name} as written (over raw order 8 as written)")
         axis.set_xscale("log", base=2)
         axis.set_yscale("log")
         axis.xaxis.set_major_formatter(FuncFormatter(lambda value, _: f"{value:g}"))

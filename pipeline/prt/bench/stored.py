@@ -146,8 +146,10 @@ def stored_errors(bundles: dict, lightings_sh: list, truth_lightings: list, name
         floor_a, _ = terms[floor][worst]
         added = rep.added_error(errors[worst], math.sqrt(rep.ratio(*terms[floor][worst])))
         spread = rep.ratio_standard_error(a - floor_a, b)
+        floors = [math.sqrt(rep.ratio(*floor_terms)) for floor_terms in terms[floor]]
         results[name] = {"errors": dict(zip(names, errors)), "worst": errors[worst], "worst_lighting": names[worst],
-                         "added": added, "added_standard_error": rep.added_standard_error(added, spread)}
+                         "added": added, "added_standard_error": rep.added_standard_error(added, spread),
+                         "added_by_lighting": {n: rep.added_error(e, f) for n, e, f in zip(names, errors, floors)}}
     return results
 
 

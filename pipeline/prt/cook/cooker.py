@@ -623,7 +623,8 @@ def _sets_stage(manifest: Manifest, cache: StageCache, imported: ImportedMesh, s
         density = unwrap.density_for_resolution(imported.positions, imported.indices, scene.resolution,
                                                 imported.entry, [entry.lightmap_scale for entry in manifest.meshes])
     present = set(int(n) for n in np.unique(imported.entry))
-    plans = mesh_sets.plan_sets(selected, len(manifest.meshes), present)
+    overrides = {number: entry.visibility for number, entry in enumerate(manifest.meshes) if entry.visibility}
+    plans = mesh_sets.plan_sets(selected, len(manifest.meshes), present, overrides)
     sets, summaries, pieces, bakes, rays = [], [], [], [], 0
     for plan in plans:
         triangles = np.flatnonzero(np.isin(imported.entry, plan.entries))

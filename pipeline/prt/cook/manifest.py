@@ -61,6 +61,8 @@ class MeshEntry:
     rotation: tuple[float, float, float] = (0.0, 0.0, 0.0)  # degrees about X, then Y, then Z
     scale: tuple[float, float, float] = (1.0, 1.0, 1.0)
     lightmap_scale: float = 1.0  # multiplies lightmap.texels_per_metre for this mesh
+    # representation = "per_mesh": ("raw", N, 0), ("pca", N, M) or ("none", 0, 0) instead of the selection's
+    visibility: tuple[str, int, int] | None = None
     link: Path | None = field(default=None, compare=False)  # file as given, symlinks kept (for the depfile)
 
 
@@ -115,6 +117,8 @@ class Manifest:
         } | ({"rays_auto": True, "noise_tolerance": self.noise_tolerance} if self.rays_auto else {}) | (
             {"order_auto": self.order_auto, "pca_auto": self.pca_auto, "error_budget": self.error_budget,
              **({"representation": "per_mesh"} if self.per_mesh else {}),
+             **({"mesh_visibility": [entry.visibility for entry in self.meshes]}
+                if any(entry.visibility for entry in self.meshes) else {}),
               "selection": {key: [os.path.relpath(v, self.path.parent) for v in value] if key == "probes"
                             else value for key, value in self.selection.items()}} if self.selects else {})
 
@@ -338,7 +342,7 @@ def load_manifest(path: str | Path) -> Manifest:
     for number, entry in enumerate(mesh_list):
         where = f"meshes[{number}]"
         entry = r.table(entry, where, {"file", "primitive", "size", "material", "translation", "rotation", "scale",
-                                       "lightmap_scale"})
+                                       "lightmap_scale", "visibility"})
         if ("file" in entry) == ("primitive" in entry):
             r.fail(where, "needs exactly one of file or primitive")
         gltf = isinstance(entry.get("file"), str) and Path(entry["file"]).suffix.lower() in GLTF_SUFFIXES
@@ -363,7 +367,8 @@ def load_manifest(path: str | Path) -> Manifest:
             material=material, translation=r.vector(entry, "translation", where, (0.0, 0.0, 0.0), 3),
             rotation=r.vector(entry, "rotation", where, (0.0, 0.0, 0.0), 3),
             scale=r.vector(entry, "scale", where, (1.0, 1.0, 1.0), 3, low=1e-6),
-            lightmap_scale=r.number(entry, "lightmap_scale", where, 1.0, float, 0.01, 100.0), link=link))
+            lightmap_scale=r.number(entry, "lightmap_scale", where, 1.0, float, 0.01, 100.0),
+            visibility=_mesh_visibility(r, entry, where, per_mesh), link=link))
 
     camera = None
     if "camera" in data:
@@ -379,6 +384,27 @@ def load_manifest(path: str | Path) -> Manifest:
                     baker=baker, camera=camera, order_auto=order_auto, pca_auto=pca_auto, rays_auto=rays_auto,
                     error_budget=budget,
                     selection=selection, per_mesh=per_mesh)
+
+
+def _mesh_visibility(r, entry: dict, where: str, per_mesh: bool) -> tuple[str, int, int] | None:
+    """A mesh's own representation, overriding the selection's: "none", or a table
+    {order = N} (raw) or {order = N, pca_components = M} (PCA)."""
+    if "visibility" not in entry:
+        return None
+    if not per_mesh:
+        r.fail(f"{where}.visibility", 'applies to [visibility] representation = "per_mesh"')
+    value = entry["visibility"]
+    if value == "none":
+        return "none", 0, 0
+    if not isinstance(value, dict):
+        r.fail(f"{where}.visibility", f'must be "none" or a table {{order = N[, pca_components = M]}}, '
+               f"not {_show(value)}")
+    table = r.table(value, f"{where}.visibility", {"order", "pca_components"})
+    if "order" not in table:
+        r.fail(f"{where}.visibility.order", "is required")
+    order = r.number(table, "order", f"{where}.visibility", 4, int, MIN_VISIBILITY_ORDER, MAX_VISIBILITY_ORDER)
+    components = r.number(table, "pca_components", f"{where}.visibility", 0, int, 0, min(order * order, 64))
+    return ("pca", order, components) if components else ("raw", order, 0)
 
 
 SELECTION_HOURS = (7.0, 9.5, 12.0, 14.5, 17.0)

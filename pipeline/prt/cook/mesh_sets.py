@@ -45,17 +45,24 @@ class SetPlan:
         return f"raw order {self.order}" if self.kind == "raw" else f"PCA {self.components} of order {self.order}"
 
 
-def plan_sets(report: dict, entry_count: int, present: set[int]) -> list[SetPlan]:
-    """The sets for the selection `report` (selection.py). A mesh present in the scene but
-    without a row (its samples were all hidden, so it was not judged) stores the scene's
-    choice. Sets are ordered by their first mesh."""
+def plan_sets(report: dict, entry_count: int, present: set[int], overrides: dict | None = None) -> list[SetPlan]:
+    """The sets for the selection `report` (selection.py). A mesh with an override (the
+    manifest mesh's own `visibility`: (kind, order, components)) stores that; a mesh present
+    in the scene but without a row (its samples were all hidden, so it was not judged)
+    stores the scene's choice. Sets are ordered by their first mesh."""
     stored = {row["number"]: row["stored"] for row in report["meshes"]}
-    scene = report["scene"]["choice"]
-    fallback = _parse_label(scene)
-    choice = {number: (stored[number]["kind"], stored[number]["order"], stored[number]["components"])
-              if number in stored else fallback for number in range(entry_count) if number in present}
+    overrides = overrides or {}
+    fallback = _parse_label(report["scene"]["choice"])
+    choice = {}
+    for number in sorted(present):
+        if number in overrides:
+            choice[number] = tuple(overrides[number])
+        elif number in stored:
+            choice[number] = (stored[number]["kind"], stored[number]["order"], stored[number]["components"])
+        else:
+            choice[number] = fallback
     groups: dict[tuple, list[int]] = {}
-    for number, (kind, order, components) in sorted(choice.items()):
+    for number, (kind, order, components) in choice.items():
         if kind == "none":
             key = ("none", 0, 0, -1)
         elif kind == "raw":
