@@ -140,6 +140,20 @@ void bind_renderer(py::module_& m) {
         self.current().set_lighting(coefficients.data(), order, update_tables);
       }, py::arg("coefficients"), py::kw_only(), py::arg("update_tables") = true,
          "RGB SH lighting (order^2, 3); rebuilds the LH table and PCA vectors unless update_tables=False.")
+      .def("set_sun", [](PyRenderer& self, std::array<float, 3> direction, std::array<float, 3> irradiance,
+                         const std::string& window) {
+        const auto kind = parse_sh_window(window);
+        if (!kind) throw py::value_error(std::string("window must be one of ") + kShWindowNames + "; got '" + window + "'");
+        try {
+          self.current().set_sun(direction, irradiance, *kind);
+        } catch (const std::invalid_argument& error) {
+          throw py::value_error(error.what());
+        }
+      }, py::kw_only(), py::arg("direction"), py::arg("irradiance"), py::arg("window") = "hann",
+         "The analytic sun (Renderer::set_sun): direction towards it, irradiance = radiance x solid angle (RGB), "
+         "the band window of its visibility reconstruction. Light the SH with the sky alone (sky_lighting(sun=False)).")
+      .def("clear_sun", [](PyRenderer& self) { self.current().clear_sun(); }, "Turn the analytic sun off.")
+      .def_property_readonly("has_sun", [](PyRenderer& self) { return self.renderer->has_sun(); })
       .def("render", [](PyRenderer& self, const std::string& method) { self.current().render(parse_method(method)); },
            py::arg("method") = "raw", "Draw one frame with a method of RENDER_METHODS, as Renderer::render in C++.")
       .def("read_pixels", [](PyRenderer& self, bool alpha) { return read_pixels(self.current(), alpha); },

@@ -51,16 +51,19 @@ void bind_sky(py::module_& m) {
   }, py::kw_only(), py::arg("hour") = 12.0, py::arg("day_of_year") = 172.0, py::arg("latitude") = 45.0,
      py::arg("turbidity") = 3.0, "Radiance of the sun's disc after the atmosphere (linear sRGB, sky units).");
   m.def("sky_lighting", [](int order, double hour, double day_of_year, double latitude, double turbidity,
-                           std::array<double, 3> ground, const std::string& sun_window, int height) {
-    const std::vector<double> c = sky_lighting(make_settings(hour, day_of_year, latitude, turbidity, ground, sun_window),
-                                               order, height);
+                           std::array<double, 3> ground, const std::string& sun_window, int height, bool sun) {
+    SkySettings settings = make_settings(hour, day_of_year, latitude, turbidity, ground, sun_window);
+    settings.include_sun = sun;
+    const std::vector<double> c = sky_lighting(settings, order, height);
     py::array_t<double> out({py::ssize_t(order) * order, py::ssize_t(3)});
     std::copy(c.begin(), c.end(), out.mutable_data());
     return out;
   }, py::arg("order"), py::kw_only(), py::arg("hour") = 12.0, py::arg("day_of_year") = 172.0,
      py::arg("latitude") = 45.0, py::arg("turbidity") = 3.0,
      py::arg("ground") = std::array<double, 3>{0.05, 0.05, 0.05}, py::arg("sun_window") = "hann",
-     py::arg("height") = 128, "SH lighting (order^2, 3) of the Preetham sky plus the windowed sun.");
+     py::arg("height") = 128, py::arg("sun") = true,
+     "SH lighting (order^2, 3) of the Preetham sky plus the windowed sun (sun=False: the dome alone, for "
+     "Renderer.set_sun).");
 }
 
 }  // namespace prt::python

@@ -610,18 +610,20 @@ class CookedSets:
 
 
 def _sets_stage(manifest: Manifest, cache: StageCache, imported: ImportedMesh, scene: UnwrappedMesh,
-                selected: dict, jobs: int, quiet: bool, textures: int, cancel, scheduler) -> CookedSets:
+                reference: BakedLightmap, selected: dict, jobs: int, quiet: bool, textures: int, cancel,
+                scheduler) -> CookedSets:
     """Each set of mesh_sets.plan_sets cooked as a lightmap of its own: its meshes' charts
     packed at the scene's density, baked at its order with the whole scene occluding, and
-    PCA-compressed when it is a PCA set."""
+    PCA-compressed when it is a PCA set. A lone set of every mesh keeps the scene's lightmap
+    and its reference bake (cut to the set's order), as a one-representation cook would."""
     from . import mesh_sets
     from .selection import mesh_label
 
     dtype = np.float16 if manifest.storage == "float16" else np.float32
     density = manifest.texels_per_metre
-    if density is None:
-        density = unwrap.density_for_resolution(imported.positions, imported.indices, scene.resolution,
-                                                imported.entry, [entry.lightmap_scale for entry in manifest.meshes])
+    if density is None:  # an explicit resolution or authored UVs: the density the scene's lightmap has
+        density = unwrap.achieved_density(scene.positions, scene.indices, scene.uv1, scene.resolution,
+                                          scene.triangle_entry, [entry.lightmap_scale for entry in manifest.meshes])
     present = set(int(n) for n in np.unique(imported.entry))
     overrides = {number: entry.visibility for number, entry in enumerate(manifest.meshes) if entry.visibility}
     plans = mesh_sets.plan_sets(selected, len(manifest.meshes), present, overrides)
@@ -631,6 +633,16 @@ def _sets_stage(manifest: Manifest, cache: StageCache, imported: ImportedMesh, s
         if plan.kind == "none":
             representation = RepresentationSet("none")
             pieces.append(mesh_sets.unlit_geometry(imported, triangles))
+        elif len(plans) == 1 and plan.order ** 2 <= reference.coefficients.shape[-1]:
+            width, height = scene.resolution
+            cut = BakedLightmap(key=cache.key("cut", {"bake": reference.key, "order": plan.order}),
+                                coefficients=reference.coefficients[..., :plan.order ** 2], validity=reference.validity,
+                                stats=reference.stats, rays_per_second=0.0)
+            representation = _set_representation(cache, plan, cut, width, height, dtype)
+            pieces.append(mesh_sets.SetGeometry(
+                positions=scene.positions, normals=scene.normals, tangents=scene.tangents, uv0=scene.uv0,
+                uv1=scene.uv1, page=scene.page, indices=scene.indices, triangle_material=scene.triangle_material))
+            bakes.append(reference.stats)
         else:
             own = dataclasses.replace(
                 imported, key=cache.key("subset", {"import": imported.key, "entries": plan.entries}),
@@ -643,20 +655,7 @@ def _sets_stage(manifest: Manifest, cache: StageCache, imported: ImportedMesh, s
             baked = _bake_stage(set_manifest, cache, _with_occluders(cache, unwrapped, imported, triangles), jobs,
                                 quiet, textures, cancel, scheduler, pages=unwrapped.pages)
             width, height = unwrapped.resolution
-            coefficients = baked.coefficients.reshape(-1, height, width, plan.order ** 2)
-            validity = baked.validity.reshape(-1, height, width).astype(bool)
-            if plan.kind == "raw":
-                representation = RepresentationSet("raw", plan.order, validity, visibility=coefficients.astype(dtype))
-            else:
-                key = cache.key("set_pca", {"bake": baked.key, "components": plan.components})
-                data = cache.load("set_pca", key)
-                if data is None:
-                    result = visibility_pca(coefficients, validity, plan.components, weights_dtype=np.float16)
-                    data = {"mean": result.mean, "basis": result.basis, "weights": result.weights}
-                    cache.store("set_pca", key, data)
-                representation = RepresentationSet("pca", plan.order, validity, pca=PcaVisibility(
-                    data["mean"].astype(np.float32), data["basis"].astype(np.float32),
-                    data["weights"].astype(np.float16).reshape(validity.shape + (plan.components,))))
+            representation = _set_representation(cache, plan, baked, width, height, dtype)
             pieces.append(mesh_sets.SetGeometry(
                 positions=unwrapped.positions, normals=unwrapped.normals, tangents=unwrapped.tangents,
                 uv0=unwrapped.uv0, uv1=unwrapped.uv1, page=unwrapped.page, indices=unwrapped.indices,
@@ -670,6 +669,24 @@ def _sets_stage(manifest: Manifest, cache: StageCache, imported: ImportedMesh, s
                                                np.dtype(dtype).itemsize))
     geometry, submeshes = mesh_sets.merged_geometry(pieces)
     return CookedSets(sets, summaries, geometry, submeshes, bakes, rays)
+
+
+def _set_representation(cache: StageCache, plan, baked: BakedLightmap, width: int, height: int,
+                        dtype) -> RepresentationSet:
+    """A set's bake as stored: raw in the storage precision, or its own PCA (cached)."""
+    coefficients = baked.coefficients.reshape(-1, height, width, plan.order ** 2)
+    validity = baked.validity.reshape(-1, height, width).astype(bool)
+    if plan.kind == "raw":
+        return RepresentationSet("raw", plan.order, validity, visibility=coefficients.astype(dtype))
+    key = cache.key("set_pca", {"bake": baked.key, "components": plan.components})
+    data = cache.load("set_pca", key)
+    if data is None:
+        result = visibility_pca(coefficients, validity, plan.components, weights_dtype=np.float16)
+        data = {"mean": result.mean, "basis": result.basis, "weights": result.weights}
+        cache.store("set_pca", key, data)
+    return RepresentationSet("pca", plan.order, validity, pca=PcaVisibility(
+        data["mean"].astype(np.float32), data["basis"].astype(np.float32),
+        data["weights"].astype(np.float16).reshape(validity.shape + (plan.components,))))
 
 
 def _with_occluders(cache: StageCache, unwrapped: UnwrappedMesh, imported: ImportedMesh,
@@ -954,7 +971,7 @@ def cook(manifest_path, output, *, jobs: int = 0, force: bool = False, quiet: bo
     manifest, baked, selected = timed("selection", _selection_stage, manifest, cache, unwrapped, baked, hashes)
     cooked_sets = compressed = None
     if manifest.per_mesh:
-        cooked_sets = timed("sets", _sets_stage, manifest, cache, imported, unwrapped, selected, jobs, quiet,
+        cooked_sets = timed("sets", _sets_stage, manifest, cache, imported, unwrapped, baked, selected, jobs, quiet,
                             texture_memory, check, scheduler)
     else:
         compressed = timed("pca", _pca_stage, manifest, cache, baked)

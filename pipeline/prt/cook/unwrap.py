@@ -337,6 +337,16 @@ def density_for_resolution(positions, indices, resolution: tuple[int, int], entr
     return 0.75 * math.sqrt(resolution[0] * resolution[1] / max(area, 1e-12))
 
 
+def achieved_density(positions, indices, uv, resolution: tuple[int, int], entries, scales) -> float:
+    """The texels per metre an unwrap gave: sqrt(chart texels / Σ area · lightmap_scale²),
+    whatever set it (an explicit resolution fitted afterwards, authored TEXCOORD_1)."""
+    corners = positions[indices]
+    area = 0.5 * np.linalg.norm(np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0]), axis=1)
+    weighted = float((area * np.asarray(scales, np.float64)[entries] ** 2).sum())
+    texels = uv_area(uv, indices) * resolution[0] * resolution[1]
+    return math.sqrt(texels / max(weighted, 1e-12))
+
+
 def lightmap_uvs(positions, normals, indices, uv1, *, uv_source: str, density: float | None,
                  resolution: tuple[int, int] | None, padding: int, where: str, entries=None, scales=None,
                  tight: bool = True, max_page_size: int = 0, chart_cache=None) -> Unwrapped:

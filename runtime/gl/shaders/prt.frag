@@ -6,6 +6,11 @@
 //   I = AO(uv1) * unshadowed,  AO = 1/pi Σ_{k<9} v_k h_k(n_g)       ambient occlusion x unshadowed
 //   I = albedo / pi * Σ_i v_i LH_i(n_g)                            classic PRT (geometric normal)
 //   I = albedo / pi * sqrt(4 pi) LH_0(n)                           unoccluded (v = 1: v_0 = sqrt(4 pi))
+// With the analytic sun (Renderer::set_sun) every shading method adds
+//   I_sun = albedo / pi * E max(n.s, 0) [n_g.s > 0] clamp(V(s), 0, 1)
+// with V(s) = Σ_i w_l v_i y_i(s) from the drawn visibility (raw: sun_visibility = w y(s);
+// PCA: the fourth lane of each lighting vector's first term holds b_m . (w y(s))), V = 1
+// without visibility, and n_g for n in classic PRT.
 // per_mesh is not a code here: the renderer draws each submesh with its representation
 // set's raw, PCA or unoccluded code and that set's textures (format 1.2).
 // n is the normal-mapped normal (glTF tangent space, +Y green); h(n) the clamped cosine of
@@ -40,6 +45,10 @@ uniform float normal_strength;
 uniform vec3 irradiance_light[9];   // unshadowed: order-3 lighting, RGB
 uniform int cosine_order;           // N_H of the PCA path
 uniform float cosine_scale[49];     // h_lm factors per coefficient (runtime/gl/src/renderer.cpp)
+uniform bool sun_enabled;
+uniform vec3 sun_direction;         // unit, towards the sun
+uniform vec3 sun_irradiance;        // RGB radiance x solid angle
+uniform vec4 sun_visibility[16];    // w_l y_i(s), i < N^2, in layers of four like the visibility
 
 layout(binding = 0) uniform sampler2D albedo_map;
 layout(binding = 1) uniform sampler2D normal_map;
@@ -138,6 +147,13 @@ vec2 lh_coordinates(vec3 d) {
   return (grid + 0.5) / size;  // texel centres at integers + 1/2
 }
 
+// E max(n.s, 0) [n_g.s > 0] clamp(V, 0, 1): the baked visibility covers the geometric
+// hemisphere only, as the reference does.
+vec3 sun_term(vec3 n, vec3 geometric, float visibility) {
+  if (!sun_enabled || dot(geometric, sun_direction) <= 0.0) return vec3(0.0);
+  return sun_irradiance * max(dot(n, sun_direction), 0.0) * clamp(visibility, 0.0, 1.0);
+}
+
 void main() {
   vec2 uv = material_uv * uv_scale + uv_offset;
   vec3 n = shading_normal(uv);
@@ -166,47 +182,59 @@ void main() {
     // classic PRT looks the table up with the interpolated geometric normal: no normal map
     // a set of a lower order than the table reads the table's first layers: they are that
     // order's table (docs/bundle-format.md), and its last layer is zero-padded past N^2
-    vec2 lh_uv = lh_coordinates(method == METHOD_CLASSIC_PRT ? normalize(world_normal) : n);
+    vec3 lookup_normal = method == METHOD_CLASSIC_PRT ? normalize(world_normal) : n;
+    vec2 lh_uv = lh_coordinates(lookup_normal);
+    float sun_visible = 0.0;
     for (int g = 0; g < visibility_layers; ++g) {
       vec4 v = texture(visibility, vec3(lightmap_uv, float(visibility_layer0 + g)));
       result.r += dot(v, texture(lh_table, vec3(lh_uv, float(g))));
       result.g += dot(v, texture(lh_table, vec3(lh_uv, float(lh_layers + g))));
       result.b += dot(v, texture(lh_table, vec3(lh_uv, float(2 * lh_layers + g))));
+      sun_visible += dot(v, sun_visibility[g]);
     }
+    result += sun_term(lookup_normal, normalize(world_normal), sun_visible);
   } else if (method == METHOD_UNOCCLUDED) {
     vec2 lh_uv = lh_coordinates(n);
     const float sqrt_4pi = 3.54490770181103;
     result = sqrt_4pi * vec3(texture(lh_table, vec3(lh_uv, 0.0)).x, texture(lh_table, vec3(lh_uv, float(lh_layers))).x,
                              texture(lh_table, vec3(lh_uv, float(2 * lh_layers))).x);
+    result += sun_term(n, normalize(world_normal), 1.0);
   } else if (method == METHOD_PCA && cosine_order == 3) {
     float h[9];
     cosine_basis(n, h);
     for (int k = 0; k < 9; ++k) result += pca_vectors[k].rgb * h[k];
+    float sun_visible = pca_vectors[0].w;
     for (int g = 0; 4 * g < pca_components; ++g) {
       vec4 w = texture(pca_weights, vec3(lightmap_uv, float(pca_layer0 + g)));
       for (int c = 0; c < 4 && 4 * g + c < pca_components; ++c) {
         vec3 sum = vec3(0.0);
         for (int k = 0; k < 9; ++k) sum += pca_vectors[(4 * g + c + 1) * 9 + k].rgb * h[k];
         result += w[c] * sum;
+        sun_visible += w[c] * pca_vectors[(4 * g + c + 1) * 9].w;
       }
     }
+    result += sun_term(n, normalize(world_normal), sun_visible);
   } else if (method == METHOD_PCA) {
     float h[49];
     int terms = cosine_order * cosine_order;
     cosine_basis_any(n, cosine_order, h);
     for (int k = 0; k < terms; ++k) result += pca_vectors_high[k].rgb * h[k];
+    float sun_visible = pca_vectors_high[0].w;
     for (int g = 0; 4 * g < pca_components; ++g) {
       vec4 w = texture(pca_weights, vec3(lightmap_uv, float(pca_layer0 + g)));
       for (int c = 0; c < 4 && 4 * g + c < pca_components; ++c) {
         vec3 sum = vec3(0.0);
         for (int k = 0; k < terms; ++k) sum += pca_vectors_high[(4 * g + c + 1) * terms + k].rgb * h[k];
         result += w[c] * sum;
+        sun_visible += w[c] * pca_vectors_high[(4 * g + c + 1) * terms].w;
       }
     }
+    result += sun_term(n, normalize(world_normal), sun_visible);
   } else {
     float h[9];
     cosine_basis(n, h);
     for (int k = 0; k < 9; ++k) result += irradiance_light[k] * h[k];
+    result += sun_term(n, normalize(world_normal), 1.0);  // unshadowed: the sun unshadowed too
     if (method == METHOD_AMBIENT_OCCLUSION) {
       // cosine-weighted ambient occlusion about the geometric normal from the baked
       // visibility's first three bands (the order-3 cosine has no higher ones)

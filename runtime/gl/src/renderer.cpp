@@ -3,6 +3,7 @@
 #include <glad/gl.h>
 
 #include "prt/clamped_cosine.h"
+#include "prt/sh.h"
 #include "prt/limits.h"
 
 #include <algorithm>
@@ -444,10 +445,46 @@ void Renderer::set_lighting(const float* coefficients, int order, bool update_ta
   upload_lh_table();
   timings_.lh_update_us = microseconds_since(start);
   start = std::chrono::steady_clock::now();
+  update_sun_buffers();
+  timings_.pca_update_us = microseconds_since(start);
+}
+
+void Renderer::update_sun_buffers() {
   if (pca_components_ > 0) update_pca_buffer(pca_buffer_, visibility_order_, pca_components_, pca_vectors_input_);
   for (const SetResources& set : sets_)
     if (set.pca_buffer) update_pca_buffer(set.pca_buffer, set.visibility_order, set.components, set.pca_vectors_input);
-  timings_.pca_update_us = microseconds_since(start);
+}
+
+void Renderer::set_sun(const std::array<float, 3>& direction, const std::array<float, 3>& irradiance,
+                       ShWindowKind window) {
+  if (window == ShWindowKind::nonnegative)
+    throw std::invalid_argument("set_sun: the visibility window must be none, hann, lanczos or sinc4");
+  for (float value : direction)
+    if (!std::isfinite(value)) throw std::invalid_argument("set_sun: the direction must be finite");
+  for (float value : irradiance)
+    if (!std::isfinite(value) || value < 0.0f) throw std::invalid_argument("set_sun: the irradiance must be finite and >= 0");
+  const double length = std::sqrt(double(direction[0]) * direction[0] + double(direction[1]) * direction[1] +
+                                  double(direction[2]) * direction[2]);
+  sun_enabled_ = (irradiance[0] > 0.0f || irradiance[1] > 0.0f || irradiance[2] > 0.0f) && length > 0.0;
+  sun_irradiance_ = sun_enabled_ ? irradiance : std::array<float, 3>{0, 0, 0};
+  sun_window_ = window;
+  if (length > 0.0)
+    for (int a = 0; a < 3; ++a) sun_direction_[std::size_t(a)] = float(direction[std::size_t(a)] / length);
+  // w_l y_i(s) at every visibility order: a set of order n uses its own window, not the bundle's
+  std::vector<double> y(64);
+  sh_evaluate<double>(kMaxVisibilityOrder, sun_direction_[0], sun_direction_[1], sun_direction_[2], y.data());
+  for (int order = kMinVisibilityOrder; order <= kMaxVisibilityOrder; ++order) {
+    const std::vector<double> weights = sh_window_weights(window, order);
+    std::array<float, 64>& out = sun_sh_[std::size_t(order)];
+    out.fill(0.0f);
+    for (int l = 0; l < order; ++l)
+      for (int i = l * l; i < (l + 1) * (l + 1); ++i) out[std::size_t(i)] = float(weights[std::size_t(l)] * y[std::size_t(i)]);
+  }
+  if (lh_table_) update_sun_buffers();
+}
+
+const float* Renderer::sun_visibility_sh(int visibility_order) const {
+  return sun_sh_[std::size_t(std::clamp(visibility_order, kMinVisibilityOrder, kMaxVisibilityOrder))].data();
 }
 
 // c_m = M_L^T b_m for the mean and every basis vector of order `visibility_order`: the
@@ -460,6 +497,17 @@ void Renderer::update_pca_buffer(unsigned buffer, int visibility_order, int comp
   std::vector<float> packed(count * terms * 4, 0.0f);
   for (std::size_t e = 0; e < count * terms; ++e)
     for (int c = 0; c < 3; ++c) packed[e * 4 + std::size_t(c)] = vectors[e * 3 + std::size_t(c)];
+  // the sun's visibility, V(s) = c_0 + Σ_m w_m c_m with c_m = b_m . (w y(s)): in the unused
+  // fourth lane of each vector's first term (b_0 is the mean)
+  if (sun_enabled_) {
+    const std::size_t coefficients = std::size_t(visibility_order) * visibility_order;
+    const float* sun = sun_visibility_sh(visibility_order);
+    for (std::size_t m = 0; m < count; ++m) {
+      double dot = 0.0;
+      for (std::size_t i = 0; i < coefficients; ++i) dot += double(input[m * coefficients + i]) * sun[i];
+      packed[m * terms * 4 + 3] = float(dot);
+    }
+  }
   glNamedBufferSubData(buffer, 0, GLsizeiptr(packed.size() * sizeof(float)), packed.data());
 }
 
@@ -492,6 +540,10 @@ void Renderer::render(RenderMethod method) {
   glUniform1i(glGetUniformLocation(program_, "lh_layers"), lh_layers);
   glUniform1i(glGetUniformLocation(program_, "visibility_layers"), lh_layers);
   glUniform1i(glGetUniformLocation(program_, "representation_set"), 0);
+  glUniform1i(glGetUniformLocation(program_, "sun_enabled"), sun_enabled_ ? 1 : 0);
+  glUniform3fv(glGetUniformLocation(program_, "sun_direction"), 1, sun_direction_.data());
+  glUniform3fv(glGetUniformLocation(program_, "sun_irradiance"), 1, sun_irradiance_.data());
+  glUniform4fv(glGetUniformLocation(program_, "sun_visibility"), 16, sun_visibility_sh(visibility_order_));
   glUniform1i(glGetUniformLocation(program_, "base_level_only"), base_level_only_ ? 1 : 0);
   glUniform3fv(glGetUniformLocation(program_, "irradiance_light"), 9, irradiance_);
   glUniform1i(glGetUniformLocation(program_, "cosine_order"), cosine_order_);
@@ -514,6 +566,7 @@ void Renderer::render(RenderMethod method) {
       glUniform1i(glGetUniformLocation(program_, "visibility_order"), set.visibility_order);
       glUniform1i(glGetUniformLocation(program_, "visibility_layers"), set.layers_per_page);
       glUniform1i(glGetUniformLocation(program_, "pca_components"), set.components);
+      glUniform4fv(glGetUniformLocation(program_, "sun_visibility"), 16, sun_visibility_sh(set.visibility_order));
       glBindTextureUnit(set.kind == RepresentationKind::pca ? 4 : 2, set.texture);
       if (set.pca_buffer) {
         if (cosine_order_ == 3) glBindBufferBase(GL_UNIFORM_BUFFER, 0, set.pca_buffer);

@@ -150,6 +150,7 @@ std::vector<double> sky_lighting(const SkySettings& settings, int order, int hei
   for (std::size_t p = 0; p < std::size_t(height) * width; ++p) sky_radiance(settings, &directions[3 * p], &image[3 * p]);
   std::vector<double> sky(std::size_t(order) * order * 3);
   project_latlong(order, image.data(), height, width, 3, LatLongFrame::y_up, sky.data());
+  if (!settings.include_sun) return sky;  // the dome alone (no window: it has no delta to ring)
 
   double sun[3], radiance[3];
   sun_direction(settings, sun);

@@ -15,6 +15,7 @@
 #include "prt/bundle_reader.h"
 #include "prt/lh_table.h"
 #include "prt/render_method.h"
+#include "prt/sh_window.h"
 
 namespace prt {
 
@@ -49,6 +50,21 @@ class Renderer {
   // ignored, missing ones are zero). Rebuilds the LH table and the PCA vectors unless
   // `update_tables` is false (the benchmark's "without LH update").
   void set_lighting(const float* coefficients, int order, bool update_tables = true);
+  // The sun as a light of its own (analytic sun): per pixel, beside the SH lighting (which
+  // should then hold the sky without its sun, sky.h include_sun = false),
+  //   I_sun = albedo/pi E max(n.s, 0) [n_g.s > 0] clamp(V(s), 0, 1),
+  //   V(s) = Σ_i w_l(i) v_i y_i(s)
+  // with s the unit direction towards the sun, E its irradiance (radiance x solid angle,
+  // RGB), v the baked visibility of the drawn representation (PCA: mean + Σ w_m b_m) and
+  // w the band weights of `window` at the representation's order (Hann by default: the
+  // reconstruction of a hard shadow rings, and the window keeps it near [0, 1]). Methods
+  // without visibility (unshadowed, unoccluded, a none set) use V = 1; classic PRT the
+  // geometric normal for n. A zero irradiance (or clear_sun) turns the term off.
+  void set_sun(const std::array<float, 3>& direction, const std::array<float, 3>& irradiance,
+               ShWindowKind window = ShWindowKind::hann);
+  void clear_sun() { set_sun({0, 1, 0}, {0, 0, 0}); }
+  bool has_sun() const { return sun_enabled_; }
+
   // Order N_H of the clamped cosine in the LH table and the PCA vectors: 3 (the default),
   // 5 or 7; the lighting used is then of order N + N_H - 1. The current lighting is kept
   // (cut to the new order, or padded with zeros) and the tables rebuilt. The unshadowed baseline stays order 3.
@@ -96,6 +112,8 @@ class Renderer {
   void load_sets(const BundleReader& bundle);
   void release_sets();
   void update_pca_buffer(unsigned buffer, int visibility_order, int components, const std::vector<float>& input);
+  void update_sun_buffers();
+  const float* sun_visibility_sh(int visibility_order) const;
   void draw_submesh(const Submesh& submesh);
 
   int width_, height_;
@@ -116,6 +134,12 @@ class Renderer {
   float irradiance_[27] = {0};
   float view_projection_[16] = {0};
   LhPath lh_path_ = LhPath::best;
+  bool sun_enabled_ = false;
+  std::array<float, 3> sun_direction_{0, 1, 0}, sun_irradiance_{0, 0, 0};
+  ShWindowKind sun_window_ = ShWindowKind::hann;
+  // per visibility order N (index N): w_l y_i(s) for i < N^2, padded to 64, the raw path's
+  // uniform and the PCA paths' per-component scalars b_m . (w y(s))
+  std::array<std::array<float, 64>, 9> sun_sh_{};
   FrameTimings timings_;
 };
 

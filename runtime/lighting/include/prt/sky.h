@@ -35,6 +35,9 @@ struct SkySettings {
   double turbidity = 3.0;        // 2 (clear) .. 10 (hazy); the model is fitted for 2..10
   double ground[3] = {0.05, 0.05, 0.05};
   ShWindowKind sun_window = ShWindowKind::hann;  // sh_window.h; nonnegative: of the sky plus the sun
+  // false: sky_lighting is the dome alone, for a renderer that adds the sun analytically
+  // (Renderer::set_sun: sun_direction, and sun_radiance x kSunSolidAngle as its irradiance)
+  bool include_sun = true;
 };
 
 constexpr double kSunSolidAngle = 6.87e-5;  // steradians (0.53 degree disc)
