@@ -188,6 +188,30 @@ class Evaluation:
         w = np.concatenate([np.ones((len(h), 1)), self.pca_weights()], axis=1)
         return self.albedo / np.pi * np.einsum("pm,mkc,pk->pc", w, c, h)
 
+    def sun_visibility(self, direction, window: str, source: str = "raw", order: int | None = None):
+        """V(s) = Σ_i w_l v_i y_i(s) clamped to [0, 1] (renderer.h set_sun), from the raw
+        visibility (cut to `order`) or the PCA reconstruction, unclamped and clamped."""
+        if source == "raw":
+            v = self.visibility()
+            count = v.shape[1] if order is None else order * order
+            v = v[:, :count]
+        else:
+            v = self.bundle.pca.mean[None].astype(np.float64) + self.pca_weights() @ self.bundle.pca.basis.astype(
+                np.float64)
+            count = v.shape[1]
+        n = int(round(np.sqrt(count)))
+        weights = np.repeat(prt.sh_window_weights(window, n), 2 * np.arange(n) + 1)
+        y = prt.sh_evaluate(n, np.asarray(direction, np.float64)[None])[0]
+        raw = v @ (weights * y)
+        return raw, np.clip(raw, 0.0, 1.0)
+
+    def sun(self, direction, irradiance, visibility, normals=None):
+        """ρ/π E max(n·s, 0) [n_g·s > 0] V: the analytic sun's term, (pixels, 3)."""
+        s = np.asarray(direction, np.float64)
+        n = self.shading if normals is None else normals
+        facing = np.maximum(n @ s, 0.0) * (self.geometric @ s > 0)
+        return self.albedo / np.pi * np.asarray(irradiance, np.float64)[None] * (facing * visibility)[:, None]
+
     def unshadowed(self, lighting):
         return self.albedo / np.pi * (self.cosine_basis() @ lighting[:9].astype(np.float64))
 

@@ -402,6 +402,80 @@ def test_per_mesh_draws_each_set_in_its_representation(renderer, scene, tmp_path
                                   whole["unoccluded"][drawn & (set_of_pixel == 2)])
 
 
+SUN = np.array([0.45, 0.6, 0.66]) / np.linalg.norm([0.45, 0.6, 0.66])
+SUN_IRRADIANCE = (3.0, 2.8, 2.5)
+
+
+def test_analytic_sun_matches_cpu_evaluation(renderer, scene):
+    """With the analytic sun every method adds ρ/π E max(n·s, 0) [n_g·s > 0] clamp(V(s), 0, 1)
+    to what it drew without it: raw and PCA with V from their visibility (Hann-windowed at
+    the bundle's order), classic PRT with the geometric normal, unshadowed and unoccluded
+    with V = 1. The sun term's share is held to the bounds of test_methods_match_cpu_evaluation
+    (its tilt spread included); where V(s) is within float16 storage of a clamp edge
+    the clamp may go either way, so those pixels are left out."""
+    order, path, bundle = scene
+    lighting = sun_lighting(order + 2)
+    setup_view(renderer, path, lighting)
+    rows, columns = interior_pixels(renderer)
+    evaluation = Evaluation(bundle, attributes_at(renderer, rows, columns))
+    without = {m: renderer.render_image(m)[rows, columns].astype(np.float64)
+               for m in ("raw", "pca", "classic_prt", "unshadowed", "unoccluded")}
+    renderer.set_sun(direction=tuple(SUN), irradiance=SUN_IRRADIANCE, window="hann")
+    assert renderer.has_sun
+    raw_v, raw_clamped = evaluation.sun_visibility(SUN, "hann")
+    pca_v, pca_clamped = evaluation.sun_visibility(SUN, "hann", source="pca")
+    # float16 steps of v times Σ|w y| bound how far the shader's V can be from the CPU's
+    edge = 2.0 ** -11 * np.abs(evaluation.visibility()).sum(axis=1) * np.abs(prt.sh_evaluate(order, SUN[None])).max()
+    terms = {
+        "raw": (lambda e: e.sun(SUN, SUN_IRRADIANCE, raw_clamped), raw_v),
+        "pca": (lambda e: e.sun(SUN, SUN_IRRADIANCE, pca_clamped), pca_v),
+        "classic_prt": (lambda e: e.sun(SUN, SUN_IRRADIANCE, raw_clamped, normals=e.geometric), raw_v),
+        "unshadowed": (lambda e: e.sun(SUN, SUN_IRRADIANCE, np.ones(len(e.albedo))), None),
+        "unoccluded": (lambda e: e.sun(SUN, SUN_IRRADIANCE, np.ones(len(e.albedo))), None),
+    }
+    lit = 0
+    for method, (formula, unclamped) in terms.items():
+        cpu = formula(evaluation)
+        gpu = renderer.render_image(method)[rows, columns].astype(np.float64) - without[method]
+        keep = np.ones(len(cpu), bool) if unclamped is None else (
+            (np.abs(unclamped) > edge + 1e-4) & (np.abs(unclamped - 1) > edge + 1e-4))
+        tilt = evaluation.tilt_spread(formula, NORMAL_TILT)
+        bound = (ALBEDO_STEP * evaluation.textured[:, None] * np.abs(cpu / np.maximum(evaluation.albedo, 1e-12))
+                 + tilt + 1e-5 * (np.abs(cpu) + np.abs(without[method])) + 1e-6)
+        if unclamped is not None:  # V's float16 rounding, within the clamp
+            bound += evaluation.albedo / np.pi * np.asarray(SUN_IRRADIANCE)[None] * edge[:, None]
+        error = np.abs(gpu - cpu)[keep]
+        assert keep.sum() > len(keep) // 2, method
+        assert np.all(error <= bound[keep]), (method, float(error.max()), float((error / bound[keep]).max()))
+        lit += int((cpu[keep].max(axis=1) > 1e-3).sum())
+    assert lit > 0
+    renderer.clear_sun()
+    assert not renderer.has_sun
+    np.testing.assert_array_equal(renderer.render_image("raw")[rows, columns], without["raw"])
+
+
+@pytest.mark.parametrize("direction", [(0.6, 0.0, 0.8), (0.3, -0.5, 0.81), (0.0, 1.0, 0.0), (1.0, 0.0, 0.0)],
+                         ids=["on the horizon", "below the horizon", "along the box's sides", "grazing the ground"])
+def test_analytic_sun_is_stable_where_methods_fail(renderer, scene, direction):
+    """A sun on the horizon, below it, exactly along the box's vertical faces and grazing the
+    ground: every shading method's image stays finite, non-negative and bounded by what the
+    sun can add (ρ/π E, the clamp holds V in [0, 1]) over the image without it."""
+    order, path, _ = scene
+    lighting = sun_lighting(order + 2)
+    setup_view(renderer, path, lighting)
+    methods = ("raw", "pca", "classic_prt", "unshadowed", "unoccluded")
+    without = {m: renderer.render_image(m) for m in methods}
+    renderer.set_sun(direction=direction, irradiance=SUN_IRRADIANCE)
+    for method in methods:
+        image = renderer.render_image(method)
+        added = image - without[method]
+        assert np.isfinite(image).all(), method
+        assert (added >= -1e-5 * np.abs(without[method]) - 1e-6).all(), (method, float(added.min()))
+        assert (added <= np.asarray(SUN_IRRADIANCE) / np.pi * (1 + 1e-5) + 1e-6).all(), method
+    with pytest.raises(ValueError, match="irradiance must be finite"):
+        renderer.set_sun(direction=direction, irradiance=(-1.0, 0.0, 0.0))
+
+
 def _paged_copy(bundle, pages, vertex_page, fill):
     """`bundle` (one page) as a paged lightmap: page p holds fill(p, layer array) of every
     per-texel array, and vertex v is on page vertex_page[v]."""

@@ -324,6 +324,8 @@ void Renderer::load_bundle(const BundleReader& bundle) {
   glTextureParameteri(lh_texture_, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
   glTextureParameteri(lh_texture_, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
   lighting_.clear();
+  sun_enabled_ = false;  // a new bundle starts unlit, the analytic sun off as well as the SH lighting
+  sun_irradiance_ = {0, 0, 0};
   build_lh_table();
   check_gl("bundle upload");
 }

@@ -59,7 +59,8 @@ class Renderer {
   // w the band weights of `window` at the representation's order (Hann by default: the
   // reconstruction of a hard shadow rings, and the window keeps it near [0, 1]). Methods
   // without visibility (unshadowed, unoccluded, a none set) use V = 1; classic PRT the
-  // geometric normal for n. A zero irradiance (or clear_sun) turns the term off.
+  // geometric normal for n. A zero irradiance (or clear_sun) turns the term off, and so
+  // does load_bundle (which also zeroes the SH lighting).
   void set_sun(const std::array<float, 3>& direction, const std::array<float, 3>& irradiance,
                ShWindowKind window = ShWindowKind::hann);
   void clear_sun() { set_sun({0, 1, 0}, {0, 0, 0}); }
