@@ -406,10 +406,11 @@ SUN = np.array([0.45, 0.6, 0.66]) / np.linalg.norm([0.45, 0.6, 0.66])
 SUN_IRRADIANCE = (3.0, 2.8, 2.5)
 
 
-def test_analytic_sun_matches_cpu_evaluation(renderer, scene):
+@pytest.mark.parametrize("window", ["none", "hann"])
+def test_analytic_sun_matches_cpu_evaluation(renderer, scene, window):
     """With the analytic sun every method adds ρ/π E max(n·s, 0) [n_g·s > 0] clamp(V(s), 0, 1)
-    to what it drew without it: raw and PCA with V from their visibility (Hann-windowed at
-    the bundle's order), classic PRT with the geometric normal, unshadowed and unoccluded
+    to what it drew without it: raw and PCA with V from their visibility (unwindowed, the
+    default, or Hann-windowed at the bundle's order), classic PRT with the geometric normal, unshadowed and unoccluded
     with V = 1. The sun term's share is held to the bounds of test_methods_match_cpu_evaluation
     (its tilt spread included); where V(s) is within float16 storage of a clamp edge
     the clamp may go either way, so those pixels are left out."""
@@ -420,10 +421,10 @@ def test_analytic_sun_matches_cpu_evaluation(renderer, scene):
     evaluation = Evaluation(bundle, attributes_at(renderer, rows, columns))
     without = {m: renderer.render_image(m)[rows, columns].astype(np.float64)
                for m in ("raw", "pca", "classic_prt", "unshadowed", "unoccluded")}
-    renderer.set_sun(direction=tuple(SUN), irradiance=SUN_IRRADIANCE, window="hann")
+    renderer.set_sun(direction=tuple(SUN), irradiance=SUN_IRRADIANCE, window=window)
     assert renderer.has_sun
-    raw_v, raw_clamped = evaluation.sun_visibility(SUN, "hann")
-    pca_v, pca_clamped = evaluation.sun_visibility(SUN, "hann", source="pca")
+    raw_v, raw_clamped = evaluation.sun_visibility(SUN, window)
+    pca_v, pca_clamped = evaluation.sun_visibility(SUN, window, source="pca")
     # float16 steps of v times Σ|w y| bound how far the shader's V can be from the CPU's
     edge = 2.0 ** -11 * np.abs(evaluation.visibility()).sum(axis=1) * np.abs(prt.sh_evaluate(order, SUN[None])).max()
     terms = {

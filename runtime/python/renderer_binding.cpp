@@ -149,7 +149,7 @@ void bind_renderer(py::module_& m) {
         } catch (const std::invalid_argument& error) {
           throw py::value_error(error.what());
         }
-      }, py::kw_only(), py::arg("direction"), py::arg("irradiance"), py::arg("window") = "hann",
+      }, py::kw_only(), py::arg("direction"), py::arg("irradiance"), py::arg("window") = "none",
          "The analytic sun (Renderer::set_sun): direction towards it, irradiance = radiance x solid angle (RGB), "
          "the band window of its visibility reconstruction. Light the SH with the sky alone (sky_lighting(sun=False)).")
       .def("clear_sun", [](PyRenderer& self) { self.current().clear_sun(); }, "Turn the analytic sun off.")

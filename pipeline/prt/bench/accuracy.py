@@ -24,7 +24,10 @@ against its parameter (where the bake's noise and PCA's truncation start to show
 storage compares float16 with float32 visibility and --sweep normals scales every normal
 map (0 to 4 times), pushing shading normals towards and past the geometric horizon; --sweep
 density bakes the lightmap at 3 to 24 texels per metre (thin occluders and contact shadows
-against memory)."""
+against memory); --sweep sun draws each method with the sun in the SH (Hann-windowed) and
+with the analytic sun (the dome alone in the SH, the sun per pixel: Renderer.set_sun) at
+cosine orders 3, 5 and 7, and prints how far the cut cosine biases an unoccluded up-facing
+surface either way."""
 
 from __future__ import annotations
 
@@ -36,9 +39,10 @@ import numpy as np
 
 from .. import ground_truth as gt
 from ..bundle import BundleReader
-from ..lighting import read_probe, sky_lighting
+from ..lighting import LUMINANCE, SUN_SOLID_ANGLE, read_probe, sky_lighting, sun_direction, sun_radiance
 from ..render import Renderer, bundle_view, frame_ms
-from ..sh import project_latlong
+from ..sh import (clamped_cosine_zonal, latlong_directions, latlong_row_solid_angles, project_latlong,
+                  zonal_rotate)
 from .common import REPOSITORY, write_json
 from ..cook.variants import variant_manifest
 from ..cook import cook
@@ -53,6 +57,8 @@ VARIANTS = {
                 for n in (4, 6) for storage in ("float16", "float32")],
     "normals": [(f"raw order 4, normal strength {s:g}", 4, 0, {"normal_strength": s}) for s in (0.0, 1.0, 2.0, 4.0)],
     "density": [(f"raw order 4, {d:g} texels/m", 4, 0, {"texels_per_metre": d}) for d in (3.0, 6.0, 12.0, 24.0)],
+    "sun": [("raw order 3", 3, 0, {}), ("raw order 4", 4, 0, {}), ("raw order 6", 6, 0, {}),
+            ("PCA 12", 6, 12, {}), ("PCA 24", 6, 24, {})],
 }
 SWEPT = {"rays": "rays_per_texel", "pca": "pca_components", "normals": "normal_strength",
          "density": "texels_per_metre"}
@@ -61,6 +67,13 @@ SWEPT = {"rays": "rays_per_texel", "pca": "pca_components", "normals": "normal_s
 def settings_for(name: str, sweep: str) -> list[tuple[str, str, int, str]]:
     """(label, method, cosine order, sun window) drawn for a variant."""
     method = "pca" if name.startswith("PCA") else "raw"
+    if sweep == "sun":  # the sun in the SH (Hann-windowed) against the analytic sun, at each cosine order
+        rows = [(f"{name}, sun in the SH", method, 3, "hann")]
+        rows += [(f"{name}, analytic sun, N_H {n}", method, n, "analytic") for n in (3, 5, 7)]
+        if name == "raw order 4":
+            rows += [("unshadowed, analytic sun", "unshadowed", 3, "analytic"),
+                     ("classic PRT (order 4), analytic sun", "classic_prt", 3, "analytic")]
+        return rows
     rows = [(name, method, 3, "hann")]
     if name == "raw order 4" and sweep == "methods":
         rows += [(f"{name}, N_H 5", method, 5, "hann"), (f"{name}, sun unwindowed", method, 3, "none"),
@@ -86,9 +99,42 @@ def view(renderer, path: Path, width: int, height: int) -> None:
 
 
 def set_sky(renderer, hour: float, cosine_order: int, window: str) -> None:
+    """The Preetham sky at `hour`: its sun in the SH under `window`, or with window
+    "analytic" the dome alone in the SH and the sun through Renderer.set_sun."""
     renderer.cosine_order = cosine_order
-    renderer.set_lighting(sky_lighting(renderer.lighting_order, hour=hour, sun_window=window)
-                          .astype(np.float32))
+    analytic = window == "analytic"
+    renderer.set_lighting(sky_lighting(renderer.lighting_order, hour=hour, sun_window="none" if analytic else window,
+                                       sun=not analytic).astype(np.float32))
+    if analytic:
+        renderer.set_sun(direction=tuple(sun_direction(hour=hour)),
+                         irradiance=tuple(SUN_SOLID_ANGLE * sun_radiance(hour=hour)))
+    else:
+        renderer.clear_sun()
+
+
+def cosine_bias(hours, cosine_orders=(3, 5, 7)) -> list[dict]:
+    """Unoccluded up-facing shading as a fraction of exact, with the cosine cut at N_H: the
+    whole sky (sun included) in the SH, against the dome alone in the SH plus the analytic
+    sun (exact for the sun). Exact: ∫ L max(y, 0) dω over the sky image and the sun disc;
+    SH: Σ_k L_k h_k(up) with L projected to order N_H (the product is then exact)."""
+    rows = []
+    for hour in hours:
+        sky = gt.sky(hour=hour)
+        height, width = sky.environment.shape[:2]
+        up = latlong_directions(height, width)[..., 1]  # the y_up frame's
+        weight = np.asarray(latlong_row_solid_angles(height, width))[:, None] * np.maximum(up, 0.0)
+        dome = (sky.environment.astype(np.float64) * weight[..., None]).sum(axis=(0, 1))
+        sun = sky.sun_irradiance * max(float(sky.sun_direction[1]), 0.0)
+        exact = (dome + sun) @ LUMINANCE
+        row = {"hour": hour}
+        for n in cosine_orders:
+            h = zonal_rotate(clamped_cosine_zonal(n), np.array([[0.0, 1.0, 0.0]]))[0]
+            whole = sky_lighting(n, hour=hour, sun_window="none") @ LUMINANCE
+            alone = project_latlong(sky.environment, n, frame="y_up") @ LUMINANCE
+            row[f"whole in the SH, N_H {n}"] = float(h @ whole / exact)
+            row[f"analytic sun, N_H {n}"] = float((h @ alone + sun @ LUMINANCE) / exact)
+        rows.append(row)
+    return rows
 
 
 class ProbeSource:
@@ -177,7 +223,8 @@ def main(argv: list[str] | None = None) -> int:
                         help="methods (default): every method and baseline; rays: raw order 4 baked with 16..1024 "
                              "rays per texel; pca: PCA M = 1..16 at order 4; storage: float16 against float32 "
                              "visibility at orders 4 and 6; normals: normal maps at 0..4 times their strength; "
-                             "density: the lightmap at 3..24 texels per metre")
+                             "density: the lightmap at 3..24 texels per metre; sun: the sun in the SH against "
+                             "the analytic sun at N_H 3, 5, 7")
     args = parser.parse_args(argv)
     if args.chart:
         try:
@@ -248,7 +295,15 @@ def main(argv: list[str] | None = None) -> int:
     noise = max(e["reference_relative_noise"] for row in rows for e in row["lightings"].values())
     print(f"(columns per lighting: relative RMSE / PSNR / p99 of |error| over the mean; reference noise at most "
           f"{noise:.4f} relative RMS)")
-    result = {"scene": str(args.scene), "size": [width, height], "time_size": [time_width, time_height],
+    if args.sweep == "sun":
+        bias = cosine_bias(args.hours)
+        result_bias = {"cosine_bias": bias}
+        for row in bias:
+            print(f"{row['hour']:g} h: unoccluded up-facing shading / exact: " + ", ".join(
+                f"{key} {value:.3f}" for key, value in row.items() if key != "hour"))
+    else:
+        result_bias = {}
+    result = {**result_bias, "scene": str(args.scene), "size": [width, height], "time_size": [time_width, time_height],
               "sweep": args.sweep, "samples": args.samples, "hours": args.hours,
               "probes": [str(p) for p in args.probe], "rows": rows, "reference_relative_noise_max": noise}
     if args.json:

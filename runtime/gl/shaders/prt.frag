@@ -8,7 +8,8 @@
 //   I = albedo / pi * sqrt(4 pi) LH_0(n)                           unoccluded (v = 1: v_0 = sqrt(4 pi))
 // With the analytic sun (Renderer::set_sun) every shading method adds
 //   I_sun = albedo / pi * E max(n.s, 0) [n_g.s > 0] clamp(V(s), 0, 1)
-// with V(s) = Σ_i w_l v_i y_i(s) from the drawn visibility (raw: sun_visibility = w y(s);
+// with V(s) = Σ_i w_l v_i y_i(s) from the drawn visibility (w: 1 unless a window is asked
+// for; raw: sun_visibility = w y(s);
 // PCA: the fourth lane of each lighting vector's first term holds b_m . (w y(s))), V = 1
 // without visibility, and n_g for n in classic PRT.
 // per_mesh is not a code here: the renderer draws each submesh with its representation

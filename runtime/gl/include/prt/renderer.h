@@ -56,13 +56,15 @@ class Renderer {
   //   V(s) = Σ_i w_l(i) v_i y_i(s)
   // with s the unit direction towards the sun, E its irradiance (radiance x solid angle,
   // RGB), v the baked visibility of the drawn representation (PCA: mean + Σ w_m b_m) and
-  // w the band weights of `window` at the representation's order (Hann by default: the
-  // reconstruction of a hard shadow rings, and the window keeps it near [0, 1]). Methods
+  // w the band weights of `window` at the representation's order: none by default, the
+  // clamp alone keeping V in [0, 1] (measured on the house against the ground truth, raw
+  // order 4 at 07:00: relative RMSE 0.119 unwindowed, 0.152 Lanczos, 0.171 Hann: a window
+  // blurs the sun's shadow edge further; docs/accuracy.md). Methods
   // without visibility (unshadowed, unoccluded, a none set) use V = 1; classic PRT the
   // geometric normal for n. A zero irradiance (or clear_sun) turns the term off, and so
   // does load_bundle (which also zeroes the SH lighting).
   void set_sun(const std::array<float, 3>& direction, const std::array<float, 3>& irradiance,
-               ShWindowKind window = ShWindowKind::hann);
+               ShWindowKind window = ShWindowKind::none);
   void clear_sun() { set_sun({0, 1, 0}, {0, 0, 0}); }
   bool has_sun() const { return sun_enabled_; }
 
@@ -137,7 +139,7 @@ class Renderer {
   LhPath lh_path_ = LhPath::best;
   bool sun_enabled_ = false;
   std::array<float, 3> sun_direction_{0, 1, 0}, sun_irradiance_{0, 0, 0};
-  ShWindowKind sun_window_ = ShWindowKind::hann;
+  ShWindowKind sun_window_ = ShWindowKind::none;
   // per visibility order N (index N): w_l y_i(s) for i < N^2, padded to 64, the raw path's
   // uniform and the PCA paths' per-component scalars b_m . (w y(s))
   std::array<std::array<float, 64>, 9> sun_sh_{};
