@@ -4,15 +4,18 @@
 //                                                    2 PCA, 3 unshadowed, L toggles the LH update,
 //                                                    [ ] time of day, A animates the day, P cycles
 //                                                    sky / each probe / probe day cycle,
-//                                                    S saves demo.png, Esc quits
+//                                                    U toggles the analytic sun, S saves
+//                                                    demo.png, Esc quits
 //   prt-demo BUNDLE --headless --out frame.png [--size WxH] [--method auto|raw|pca|per_mesh|unshadowed]
-//   sky options everywhere: --hour H --turbidity T --latitude L --day D --sun-window W
+//   sky options everywhere: --hour H --turbidity T --latitude L --day D --sun analytic|sh
+//                           --sun-window W
 //   prt-demo BUNDLE --bench [--frames N] [--size WxH] [--json FILE]
 //   (in the window, --frames N closes it after N frames and --out saves the last one)
 //
 // View: the bundle's camera hint, else the geometry framed (scene_view.h). Lighting: the
-// Preetham sky with its Hann-windowed sun at --hour (45N, midsummer, turbidity 3; order
-// N + 2); the window also offers the probes. --bench moves the camera and the sun (09:00 to
+// Preetham sky at --hour (45N, midsummer, turbidity 3; order N + 2), its sun analytic
+// (per pixel, Renderer::set_sun) or, with --sun sh, Hann-windowed in the SH; the window
+// also offers the probes. --bench moves the camera and the sun (09:00 to
 // 15:00) across its frames, with the SH lighting computed before each timed frame. Frame
 // time is CPU wall clock around the LH update + draw + glFinish (GL timer queries mean
 // nothing on llvmpipe).
@@ -48,13 +51,15 @@ struct Options {
   double hour = 10.5;
   prt::SkySettings sky;  // turbidity, day, latitude, sun window; the hour comes from `hour`
   bool headless = false, bench = false, frames_given = false, out_given = false;
+  bool analytic_sun = true;  // --sun analytic (the default) or sh: the sun per pixel, or in the SH lighting
   int width = 960, height = 540, frames = 30, cosine_order = 3;
 };
 
 [[noreturn]] void usage(const char* message) {
   std::fprintf(stderr, "prt-demo: %s\nusage: prt-demo BUNDLE [--headless --out FILE.png] [--bench [--frames N] [--json F]] "
                        "[--size WxH] [--method auto|raw|pca|per_mesh|unshadowed] [--hour H] [--turbidity T] [--latitude L] [--day D] "
-                       "[--sun-window none|hann|lanczos|sinc4|nonnegative] [--cosine-order 3|5|7] [--probes DIR]\n", message);
+                       "[--sun analytic|sh] [--sun-window none|hann|lanczos|sinc4|nonnegative] [--cosine-order 3|5|7] [--probes DIR]\n",
+               message);
   std::exit(2);
 }
 
@@ -81,10 +86,13 @@ Options parse(int argc, char** argv) {
     if (a == "--help" || a == "-h") {
       std::printf("usage: prt-demo BUNDLE [--headless --out FILE.png] [--bench [--frames N] [--json F]] [--size WxH] "
                   "[--method auto|raw|pca|per_mesh|unshadowed]\n"
-                  "                [--hour H] [--turbidity T] [--latitude L] [--day D] [--sun-window W] [--probes DIR]\n"
+                  "                [--hour H] [--turbidity T] [--latitude L] [--day D] [--sun analytic|sh] [--sun-window W]\n"
+                  "                [--probes DIR]\n"
                   "                [--cosine-order 3|5|7]   (clamped-cosine order of the LH table and PCA vectors)\n"
                   "Sky: Preetham 1999 at solar time H (default 10.5), turbidity T (3, in 1.7..12), latitude L\n"
-                  "(45), day of year D (172), sun window W (hann). The window also offers the probes in DIR.\n");
+                  "(45), day of year D (172). The sun: analytic (default: per pixel, exact cosine, its shadow from the\n"
+                  "baked visibility) or sh (in the SH lighting, windowed by W, default hann). The window also offers the\n"
+                  "probes in DIR; keys: U toggles the analytic sun.\n");
       std::exit(0);
     } else if (a == "--headless") o.headless = true;
     else if (a == "--bench") o.bench = true;
@@ -97,6 +105,11 @@ Options parse(int argc, char** argv) {
     else if (a == "--latitude") o.sky.latitude_degrees = number(value(), a);
     else if (a == "--day") o.sky.day_of_year = number(value(), a);
     else if (a == "--sun-window") o.sky.sun_window = sun_window_of(value());
+    else if (a == "--sun") {
+      const std::string kind = value();
+      if (kind != "analytic" && kind != "sh") usage("--sun must be analytic or sh");
+      o.analytic_sun = kind == "analytic";
+    }
     else if (a == "--cosine-order") {
       const double n = number(value(), a);
       if (!prt::is_cosine_order(int(n)) || n != std::floor(n)) usage("--cosine-order must be 3, 5 or 7");
@@ -134,10 +147,31 @@ prt::RenderMethod method_of(const std::string& name, const prt::Renderer& render
   usage("--method must be auto, raw, pca, per_mesh or unshadowed");
 }
 
-std::vector<float> daylight(int order, prt::SkySettings sky, double hour) {
+std::vector<float> daylight(int order, prt::SkySettings sky, double hour, bool analytic_sun = false) {
   sky.hour = hour;
+  sky.include_sun = !analytic_sun;
   const std::vector<double> c = prt::sky_lighting(sky, order, 64);
   return std::vector<float>(c.begin(), c.end());
+}
+
+// The sky at `hour` (`lighting`: daylight of the same settings): with the analytic sun, the
+// dome in the SH and the sun per pixel (Renderer::set_sun, irradiance = radiance x solid
+// angle); else all of it in the SH.
+void light_sky(prt::Renderer& renderer, const std::vector<float>& lighting, prt::SkySettings sky, double hour,
+               bool analytic_sun, bool update = true) {
+  renderer.set_lighting(lighting.data(), renderer.lighting_order(), update);
+  if (!analytic_sun) {
+    renderer.clear_sun();
+    return;
+  }
+  if (!update && renderer.has_sun()) return;  // "without the LH update": the sun's vectors kept too
+  sky.hour = hour;
+  double direction[3], radiance[3];
+  prt::sun_direction(sky, direction);
+  prt::sun_radiance(sky, radiance);
+  renderer.set_sun({float(direction[0]), float(direction[1]), float(direction[2])},
+                   {float(prt::kSunSolidAngle * radiance[0]), float(prt::kSunSolidAngle * radiance[1]),
+                    float(prt::kSunSolidAngle * radiance[2])});
 }
 
 // The window's lighting: the Preetham sky at `hour`, one of the probes, or the probes
@@ -270,9 +304,10 @@ int bench(const Options& o) {
       for (int f = 0; f < o.frames + 2; ++f) {  // two warm-up frames (shader compilation)
         const float t = float(f) / float(o.frames);
         renderer.set_camera(prt::orbit_camera(view, view.yaw - 0.4f + 0.8f * t, view.pitch));
-        const std::vector<float> lighting = daylight(order, o.sky, 9.0 + 6.0 * double(t));
+        const double hour = 9.0 + 6.0 * double(t);
+        const std::vector<float> lighting = daylight(order, o.sky, hour, o.analytic_sun);
         const auto start = std::chrono::steady_clock::now();
-        renderer.set_lighting(lighting.data(), order, update == 1 || f == 0);
+        light_sky(renderer, lighting, o.sky, hour, o.analytic_sun, update == 1 || f == 0);
         renderer.render(method);
         if (f >= 2) frames.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
       }
@@ -299,9 +334,8 @@ int headless(const Options& o) {
   Scene scene(o);
   prt::Renderer& renderer = scene.renderer;
   const prt::OrbitView& view = scene.view;
-  const int order = renderer.lighting_order();
-  const std::vector<float> lighting = daylight(order, o.sky, o.hour);
-  renderer.set_lighting(lighting.data(), order);
+  light_sky(renderer, daylight(renderer.lighting_order(), o.sky, o.hour, o.analytic_sun), o.sky, o.hour,
+            o.analytic_sun);
   if (!view.note.empty()) std::printf("prt-demo: %s: %s; framing the geometry\n", o.bundle.c_str(), view.note.c_str());
   renderer.set_camera(prt::orbit_camera(view, view.yaw, view.pitch));
   renderer.render(method_of(o.method, renderer));
@@ -339,7 +373,7 @@ int window(const Options& o) {
     const int order = renderer.lighting_order();
     float yaw = view.yaw, pitch = view.pitch;
     double hour = o.hour;
-    bool update = true, animate = false;
+    bool update = true, animate = false, analytic_sun = o.analytic_sun;
     DemoLighting lighting_source = DemoLighting::load(o.probes, order, o.sky);
     prt::RenderMethod method = method_of(o.method, renderer);
     double last_x = 0, last_y = 0;
@@ -370,6 +404,10 @@ int window(const Options& o) {
                                                (glfwGetKey(handle, GLFW_KEY_DOWN) == GLFW_PRESS)), -0.2f, 1.4f);
       hour += 0.05 * double((glfwGetKey(handle, GLFW_KEY_RIGHT_BRACKET) == GLFW_PRESS) -
                             (glfwGetKey(handle, GLFW_KEY_LEFT_BRACKET) == GLFW_PRESS));
+      static bool u_down = false;
+      const bool u_now = glfwGetKey(handle, GLFW_KEY_U) == GLFW_PRESS;
+      if (u_now && !u_down) analytic_sun = !analytic_sun;
+      u_down = u_now;
       static bool a_down = false, p_down = false;
       const bool a_now = glfwGetKey(handle, GLFW_KEY_A) == GLFW_PRESS, p_now = glfwGetKey(handle, GLFW_KEY_P) == GLFW_PRESS;
       if (a_now && !a_down) animate = !animate;
@@ -391,8 +429,13 @@ int window(const Options& o) {
       last_y = y;
       renderer.set_camera(prt::orbit_camera(view, yaw, pitch));
       const auto start = std::chrono::steady_clock::now();
-      const std::vector<float> lighting = lighting_source.at(order, o.sky, hour);
-      renderer.set_lighting(lighting.data(), order, update);
+      if (lighting_source.mode == 0) {
+        light_sky(renderer, daylight(order, o.sky, hour, analytic_sun), o.sky, hour, analytic_sun, update);
+      } else {
+        const std::vector<float> lighting = lighting_source.at(order, o.sky, hour);
+        renderer.set_lighting(lighting.data(), order, update);
+        renderer.clear_sun();  // a probe's light is all in its SH
+      }
       renderer.render(method);
       const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
       if (glfwGetKey(handle, GLFW_KEY_S) == GLFW_PRESS) {

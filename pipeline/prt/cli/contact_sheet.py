@@ -1,8 +1,9 @@
 """prt-contact-sheet: renders a bundle across the day, headless, into one PNG.
 
---lighting sky (default): six times of day under the Preetham sky with its Hann-windowed
-sun (latitude 45°N, midsummer, turbidity 3 unless --latitude, --day, --turbidity say
-otherwise; prt.sky_lighting) and two real probes (courtyard, sunset). --lighting probes:
+--lighting sky (default): six times of day under the Preetham sky with its sun drawn
+analytically (Renderer.set_sun; --sun sh puts it Hann-windowed in the SH instead; latitude
+45°N, midsummer, turbidity 3 unless --latitude, --day, --turbidity say otherwise;
+prt.sky_lighting) and two real probes (courtyard, sunset). --lighting probes:
 six times of day from the real probes blended through the day (sunrise 06:30, courtyard
 10:00, city 13:00, forest 16:00, sunset 18:30, night 22:00; prt.lighting.DayCycle, the
 day cycle prt-demo shows), each turned about the vertical so its light comes from the sky's
@@ -26,7 +27,8 @@ import numpy as np
 
 from ..atomic import atomic_write_bytes
 from ..bundle import BundleError
-from ..lighting import DAY_CYCLE_KEYS, probe_day_cycle, probe_lighting, sky_lighting
+from ..lighting import (DAY_CYCLE_KEYS, SUN_SOLID_ANGLE, probe_day_cycle, probe_lighting, sky_lighting, sun_direction,
+                        sun_radiance)
 from ..render import Renderer, bundle_view, tone_map
 from . import quiet_broken_pipe
 
@@ -61,6 +63,9 @@ def parse_arguments(argv):
     parser.add_argument("--day", type=float, default=172.0, help="sky: day of year (default 172, midsummer)")
     parser.add_argument("--turbidity", type=float, default=3.0, help="sky: haze, 1.7..12 (default 3)")
     parser.add_argument("--hour", type=float, default=7.0, help="windows sheet: solar time (default 7)")
+    parser.add_argument("--sun", default="analytic", choices=["analytic", "sh"],
+                        help="sky sheet: the sun per pixel (analytic, the default: Renderer.set_sun) or in the SH "
+                             "lighting (Hann-windowed); the windows sheet always puts it in the SH")
     args = parser.parse_args(argv)
     try:
         args.width, args.height = (int(v) for v in args.size.split("x"))
@@ -74,25 +79,33 @@ def parse_arguments(argv):
     return args
 
 
-def tiles_for(args, order: int) -> list[tuple[str, np.ndarray, str]]:
-    """(label, SH lighting, method) per tile."""
+def tiles_for(args, order: int) -> list[tuple[str, np.ndarray, str, tuple | None]]:
+    """(label, SH lighting, method, analytic sun: (direction, irradiance) or None) per tile."""
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UserWarning)  # the probes' negative texels are repaired (docs/lighting.md)
         singles = {name: probe_lighting(args.probes / f"{name}.exr", order) for name in SINGLE[args.lighting]}
         if args.lighting == "probes":
             # each probe turned so its light comes from the sky's sun azimuth at its key hour
             cycle = probe_day_cycle(args.probes, order, day_of_year=args.day, latitude=args.latitude)
-            tiles = [(f"{clock(h)}  probe day cycle", cycle.lighting(h), args.method) for h in HOURS]
+            tiles = [(f"{clock(h)}  probe day cycle", cycle.lighting(h), args.method, None) for h in HOURS]
         elif args.lighting == "sky":
             hemisphere = "N" if args.latitude >= 0 else "S"
             where = f"{abs(args.latitude):g}{hemisphere}, day {args.day:g}, T {args.turbidity:g}"
-            tiles = [(f"{clock(h)}  sky, {where}", sky_lighting(order, hour=h, **sky_settings(args)), args.method)
-                     for h in SKY_HOURS]
+            analytic = args.sun == "analytic"
+            tiles = [(f"{clock(h)}  sky, {where}", sky_lighting(order, hour=h, sun=not analytic, **sky_settings(args)),
+                      args.method, sun_of(args, h) if analytic else None) for h in SKY_HOURS]
         else:
             tiles = [(f"{clock(args.hour)} {method}, sun window {window}",
-                      sky_lighting(order, hour=args.hour, sun_window=window, **sky_settings(args)), method)
+                      sky_lighting(order, hour=args.hour, sun_window=window, **sky_settings(args)), method, None)
                      for method in (args.method, "unshadowed") for window in WINDOWS]
-    return tiles + [(f"probe: {name}", lighting, args.method) for name, lighting in singles.items()]
+    return tiles + [(f"probe: {name}", lighting, args.method, None) for name, lighting in singles.items()]
+
+
+def sun_of(args, hour: float) -> tuple:
+    """The sky's sun at `hour` for Renderer.set_sun: its direction and irradiance (radiance x solid angle)."""
+    settings = sky_settings(args)
+    direction = sun_direction(hour=hour, day_of_year=settings["day_of_year"], latitude=settings["latitude"])
+    return tuple(direction), tuple(SUN_SOLID_ANGLE * sun_radiance(hour=hour, **settings))
 
 
 @quiet_broken_pipe
@@ -123,8 +136,12 @@ def main(argv: list[str] | None = None) -> int:
     tiles = tiles_for(args, renderer.lighting_order)
     columns = len(WINDOWS) if args.lighting == "windows" else 4
     sheet = Image.new("RGB", (columns * width, -(-len(tiles) // columns) * height))
-    for index, (label, lighting, method) in enumerate(tiles):
+    for index, (label, lighting, method, sun) in enumerate(tiles):
         renderer.set_lighting(np.ascontiguousarray(lighting, dtype=np.float32))
+        if sun is None:
+            renderer.clear_sun()
+        else:
+            renderer.set_sun(direction=sun[0], irradiance=sun[1])
         radiance = renderer.render_image(method)
         if args.lighting == "windows":
             pixels = radiance[drawn]
