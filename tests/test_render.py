@@ -455,26 +455,88 @@ def test_analytic_sun_matches_cpu_evaluation(renderer, scene, window):
     np.testing.assert_array_equal(renderer.render_image("raw")[rows, columns], without["raw"])
 
 
+BOX = (np.array([-0.6, 0.0, -0.6]), np.array([0.6, 1.6, 0.6]))  # the render scene's box (SCENE)
+# from behind the box as the render view sees it: its shadow falls towards the camera
+SHADOW_SUN = np.array([-0.6, 0.5, -0.62]) / np.linalg.norm([-0.6, 0.5, -0.62])
+
+
+def sun_reaches(points, direction, low=BOX[0], high=BOX[1]):
+    """Whether the ray from each point towards the sun misses the box (slab test, t > 0)."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        inverse = 1.0 / np.asarray(direction, np.float64)
+        near = (low[None] - points) * inverse
+        far = (high[None] - points) * inverse
+    entry = np.minimum(near, far).max(axis=1)
+    leave = np.maximum(near, far).min(axis=1)
+    return ~(leave >= np.maximum(entry, 1e-6))
+
+
+def test_sun_shadow_map_gives_the_hard_shadow(renderer, scene):
+    """With the sun's shadow map, the sun term of raw, PCA and unoccluded is ρ/π E max(n·s, 0)
+    [n_g·s > 0] V with V the exact hard shadow of the box (a ray-box test from each pixel's
+    world position), 0 or 1, wherever the shadow does not change within 3 map texels of the
+    pixel (the PCF footprint and the depth bias sit closer to the edge); the baked V(s)
+    cannot do that (its shadow is soft), and the unshadowed baseline stays unshadowed."""
+    order, path, bundle = scene
+    lighting = sun_lighting(order + 2)
+    setup_view(renderer, path, lighting)
+    rows, columns = interior_pixels(renderer, count=2000)
+    evaluation = Evaluation(bundle, attributes_at(renderer, rows, columns))
+    position = renderer.render_image("position", alpha=True)[rows, columns, :3].astype(np.float64)
+    methods = ("raw", "pca", "unoccluded", "unshadowed")
+    without = {m: renderer.render_image(m)[rows, columns].astype(np.float64) for m in methods}
+    renderer.sun_shadow_map = 2048
+    renderer.set_sun(direction=tuple(SHADOW_SUN), irradiance=SUN_IRRADIANCE)
+    corners = np.array([[-2.5, 0.0, -2.5], [2.5, 1.6, 2.5]])
+    texel = np.linalg.norm(corners[1] - corners[0]) / 2048  # 2 r / resolution
+    start = position + evaluation.geometric * 1e-4
+    visible = sun_reaches(start, SHADOW_SUN)
+    steady = np.ones(len(start), bool)
+    for angle in np.linspace(0.0, 2 * np.pi, 8, endpoint=False):
+        shift = 3 * texel * np.array([np.cos(angle), 0.0, np.sin(angle)])
+        steady &= sun_reaches(start + shift, SHADOW_SUN) == visible
+    assert (~visible & steady).sum() > 20 and (visible & steady).sum() > 20  # shadow and light both judged
+    for method in methods:
+        gpu = renderer.render_image(method)[rows, columns].astype(np.float64) - without[method]
+        exact = visible.astype(float) if method != "unshadowed" else np.ones(len(visible))
+        formula = lambda e, v=exact: e.sun(SHADOW_SUN, SUN_IRRADIANCE, v)  # noqa: E731
+        cpu = formula(evaluation)
+        bound = (ALBEDO_STEP * evaluation.textured[:, None] * np.abs(cpu / np.maximum(evaluation.albedo, 1e-12))
+                 + evaluation.tilt_spread(formula, NORMAL_TILT) + 1e-5 * (np.abs(cpu) + np.abs(without[method]))
+                 + 1e-6)
+        error = np.abs(gpu - cpu)[steady]
+        assert np.all(error <= bound[steady]), (method, float(error.max()))
+    renderer.sun_shadow_map = 0
+    baked = renderer.render_image("raw")[rows, columns].astype(np.float64) - without["raw"]
+    hard = evaluation.sun(SHADOW_SUN, SUN_IRRADIANCE, visible.astype(float))
+    assert np.abs(baked - hard)[steady].max() > 0.05 * np.abs(hard).max()  # the bake's shadow is soft
+
+
 @pytest.mark.parametrize("direction", [(0.6, 0.0, 0.8), (0.3, -0.5, 0.81), (0.0, 1.0, 0.0), (1.0, 0.0, 0.0)],
                          ids=["on the horizon", "below the horizon", "along the box's sides", "grazing the ground"])
 def test_analytic_sun_is_stable_where_methods_fail(renderer, scene, direction):
     """A sun on the horizon, below it, exactly along the box's vertical faces and grazing the
-    ground: every shading method's image stays finite, non-negative and bounded by what the
-    sun can add (ρ/π E, the clamp holds V in [0, 1]) over the image without it."""
+    ground, with the baked V(s) and with a shadow map: every shading method's image stays
+    finite, non-negative and bounded by what the sun can add (ρ/π E, V in [0, 1]) over the
+    image without it."""
     order, path, _ = scene
     lighting = sun_lighting(order + 2)
     setup_view(renderer, path, lighting)
     methods = ("raw", "pca", "classic_prt", "unshadowed", "unoccluded")
     without = {m: renderer.render_image(m) for m in methods}
     renderer.set_sun(direction=direction, irradiance=SUN_IRRADIANCE)
-    for method in methods:
+    for method, shadow_map in ((m, s) for s in (0, 1024) for m in methods):
+        renderer.sun_shadow_map = shadow_map
         image = renderer.render_image(method)
         added = image - without[method]
         assert np.isfinite(image).all(), method
         assert (added >= -1e-5 * np.abs(without[method]) - 1e-6).all(), (method, float(added.min()))
         assert (added <= np.asarray(SUN_IRRADIANCE) / np.pi * (1 + 1e-5) + 1e-6).all(), method
+    renderer.sun_shadow_map = 0
     with pytest.raises(ValueError, match="irradiance must be finite"):
         renderer.set_sun(direction=direction, irradiance=(-1.0, 0.0, 0.0))
+    with pytest.raises(ValueError, match="64..8192"):
+        renderer.sun_shadow_map = 16
 
 
 def _paged_copy(bundle, pages, vertex_page, fill):

@@ -19,14 +19,16 @@ set_source_files_properties(${CMAKE_CURRENT_BINARY_DIR}/glad/src/gl.c PROPERTIES
 # The GLSL sources are compiled into the library (edits re-run the configure step).
 file(READ shaders/prt.vert PRT_VERTEX_SHADER)
 file(READ shaders/prt.frag PRT_FRAGMENT_SHADER)
+file(READ shaders/depth.frag PRT_DEPTH_SHADER)
 configure_file(src/shaders_embedded.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/shaders_embedded.cpp @ONLY)
-set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS shaders/prt.vert shaders/prt.frag)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS shaders/prt.vert shaders/prt.frag shaders/depth.frag)
 
 add_library(prt_gl STATIC
   src/gl_context.cpp
   src/render_method.cpp
   src/renderer.cpp
   src/scene_view.cpp
+  src/sun_shadow.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/glad/src/gl.c
   ${CMAKE_CURRENT_BINARY_DIR}/shaders_embedded.cpp
 )

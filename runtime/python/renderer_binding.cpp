@@ -154,6 +154,16 @@ void bind_renderer(py::module_& m) {
          "the band window of its visibility reconstruction. Light the SH with the sky alone (sky_lighting(sun=False)).")
       .def("clear_sun", [](PyRenderer& self) { self.current().clear_sun(); }, "Turn the analytic sun off.")
       .def_property_readonly("has_sun", [](PyRenderer& self) { return self.renderer->has_sun(); })
+      .def_property("sun_shadow_map",
+                    [](PyRenderer& self) { return self.renderer->sun_shadow_map_resolution(); },
+                    [](PyRenderer& self, int resolution) {
+                      try {
+                        self.current().set_sun_shadow_map(resolution);
+                      } catch (const std::invalid_argument& error) {
+                        throw py::value_error(error.what());
+                      }
+                    },
+                    "Texels per side of the sun's shadow map (Renderer::set_sun_shadow_map), 0: off (the default).")
       .def("render", [](PyRenderer& self, const std::string& method) { self.current().render(parse_method(method)); },
            py::arg("method") = "raw", "Draw one frame with a method of RENDER_METHODS, as Renderer::render in C++.")
       .def("read_pixels", [](PyRenderer& self, bool alpha) { return read_pixels(self.current(), alpha); },

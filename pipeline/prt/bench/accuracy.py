@@ -24,10 +24,10 @@ against its parameter (where the bake's noise and PCA's truncation start to show
 storage compares float16 with float32 visibility and --sweep normals scales every normal
 map (0 to 4 times), pushing shading normals towards and past the geometric horizon; --sweep
 density bakes the lightmap at 3 to 24 texels per metre (thin occluders and contact shadows
-against memory); --sweep sun draws each method with the sun in the SH (Hann-windowed) and
-with the analytic sun (the dome alone in the SH, the sun per pixel: Renderer.set_sun) at
-cosine orders 3, 5 and 7, and prints how far the cut cosine biases an unoccluded up-facing
-surface either way."""
+against memory); --sweep sun draws each method with the sun in the SH (Hann-windowed), with
+the analytic sun (the dome alone in the SH, the sun per pixel: Renderer.set_sun) at cosine
+orders 3, 5 and 7, and with the sun's shadow map (2048 texels a side) for its shadow, and
+prints how far the cut cosine biases an unoccluded up-facing surface either way."""
 
 from __future__ import annotations
 
@@ -70,6 +70,7 @@ def settings_for(name: str, sweep: str) -> list[tuple[str, str, int, str]]:
     if sweep == "sun":  # the sun in the SH (Hann-windowed) against the analytic sun, at each cosine order
         rows = [(f"{name}, sun in the SH", method, 3, "hann")]
         rows += [(f"{name}, analytic sun, N_H {n}", method, n, "analytic") for n in (3, 5, 7)]
+        rows += [(f"{name}, shadow-mapped sun", method, 3, "shadow_map")]
         if name == "raw order 4":
             rows += [("unshadowed, analytic sun", "unshadowed", 3, "analytic"),
                      ("classic PRT (order 4), analytic sun", "classic_prt", 3, "analytic")]
@@ -98,11 +99,16 @@ def view(renderer, path: Path, width: int, height: int) -> None:
     renderer.set_camera(bundle_view(str(path), aspect=width / height).camera())
 
 
+SHADOW_MAP = 2048  # texels per side of the sun's shadow map (window "shadow_map")
+
+
 def set_sky(renderer, hour: float, cosine_order: int, window: str) -> None:
     """The Preetham sky at `hour`: its sun in the SH under `window`, or with window
-    "analytic" the dome alone in the SH and the sun through Renderer.set_sun."""
+    "analytic" the dome alone in the SH and the sun through Renderer.set_sun ("shadow_map":
+    with the sun's shadow map, SHADOW_MAP texels a side)."""
     renderer.cosine_order = cosine_order
-    analytic = window == "analytic"
+    renderer.sun_shadow_map = SHADOW_MAP if window == "shadow_map" else 0
+    analytic = window in ("analytic", "shadow_map")
     renderer.set_lighting(sky_lighting(renderer.lighting_order, hour=hour, sun_window="none" if analytic else window,
                                        sun=not analytic).astype(np.float32))
     if analytic:

@@ -11,7 +11,8 @@
 // with V(s) = Σ_i w_l v_i y_i(s) from the drawn visibility (w: 1 unless a window is asked
 // for; raw: sun_visibility = w y(s);
 // PCA: the fourth lane of each lighting vector's first term holds b_m . (w y(s))), V = 1
-// without visibility, and n_g for n in classic PRT.
+// without visibility, and n_g for n in classic PRT; with the sun's shadow map on, the
+// methods with visibility take V from it instead.
 // per_mesh is not a code here: the renderer draws each submesh with its representation
 // set's raw, PCA or unoccluded code and that set's textures (format 1.2).
 // n is the normal-mapped normal (glTF tangent space, +Y green); h(n) the clamped cosine of
@@ -50,12 +51,16 @@ uniform bool sun_enabled;
 uniform vec3 sun_direction;         // unit, towards the sun
 uniform vec3 sun_irradiance;        // RGB radiance x solid angle
 uniform vec4 sun_visibility[16];    // w_l y_i(s), i < N^2, in layers of four like the visibility
+uniform bool sun_shadow_mapped;     // the sun's shadow map (sun_shadow.h) instead of V(s)
+uniform mat4 sun_light_matrix;      // world -> the map's clip space
+uniform float sun_shadow_normal_offset;  // world units along n_g
 
 layout(binding = 0) uniform sampler2D albedo_map;
 layout(binding = 1) uniform sampler2D normal_map;
 layout(binding = 2) uniform sampler2DArray visibility;   // layer page * visibility_layers + g: coefficients 4g..4g+3
 layout(binding = 3) uniform sampler2DArray lh_table;     // layer (colour * lh_layers + g)
 layout(binding = 4) uniform sampler2DArray pca_weights;  // layer page * ceil(M / 4) + g: components 4g..4g+3
+layout(binding = 5) uniform sampler2DShadow sun_shadow_map;
 
 // c_m = M_L^T b_m, (m, k): rgb of c_m[k]; m = 0 is the mean. N_H = 3 reads a uniform block
 // (fast on llvmpipe), N_H = 5 and 7 a storage buffer (65 x 49 vec4 outgrow a uniform block).
@@ -148,11 +153,26 @@ vec2 lh_coordinates(vec3 d) {
   return (grid + 0.5) / size;  // texel centres at integers + 1/2
 }
 
-// E max(n.s, 0) [n_g.s > 0] clamp(V, 0, 1): the baked visibility covers the geometric
-// hemisphere only, as the reference does.
-vec3 sun_term(vec3 n, vec3 geometric, float visibility) {
+// Percentage-closer filtering of the sun's shadow map: 3 x 3 bilinear comparisons one texel
+// apart (a 4 x 4 texel footprint), at the point moved along its geometric normal.
+float sun_shadow(vec3 geometric) {
+  vec4 clip = sun_light_matrix * vec4(world_position + geometric * sun_shadow_normal_offset, 1.0);
+  vec3 coordinates = clip.xyz / clip.w * 0.5 + 0.5;
+  vec2 texel = 1.0 / vec2(textureSize(sun_shadow_map, 0));
+  float lit = 0.0;
+  for (int y = -1; y <= 1; ++y)
+    for (int x = -1; x <= 1; ++x)
+      lit += texture(sun_shadow_map, vec3(coordinates.xy + vec2(x, y) * texel, coordinates.z));
+  return lit / 9.0;
+}
+
+// E max(n.s, 0) [n_g.s > 0] V: the baked visibility covers the geometric hemisphere only, as
+// the reference does. V: clamp(visibility, 0, 1), or the shadow map's for a method with
+// visibility (`occluded`) when it is on.
+vec3 sun_term(vec3 n, vec3 geometric, float visibility, bool occluded) {
   if (!sun_enabled || dot(geometric, sun_direction) <= 0.0) return vec3(0.0);
-  return sun_irradiance * max(dot(n, sun_direction), 0.0) * clamp(visibility, 0.0, 1.0);
+  float v = occluded && sun_shadow_mapped ? sun_shadow(geometric) : clamp(visibility, 0.0, 1.0);
+  return sun_irradiance * max(dot(n, sun_direction), 0.0) * v;
 }
 
 void main() {
@@ -193,13 +213,13 @@ void main() {
       result.b += dot(v, texture(lh_table, vec3(lh_uv, float(2 * lh_layers + g))));
       sun_visible += dot(v, sun_visibility[g]);
     }
-    result += sun_term(lookup_normal, normalize(world_normal), sun_visible);
+    result += sun_term(lookup_normal, normalize(world_normal), sun_visible, true);
   } else if (method == METHOD_UNOCCLUDED) {
     vec2 lh_uv = lh_coordinates(n);
     const float sqrt_4pi = 3.54490770181103;
     result = sqrt_4pi * vec3(texture(lh_table, vec3(lh_uv, 0.0)).x, texture(lh_table, vec3(lh_uv, float(lh_layers))).x,
                              texture(lh_table, vec3(lh_uv, float(2 * lh_layers))).x);
-    result += sun_term(n, normalize(world_normal), 1.0);
+    result += sun_term(n, normalize(world_normal), 1.0, true);  // a "none" set is still in the sun's shadows
   } else if (method == METHOD_PCA && cosine_order == 3) {
     float h[9];
     cosine_basis(n, h);
@@ -214,7 +234,7 @@ void main() {
         sun_visible += w[c] * pca_vectors[(4 * g + c + 1) * 9].w;
       }
     }
-    result += sun_term(n, normalize(world_normal), sun_visible);
+    result += sun_term(n, normalize(world_normal), sun_visible, true);
   } else if (method == METHOD_PCA) {
     float h[49];
     int terms = cosine_order * cosine_order;
@@ -230,12 +250,12 @@ void main() {
         sun_visible += w[c] * pca_vectors_high[(4 * g + c + 1) * terms].w;
       }
     }
-    result += sun_term(n, normalize(world_normal), sun_visible);
+    result += sun_term(n, normalize(world_normal), sun_visible, true);
   } else {
     float h[9];
     cosine_basis(n, h);
     for (int k = 0; k < 9; ++k) result += irradiance_light[k] * h[k];
-    result += sun_term(n, normalize(world_normal), 1.0);  // unshadowed: the sun unshadowed too
+    result += sun_term(n, normalize(world_normal), 1.0, false);  // unshadowed: the sun unshadowed too
     if (method == METHOD_AMBIENT_OCCLUSION) {
       // cosine-weighted ambient occlusion about the geometric normal from the baked
       // visibility's first three bands (the order-3 cosine has no higher ones)

@@ -10,6 +10,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <stdexcept>
 #include <string>
 
@@ -17,6 +18,7 @@ namespace prt {
 namespace shaders {
 extern const char* const vertex;
 extern const char* const fragment;
+extern const char* const depth;
 }  // namespace shaders
 
 namespace {
@@ -202,6 +204,19 @@ Renderer::Renderer(int width, int height) : width_(width), height_(height) {
     glGetProgramInfoLog(program_, sizeof(log), nullptr, log);
     throw std::runtime_error(std::string("shader link failed: ") + log);
   }
+  {
+    const unsigned depth_vs = compile(GL_VERTEX_SHADER, shaders::vertex);
+    const unsigned depth_fs = compile(GL_FRAGMENT_SHADER, shaders::depth);
+    depth_program_ = glCreateProgram();
+    glAttachShader(depth_program_, depth_vs);
+    glAttachShader(depth_program_, depth_fs);
+    glLinkProgram(depth_program_);
+    glDeleteShader(depth_vs);
+    glDeleteShader(depth_fs);
+    GLint depth_linked = 0;
+    glGetProgramiv(depth_program_, GL_LINK_STATUS, &depth_linked);
+    if (!depth_linked) throw std::runtime_error("the shadow-map shader did not link");
+  }
   glCreateTextures(GL_TEXTURE_2D, 1, &colour_);
   glTextureStorage2D(colour_, 1, GL_RGBA32F, width, height);
   glCreateRenderbuffers(1, &depth_);
@@ -218,6 +233,8 @@ Renderer::Renderer(int width, int height) : width_(width), height_(height) {
 
 Renderer::~Renderer() {
   release_sets();
+  sun_shadow_.reset();
+  glDeleteProgram(depth_program_);
   glDeleteBuffers(7, buffers_);
   if (pca_buffer_) glDeleteBuffers(1, &pca_buffer_);
   for (unsigned t : {visibility_texture_, lh_texture_, pca_texture_, colour_})
@@ -245,6 +262,20 @@ void Renderer::load_bundle(const BundleReader& bundle) {
     glVertexArrayAttribFormat(vertex_array_, GLuint(a), components[a], GL_FLOAT, GL_FALSE, 0);
     glVertexArrayAttribBinding(vertex_array_, GLuint(a), GLuint(a));
     glEnableVertexArrayAttrib(vertex_array_, GLuint(a));
+  }
+  {  // the bounding sphere of the finite positions (the sun's shadow map is fitted to it)
+    const ChunkView positions = require(bundle, chunk::positions);
+    const float* p = positions.as<float>();
+    const float far = std::numeric_limits<float>::infinity();
+    float low[3] = {far, far, far}, high[3] = {-far, -far, -far};
+    for (std::uint64_t v = 0; v < positions.rows; ++v)
+      for (int c = 0; c < 3; ++c) low[c] = std::min(low[c], p[3 * v + c]), high[c] = std::max(high[c], p[3 * v + c]);
+    float radius = 0.0f;
+    for (int c = 0; c < 3; ++c) {
+      bounds_centre_[std::size_t(c)] = 0.5f * (low[c] + high[c]);
+      radius += 0.25f * (high[c] - low[c]) * (high[c] - low[c]);
+    }
+    bounds_radius_ = std::sqrt(radius);
   }
   const ChunkView indices = require(bundle, chunk::indices);
   glNamedBufferStorage(buffers_[5], GLsizeiptr(indices.size), indices.data, 0);
@@ -485,6 +516,37 @@ void Renderer::set_sun(const std::array<float, 3>& direction, const std::array<f
   if (lh_table_) update_sun_buffers();
 }
 
+void Renderer::set_sun_shadow_map(int resolution) {
+  if (resolution == 0) {
+    sun_shadow_.reset();
+    return;
+  }
+  if (!sun_shadow_ || sun_shadow_->resolution() != resolution) {
+    auto map = std::make_unique<SunShadowMap>(resolution);  // throws std::invalid_argument for a bad size
+    sun_shadow_ = std::move(map);
+  }
+  check_gl("the sun's shadow map");
+}
+
+int Renderer::sun_shadow_map_resolution() const { return sun_shadow_ ? sun_shadow_->resolution() : 0; }
+
+void Renderer::draw_sun_shadow_map() {
+  sun_shadow_->fit(bounds_centre_, bounds_radius_, sun_direction_);
+  glBindFramebuffer(GL_FRAMEBUFFER, sun_shadow_->framebuffer());
+  glViewport(0, 0, sun_shadow_->resolution(), sun_shadow_->resolution());
+  glEnable(GL_DEPTH_TEST);
+  glClear(GL_DEPTH_BUFFER_BIT);
+  glEnable(GL_POLYGON_OFFSET_FILL);
+  glPolygonOffset(2.0f, 2.0f);  // slope-scaled: surfaces seen at a grazing angle from the sun need the most
+  glUseProgram(depth_program_);
+  glBindVertexArray(vertex_array_);
+  glUniformMatrix4fv(glGetUniformLocation(depth_program_, "view_projection"), 1, GL_FALSE, sun_shadow_->light_matrix());
+  for (const Submesh& s : submeshes_)
+    glDrawElements(GL_TRIANGLES, GLsizei(s.index_count), GL_UNSIGNED_INT,
+                   reinterpret_cast<const void*>(std::uintptr_t(s.first_index) * sizeof(std::uint32_t)));
+  glDisable(GL_POLYGON_OFFSET_FILL);
+}
+
 const float* Renderer::sun_visibility_sh(int visibility_order) const {
   return sun_sh_[std::size_t(std::clamp(visibility_order, kMinVisibilityOrder, kMaxVisibilityOrder))].data();
 }
@@ -524,6 +586,8 @@ void Renderer::render(RenderMethod method) {
   if (needs_raw && !has_raw_) throw std::runtime_error("render: this bundle has no raw visibility");
   if (method == RenderMethod::pca && pca_components_ == 0) throw std::runtime_error("render: this bundle has no PCA visibility");
   const auto start = std::chrono::steady_clock::now();
+  const bool shadow_mapped = sun_enabled_ && sun_shadow_;
+  if (shadow_mapped) draw_sun_shadow_map();
   glBindFramebuffer(GL_FRAMEBUFFER, framebuffer_);
   glViewport(0, 0, width_, height_);
   glEnable(GL_DEPTH_TEST);
@@ -546,6 +610,12 @@ void Renderer::render(RenderMethod method) {
   glUniform3fv(glGetUniformLocation(program_, "sun_direction"), 1, sun_direction_.data());
   glUniform3fv(glGetUniformLocation(program_, "sun_irradiance"), 1, sun_irradiance_.data());
   glUniform4fv(glGetUniformLocation(program_, "sun_visibility"), 16, sun_visibility_sh(visibility_order_));
+  glUniform1i(glGetUniformLocation(program_, "sun_shadow_mapped"), shadow_mapped ? 1 : 0);
+  if (shadow_mapped) {
+    glUniformMatrix4fv(glGetUniformLocation(program_, "sun_light_matrix"), 1, GL_FALSE, sun_shadow_->light_matrix());
+    glUniform1f(glGetUniformLocation(program_, "sun_shadow_normal_offset"), sun_shadow_->normal_offset());
+    glBindTextureUnit(5, sun_shadow_->texture());
+  }
   glUniform1i(glGetUniformLocation(program_, "base_level_only"), base_level_only_ ? 1 : 0);
   glUniform3fv(glGetUniformLocation(program_, "irradiance_light"), 9, irradiance_);
   glUniform1i(glGetUniformLocation(program_, "cosine_order"), cosine_order_);

@@ -16,6 +16,7 @@
 #include "prt/lh_table.h"
 #include "prt/render_method.h"
 #include "prt/sh_window.h"
+#include "prt/sun_shadow.h"
 
 namespace prt {
 
@@ -67,6 +68,12 @@ class Renderer {
                ShWindowKind window = ShWindowKind::none);
   void clear_sun() { set_sun({0, 1, 0}, {0, 0, 0}); }
   bool has_sun() const { return sun_enabled_; }
+  // The sun's shadow map (sun_shadow.h) in place of the reconstructed V(s) for the methods
+  // with visibility (unoccluded and a "none" set included: they are open to the sky, not
+  // to the sun): `resolution` texels per side (64..8192), 0 turns it off (the default).
+  // Drawn each frame the sun is on, before the scene.
+  void set_sun_shadow_map(int resolution);
+  int sun_shadow_map_resolution() const;
 
   // Order N_H of the clamped cosine in the LH table and the PCA vectors: 3 (the default),
   // 5 or 7; the lighting used is then of order N + N_H - 1. The current lighting is kept
@@ -118,8 +125,13 @@ class Renderer {
   void update_sun_buffers();
   const float* sun_visibility_sh(int visibility_order) const;
   void draw_submesh(const Submesh& submesh);
+  void draw_sun_shadow_map();
 
   int width_, height_;
+  unsigned depth_program_ = 0;
+  std::unique_ptr<SunShadowMap> sun_shadow_;
+  std::array<float, 3> bounds_centre_{0, 0, 0};
+  float bounds_radius_ = 1.0f;  // the bounding sphere the sun's shadow map is fitted to
   unsigned program_ = 0, framebuffer_ = 0, colour_ = 0, depth_ = 0, vertex_array_ = 0;
   unsigned buffers_[7] = {0, 0, 0, 0, 0, 0, 0};  // five attributes, indices, lightmap pages
   unsigned visibility_texture_ = 0, lh_texture_ = 0, pca_texture_ = 0, pca_buffer_ = 0;
