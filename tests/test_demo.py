@@ -141,12 +141,14 @@ def test_headless_looks_through_the_bundle_camera_under_the_sky(bundle, tmp_path
     distance = float(np.linalg.norm(np.subtract(camera["eye"], camera["target"])))
     renderer.set_camera(eye=camera["eye"], target=camera["target"], fov=camera["fov"], near=0.01 * distance,
                         far=100 * distance)  # the demo's planes (runtime/demo/scene_view.cpp)
-    # the demo's default sky: the dome in the SH, the sun analytic
+    # the demo's default sky: the dome in the SH, the sun analytic with its 2048-texel shadow map
+    renderer.sun_shadow_map = 2048
     lighting = prt.sky_lighting(renderer.lighting_order, hour=15.5, height=64, sun=False)
     renderer.set_lighting(lighting.astype(np.float32))
     renderer.set_sun(direction=tuple(prt.sun_direction(hour=15.5)),
                      irradiance=tuple(prt.SUN_SOLID_ANGLE * prt.sun_radiance(hour=15.5)))
     expected = tone_map(renderer.render_image("raw"), 1.0).astype(int)
+    renderer.sun_shadow_map = 0
     difference = np.abs(demo - expected).max(axis=-1)
     assert np.mean(difference <= 1) > 0.999, np.mean(difference <= 1)
 

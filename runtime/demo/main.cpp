@@ -4,18 +4,19 @@
 //                                                    2 PCA, 3 unshadowed, L toggles the LH update,
 //                                                    [ ] time of day, A animates the day, P cycles
 //                                                    sky / each probe / probe day cycle,
-//                                                    U toggles the analytic sun, S saves
-//                                                    demo.png, Esc quits
+//                                                    U toggles the analytic sun, M its shadow
+//                                                    map, S saves demo.png, Esc quits
 //   prt-demo BUNDLE --headless --out frame.png [--size WxH] [--method auto|raw|pca|per_mesh|unshadowed]
 //   sky options everywhere: --hour H --turbidity T --latitude L --day D --sun analytic|sh
-//                           --sun-window W
+//                           --shadow-map N --sun-window W
 //   prt-demo BUNDLE --bench [--frames N] [--size WxH] [--json FILE]
 //   (in the window, --frames N closes it after N frames and --out saves the last one)
 //
 // View: the bundle's camera hint, else the geometry framed (scene_view.h). Lighting: the
 // Preetham sky at --hour (45N, midsummer, turbidity 3; order N + 2), its sun analytic
-// (per pixel, Renderer::set_sun) or, with --sun sh, Hann-windowed in the SH; the window
-// also offers the probes. --bench moves the camera and the sun (09:00 to
+// (per pixel, Renderer::set_sun, its shadow from a 2048^2 shadow map unless --shadow-map
+// says otherwise) or, with --sun sh, Hann-windowed in the SH; the window also offers the
+// probes. --bench moves the camera and the sun (09:00 to
 // 15:00) across its frames, with the SH lighting computed before each timed frame. Frame
 // time is CPU wall clock around the LH update + draw + glFinish (GL timer queries mean
 // nothing on llvmpipe).
@@ -52,13 +53,15 @@ struct Options {
   prt::SkySettings sky;  // turbidity, day, latitude, sun window; the hour comes from `hour`
   bool headless = false, bench = false, frames_given = false, out_given = false;
   bool analytic_sun = true;  // --sun analytic (the default) or sh: the sun per pixel, or in the SH lighting
+  int shadow_map = 2048;     // --shadow-map N: the analytic sun's shadow from a map of N^2 texels (0: from the bake)
   int width = 960, height = 540, frames = 30, cosine_order = 3;
 };
 
 [[noreturn]] void usage(const char* message) {
   std::fprintf(stderr, "prt-demo: %s\nusage: prt-demo BUNDLE [--headless --out FILE.png] [--bench [--frames N] [--json F]] "
                        "[--size WxH] [--method auto|raw|pca|per_mesh|unshadowed] [--hour H] [--turbidity T] [--latitude L] [--day D] "
-                       "[--sun analytic|sh] [--sun-window none|hann|lanczos|sinc4|nonnegative] [--cosine-order 3|5|7] [--probes DIR]\n",
+                       "[--sun analytic|sh] [--shadow-map N] [--sun-window none|hann|lanczos|sinc4|nonnegative] [--cosine-order 3|5|7] "
+               "[--probes DIR]\n",
                message);
   std::exit(2);
 }
@@ -86,13 +89,14 @@ Options parse(int argc, char** argv) {
     if (a == "--help" || a == "-h") {
       std::printf("usage: prt-demo BUNDLE [--headless --out FILE.png] [--bench [--frames N] [--json F]] [--size WxH] "
                   "[--method auto|raw|pca|per_mesh|unshadowed]\n"
-                  "                [--hour H] [--turbidity T] [--latitude L] [--day D] [--sun analytic|sh] [--sun-window W]\n"
-                  "                [--probes DIR]\n"
+                  "                [--hour H] [--turbidity T] [--latitude L] [--day D] [--sun analytic|sh] [--shadow-map N]\n"
+                  "                [--sun-window W] [--probes DIR]\n"
                   "                [--cosine-order 3|5|7]   (clamped-cosine order of the LH table and PCA vectors)\n"
                   "Sky: Preetham 1999 at solar time H (default 10.5), turbidity T (3, in 1.7..12), latitude L\n"
                   "(45), day of year D (172). The sun: analytic (default: per pixel, exact cosine, its shadow from the\n"
-                  "baked visibility) or sh (in the SH lighting, windowed by W, default hann). The window also offers the\n"
-                  "probes in DIR; keys: U toggles the analytic sun.\n");
+                  "baked visibility, or from a shadow map of N x N texels: --shadow-map, default 2048, 0 for the bake's)\n"
+                  "or sh (in the SH lighting, windowed by W, default hann). The window also offers the probes in DIR;\n"
+                  "keys: U toggles the analytic sun, M its shadow map.\n");
       std::exit(0);
     } else if (a == "--headless") o.headless = true;
     else if (a == "--bench") o.bench = true;
@@ -105,7 +109,11 @@ Options parse(int argc, char** argv) {
     else if (a == "--latitude") o.sky.latitude_degrees = number(value(), a);
     else if (a == "--day") o.sky.day_of_year = number(value(), a);
     else if (a == "--sun-window") o.sky.sun_window = sun_window_of(value());
-    else if (a == "--sun") {
+    else if (a == "--shadow-map") {
+      const double n = number(value(), a);
+      if (n != std::floor(n) || (n != 0 && (n < 64 || n > 8192))) usage("--shadow-map must be 0 or 64..8192");
+      o.shadow_map = int(n);
+    } else if (a == "--sun") {
       const std::string kind = value();
       if (kind != "analytic" && kind != "sh") usage("--sun must be analytic or sh");
       o.analytic_sun = kind == "analytic";
@@ -273,6 +281,7 @@ struct Scene {
   explicit Scene(const Options& o) : reader(open_bundle(o.bundle)), renderer(o.width, o.height) {
     renderer.load_bundle(*reader);
     renderer.set_cosine_order(o.cosine_order);
+    renderer.set_sun_shadow_map(o.shadow_map);
     view = prt::bundle_view(*reader, float(o.width) / float(o.height));
   }
 };
@@ -404,10 +413,12 @@ int window(const Options& o) {
                                                (glfwGetKey(handle, GLFW_KEY_DOWN) == GLFW_PRESS)), -0.2f, 1.4f);
       hour += 0.05 * double((glfwGetKey(handle, GLFW_KEY_RIGHT_BRACKET) == GLFW_PRESS) -
                             (glfwGetKey(handle, GLFW_KEY_LEFT_BRACKET) == GLFW_PRESS));
-      static bool u_down = false;
-      const bool u_now = glfwGetKey(handle, GLFW_KEY_U) == GLFW_PRESS;
+      static bool u_down = false, m_down = false;
+      const bool u_now = glfwGetKey(handle, GLFW_KEY_U) == GLFW_PRESS, m_now = glfwGetKey(handle, GLFW_KEY_M) == GLFW_PRESS;
       if (u_now && !u_down) analytic_sun = !analytic_sun;
+      if (m_now && !m_down) renderer.set_sun_shadow_map(renderer.sun_shadow_map_resolution() ? 0 : 2048);
       u_down = u_now;
+      m_down = m_now;
       static bool a_down = false, p_down = false;
       const bool a_now = glfwGetKey(handle, GLFW_KEY_A) == GLFW_PRESS, p_now = glfwGetKey(handle, GLFW_KEY_P) == GLFW_PRESS;
       if (a_now && !a_down) animate = !animate;

@@ -1,7 +1,8 @@
 """prt-contact-sheet: renders a bundle across the day, headless, into one PNG.
 
 --lighting sky (default): six times of day under the Preetham sky with its sun drawn
-analytically (Renderer.set_sun; --sun sh puts it Hann-windowed in the SH instead; latitude
+analytically (Renderer.set_sun, its shadow from a --shadow-map of 2048 texels a side;
+--sun sh puts it Hann-windowed in the SH instead; latitude
 45°N, midsummer, turbidity 3 unless --latitude, --day, --turbidity say otherwise;
 prt.sky_lighting) and two real probes (courtyard, sunset). --lighting probes:
 six times of day from the real probes blended through the day (sunrise 06:30, courtyard
@@ -66,6 +67,9 @@ def parse_arguments(argv):
     parser.add_argument("--sun", default="analytic", choices=["analytic", "sh"],
                         help="sky sheet: the sun per pixel (analytic, the default: Renderer.set_sun) or in the SH "
                              "lighting (Hann-windowed); the windows sheet always puts it in the SH")
+    parser.add_argument("--shadow-map", type=int, default=2048,
+                        help="texels per side of the analytic sun's shadow map (default 2048; 0: the baked "
+                             "visibility's shadow)")
     args = parser.parse_args(argv)
     try:
         args.width, args.height = (int(v) for v in args.size.split("x"))
@@ -130,6 +134,11 @@ def main(argv: list[str] | None = None) -> int:
     if view.note:
         print(f"prt-contact-sheet: {args.bundle}: {view.note}; framing the geometry")
     renderer.set_camera(view.camera())
+    try:
+        renderer.sun_shadow_map = args.shadow_map
+    except ValueError as error:
+        print(f"prt-contact-sheet: --shadow-map: {error}", file=sys.stderr)
+        return 2
     if args.method == "auto":
         args.method = renderer.default_method
     drawn = renderer.render_image("material", alpha=True)[..., 3] > 0.5

@@ -586,7 +586,12 @@ void Renderer::render(RenderMethod method) {
   if (needs_raw && !has_raw_) throw std::runtime_error("render: this bundle has no raw visibility");
   if (method == RenderMethod::pca && pca_components_ == 0) throw std::runtime_error("render: this bundle has no PCA visibility");
   const auto start = std::chrono::steady_clock::now();
-  const bool shadow_mapped = sun_enabled_ && sun_shadow_;
+  // only the methods with visibility take the sun's V from the map (unshadowed, AO and the
+  // debug outputs never read it: no depth pass for them)
+  const bool shadow_mapped = sun_enabled_ && sun_shadow_ &&
+                             (method == RenderMethod::raw || method == RenderMethod::pca ||
+                              method == RenderMethod::classic_prt || method == RenderMethod::unoccluded ||
+                              method == RenderMethod::per_mesh);
   if (shadow_mapped) draw_sun_shadow_map();
   glBindFramebuffer(GL_FRAMEBUFFER, framebuffer_);
   glViewport(0, 0, width_, height_);
