@@ -16,7 +16,9 @@
   brightest texel's and dominant light's altitude and azimuth, and its SH;
 - sun alignment turns a probe about the vertical so that its light (the luminance moment,
   and the peak of its SH) comes from the sky's sun azimuth at the hour, keeping altitudes;
-  at night it leaves the probe alone."""
+  at night it leaves the probe alone;
+- a probe's dominant light is extracted with its direction, excess irradiance and energy
+  share, leaving the surround in its place (energy kept), and none from an overcast probe."""
 
 import json
 import math
@@ -299,3 +301,34 @@ def test_day_cycle_of_probes_is_the_blend_of_sun_aligned_probes(tmp_path):
         np.testing.assert_allclose(cycle.lighting(hour), lighting.day_cycle(keyed, hour), rtol=0, atol=1e-9)
     with pytest.raises(ValueError, match="one per key"):
         lighting.DayCycle(images[:5], order)
+
+
+@pytest.mark.parametrize("direction", [(0.3, 0.8, -0.52), (-0.9, 0.2, 0.39), (0.0, 0.999, 0.045)],
+                         ids=["high", "low", "near the zenith"])
+def test_extract_sun_recovers_a_disc_and_keeps_the_energy(direction):
+    """A uniform sky of 0.5 with a 1° disc of known direction and radiance: the extracted
+    light points at the disc (within a texel), carries its excess irradiance Σ (L - 0.5) Ω
+    (to float32 rounding), and the probe left behind is the sky alone; probe and light hold
+    the original's energy. A probe without a dominant light gives None."""
+    from prt.lighting import extract_sun
+
+    height, width = 256, 512
+    directions = prt.latlong_directions(height, width)
+    solid = np.repeat(np.asarray(prt.latlong_row_solid_angles(height, width))[:, None], width, axis=1)
+    sun = np.asarray(direction) / np.linalg.norm(direction)
+    disc = directions @ sun >= np.cos(np.radians(1.0))
+    image = np.full((height, width, 3), 0.5)
+    image[disc] = [4000.0, 3600.0, 3000.0]
+    found = extract_sun(image.astype(np.float32))
+    luminance = lighting.LUMINANCE
+    expected_fraction = (((image[disc] - 0.5) @ luminance) * solid[disc]).sum() / ((image @ luminance) * solid).sum()
+    assert found is not None and found.fraction == pytest.approx(expected_fraction, rel=1e-5)
+    texel = np.pi / height
+    assert np.degrees(np.arccos(np.clip(found.direction @ sun, -1, 1))) < np.degrees(texel)
+    expected = ((image[disc] - 0.5) * solid[disc][:, None]).sum(axis=0)
+    np.testing.assert_allclose(found.irradiance, expected, rtol=1e-5)
+    np.testing.assert_allclose(found.image, 0.5, rtol=1e-6)
+    kept = (found.image.astype(np.float64) * solid[..., None]).sum(axis=(0, 1)) + found.irradiance
+    np.testing.assert_allclose(kept, (image * solid[..., None]).sum(axis=(0, 1)), rtol=1e-6)
+    overcast = 0.5 + 0.1 * directions[..., 1:2] * np.ones(3)
+    assert extract_sun(overcast.astype(np.float32)) is None

@@ -17,7 +17,9 @@ cost: median draw + glFinish of --frames frames at --time-size, drawn alternatel
 unshadowed baseline on the same bundle, as the ratio of the two medians (CPU wall clock:
 llvmpipe here). Memory: visibility
 bytes per lightmap texel. --probe EXR adds a column lit by that probe (its exact SH projection
-for the runtime, its image for the reference; sun windows do not apply). Writes --json and
+for the runtime, its image for the reference; sun windows do not apply; with the analytic or
+shadow-mapped sun of --sweep sun, its dominant light, prt.lighting.extract_sun, is drawn that
+way and the rest projected). Writes --json and
 a chart of the sky columns (--chart, matplotlib). --sweep rays bakes raw order 4 with 16 to
 1,024 rays per texel and --sweep pca compresses order 4 to M = 1..16 components, each charted
 against its parameter (where the bake's noise and PCA's truncation start to show); --sweep
@@ -39,7 +41,8 @@ import numpy as np
 
 from .. import ground_truth as gt
 from ..bundle import BundleReader
-from ..lighting import LUMINANCE, SUN_SOLID_ANGLE, read_probe, sky_lighting, sun_direction, sun_radiance
+from ..lighting import (LUMINANCE, SUN_SOLID_ANGLE, extract_sun, read_probe, sky_lighting, sun_direction,
+                        sun_radiance)
 from ..render import Renderer, bundle_view, frame_ms
 from ..sh import (clamped_cosine_zonal, latlong_directions, latlong_row_solid_angles, project_latlong,
                   zonal_rotate)
@@ -150,11 +153,20 @@ class ProbeSource:
         self.name = f"probe {path.stem}"
         self.image = read_probe(path, warn=False).image
         self.lighting = gt.Lighting(self.image)
+        self.sun = extract_sun(self.image)
 
-    def set(self, renderer, cosine_order: int) -> None:
+    def set(self, renderer, cosine_order: int, window: str = "hann") -> None:
+        """All of the probe in the SH; with window "analytic" or "shadow_map" its dominant
+        light (extract_sun), when it has one, drawn by Renderer.set_sun and the rest in the SH."""
         renderer.cosine_order = cosine_order
-        renderer.set_lighting(project_latlong(self.image, renderer.lighting_order, frame="y_up")
-                              .astype(np.float32))
+        renderer.sun_shadow_map = SHADOW_MAP if window == "shadow_map" else 0
+        analytic = window in ("analytic", "shadow_map") and self.sun is not None
+        image = self.sun.image if analytic else self.image
+        renderer.set_lighting(project_latlong(image, renderer.lighting_order, frame="y_up").astype(np.float32))
+        if analytic:
+            renderer.set_sun(direction=tuple(self.sun.direction), irradiance=tuple(self.sun.irradiance))
+        else:
+            renderer.clear_sun()
 
 
 def sweep_chart(path: Path, rows: list[dict], sweep: str) -> None:
@@ -272,7 +284,7 @@ def main(argv: list[str] | None = None) -> int:
                 per_hour = {}
                 for key, reference in references.items():
                     if key.startswith("probe "):
-                        next(p for p in probes if p.name == key).set(renderer, cosine_order)
+                        next(p for p in probes if p.name == key).set(renderer, cosine_order, window)
                     else:
                         set_sky(renderer, float(key[:-1]), cosine_order, window)
                     drawn = reference["drawn"]
