@@ -57,13 +57,17 @@ def run(*arguments, env=None, timeout=300):
 
 def test_headless_png(bundle, tmp_path):
     out = tmp_path / "frame.png"
-    completed = run(DEMO, bundle, "--headless", "--out", out, "--size", "320x180")
+    completed = run(DEMO, bundle, "--headless", "--out", out, "--size", "320x180", "--background", "none")
     assert completed.returncode == 0, completed.stderr
     image = np.asarray(Image.open(out))
     assert image.shape == (180, 320, 3)
-    drawn = image.max(axis=-1) > 0  # the background is black
-    assert drawn.mean() > 0.2 and image[drawn].mean() > 60 and image[drawn].std() > 10, (
+    drawn = image.max(axis=-1) > 0  # without the environment the background is black
+    assert 0.2 < drawn.mean() < 1 and image[drawn].mean() > 60 and image[drawn].std() > 10, (
         drawn.mean(), image[drawn].mean())
+    # by default the sky fills the rest: no black pixel left
+    with_sky = tmp_path / "sky.png"
+    assert run(DEMO, bundle, "--headless", "--out", with_sky, "--size", "320x180").returncode == 0
+    assert (np.asarray(Image.open(with_sky)).max(axis=-1) > 0).all()
 
 
 def test_window_under_xvfb(bundle, tmp_path):
@@ -97,7 +101,10 @@ def test_errors(bundle, tmp_path):
     for arguments, message in ((("--turbidity", "50"), "turbidity must be in 1.7..12"),
                                (("--hour", "noon"), "--hour needs a number, got 'noon'"),
                                (("--sun-window", "box"), "--sun-window must be"),
-                               (("--cosine-order", "4"), "--cosine-order must be 3, 5 or 7")):
+                               (("--cosine-order", "4"), "--cosine-order must be 3, 5 or 7"),
+                               (("--exposure", "-1"), "--exposure must be auto or a positive number"),
+                               (("--tone", "hable"), "--tone must be aces or reinhard"),
+                               (("--shadow-map", "10"), "--shadow-map must be 0 or 64..8192")):
         completed = run(DEMO, bundle, "--headless", *arguments)
         assert completed.returncode == 2 and message in completed.stderr, completed.stderr
 
@@ -107,7 +114,8 @@ def test_sky_options_change_the_light(bundle, tmp_path):
     give the same PNG."""
     def render(name, *options):
         out = tmp_path / name
-        completed = run(DEMO, bundle, "--headless", "--out", out, "--size", "160x90", *options)
+        completed = run(DEMO, bundle, "--headless", "--out", out, "--size", "160x90", "--exposure", "1",
+                        "--background", "none", *options)
         assert completed.returncode == 0, completed.stderr
         return np.asarray(Image.open(out)).astype(int)
 
@@ -132,8 +140,10 @@ def test_headless_looks_through_the_bundle_camera_under_the_sky(bundle, tmp_path
     hinted = with_camera(bundle, tmp_path / "hinted.prtb", camera)
     out = tmp_path / "hinted.png"
     size = (200, 120)
-    completed = run(DEMO, hinted, "--headless", "--out", out, "--size", f"{size[0]}x{size[1]}", "--hour", "15.5")
+    completed = run(DEMO, hinted, "--headless", "--out", out, "--size", f"{size[0]}x{size[1]}", "--hour", "15.5",
+                    "--exposure", "1.7")
     assert completed.returncode == 0 and completed.stdout.count("\n") == 1, completed.stdout + completed.stderr
+    assert "exposure 1.7 ACES" in completed.stdout
     demo = np.asarray(Image.open(out)).astype(int)
 
     renderer = make_renderer(*size)
@@ -141,21 +151,28 @@ def test_headless_looks_through_the_bundle_camera_under_the_sky(bundle, tmp_path
     distance = float(np.linalg.norm(np.subtract(camera["eye"], camera["target"])))
     renderer.set_camera(eye=camera["eye"], target=camera["target"], fov=camera["fov"], near=0.01 * distance,
                         far=100 * distance)  # the demo's planes (runtime/demo/scene_view.cpp)
-    # the demo's default sky: the dome in the SH, the sun analytic with its 2048-texel shadow map
+    # the demo's default sky: the dome in the SH, the sun analytic with its 2048-texel shadow
+    # map, the sky (and the sun's disc) behind the scene, the ACES curve
     renderer.sun_shadow_map = 2048
     lighting = prt.sky_lighting(renderer.lighting_order, hour=15.5, height=64, sun=False)
     renderer.set_lighting(lighting.astype(np.float32))
-    renderer.set_sun(direction=tuple(prt.sun_direction(hour=15.5)),
-                     irradiance=tuple(prt.SUN_SOLID_ANGLE * prt.sun_radiance(hour=15.5)))
-    expected = tone_map(renderer.render_image("raw"), 1.0).astype(int)
+    sun = (tuple(prt.sun_direction(hour=15.5)), tuple(prt.SUN_SOLID_ANGLE * prt.sun_radiance(hour=15.5)))
+    renderer.set_sun(direction=sun[0], irradiance=sun[1])
+    renderer.set_environment(prt.sky_radiance(prt.latlong_directions(128, 256), hour=15.5).astype(np.float32))
+    expected = tone_map(renderer.render_image("raw"), 1.7, "aces").astype(int)
     renderer.sun_shadow_map = 0
+    renderer.clear_environment()
+    # and the automatic exposure is the lighting's (prt.render.auto_exposure)
+    auto = run(DEMO, hinted, "--headless", "--out", tmp_path / "auto.png", "--size", "64x40", "--hour", "15.5")
+    reported = float(auto.stdout.split("exposure ")[1].split()[0])
+    assert reported == pytest.approx(prt.render.auto_exposure(lighting, *sun), rel=1e-5)
     difference = np.abs(demo - expected).max(axis=-1)
     assert np.mean(difference <= 1) > 0.999, np.mean(difference <= 1)
 
     # the same bundle without the hint is framed from its bounds: a different picture
     framed = tmp_path / "framed.png"
     assert run(DEMO, bundle, "--headless", "--out", framed, "--size", f"{size[0]}x{size[1]}",
-               "--hour", "15.5").returncode == 0
+               "--hour", "15.5", "--exposure", "1.7").returncode == 0
     assert np.mean(np.abs(np.asarray(Image.open(framed)).astype(int) - expected).max(axis=-1) <= 1) < 0.5
 
 

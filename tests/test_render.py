@@ -594,3 +594,51 @@ def test_paged_bundles_draw_each_triangle_from_its_page(renderer, scene, tmp_pat
                 assert np.abs(image - expected[method]).max() > 1e-3, (name, method)
             else:
                 np.testing.assert_array_equal(image, expected[method], err_msg=f"{name}: {method}")
+
+
+def test_environment_fills_the_background_with_the_sun_disc(renderer, scene):
+    """set_environment: where the scene leaves the frame empty, the shading methods show the
+    lat-long image in the pixel's view direction (a smooth test image, read back within its
+    bilinear filtering), with alpha 0, and the analytic sun's disc (its radiance, irradiance /
+    solid angle) where the view meets the sun; the debug outputs and the scene's own pixels
+    are unchanged."""
+    order, path, _ = scene
+    setup_view(renderer, path, sun_lighting(order + 2))  # eye (3, 2.4, 3.4), target (0, 0.5, 0), fov 50
+    before = renderer.render_image("raw", alpha=True)
+    material = renderer.render_image("material", alpha=True)
+    height, width = 128, 256
+    directions = prt.latlong_directions(height, width)
+    image = (0.5 + 0.5 * directions[..., [1, 0, 2]]).astype(np.float32)  # colour = f(d), smooth
+    renderer.set_environment(image)
+    eye, target = np.array([3.0, 2.4, 3.4]), np.array([0.0, 0.5, 0.0])
+    forward = (target - eye) / np.linalg.norm(target - eye)
+    right = np.cross(forward, [0.0, 1.0, 0.0])
+    right /= np.linalg.norm(right)
+    up = np.cross(right, forward)
+    empty = material[..., 3] < 0.5
+    rows, columns = np.nonzero(empty)
+    tan = np.tan(np.radians(50.0) / 2)
+    aspect = renderer.width / renderer.height
+    x = (2 * (columns + 0.5) / renderer.width - 1) * tan * aspect
+    y = (1 - 2 * (rows + 0.5) / renderer.height) * tan
+    view = forward[None] + x[:, None] * right[None] + y[:, None] * up[None]
+    view /= np.linalg.norm(view, axis=1, keepdims=True)
+    sun = view[int(np.argmax(columns))]  # a pixel centre on the right, in the sky
+    renderer.set_sun(direction=tuple(sun), irradiance=(1e-3, 1e-3, 1e-3))
+    after = renderer.render_image("raw", alpha=True)
+    assert renderer.has_environment
+    assert empty.mean() > 0.05 and np.all(after[empty][:, 3] == 0.0)
+    expected = 0.5 + 0.5 * view[:, [1, 0, 2]]
+    shown = after[rows, columns, :3].astype(np.float64)
+    near_sun = view @ sun > np.cos(np.radians(1.0))
+    step = 0.5 * np.pi / height  # the image's change over one texel, at most
+    assert np.all(np.abs(shown - expected)[~near_sun] <= step + 1e-4)
+    disc = 1e-3 / prt.SUN_SOLID_ANGLE
+    assert shown[near_sun].max() > disc  # the disc, over the environment
+    drawn = ~empty
+    np.testing.assert_array_equal(after[drawn], renderer.render_image("raw", alpha=True)[drawn])
+    renderer.clear_sun()
+    np.testing.assert_array_equal(renderer.render_image("raw", alpha=True)[drawn], before[drawn])
+    np.testing.assert_array_equal(renderer.render_image("material", alpha=True), material)
+    renderer.clear_environment()
+    np.testing.assert_array_equal(renderer.render_image("raw", alpha=True), before)

@@ -12,13 +12,41 @@ import numpy as np
 from ._runtime import RENDER_METHODS, Camera, OrbitView, Renderer, bundle_view, orbit_camera
 
 
-def tone_map(image: np.ndarray, exposure: float = 1.0) -> np.ndarray:
-    """Linear radiance to 8-bit sRGB for display, as prt-demo writes its PNGs: Reinhard
-    x / (1 + x) after the exposure, then the sRGB transfer function (IEC 61966-2-1)."""
+TONE_CURVES = ("reinhard", "aces")
+
+
+def tone_map(image: np.ndarray, exposure: float = 1.0, curve: str = "reinhard") -> np.ndarray:
+    """Linear radiance to 8-bit sRGB for display, as prt-demo does: after the exposure,
+    Reinhard x / (1 + x), or "aces": the filmic curve fitted to the ACES reference rendering
+    and output transforms by Narkowicz (2015), x (2.51 x + 0.03) / (x (2.43 x + 0.59) + 0.14)
+    clamped to [0, 1]; then the sRGB transfer function (IEC 61966-2-1)."""
+    if curve not in TONE_CURVES:
+        raise ValueError(f"tone_map: curve must be one of {', '.join(TONE_CURVES)}, not {curve!r}")
     x = np.maximum(image * exposure, 0.0)
-    x = x / (1.0 + x)
+    if curve == "aces":
+        x = np.clip(x * (2.51 * x + 0.03) / (x * (2.43 * x + 0.59) + 0.14), 0.0, 1.0)
+    else:
+        x = x / (1.0 + x)
     x = np.where(x <= 0.0031308, 12.92 * x, 1.055 * np.power(x, 1 / 2.4) - 0.055)
     return np.round(np.clip(x, 0, 1) * 255).astype(np.uint8)
+
+
+def auto_exposure(lighting: np.ndarray, sun_direction=None, sun_irradiance=None, key: float = 0.18) -> float:
+    """The exposure that puts a white Lambertian surface facing up, unoccluded, at `key`
+    (photographic middle grey) under `lighting` ((n², 3) RGB SH) and the analytic sun, if
+    given: key π / E, E the luminance of its irradiance Σ_k L_k h_k(up) (order-3 cosine) +
+    E_sun max(s_y, 0). Derived from the lighting, not the image, so a change of hour moves
+    the exposure as a camera's metering would (prt-demo's --exposure auto)."""
+    from .lighting import LUMINANCE
+    from .sh import clamped_cosine_zonal, zonal_rotate
+
+    lighting = np.asarray(lighting, np.float64)
+    terms = min(9, len(lighting))
+    h = np.asarray(zonal_rotate(clamped_cosine_zonal(3), np.array([[0.0, 1.0, 0.0]])), np.float64)[0][:terms]
+    irradiance = float(h @ lighting[:terms] @ LUMINANCE)
+    if sun_direction is not None and sun_irradiance is not None:
+        irradiance += max(float(sun_direction[1]), 0.0) * float(np.asarray(sun_irradiance, np.float64) @ LUMINANCE)
+    return key * np.pi / irradiance if irradiance > 0 else 1.0
 
 
 def frame_ms(renderer: Renderer, methods: Sequence[str], frames: int) -> dict[str, float]:
@@ -37,4 +65,5 @@ def frame_ms(renderer: Renderer, methods: Sequence[str], frames: int) -> dict[st
     return {method: statistics.median(samples) for method, samples in timed.items()}
 
 
-__all__ = ["RENDER_METHODS", "Camera", "OrbitView", "Renderer", "bundle_view", "frame_ms", "orbit_camera", "tone_map"]
+__all__ = ["RENDER_METHODS", "TONE_CURVES", "Camera", "OrbitView", "Renderer", "auto_exposure", "bundle_view",
+           "frame_ms", "orbit_camera", "tone_map"]

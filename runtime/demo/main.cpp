@@ -36,10 +36,13 @@
 #include <string>
 #include <vector>
 
+#include "prt/clamped_cosine.h"
 #include "prt/gl_context.h"
 #include "prt/day_cycle.h"
 #include "prt/limits.h"
 #include "prt/probe.h"
+#include "prt/sh.h"
+#include "prt/sh_projection.h"
 #include "prt/sh_rotation.h"
 #include "prt/sky.h"
 #include "prt/renderer.h"
@@ -54,6 +57,9 @@ struct Options {
   bool headless = false, bench = false, frames_given = false, out_given = false;
   bool analytic_sun = true;  // --sun analytic (the default) or sh: the sun per pixel, or in the SH lighting
   int shadow_map = 2048;     // --shadow-map N: the analytic sun's shadow from a map of N^2 texels (0: from the bake)
+  bool aces = true;          // --tone aces (filmic, the default) or reinhard
+  double exposure = -1.0;    // --exposure X; negative: auto, from the lighting (auto_exposure)
+  bool background = true;    // --background sky|none: the environment drawn behind the scene
   int width = 960, height = 540, frames = 30, cosine_order = 3;
 };
 
@@ -61,7 +67,7 @@ struct Options {
   std::fprintf(stderr, "prt-demo: %s\nusage: prt-demo BUNDLE [--headless --out FILE.png] [--bench [--frames N] [--json F]] "
                        "[--size WxH] [--method auto|raw|pca|per_mesh|unshadowed] [--hour H] [--turbidity T] [--latitude L] [--day D] "
                        "[--sun analytic|sh] [--shadow-map N] [--sun-window none|hann|lanczos|sinc4|nonnegative] [--cosine-order 3|5|7] "
-               "[--probes DIR]\n",
+               "[--tone aces|reinhard] [--exposure auto|X] [--background sky|none] [--probes DIR]\n",
                message);
   std::exit(2);
 }
@@ -90,13 +96,16 @@ Options parse(int argc, char** argv) {
       std::printf("usage: prt-demo BUNDLE [--headless --out FILE.png] [--bench [--frames N] [--json F]] [--size WxH] "
                   "[--method auto|raw|pca|per_mesh|unshadowed]\n"
                   "                [--hour H] [--turbidity T] [--latitude L] [--day D] [--sun analytic|sh] [--shadow-map N]\n"
-                  "                [--sun-window W] [--probes DIR]\n"
+                  "                [--sun-window W] [--tone aces|reinhard] [--exposure auto|X] [--background sky|none]\n"
+                  "                [--probes DIR]\n"
                   "                [--cosine-order 3|5|7]   (clamped-cosine order of the LH table and PCA vectors)\n"
                   "Sky: Preetham 1999 at solar time H (default 10.5), turbidity T (3, in 1.7..12), latitude L\n"
                   "(45), day of year D (172). The sun: analytic (default: per pixel, exact cosine, its shadow from the\n"
                   "baked visibility, or from a shadow map of N x N texels: --shadow-map, default 2048, 0 for the bake's)\n"
                   "or sh (in the SH lighting, windowed by W, default hann). The window also offers the probes in DIR;\n"
-                  "keys: U toggles the analytic sun, M its shadow map.\n");
+                  "keys: U toggles the analytic sun, M its shadow map. Display: the filmic ACES fit (Narkowicz 2015) or\n"
+                  "Reinhard after an exposure that puts a white up-facing surface at middle grey (auto) or X; the sky\n"
+                  "(or the probe) with the sun's disc behind the scene unless --background none.\n");
       std::exit(0);
     } else if (a == "--headless") o.headless = true;
     else if (a == "--bench") o.bench = true;
@@ -109,7 +118,19 @@ Options parse(int argc, char** argv) {
     else if (a == "--latitude") o.sky.latitude_degrees = number(value(), a);
     else if (a == "--day") o.sky.day_of_year = number(value(), a);
     else if (a == "--sun-window") o.sky.sun_window = sun_window_of(value());
-    else if (a == "--shadow-map") {
+    else if (a == "--tone") {
+      const std::string curve = value();
+      if (curve != "aces" && curve != "reinhard") usage("--tone must be aces or reinhard");
+      o.aces = curve == "aces";
+    } else if (a == "--exposure") {
+      const std::string text = value();
+      o.exposure = text == "auto" ? -1.0 : number(text, a);
+      if (text != "auto" && !(o.exposure > 0.0)) usage("--exposure must be auto or a positive number");
+    } else if (a == "--background") {
+      const std::string kind = value();
+      if (kind != "sky" && kind != "none") usage("--background must be sky or none");
+      o.background = kind == "sky";
+    } else if (a == "--shadow-map") {
       const double n = number(value(), a);
       if (n != std::floor(n) || (n != 0 && (n < 64 || n > 8192))) usage("--shadow-map must be 0 or 64..8192");
       o.shadow_map = int(n);
@@ -187,6 +208,7 @@ void light_sky(prt::Renderer& renderer, const std::vector<float>& lighting, prt:
 struct DemoLighting {
   std::vector<std::string> names;                 // probe names, in load order
   std::vector<std::vector<double>> probes;        // SH per probe (order^2 x 3)
+  std::vector<prt::LatLongImage> images;          // the probes themselves, for the background
   std::unique_ptr<prt::DayCycle> day_cycle;       // when all of the day's probes loaded (day_cycle.h)
   int mode = 0;                                   // 0 sky, 1..n probe n-1, n+1 day cycle
 
@@ -206,6 +228,7 @@ struct DemoLighting {
         prt::LatLongImage image = prt::load_exr_probe(path, &repairs);
         d.probes.push_back(prt::project_probe(image, order));
         d.names.push_back(name);
+        d.images.push_back(image);
         if (day_images.size() < prt::kDayCycleKeyCount && name == prt::kDayCycleKeys[day_images.size()].probe)
           day_images.push_back(std::move(image));
       } catch (const std::exception& error) {
@@ -224,6 +247,11 @@ struct DemoLighting {
     return text;
   }
 
+  // The probe drawn behind the scene in this mode (none for the sky and the day cycle).
+  const prt::LatLongImage* image() const {
+    return mode >= 1 && mode <= int(images.size()) ? &images[std::size_t(mode - 1)] : nullptr;
+  }
+
   std::vector<float> at(int order, const prt::SkySettings& sky, double hour) const {
     if (mode == 0) return daylight(order, sky, hour);
     const std::vector<double> c = mode <= int(probes.size()) ? probes[std::size_t(mode - 1)] : day_cycle->lighting(hour);
@@ -231,15 +259,61 @@ struct DemoLighting {
   }
 };
 
-void write_png(const std::string& path, const std::vector<float>& rgba, int width, int height) {
-  std::vector<unsigned char> pixels(std::size_t(width) * height * 3);
+// Linear radiance to 8-bit sRGB as prt.render.tone_map: the exposure, then the ACES fit of
+// Narkowicz (2015), x (2.51 x + 0.03) / (x (2.43 x + 0.59) + 0.14), or Reinhard x / (1 + x),
+// then the sRGB transfer function. `channels`: 4 for RGBA8 (alpha 255), 3 for RGB8.
+std::vector<unsigned char> tone_mapped(const std::vector<float>& rgba, int width, int height, double exposure,
+                                       bool aces, int channels = 3) {
+  std::vector<unsigned char> pixels(std::size_t(width) * height * std::size_t(channels), 255);
   for (std::size_t p = 0; p < std::size_t(width) * height; ++p)
     for (int c = 0; c < 3; ++c) {
-      float x = std::max(rgba[p * 4 + c], 0.0f);
-      x = x / (1.0f + x);  // Reinhard, then sRGB encoding
-      x = x <= 0.0031308f ? 12.92f * x : 1.055f * std::pow(x, 1.0f / 2.4f) - 0.055f;
-      pixels[p * 3 + c] = static_cast<unsigned char>(std::lround(std::min(x, 1.0f) * 255.0f));
+      double x = std::max(double(rgba[p * 4 + std::size_t(c)]) * exposure, 0.0);
+      x = aces ? std::clamp(x * (2.51 * x + 0.03) / (x * (2.43 * x + 0.59) + 0.14), 0.0, 1.0) : x / (1.0 + x);
+      x = x <= 0.0031308 ? 12.92 * x : 1.055 * std::pow(x, 1.0 / 2.4) - 0.055;
+      pixels[p * std::size_t(channels) + std::size_t(c)] =
+          static_cast<unsigned char>(std::lround(std::min(x, 1.0) * 255.0));
     }
+  return pixels;
+}
+
+// prt.render.auto_exposure: key pi / E, E the luminance of a white up-facing surface's
+// irradiance, Σ_k L_k h_k(up) (order-3 cosine, h_lm = z_l sqrt(4 pi / (2l + 1)) y_lm) plus
+// the analytic sun's E_sun max(s_y, 0).
+double auto_exposure(const std::vector<float>& lighting, const prt::Renderer& renderer, double key = 0.18) {
+  const std::vector<double> zonal = prt::clamped_cosine_zonal(3);
+  double y[9];
+  prt::sh_evaluate<double>(3, 0.0, 1.0, 0.0, y);
+  const double luminance[3] = {0.2126, 0.7152, 0.0722};
+  double irradiance = 0.0;
+  for (int i = 0; i < 9 && std::size_t(3 * i + 2) < lighting.size(); ++i) {
+    const int l = i < 1 ? 0 : i < 4 ? 1 : 2;
+    const double h = zonal[std::size_t(l)] * std::sqrt(4.0 * 3.14159265358979 / (2 * l + 1)) * y[i];
+    for (int c = 0; c < 3; ++c) irradiance += h * lighting[std::size_t(3 * i + c)] * luminance[c];
+  }
+  if (renderer.has_sun()) {
+    const std::array<float, 3> s = renderer.sun_direction(), e = renderer.sun_irradiance();
+    irradiance += std::max(double(s[1]), 0.0) * (e[0] * luminance[0] + e[1] * luminance[1] + e[2] * luminance[2]);
+  }
+  return irradiance > 0.0 ? key * 3.14159265358979 / irradiance : 1.0;
+}
+
+// The sky at `hour` as a lat-long image (the Preetham radiance, sky.h) for the background.
+std::vector<float> sky_image(prt::SkySettings sky, double hour, int height = 128) {
+  sky.hour = hour;
+  const int width = 2 * height;
+  const std::vector<double> directions = prt::latlong_directions(height, width, prt::LatLongFrame::y_up);
+  std::vector<float> image(std::size_t(width) * height * 3);
+  for (std::size_t p = 0; p < std::size_t(width) * height; ++p) {
+    double rgb[3];
+    prt::sky_radiance(sky, &directions[3 * p], rgb);
+    for (int c = 0; c < 3; ++c) image[3 * p + std::size_t(c)] = float(rgb[c]);
+  }
+  return image;
+}
+
+void write_png(const std::string& path, const std::vector<float>& rgba, int width, int height, double exposure,
+               bool aces) {
+  const std::vector<unsigned char> pixels = tone_mapped(rgba, width, height, exposure, aces);
   const std::string temporary = path + ".tmp";
   FILE* file = std::fopen(temporary.c_str(), "wb");
   if (!file) throw std::runtime_error("cannot write " + path);
@@ -343,16 +417,18 @@ int headless(const Options& o) {
   Scene scene(o);
   prt::Renderer& renderer = scene.renderer;
   const prt::OrbitView& view = scene.view;
-  light_sky(renderer, daylight(renderer.lighting_order(), o.sky, o.hour, o.analytic_sun), o.sky, o.hour,
-            o.analytic_sun);
+  const std::vector<float> lighting = daylight(renderer.lighting_order(), o.sky, o.hour, o.analytic_sun);
+  light_sky(renderer, lighting, o.sky, o.hour, o.analytic_sun);
+  if (o.background) renderer.set_environment(sky_image(o.sky, o.hour).data(), 256, 128);
+  const double exposure = o.exposure > 0.0 ? o.exposure : auto_exposure(lighting, renderer);
   if (!view.note.empty()) std::printf("prt-demo: %s: %s; framing the geometry\n", o.bundle.c_str(), view.note.c_str());
   renderer.set_camera(prt::orbit_camera(view, view.yaw, view.pitch));
   renderer.render(method_of(o.method, renderer));
   std::vector<float> rgba(std::size_t(o.width) * o.height * 4);
   renderer.read_pixels(rgba.data());
-  write_png(o.out, rgba, o.width, o.height);
-  std::printf("prt-demo: wrote %s (%dx%d, %s, draw %.1f ms)\n", o.out.c_str(), o.width, o.height, o.method.c_str(),
-              renderer.timings().draw_us / 1000.0);
+  write_png(o.out, rgba, o.width, o.height, exposure, o.aces);
+  std::printf("prt-demo: wrote %s (%dx%d, %s, draw %.1f ms, exposure %.6g %s)\n", o.out.c_str(), o.width, o.height,
+              o.method.c_str(), renderer.timings().draw_us / 1000.0, exposure, o.aces ? "ACES" : "Reinhard");
   return 0;
 }
 
@@ -385,14 +461,20 @@ int window(const Options& o) {
     bool update = true, animate = false, analytic_sun = o.analytic_sun;
     DemoLighting lighting_source = DemoLighting::load(o.probes, order, o.sky);
     prt::RenderMethod method = method_of(o.method, renderer);
-    double last_x = 0, last_y = 0;
+    double last_x = 0, last_y = 0, exposure = 1.0, background_hour = -1.0;
+    int background_mode = -1;
     bool dragging = false;
+    // the tone-mapped frame goes to the window through a texture (the renderer's output is linear)
+    unsigned display_texture = 0, display_framebuffer = 0;
+    glCreateTextures(GL_TEXTURE_2D, 1, &display_texture);
+    glTextureStorage2D(display_texture, 1, GL_RGBA8, o.width, o.height);
+    glCreateFramebuffers(1, &display_framebuffer);
+    glNamedFramebufferTexture(display_framebuffer, GL_COLOR_ATTACHMENT0, display_texture, 0);
+    std::vector<float> rgba(std::size_t(o.width) * o.height * 4);
     for (int frame = 0; !glfwWindowShouldClose(handle); ++frame) {
       if (o.frames_given && frame >= o.frames) {
         if (o.out_given) {
-          std::vector<float> rgba(std::size_t(o.width) * o.height * 4);
-          renderer.read_pixels(rgba.data());
-          write_png(o.out, rgba, o.width, o.height);
+          write_png(o.out, rgba, o.width, o.height, exposure, o.aces);
           std::printf("prt-demo: wrote %s after %d frames in a window (%s)\n", o.out.c_str(), frame,
                       reinterpret_cast<const char*>(glGetString(GL_RENDERER)));
         }
@@ -440,22 +522,40 @@ int window(const Options& o) {
       last_y = y;
       renderer.set_camera(prt::orbit_camera(view, yaw, pitch));
       const auto start = std::chrono::steady_clock::now();
+      std::vector<float> lighting;
       if (lighting_source.mode == 0) {
-        light_sky(renderer, daylight(order, o.sky, hour, analytic_sun), o.sky, hour, analytic_sun, update);
+        lighting = daylight(order, o.sky, hour, analytic_sun);
+        light_sky(renderer, lighting, o.sky, hour, analytic_sun, update);
       } else {
-        const std::vector<float> lighting = lighting_source.at(order, o.sky, hour);
+        lighting = lighting_source.at(order, o.sky, hour);
         renderer.set_lighting(lighting.data(), order, update);
         renderer.clear_sun();  // a probe's light is all in its SH
       }
+      // the environment behind the scene, renewed when the hour or the lighting changes
+      if (o.background && (lighting_source.mode != background_mode || std::abs(hour - background_hour) > 0.01)) {
+        const prt::LatLongImage* probe = lighting_source.image();
+        if (lighting_source.mode == 0) renderer.set_environment(sky_image(o.sky, hour).data(), 256, 128);
+        else if (probe) renderer.set_environment(probe->rgb.data(), probe->width, probe->height);
+        else renderer.clear_environment();
+        background_mode = lighting_source.mode;
+        background_hour = hour;
+      }
+      exposure = o.exposure > 0.0 ? o.exposure : auto_exposure(lighting, renderer);
       renderer.render(method);
       const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
-      if (glfwGetKey(handle, GLFW_KEY_S) == GLFW_PRESS) {
-        std::vector<float> rgba(std::size_t(o.width) * o.height * 4);
-        renderer.read_pixels(rgba.data());
-        write_png("demo.png", rgba, o.width, o.height);
-      }
-      glBindFramebuffer(GL_FRAMEBUFFER, 0);
-      glEnable(GL_FRAMEBUFFER_SRGB);
+      renderer.read_pixels(rgba.data());
+      if (glfwGetKey(handle, GLFW_KEY_S) == GLFW_PRESS) write_png("demo.png", rgba, o.width, o.height, exposure, o.aces);
+      // read_pixels gives rows top first; the texture's first row is GL's bottom one: flip
+      const std::vector<unsigned char> shown = tone_mapped(rgba, o.width, o.height, exposure, o.aces, 4);
+      const std::size_t row = std::size_t(o.width) * 4;
+      std::vector<unsigned char> flipped(shown.size());
+      for (int y = 0; y < o.height; ++y)
+        std::memcpy(&flipped[std::size_t(y) * row], &shown[std::size_t(o.height - 1 - y) * row], row);
+      glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+      glTextureSubImage2D(display_texture, 0, 0, 0, o.width, o.height, GL_RGBA, GL_UNSIGNED_BYTE, flipped.data());
+      glBindFramebuffer(GL_READ_FRAMEBUFFER, display_framebuffer);
+      glBindFramebuffer(GL_DRAW_FRAMEBUFFER, 0);
+      glDisable(GL_FRAMEBUFFER_SRGB);  // already sRGB-encoded by tone_mapped
       glBlitFramebuffer(0, 0, o.width, o.height, 0, 0, o.width, o.height, GL_COLOR_BUFFER_BIT, GL_NEAREST);
       glfwSwapBuffers(handle);
       char title[200];
@@ -465,6 +565,8 @@ int window(const Options& o) {
                     update ? "" : " (LH update off)");
       glfwSetWindowTitle(handle, title);
     }
+    glDeleteFramebuffers(1, &display_framebuffer);
+    glDeleteTextures(1, &display_texture);
   } catch (const std::exception& error) {
     std::fprintf(stderr, "prt-demo: %s\n", error.what());
     status = 1;

@@ -24,6 +24,7 @@ configure_file(src/shaders_embedded.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/shaders_e
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS shaders/prt.vert shaders/prt.frag shaders/depth.frag)
 
 add_library(prt_gl STATIC
+  src/environment.cpp
   src/gl_context.cpp
   src/render_method.cpp
   src/renderer.cpp
@@ -33,5 +34,5 @@ add_library(prt_gl STATIC
   ${CMAKE_CURRENT_BINARY_DIR}/shaders_embedded.cpp
 )
 target_include_directories(prt_gl PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include ${CMAKE_CURRENT_BINARY_DIR}/glad/include)
-target_link_libraries(prt_gl PUBLIC prt_lh prt_bundle PRIVATE PkgConfig::EGL PkgConfig::OSMESA nlohmann_json::nlohmann_json)
+target_link_libraries(prt_gl PUBLIC prt_lh prt_bundle PRIVATE prt_lighting PkgConfig::EGL PkgConfig::OSMESA nlohmann_json::nlohmann_json)
 target_compile_options(prt_gl PRIVATE ${PRT_RUNTIME_WARNINGS})

@@ -153,6 +153,17 @@ void bind_renderer(py::module_& m) {
          "The analytic sun (Renderer::set_sun): direction towards it, irradiance = radiance x solid angle (RGB), "
          "the band window of its visibility reconstruction. Light the SH with the sky alone (sky_lighting(sun=False)).")
       .def("clear_sun", [](PyRenderer& self) { self.current().clear_sun(); }, "Turn the analytic sun off.")
+      .def("set_environment", [](PyRenderer& self, const Array<float>& image) {
+        if (image.ndim() != 3 || image.shape(2) != 3) throw py::value_error("the environment must be (height, width, 3)");
+        try {
+          self.current().set_environment(image.data(), int(image.shape(1)), int(image.shape(0)));
+        } catch (const std::invalid_argument& error) {
+          throw py::value_error(error.what());
+        }
+      }, py::arg("image"), "A lat-long radiance image (y_up, row 0 at the zenith) drawn behind the scene, "
+                           "with the analytic sun's disc (Renderer::set_environment).")
+      .def("clear_environment", [](PyRenderer& self) { self.current().clear_environment(); })
+      .def_property_readonly("has_environment", [](PyRenderer& self) { return self.renderer->has_environment(); })
       .def_property_readonly("has_sun", [](PyRenderer& self) { return self.renderer->has_sun(); })
       .def_property("sun_shadow_map",
                     [](PyRenderer& self) { return self.renderer->sun_shadow_map_resolution(); },

@@ -12,7 +12,10 @@ sun azimuth at its key hour (prt.lighting.sun_alignment; night is left as it is)
 studio and interior probes. --lighting windows: the sky at --hour (default 07:00, a low,
 strong sun) with each sun window (none, hann, lanczos, sinc4, nonnegative), ours (raw)
 above and unshadowed below, printing each tile's lowest radiance and its share of negative
-pixels (where SH ringing goes below zero). Tiles are labelled; the camera is prt-demo's
+pixels (where SH ringing goes below zero). Each tile shows its sky (with the sun's disc) or
+probe behind the scene (--background none: black) and is tone-mapped with the ACES fit
+(--tone reinhard for Reinhard) after an exposure derived from its lighting (--exposure auto:
+a white up-facing surface at middle grey; or a number). Tiles are labelled; the camera is prt-demo's
 (prt.render.bundle_view: the manifest's [camera], else the geometry framed). Probes come from
 scripts/fetch-probes.sh (assets/probes)."""
 
@@ -28,9 +31,10 @@ import numpy as np
 
 from ..atomic import atomic_write_bytes
 from ..bundle import BundleError
-from ..lighting import (DAY_CYCLE_KEYS, SUN_SOLID_ANGLE, probe_day_cycle, probe_lighting, sky_lighting, sun_direction,
-                        sun_radiance)
-from ..render import Renderer, bundle_view, tone_map
+from ..lighting import (DAY_CYCLE_KEYS, SUN_SOLID_ANGLE, probe_day_cycle, read_probe, sky_lighting, sky_radiance,
+                        sun_direction, sun_radiance)
+from ..render import TONE_CURVES, Renderer, auto_exposure, bundle_view, tone_map
+from ..sh import latlong_directions, project_latlong
 from . import quiet_broken_pipe
 
 HOURS = (6.5, 9.0, 12.0, 15.0, 18.0, 21.0)
@@ -58,7 +62,13 @@ def parse_arguments(argv):
     parser.add_argument("--method", default="auto", choices=["auto", "raw", "pca", "per_mesh", "unshadowed"],
                         help="sky and probes sheets; auto: per_mesh for a bundle with a representation per mesh, "
                              "raw where the bundle has it, else PCA (the windows sheet draws that and unshadowed)")
-    parser.add_argument("--exposure", type=float, default=1.0)
+    parser.add_argument("--exposure", default="auto",
+                        help="auto (default: a white up-facing surface at middle grey under each tile's lighting, "
+                             "prt.render.auto_exposure) or a number")
+    parser.add_argument("--tone", default="aces", choices=list(TONE_CURVES),
+                        help="display curve: the ACES fit (default) or Reinhard")
+    parser.add_argument("--background", default="environment", choices=["environment", "none"],
+                        help="draw each tile's sky (with the sun's disc) or probe behind the scene (default)")
     parser.add_argument("--lighting", default="sky", choices=["sky", "probes", "windows"])
     parser.add_argument("--latitude", type=float, default=45.0, help="sky: degrees north (default 45)")
     parser.add_argument("--day", type=float, default=172.0, help="sky: day of year (default 172, midsummer)")
@@ -80,29 +90,44 @@ def parse_arguments(argv):
         sky_lighting(1, hour=args.hour, height=4, **sky_settings(args))
     except ValueError as error:
         parser.error(str(error))
+    if args.exposure != "auto":
+        try:
+            args.exposure = float(args.exposure)
+            assert args.exposure > 0
+        except (ValueError, AssertionError):
+            parser.error(f"--exposure must be auto or a positive number, got '{args.exposure}'")
     return args
 
 
-def tiles_for(args, order: int) -> list[tuple[str, np.ndarray, str, tuple | None]]:
-    """(label, SH lighting, method, analytic sun: (direction, irradiance) or None) per tile."""
+def sky_image(args, hour: float, height: int = 128) -> np.ndarray:
+    """The Preetham sky at `hour` as a lat-long image (the background; its sun is the disc
+    the renderer draws)."""
+    directions = latlong_directions(height, 2 * height)
+    return sky_radiance(directions, hour=hour, **sky_settings(args)).astype(np.float32)
+
+
+def tiles_for(args, order: int) -> list[tuple]:
+    """(label, SH lighting, method, analytic sun: (direction, irradiance) or None,
+    background lat-long image or None) per tile."""
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UserWarning)  # the probes' negative texels are repaired (docs/lighting.md)
-        singles = {name: probe_lighting(args.probes / f"{name}.exr", order) for name in SINGLE[args.lighting]}
+        singles = {name: read_probe(args.probes / f"{name}.exr").image for name in SINGLE[args.lighting]}
         if args.lighting == "probes":
             # each probe turned so its light comes from the sky's sun azimuth at its key hour
             cycle = probe_day_cycle(args.probes, order, day_of_year=args.day, latitude=args.latitude)
-            tiles = [(f"{clock(h)}  probe day cycle", cycle.lighting(h), args.method, None) for h in HOURS]
+            tiles = [(f"{clock(h)}  probe day cycle", cycle.lighting(h), args.method, None, None) for h in HOURS]
         elif args.lighting == "sky":
             hemisphere = "N" if args.latitude >= 0 else "S"
             where = f"{abs(args.latitude):g}{hemisphere}, day {args.day:g}, T {args.turbidity:g}"
             analytic = args.sun == "analytic"
             tiles = [(f"{clock(h)}  sky, {where}", sky_lighting(order, hour=h, sun=not analytic, **sky_settings(args)),
-                      args.method, sun_of(args, h) if analytic else None) for h in SKY_HOURS]
+                      args.method, sun_of(args, h) if analytic else None, sky_image(args, h)) for h in SKY_HOURS]
         else:
             tiles = [(f"{clock(args.hour)} {method}, sun window {window}",
-                      sky_lighting(order, hour=args.hour, sun_window=window, **sky_settings(args)), method, None)
-                     for method in (args.method, "unshadowed") for window in WINDOWS]
-    return tiles + [(f"probe: {name}", lighting, args.method, None) for name, lighting in singles.items()]
+                      sky_lighting(order, hour=args.hour, sun_window=window, **sky_settings(args)), method, None,
+                      sky_image(args, args.hour)) for method in (args.method, "unshadowed") for window in WINDOWS]
+    return tiles + [(f"probe: {name}", project_latlong(image, order, frame="y_up"), args.method, None, image)
+                    for name, image in singles.items()]
 
 
 def sun_of(args, hour: float) -> tuple:
@@ -145,18 +170,24 @@ def main(argv: list[str] | None = None) -> int:
     tiles = tiles_for(args, renderer.lighting_order)
     columns = len(WINDOWS) if args.lighting == "windows" else 4
     sheet = Image.new("RGB", (columns * width, -(-len(tiles) // columns) * height))
-    for index, (label, lighting, method, sun) in enumerate(tiles):
+    for index, (label, lighting, method, sun, background) in enumerate(tiles):
         renderer.set_lighting(np.ascontiguousarray(lighting, dtype=np.float32))
         if sun is None:
             renderer.clear_sun()
         else:
             renderer.set_sun(direction=sun[0], irradiance=sun[1])
+        if background is not None and args.background == "environment":
+            renderer.set_environment(np.ascontiguousarray(background, dtype=np.float32))
+        else:
+            renderer.clear_environment()
+        exposure = args.exposure if args.exposure != "auto" else auto_exposure(
+            lighting, *(sun if sun is not None else (None, None)))
         radiance = renderer.render_image(method)
         if args.lighting == "windows":
             pixels = radiance[drawn]
             print(f"prt-contact-sheet: {label}: lowest radiance {pixels.min():+.4f} (mean {pixels.mean():.4f}), "
                   f"negative pixels {100 * (pixels < 0).any(axis=-1).mean():.2f}%")
-        tile = Image.fromarray(tone_map(radiance, args.exposure))
+        tile = Image.fromarray(tone_map(radiance, exposure, args.tone))
         draw = ImageDraw.Draw(tile)
         draw.rectangle([0, 0, 8 + 7 * len(label), 16], fill=(0, 0, 0))
         draw.text((4, 3), label, fill=(255, 255, 255))

@@ -4,6 +4,7 @@
 
 #include "prt/clamped_cosine.h"
 #include "prt/sh.h"
+#include "prt/sky.h"
 #include "prt/limits.h"
 
 #include <algorithm>
@@ -148,6 +149,30 @@ void make_layer_array(unsigned& texture, const std::uint8_t* data, ElementType t
   for (GLenum wrap : {GL_TEXTURE_WRAP_S, GL_TEXTURE_WRAP_T}) glTextureParameteri(texture, wrap, GL_CLAMP_TO_EDGE);
   glTextureParameteri(texture, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
   glTextureParameteri(texture, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+}
+
+// The inverse of a column-major 4x4 matrix by cofactors (the view-projection is invertible:
+// a perspective with near > 0 times a rigid view).
+void inverse4(const float* m, float* out) {
+  double inv[16];
+  inv[0] = m[5] * m[10] * m[15] - m[5] * m[11] * m[14] - m[9] * m[6] * m[15] + m[9] * m[7] * m[14] + m[13] * m[6] * m[11] - m[13] * m[7] * m[10];
+  inv[4] = -m[4] * m[10] * m[15] + m[4] * m[11] * m[14] + m[8] * m[6] * m[15] - m[8] * m[7] * m[14] - m[12] * m[6] * m[11] + m[12] * m[7] * m[10];
+  inv[8] = m[4] * m[9] * m[15] - m[4] * m[11] * m[13] - m[8] * m[5] * m[15] + m[8] * m[7] * m[13] + m[12] * m[5] * m[11] - m[12] * m[7] * m[9];
+  inv[12] = -m[4] * m[9] * m[14] + m[4] * m[10] * m[13] + m[8] * m[5] * m[14] - m[8] * m[6] * m[13] - m[12] * m[5] * m[10] + m[12] * m[6] * m[9];
+  inv[1] = -m[1] * m[10] * m[15] + m[1] * m[11] * m[14] + m[9] * m[2] * m[15] - m[9] * m[3] * m[14] - m[13] * m[2] * m[11] + m[13] * m[3] * m[10];
+  inv[5] = m[0] * m[10] * m[15] - m[0] * m[11] * m[14] - m[8] * m[2] * m[15] + m[8] * m[3] * m[14] + m[12] * m[2] * m[11] - m[12] * m[3] * m[10];
+  inv[9] = -m[0] * m[9] * m[15] + m[0] * m[11] * m[13] + m[8] * m[1] * m[15] - m[8] * m[3] * m[13] - m[12] * m[1] * m[11] + m[12] * m[3] * m[9];
+  inv[13] = m[0] * m[9] * m[14] - m[0] * m[10] * m[13] - m[8] * m[1] * m[14] + m[8] * m[2] * m[13] + m[12] * m[1] * m[10] - m[12] * m[2] * m[9];
+  inv[2] = m[1] * m[6] * m[15] - m[1] * m[7] * m[14] - m[5] * m[2] * m[15] + m[5] * m[3] * m[14] + m[13] * m[2] * m[7] - m[13] * m[3] * m[6];
+  inv[6] = -m[0] * m[6] * m[15] + m[0] * m[7] * m[14] + m[4] * m[2] * m[15] - m[4] * m[3] * m[14] - m[12] * m[2] * m[7] + m[12] * m[3] * m[6];
+  inv[10] = m[0] * m[5] * m[15] - m[0] * m[7] * m[13] - m[4] * m[1] * m[15] + m[4] * m[3] * m[13] + m[12] * m[1] * m[7] - m[12] * m[3] * m[5];
+  inv[14] = -m[0] * m[5] * m[14] + m[0] * m[6] * m[13] + m[4] * m[1] * m[14] - m[4] * m[2] * m[13] - m[12] * m[1] * m[6] + m[12] * m[2] * m[5];
+  inv[3] = -m[1] * m[6] * m[11] + m[1] * m[7] * m[10] + m[5] * m[2] * m[11] - m[5] * m[3] * m[10] - m[9] * m[2] * m[7] + m[9] * m[3] * m[6];
+  inv[7] = m[0] * m[6] * m[11] - m[0] * m[7] * m[10] - m[4] * m[2] * m[11] + m[4] * m[3] * m[10] + m[8] * m[2] * m[7] - m[8] * m[3] * m[6];
+  inv[11] = -m[0] * m[5] * m[11] + m[0] * m[7] * m[9] + m[4] * m[1] * m[11] - m[4] * m[3] * m[9] - m[8] * m[1] * m[7] + m[8] * m[3] * m[5];
+  inv[15] = m[0] * m[5] * m[10] - m[0] * m[6] * m[9] - m[4] * m[1] * m[10] + m[4] * m[2] * m[9] + m[8] * m[1] * m[6] - m[8] * m[2] * m[5];
+  const double determinant = m[0] * inv[0] + m[1] * inv[4] + m[2] * inv[8] + m[3] * inv[12];
+  for (int i = 0; i < 16; ++i) out[i] = float(inv[i] / determinant);
 }
 
 // Column-major 4x4 perspective x look-at, as GL expects.
@@ -443,7 +468,16 @@ void Renderer::set_cosine_order(int cosine_order) {
   if (lh_table_) build_lh_table();
 }
 
-void Renderer::set_camera(const Camera& camera) { view_projection(camera, float(width_) / float(height_), view_projection_); }
+void Renderer::set_camera(const Camera& camera) {
+  view_projection(camera, float(width_) / float(height_), view_projection_);
+  eye_ = camera.eye;
+}
+
+void Renderer::set_environment(const float* rgb, int width, int height) {
+  auto environment = std::make_unique<EnvironmentBackground>(rgb, width, height);  // throws for a bad size
+  environment_ = std::move(environment);
+  check_gl("the environment upload");
+}
 
 std::vector<float> Renderer::lh_texture_layers() const { return lh_layers_; }
 
@@ -652,6 +686,14 @@ void Renderer::render(RenderMethod method) {
     }
     glUniform1i(glGetUniformLocation(program_, "representation_set"), int(s.representation_set));
     draw_submesh(s);
+  }
+  if (environment_ && int(method) < int(RenderMethod::uv0)) {  // the shading methods, not the debug outputs
+    float inverse[16];
+    inverse4(view_projection_, inverse);
+    // the disc's radiance: its irradiance over its solid angle (sky.h's, 0.53 degrees across)
+    const std::array<float, 3> disc = {float(sun_irradiance_[0] / kSunSolidAngle), float(sun_irradiance_[1] / kSunSolidAngle),
+                                       float(sun_irradiance_[2] / kSunSolidAngle)};
+    environment_->draw(inverse, eye_, sun_direction_, disc, float(1.0 - kSunSolidAngle / (2.0 * 3.14159265358979)));
   }
   glFinish();
   timings_.draw_us = microseconds_since(start);

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "prt/bundle_reader.h"
+#include "prt/environment.h"
 #include "prt/lh_table.h"
 #include "prt/render_method.h"
 #include "prt/sh_window.h"
@@ -68,12 +69,22 @@ class Renderer {
                ShWindowKind window = ShWindowKind::none);
   void clear_sun() { set_sun({0, 1, 0}, {0, 0, 0}); }
   bool has_sun() const { return sun_enabled_; }
+  const std::array<float, 3>& sun_direction() const { return sun_direction_; }
+  const std::array<float, 3>& sun_irradiance() const { return sun_irradiance_; }
   // The sun's shadow map (sun_shadow.h) in place of the reconstructed V(s) for the methods
   // with visibility (unoccluded and a "none" set included: they are open to the sky, not
   // to the sun): `resolution` texels per side (64..8192), 0 turns it off (the default).
   // Drawn each frame the sun is on, before the scene.
   void set_sun_shadow_map(int resolution);
   int sun_shadow_map_resolution() const;
+
+  // The environment behind the scene (environment.h): a lat-long radiance image (height x
+  // width x 3 floats, width = 2 height), plus the analytic sun's disc, drawn after the scene
+  // where nothing else was, by the shading methods (not the debug outputs), with alpha 0.
+  // Off by default (the tests' and the benches' images are the scene alone).
+  void set_environment(const float* rgb, int width, int height);
+  void clear_environment() { environment_.reset(); }
+  bool has_environment() const { return bool(environment_); }
 
   // Order N_H of the clamped cosine in the LH table and the PCA vectors: 3 (the default),
   // 5 or 7; the lighting used is then of order N + N_H - 1. The current lighting is kept
@@ -130,6 +141,8 @@ class Renderer {
   int width_, height_;
   unsigned depth_program_ = 0;
   std::unique_ptr<SunShadowMap> sun_shadow_;
+  std::unique_ptr<EnvironmentBackground> environment_;
+  std::array<float, 3> eye_{0, 1.5f, 4};
   std::array<float, 3> bounds_centre_{0, 0, 0};
   float bounds_radius_ = 1.0f;  // the bounding sphere the sun's shadow map is fitted to
   unsigned program_ = 0, framebuffer_ = 0, colour_ = 0, depth_ = 0, vertex_array_ = 0;
