@@ -84,9 +84,13 @@ def test_bench_table(bundle, tmp_path):
     assert completed.returncode == 0, completed.stderr
     for method in ("unshadowed", "raw", "pca"):
         assert method in completed.stdout
-    figures = json.loads(report.read_text())["methods"]
+    document = json.loads(report.read_text())
+    figures = document["methods"]
     assert set(figures) == {"unshadowed", "raw", "pca"}
-    assert all(v["with_lh_update_ms"] > 0 and v["without_lh_update_ms"] > 0 for v in figures.values())
+    assert all(v["with_lh_update_ms"] > 0 and v["without_lh_update_ms"] > 0 and v["gl_timer_draw_ms"] > 0
+               for v in figures.values())
+    # a CPU rasteriser's timer query covers part of the work only: the wall clock is trusted there
+    assert document["trusted_clock"] == ("wall" if "llvmpipe" in document["context"] else "gl_timer")
 
 
 def test_errors(bundle, tmp_path):

@@ -289,26 +289,31 @@ def test_bad_bundles_raise_with_the_reason(renderer, scene, tmp_path):
         renderer.render_image("phong")
 
 
-def test_osmesa_backend_renders_like_egl(renderer, scene, tmp_path):
-    """The fallback backend draws the same image (both run Mesa's llvmpipe here). It runs in
-    its own process: one headless backend per process (runtime/gl/include/prt/gl_context.h)."""
+@pytest.mark.parametrize("backend, named", [("osmesa", "OSMesa"), ("egl-device", "EGL device"),
+                                            ("egl-surfaceless", "EGL surfaceless")])
+def test_other_backends_render_like_egl(renderer, scene, tmp_path, backend, named):
+    """The fallback backend (OSMesa), EGL's device platform (Mesa's software device here, a
+    GPU where there is one) and the surfaceless platform draw the same image as the default
+    backend (all of them run Mesa's llvmpipe here). Each runs in its own process: one
+    headless backend per process (runtime/gl/include/prt/gl_context.h)."""
     order, path, _ = scene
     script = f"""
 import numpy as np, prt, sys
 sys.path.insert(0, {str(Path(__file__).parent)!r})
 from render_reference import RENDER_SIZE as SIZE, setup_view, sun_lighting
-r = prt.Renderer(width=SIZE[0], height=SIZE[1], backend="osmesa")
-assert r.context_description.startswith("OSMesa"), r.context_description
+r = prt.Renderer(width=SIZE[0], height=SIZE[1], backend={backend!r})
+assert r.context_description.startswith({named!r}), r.context_description
 r.base_level_only = True
 setup_view(r, {str(path)!r}, sun_lighting({order + 2}))
-np.save({str(tmp_path / "osmesa.npy")!r}, r.render_image("raw"))
+np.save({str(tmp_path / "other.npy")!r}, r.render_image("raw"))
 """
     completed = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=300)
     assert completed.returncode == 0, completed.stderr
+    assert renderer.context_description.startswith("EGL")
     setup_view(renderer, path, sun_lighting(order + 2))
     egl = renderer.render_image("raw")
-    osmesa = np.load(tmp_path / "osmesa.npy")
-    assert np.abs(egl - osmesa).max() <= 1e-5 * np.abs(egl).max()
+    other = np.load(tmp_path / "other.npy")
+    assert np.abs(egl - other).max() <= 1e-5 * np.abs(egl).max()
 
 
 def test_every_render_method_draws(renderer, scene):

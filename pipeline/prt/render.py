@@ -49,10 +49,14 @@ def auto_exposure(lighting: np.ndarray, sun_direction=None, sun_irradiance=None,
     return key * np.pi / irradiance if irradiance > 0 else 1.0
 
 
-def frame_ms(renderer: Renderer, methods: Sequence[str], frames: int) -> dict[str, float]:
-    """Median draw time (ms, CPU wall clock around draw + glFinish) of each method over
-    `frames` frames, drawn in turn so that drift hits every method alike, after one
-    untimed warm-up frame each (shader variants, caches)."""
+def frame_ms(renderer: Renderer, methods: Sequence[str], frames: int, clock: str = "wall") -> dict[str, float]:
+    """Median draw time (ms) of each method over `frames` frames, drawn in turn so that
+    drift hits every method alike, after one untimed warm-up frame each (shader variants,
+    caches). `clock`: "wall", the CPU's around draw + glFinish, or "gpu", the
+    GL_TIME_ELAPSED query around the frame's commands. Which to trust: trusted_clock."""
+    if clock not in ("wall", "gpu"):
+        raise ValueError(f"frame_ms: clock must be wall or gpu, not {clock!r}")
+    key = "draw_us" if clock == "wall" else "gpu_draw_us"
     if frames < 1:
         raise ValueError("frame_ms: frames must be at least 1")
     timed: dict[str, list[float]] = {method: [] for method in methods}
@@ -61,9 +65,18 @@ def frame_ms(renderer: Renderer, methods: Sequence[str], frames: int) -> dict[st
     for _ in range(frames):
         for method, samples in timed.items():
             renderer.render(method)
-            samples.append(renderer.timings["draw_us"] / 1000.0)
+            samples.append(renderer.timings[key] / 1000.0)
     return {method: statistics.median(samples) for method, samples in timed.items()}
 
 
+def trusted_clock(renderer: Renderer) -> str:
+    """"wall" on a CPU rasteriser (llvmpipe, softpipe: its timer query covers only part of
+    the work, 2.7 ms of a 40 ms frame in one measurement here and 19.4 of 19.6 ms in
+    another), "gpu" on a GPU (the wall clock there adds the driver's and the readback's
+    latency to the GPU's work)."""
+    description = renderer.context_description.lower()
+    return "wall" if "llvmpipe" in description or "softpipe" in description else "gpu"
+
+
 __all__ = ["RENDER_METHODS", "TONE_CURVES", "Camera", "OrbitView", "Renderer", "auto_exposure", "bundle_view",
-           "frame_ms", "orbit_camera", "tone_map"]
+           "frame_ms", "orbit_camera", "tone_map", "trusted_clock"]

@@ -373,7 +373,12 @@ int bench(const Options& o) {
   const int order = renderer.lighting_order();
   std::printf("prt-demo --bench: %s, %dx%d, %d frames per figure, %s, view: %s\n", o.bundle.c_str(), o.width, o.height,
               o.frames, context->description().c_str(), view.source.c_str());
-  std::printf("  %-12s %22s %22s\n", "method", "with LH update", "without LH update");
+  // which clock to trust: a CPU rasteriser's timer query covers only the submitting thread
+  const std::string description = context->description();
+  const bool software = description.find("llvmpipe") != std::string::npos ||
+                        description.find("softpipe") != std::string::npos;
+  std::printf("  %-12s %22s %22s %14s   (trusted: %s)\n", "method", "with LH update", "without LH update",
+              "GL timer", software ? "wall clock, a CPU rasteriser" : "GL timer query, a GPU");
   std::string json = "{\"size\": [" + std::to_string(o.width) + ", " + std::to_string(o.height) + "], \"methods\": {";
   std::vector<std::pair<std::string, prt::RenderMethod>> methods = {{"unshadowed", prt::RenderMethod::unshadowed}};
   if (renderer.has_raw()) methods.push_back({"raw", prt::RenderMethod::raw});
@@ -381,9 +386,9 @@ int bench(const Options& o) {
   if (renderer.has_representation_sets()) methods.push_back({"per_mesh", prt::RenderMethod::per_mesh});
   bool first = true;
   for (const auto& [name, method] : methods) {
-    double results[2];
+    double results[2], gpu_ms = 0.0;
     for (int update = 1; update >= 0; --update) {
-      std::vector<double> frames;
+      std::vector<double> frames, gpu_frames;
       for (int f = 0; f < o.frames + 2; ++f) {  // two warm-up frames (shader compilation)
         const float t = float(f) / float(o.frames);
         renderer.set_camera(prt::orbit_camera(view, view.yaw - 0.4f + 0.8f * t, view.pitch));
@@ -392,17 +397,23 @@ int bench(const Options& o) {
         const auto start = std::chrono::steady_clock::now();
         light_sky(renderer, lighting, o.sky, hour, o.analytic_sun, update == 1 || f == 0);
         renderer.render(method);
-        if (f >= 2) frames.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
+        if (f >= 2) {
+          frames.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
+          gpu_frames.push_back(renderer.timings().gpu_draw_us / 1000.0);
+        }
       }
       results[1 - update] = median(frames);
+      if (update == 0) gpu_ms = median(gpu_frames);
     }
-    std::printf("  %-12s %10.2f ms %6.1f fps %10.2f ms %6.1f fps\n", name.c_str(), results[0], 1000.0 / results[0],
-                results[1], 1000.0 / results[1]);
+    std::printf("  %-12s %10.2f ms %6.1f fps %10.2f ms %6.1f fps %11.2f ms\n", name.c_str(), results[0],
+                1000.0 / results[0], results[1], 1000.0 / results[1], gpu_ms);
     json += std::string(first ? "" : ", ") + "\"" + name + "\": {\"with_lh_update_ms\": " + std::to_string(results[0]) +
-            ", \"without_lh_update_ms\": " + std::to_string(results[1]) + "}";
+            ", \"without_lh_update_ms\": " + std::to_string(results[1]) +
+            ", \"gl_timer_draw_ms\": " + std::to_string(gpu_ms) + "}";
     first = false;
   }
-  json += "}}\n";
+  json += std::string("}, \"trusted_clock\": \"") + (software ? "wall" : "gl_timer") + "\", \"context\": \"" +
+          description + "\"}\n";
   if (!o.json.empty()) {
     FILE* file = std::fopen(o.json.c_str(), "w");
     if (!file) throw std::runtime_error("cannot write " + o.json);

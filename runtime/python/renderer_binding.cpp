@@ -92,10 +92,15 @@ void bind_renderer(py::module_& m) {
   py::class_<PyRenderer>(m, "Renderer",
                          "Headless OpenGL 4.5 renderer of PRT bundles (runtime/gl/include/prt/renderer.h).")
       .def(py::init([](int width, int height, const std::string& backend) {
-             if (backend != "egl" && backend != "osmesa")
-               throw py::value_error("backend must be 'egl' (the headless default) or 'osmesa'; got '" + backend + "'");
+             if (backend != "egl" && backend != "egl-device" && backend != "egl-surfaceless" && backend != "osmesa")
+               throw py::value_error("backend must be 'egl' (the headless default: a hardware EGL device when there "
+                                     "is one, else surfaceless), 'egl-device', 'egl-surfaceless' or 'osmesa'; got '" +
+                                     backend + "'");
              auto self = std::make_unique<PyRenderer>();
-             self->context = backend == "egl" ? create_egl_context() : create_osmesa_context();
+             self->context = backend == "osmesa"           ? create_osmesa_context()
+                             : backend == "egl-device"      ? create_egl_context(EglPlatform::device)
+                             : backend == "egl-surfaceless" ? create_egl_context(EglPlatform::surfaceless)
+                                                            : create_egl_context(EglPlatform::automatic);
              self->renderer = std::make_unique<Renderer>(width, height);
              return self;
            }),
@@ -208,6 +213,7 @@ void bind_renderer(py::module_& m) {
         d["lh_update_us"] = t.lh_update_us;
         d["pca_update_us"] = t.pca_update_us;
         d["draw_us"] = t.draw_us;
+        d["gpu_draw_us"] = t.gpu_draw_us;
         return d;
       })
       .def("lh_texture", [](PyRenderer& self) {

@@ -6,6 +6,7 @@
 #include <EGL/eglext.h>
 #include <GL/osmesa.h>
 
+#include <algorithm>
 #include <cstring>
 #include <stdexcept>
 #include <vector>
@@ -20,18 +21,63 @@ std::string gl_description(const char* backend) {
          reinterpret_cast<const char*>(glGetString(GL_VERSION));
 }
 
+bool has_extension(const char* list, const char* name) {
+  if (!list) return false;
+  const std::size_t length = std::strlen(name);
+  for (const char* at = std::strstr(list, name); at; at = std::strstr(at + 1, name))
+    if ((at == list || at[-1] == ' ') && (at[length] == ' ' || at[length] == '\0')) return true;
+  return false;
+}
+
+// The EGL devices (EGL_EXT_device_enumeration), hardware ones first: a device that
+// announces EGL_MESA_device_software is Mesa's CPU rasteriser.
+struct EglDevice {
+  EGLDeviceEXT device;
+  bool software;
+};
+
+std::vector<EglDevice> egl_devices() {
+  const char* client = eglQueryString(EGL_NO_DISPLAY, EGL_EXTENSIONS);
+  if (!has_extension(client, "EGL_EXT_platform_device") ||
+      !(has_extension(client, "EGL_EXT_device_enumeration") || has_extension(client, "EGL_EXT_device_base")))
+    return {};
+  auto query_devices = reinterpret_cast<PFNEGLQUERYDEVICESEXTPROC>(eglGetProcAddress("eglQueryDevicesEXT"));
+  auto query_string = reinterpret_cast<PFNEGLQUERYDEVICESTRINGEXTPROC>(eglGetProcAddress("eglQueryDeviceStringEXT"));
+  if (!query_devices || !query_string) return {};
+  EGLDeviceEXT found[16];
+  EGLint count = 0;
+  if (!query_devices(16, found, &count)) return {};
+  std::vector<EglDevice> devices;
+  for (EGLint i = 0; i < count; ++i)
+    devices.push_back({found[i], has_extension(query_string(found[i], EGL_EXTENSIONS), "EGL_MESA_device_software")});
+  std::stable_partition(devices.begin(), devices.end(), [](const EglDevice& d) { return !d.software; });
+  return devices;
+}
+
 class EglContext final : public GlContext {
  public:
-  EglContext() {
-    const char* extensions = eglQueryString(EGL_NO_DISPLAY, EGL_EXTENSIONS);
-    if (!extensions || !std::strstr(extensions, "EGL_MESA_platform_surfaceless"))
-      throw std::runtime_error("EGL: the surfaceless platform (EGL_MESA_platform_surfaceless) is not available");
+  explicit EglContext(EglPlatform platform) {
     auto get_display = reinterpret_cast<PFNEGLGETPLATFORMDISPLAYEXTPROC>(eglGetProcAddress("eglGetPlatformDisplayEXT"));
     if (!get_display) throw std::runtime_error("EGL: eglGetPlatformDisplayEXT is missing");
-    display_ = get_display(EGL_PLATFORM_SURFACELESS_MESA, EGL_DEFAULT_DISPLAY, nullptr);
+    const std::vector<EglDevice> devices = platform == EglPlatform::surfaceless ? std::vector<EglDevice>{} : egl_devices();
+    // automatic: a hardware device when there is one, else the surfaceless platform
+    const bool use_device = platform == EglPlatform::device ? !devices.empty()
+                            : platform == EglPlatform::automatic && !devices.empty() && !devices.front().software;
+    if (platform == EglPlatform::device && devices.empty())
+      throw std::runtime_error("EGL: no device platform (EGL_EXT_platform_device with EGL_EXT_device_enumeration)");
+    if (use_device) {
+      software_ = devices.front().software;
+      name_ = software_ ? "EGL device (software)" : "EGL device";
+      display_ = get_display(EGL_PLATFORM_DEVICE_EXT, devices.front().device, nullptr);
+    } else {
+      if (!has_extension(eglQueryString(EGL_NO_DISPLAY, EGL_EXTENSIONS), "EGL_MESA_platform_surfaceless"))
+        throw std::runtime_error("EGL: the surfaceless platform (EGL_MESA_platform_surfaceless) is not available");
+      name_ = "EGL surfaceless";
+      display_ = get_display(EGL_PLATFORM_SURFACELESS_MESA, EGL_DEFAULT_DISPLAY, nullptr);
+    }
     EGLint major = 0, minor = 0;
     if (display_ == EGL_NO_DISPLAY || !eglInitialize(display_, &major, &minor))
-      throw std::runtime_error("EGL: cannot initialise the surfaceless display");
+      throw std::runtime_error(std::string("EGL: cannot initialise the display (") + name_ + ")");
     if (!eglBindAPI(EGL_OPENGL_API)) throw std::runtime_error("EGL: desktop OpenGL is not supported");
     const EGLint attributes[] = {EGL_CONTEXT_MAJOR_VERSION, 4, EGL_CONTEXT_MINOR_VERSION, 5,
                                  EGL_CONTEXT_OPENGL_PROFILE_MASK, EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT, EGL_NONE};
@@ -42,8 +88,8 @@ class EglContext final : public GlContext {
     make_current();
   }
 
-  // The surfaceless display is one per process and shared by every context on it, so it
-  // is never terminated here (eglTerminate would end the other contexts too).
+  // A platform display is one per process (per device) and shared by every context on it,
+  // so it is never terminated here (eglTerminate would end the other contexts too).
   ~EglContext() override {
     if (eglGetCurrentContext() == context_) eglMakeCurrent(display_, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
     eglDestroyContext(display_, context_);
@@ -52,14 +98,16 @@ class EglContext final : public GlContext {
   void make_current() override {
     if (!eglMakeCurrent(display_, EGL_NO_SURFACE, EGL_NO_SURFACE, context_))
       throw std::runtime_error("EGL: cannot make the context current");
-    load_gl_functions(reinterpret_cast<GlProcAddress>(&eglGetProcAddress), "EGL surfaceless");
+    load_gl_functions(reinterpret_cast<GlProcAddress>(&eglGetProcAddress), name_);
   }
 
-  std::string description() const override { return gl_description("EGL surfaceless"); }
+  std::string description() const override { return gl_description(name_); }
 
  private:
   EGLDisplay display_ = EGL_NO_DISPLAY;
   EGLContext context_ = EGL_NO_CONTEXT;
+  const char* name_ = "EGL surfaceless";  // also the glad loader's backend key (a literal: compared by address)
+  bool software_ = false;
 };
 
 class OsMesaContext final : public GlContext {
@@ -101,7 +149,7 @@ void load_gl_functions(GlProcAddress get_proc_address, const char* backend) {
   g_loaded_backend = backend;
 }
 
-std::unique_ptr<GlContext> create_egl_context() { return std::make_unique<EglContext>(); }
+std::unique_ptr<GlContext> create_egl_context(EglPlatform platform) { return std::make_unique<EglContext>(platform); }
 std::unique_ptr<GlContext> create_osmesa_context() { return std::make_unique<OsMesaContext>(); }
 
 }  // namespace prt

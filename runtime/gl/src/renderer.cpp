@@ -252,6 +252,7 @@ Renderer::Renderer(int width, int height) : width_(width), height_(height) {
   if (glCheckNamedFramebufferStatus(framebuffer_, GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
     throw std::runtime_error("the RGBA32F framebuffer is not complete");
   glCreateVertexArrays(1, &vertex_array_);
+  glCreateQueries(GL_TIME_ELAPSED, 1, &time_query_);
   set_camera(Camera{});
   check_gl("renderer creation");
 }
@@ -260,6 +261,7 @@ Renderer::~Renderer() {
   release_sets();
   sun_shadow_.reset();
   glDeleteProgram(depth_program_);
+  glDeleteQueries(1, &time_query_);
   glDeleteBuffers(7, buffers_);
   if (pca_buffer_) glDeleteBuffers(1, &pca_buffer_);
   for (unsigned t : {visibility_texture_, lh_texture_, pca_texture_, colour_})
@@ -620,6 +622,7 @@ void Renderer::render(RenderMethod method) {
   if (needs_raw && !has_raw_) throw std::runtime_error("render: this bundle has no raw visibility");
   if (method == RenderMethod::pca && pca_components_ == 0) throw std::runtime_error("render: this bundle has no PCA visibility");
   const auto start = std::chrono::steady_clock::now();
+  glBeginQuery(GL_TIME_ELAPSED, time_query_);
   // only the methods with visibility take the sun's V from the map (unshadowed, AO and the
   // debug outputs never read it: no depth pass for them)
   const bool shadow_mapped = sun_enabled_ && sun_shadow_ &&
@@ -695,8 +698,12 @@ void Renderer::render(RenderMethod method) {
                                        float(sun_irradiance_[2] / kSunSolidAngle)};
     environment_->draw(inverse, eye_, sun_direction_, disc, float(1.0 - kSunSolidAngle / (2.0 * 3.14159265358979)));
   }
+  glEndQuery(GL_TIME_ELAPSED);
   glFinish();
   timings_.draw_us = microseconds_since(start);
+  GLuint64 elapsed = 0;  // complete after glFinish: reading it does not stall
+  glGetQueryObjectui64v(time_query_, GL_QUERY_RESULT, &elapsed);
+  timings_.gpu_draw_us = double(elapsed) / 1000.0;
   check_gl("render");
 }
 

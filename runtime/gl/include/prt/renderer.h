@@ -33,6 +33,11 @@ struct Camera {
 
 struct FrameTimings {
   double lh_update_us = 0, pca_update_us = 0, draw_us = 0;  // CPU wall clock; draw includes glFinish
+  // The draw on the GL's own clock: a GL_TIME_ELAPSED query around the frame's commands
+  // (shadow map, scene, background), read after its glFinish. On a GPU that is the GPU's
+  // time; on llvmpipe it covers only part of the work (2.7 ms of a 40 ms frame in one
+  // measurement): trust draw_us there (prt.render.trusted_clock).
+  double gpu_draw_us = 0;
 };
 
 class Renderer {
@@ -139,7 +144,7 @@ class Renderer {
   void draw_sun_shadow_map();
 
   int width_, height_;
-  unsigned depth_program_ = 0;
+  unsigned depth_program_ = 0, time_query_ = 0;
   std::unique_ptr<SunShadowMap> sun_shadow_;
   std::unique_ptr<EnvironmentBackground> environment_;
   std::array<float, 3> eye_{0, 1.5f, 4};
