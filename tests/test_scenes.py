@@ -54,7 +54,8 @@ def test_contact_sheet(tmp_path):
     cook(ROOT / "assets" / "scenes" / "house.toml", bundle)
     sheet = tmp_path / "sheet.png"
     completed = subprocess.run([sys.executable, "-m", "prt.cli.contact_sheet", str(bundle), "-o", str(sheet),
-                                "--probes", str(probes), "--size", "160x90", "--lighting", "probes"],
+                                "--probes", str(probes), "--size", "160x90", "--lighting", "probes",
+                                "--exposure", "1", "--background", "none"],
                                capture_output=True, text=True, timeout=300)
     assert completed.returncode == 0, completed.stderr
     image = np.asarray(Image.open(sheet))
@@ -63,8 +64,10 @@ def test_contact_sheet(tmp_path):
     assert all(tile.mean() > 10 for tile in tiles)
     # brighter probes, brighter tiles: the day cycle's noon tile outshines its 06:30 one
     assert tiles[2].mean() > tiles[0].mean()
+    # a fixed exposure and no background: the tiles' brightness is the lighting's
     sky = subprocess.run([sys.executable, "-m", "prt.cli.contact_sheet", str(bundle), "-o", str(tmp_path / "sky.png"),
-                          "--probes", str(probes), "--size", "160x90"], capture_output=True, text=True, timeout=300)
+                          "--probes", str(probes), "--size", "160x90", "--exposure", "1", "--background", "none"],
+                         capture_output=True, text=True, timeout=300)
     assert sky.returncode == 0, sky.stderr
     sky_tiles = np.asarray(Image.open(tmp_path / "sky.png"))
     noon, dawn = sky_tiles[:90, 320:480], sky_tiles[:90, 0:160]  # 10:30 against 06:00
@@ -72,7 +75,7 @@ def test_contact_sheet(tmp_path):
     # a northern winter morning is darker than the default midsummer one at the same hour
     winter = subprocess.run([sys.executable, "-m", "prt.cli.contact_sheet", str(bundle),
                              "-o", str(tmp_path / "winter.png"), "--probes", str(probes), "--size", "160x90",
-                             "--latitude", "60", "--day", "355"],
+                             "--latitude", "60", "--day", "355", "--exposure", "1", "--background", "none"],
                             capture_output=True, text=True, timeout=300)
     assert winter.returncode == 0, winter.stderr
     winter_tiles = np.asarray(Image.open(tmp_path / "winter.png"))

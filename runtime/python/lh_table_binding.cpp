@@ -107,7 +107,11 @@ void bind_lh_table(py::module_& m) {
   m.def("lh_measure_fma_peak", [](const std::string& path) {
     py::gil_scoped_release release;
     return lh_measure_fma_peak(parse_path(path));
-  }, py::arg("path"), "Measured single-thread FMA GFLOP/s of a path's instruction set.");
+  }, py::arg("path"), "Measured single-thread GFLOP/s of a path's own instruction mix (lh_table.h).");
+  m.def("lh_measure_store_bandwidth", [](std::size_t bytes) {
+    py::gil_scoped_release release;
+    return lh_measure_store_bandwidth(bytes);
+  }, py::arg("bytes"), "Measured single-thread store bandwidth (GB/s) into a buffer of that many bytes.");
   m.def("pca_lighting_vectors", [](const Array<float>& lighting, const Array<float>& vectors, int visibility_order,
                                    int cosine_order) {
     const int lighting_order = visibility_order + cosine_order - 1;

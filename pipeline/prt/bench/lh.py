@@ -1,11 +1,20 @@
 """LH-table update benchmark: for visibility orders 3/4/6/8 (cosine order 3) on the
 dual-paraboloid table of 2 x 32 x 32 texels, the median time of one full update (M_L
 built from the lighting included) for every path, its GFLOP/s (useful multiply-adds:
-2 x texels x N_H² x 3N²) against the measured single-thread FMA peak of the same
-instruction set (best of 5 probes), and the speedup over NumPy's matmul of the same
-product (float32, one BLAS thread, M_L build not included) in the same run.
+2 x texels x N_H² x 3N²) as a fraction of that path's roofline, and the speedup over
+NumPy's matmul of the same product (float32, one BLAS thread, M_L build not included) in
+the same run.
 
-Targets (issue 6), order 6: AVX2 >= 50% of the AVX2 FMA peak; the best path faster than NumPy.
+The roofline is min(peak, bandwidth x intensity): peak the single-thread throughput of the
+path's own instruction mix (SSE: a multiply then an add into the accumulator; AVX2 and
+AVX-512: FMA; each with enough independent accumulators for latency x ports,
+lh_measure_fma_peak), best of --peak-runs probes before the timings and one on each side
+of every timing (on a shared VM the clock rate wanders: a probe far from the timing it
+judges read 14 GFLOP/s for SSE where the kernel reached 22), with their spread printed so
+that a busy machine shows;
+bandwidth the measured store bandwidth into a buffer of the table's size
+(lh_measure_store_bandwidth); intensity the update's flops per byte it writes (the inputs,
+9 cosine terms per texel and the 9 x 3N² matrix, stay in cache).
 """
 
 from __future__ import annotations
@@ -29,11 +38,14 @@ def main(argv: list[str] | None = None) -> int:
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--resolution", type=int, default=32, help="texels per hemisphere tile side")
     parser.add_argument("--repeats", type=int, default=400, help="timed updates per figure (median reported)")
+    parser.add_argument("--peak-runs", type=int, default=5,
+                        help="probes of each path's peak before the timings (two more beside each timing; the best "
+                             "of all is the peak)")
     parser.add_argument("--json", type=Path, default=None)
     args = parser.parse_args(argv)
 
     paths = [p for p in PATHS if _runtime.lh_path_available(p)]
-    peaks = {p: max(_runtime.lh_measure_fma_peak(p) for _ in range(5)) for p in paths if p != "scalar"}
+    probes = {p: [_runtime.lh_measure_fma_peak(p) for _ in range(args.peak_runs)] for p in paths if p != "scalar"}
     blas = [f"{i.get('internal_api')} {i.get('version')} ({i.get('architecture')})" for i in threadpool_info()
             if i.get("user_api") == "blas"]
     rows = []
@@ -44,11 +56,40 @@ def main(argv: list[str] | None = None) -> int:
         lighting = rng.normal(size=(table.lighting_order ** 2, 3)).astype(np.float32)
         out = np.empty((table.texel_count, table.row_stride), np.float32)
         flops = 2.0 * table.texel_count * 9 * 3 * order * order
-        row = {"order": order, "texels": table.texel_count, "flops": flops, "paths": {}}
+        written = out.nbytes
+        bandwidth = max(_runtime.lh_measure_store_bandwidth(written) for _ in range(3))
+        intensity = flops / written
+        row = {"order": order, "texels": table.texel_count, "flops": flops, "bytes_written": written,
+               "store_bandwidth_gbs": bandwidth, "intensity_flops_per_byte": intensity, "paths": {}}
         for path in paths:
+            if path in probes:  # probes beside each timing too: on a shared VM the clock rate wanders
+                probes[path].append(_runtime.lh_measure_fma_peak(path))
             seconds = median_seconds(lambda: table.update_into(lighting, out, path=path), args.repeats)
-            row["paths"][path] = {"us": seconds * 1e6, "gflops": flops / seconds / 1e9,
-                                  "fraction_of_peak": (flops / seconds / 1e9 / peaks[path]) if path in peaks else None}
+            if path in probes:
+                probes[path].append(_runtime.lh_measure_fma_peak(path))
+            row["paths"][path] = {"us": seconds * 1e6}
+        rows.append(row)
+    peaks = {p: max(values) for p, values in probes.items()}
+    spread = {p: {"min": min(values), "median": float(np.median(values)), "max": max(values), "probes": len(values)}
+              for p, values in probes.items()}
+    for row in rows:
+        order, flops, bandwidth, intensity = (row[k] for k in ("order", "flops", "store_bandwidth_gbs",
+                                                              "intensity_flops_per_byte"))
+        for path in paths:
+            seconds = row["paths"][path]["us"] / 1e6
+            gflops = flops / seconds / 1e9
+            roofline = min(peaks[path], bandwidth * intensity) if path in peaks else None
+            row["paths"][path] = {"us": seconds * 1e6, "gflops": gflops, "roofline_gflops": roofline,
+                                  "bound": None if roofline is None else
+                                  ("compute" if roofline == peaks[path] else "store bandwidth"),
+                                  "fraction_of_roofline": gflops / roofline if roofline else None,
+                                  "fraction_of_peak": (gflops / peaks[path]) if path in peaks else None}
+    for row in rows:
+        order = row["order"]
+        table = _runtime.LhTable(parameterization="dual_paraboloid", resolution=args.resolution,
+                                 visibility_order=order, cosine_order=3)
+        lighting = rng.normal(size=(table.lighting_order ** 2, 3)).astype(np.float32)
+        flops = row["flops"]
         h = table.cosine_basis()
         matrix = table.product_matrix(lighting)[:, :3 * order * order].copy()
         with threadpool_limits(limits=1, user_api="blas"):
@@ -57,11 +98,15 @@ def main(argv: list[str] | None = None) -> int:
         row["numpy_gflops"] = flops / numpy_seconds / 1e9
         for path in paths:
             row["paths"][path]["speedup_vs_numpy"] = numpy_seconds * 1e6 / row["paths"][path]["us"]
-        rows.append(row)
 
     print(f"LH update, dual paraboloid 2x{args.resolution}x{args.resolution}, N_H = 3, one thread, "
           f"median of {args.repeats}")
-    print("  measured FMA peak (GFLOP/s, one thread): " + ", ".join(f"{p} {v:.1f}" for p, v in peaks.items()))
+    print("  measured peak of each path's instructions (GFLOP/s, one thread; best, and min..max of its probes): "
+          + ", ".join(f"{p} {v:.1f} ({spread[p]['min']:.1f}..{spread[p]['max']:.1f}, {spread[p]['probes']})"
+                      for p, v in peaks.items()))
+    print("  store bandwidth at the table's size (GB/s) x intensity (flop/B): " + ", ".join(
+        f"order {row['order']}: {row['store_bandwidth_gbs']:.0f} x {row['intensity_flops_per_byte']:.1f}"
+        for row in rows))
     print(f"  NumPy BLAS: {'; '.join(blas) or 'unknown'}")
     header = "  order " + "".join(f"{p:>22s}" for p in paths) + f"{'numpy':>14s}"
     print(header)
@@ -69,12 +114,13 @@ def main(argv: list[str] | None = None) -> int:
         cells = []
         for p in paths:
             figure = row["paths"][p]
-            share = f"{100 * figure['fraction_of_peak']:.0f}%pk " if figure["fraction_of_peak"] else ""
+            share = f"{100 * figure['fraction_of_roofline']:.0f}%rf " if figure["fraction_of_roofline"] else ""
             cells.append(f"{figure['us']:7.1f}us {share}{figure['speedup_vs_numpy']:4.1f}x")
         print(f"  {row['order']:5d} " + "".join(f"{c:>22s}" for c in cells) + f"{row['numpy_us']:10.1f}us")
     if args.json:
         write_json(args.json, {"machine": {"platform": platform.platform(), "cpus": os.cpu_count()},
-                               "resolution": args.resolution, "peaks_gflops": peaks, "blas": blas, "rows": rows})
+                               "resolution": args.resolution, "peaks_gflops": peaks, "peak_spread_gflops": spread,
+                               "blas": blas, "rows": rows})
     return 0
 
 

@@ -56,7 +56,7 @@ double fma_peak_avx2() {
   for (int i = 0; i < 10; ++i) a[i] = _mm256_set1_ps(1.0f + 1e-7f * i);
   volatile float multiplier = 0.9999999f, addend = 1e-7f;  // unknown to the compiler
   const __m256 m = _mm256_set1_ps(multiplier), c = _mm256_set1_ps(addend);
-  const long iterations = 20'000'000;
+  const long iterations = 4'000'000;  // about 10 ms: short probes, many of them (the bench takes the best)
   const auto start = std::chrono::steady_clock::now();
   for (long n = 0; n < iterations; ++n)
     for (int i = 0; i < 10; ++i) {

@@ -34,7 +34,7 @@ double fma_peak_avx512() {
   for (int i = 0; i < 12; ++i) a[i] = _mm512_set1_ps(1.0f + 1e-7f * i);
   volatile float multiplier = 0.9999999f, addend = 1e-7f;  // unknown to the compiler
   const __m512 m = _mm512_set1_ps(multiplier), c = _mm512_set1_ps(addend);
-  const long iterations = 10'000'000;
+  const long iterations = 2'000'000;  // about 10 ms: short probes, many of them (the bench takes the best)
   const auto start = std::chrono::steady_clock::now();
   for (long n = 0; n < iterations; ++n)
     for (int i = 0; i < 12; ++i) {

@@ -42,21 +42,36 @@ void sse(const float* h, int K, const float* B, std::size_t stride, std::size_t 
   scalar(h, K, B, stride, t, end, out);
 }
 
+// The SSE kernel's own mix: a multiply whose inputs do not depend on the accumulator, then
+// an add into it (acc += w b), one multiply per add, everything in registers (SSE has 16:
+// 8 accumulators, 6 distinct factors, 2 multipliers). Eight add chains of latency 4 keep two
+// ports busy. The empty asm makes the multipliers opaque each iteration, so the compiler
+// neither hoists the multiplies out of the loop nor merges equal products. (An earlier probe
+// chained each add on its multiply: latency-bound at the ports' edge, it measured less than
+// the kernel reached, which then showed 101-104% of "peak".)
 double fma_peak_sse() {
-  __m128 a[8];
-  for (int i = 0; i < 8; ++i) a[i] = _mm_set1_ps(1.0f + 1e-7f * i);
-  volatile float multiplier = 0.9999999f, addend = 1e-7f;  // unknown to the compiler
-  const __m128 m = _mm_set1_ps(multiplier), c = _mm_set1_ps(addend);
-  const long iterations = 20'000'000;
+  __m128 acc[8], x[6];
+  for (int i = 0; i < 8; ++i) acc[i] = _mm_setzero_ps();
+  for (int i = 0; i < 6; ++i) x[i] = _mm_set1_ps(1.0f + float(i + 1) / 64.0f);  // distinct, exact, not 1
+  volatile float multiplier = 0.9999999f;  // unknown to the compiler
+  __m128 m0 = _mm_set1_ps(multiplier), m1 = _mm_set1_ps(multiplier * 0.5f);
+  const long iterations = 4'000'000;  // about 10 ms: short probes, many of them (the bench takes the best)
   const auto start = std::chrono::steady_clock::now();
-  for (long n = 0; n < iterations; ++n)
-    for (int i = 0; i < 8; ++i) {
-      a[i] = _mm_add_ps(_mm_mul_ps(a[i], m), c);
-    }
+  for (long n = 0; n < iterations; ++n) {
+    asm volatile("" : "+x"(m0), "+x"(m1));
+    acc[0] = _mm_add_ps(acc[0], _mm_mul_ps(x[0], m0));
+    acc[1] = _mm_add_ps(acc[1], _mm_mul_ps(x[1], m0));
+    acc[2] = _mm_add_ps(acc[2], _mm_mul_ps(x[2], m0));
+    acc[3] = _mm_add_ps(acc[3], _mm_mul_ps(x[3], m0));
+    acc[4] = _mm_add_ps(acc[4], _mm_mul_ps(x[4], m0));
+    acc[5] = _mm_add_ps(acc[5], _mm_mul_ps(x[5], m0));
+    acc[6] = _mm_add_ps(acc[6], _mm_mul_ps(x[0], m1));
+    acc[7] = _mm_add_ps(acc[7], _mm_mul_ps(x[1], m1));
+  }
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   float sink[4];
-  __m128 total = a[0];
-  for (int i = 1; i < 8; ++i) total = _mm_add_ps(total, a[i]);
+  __m128 total = acc[0];
+  for (int i = 1; i < 8; ++i) total = _mm_add_ps(total, acc[i]);
   _mm_storeu_ps(sink, total);
   volatile float keep = sink[0];
   (void)keep;

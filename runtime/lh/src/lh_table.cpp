@@ -1,6 +1,8 @@
 #include "prt/lh_table.h"
 
 #include <algorithm>
+#include <chrono>
+#include <cstring>
 #include <stdexcept>
 #include <thread>
 
@@ -158,6 +160,24 @@ void pca_lighting_vectors(const float* lighting, int visibility_order, int cosin
       c[2] += weight * light[2];
     }
   }
+}
+
+double lh_measure_store_bandwidth(std::size_t bytes) {
+  std::vector<float> buffer((bytes + sizeof(float) - 1) / sizeof(float) + 16);
+  const std::size_t size = buffer.size() * sizeof(float);
+  // as many passes as make about 30 ms, after one to fault the pages in
+  std::memset(buffer.data(), 0, size);
+  const auto probe = std::chrono::steady_clock::now();
+  std::memset(buffer.data(), 1, size);
+  const double once = std::max(std::chrono::duration<double>(std::chrono::steady_clock::now() - probe).count(), 1e-7);
+  const long passes = std::max(8L, long(0.03 / once));
+  const auto start = std::chrono::steady_clock::now();
+  for (long pass = 0; pass < passes; ++pass) {
+    std::memset(buffer.data(), int(pass & 0x7f), size);
+    asm volatile("" : : "r"(buffer.data()) : "memory");  // the stores are observed: not elided
+  }
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return double(size) * double(passes) / seconds / 1e9;
 }
 
 double lh_measure_fma_peak(LhPath path) {

@@ -74,8 +74,12 @@ class LhTable {
 void pca_lighting_vectors(const float* lighting, int visibility_order, int cosine_order, const float* vectors,
                           std::size_t count, float* out);
 
-// Measured single-thread FMA throughput of a path's instructions (GFLOP/s), for the
-// benchmark's "fraction of peak".
+// Measured single-thread arithmetic throughput of a path's own instruction mix (GFLOP/s):
+// SSE multiply then add into the accumulator, AVX2 and AVX-512 FMA, each with enough
+// independent accumulators for latency x ports; for the benchmark's roofline.
 double lh_measure_fma_peak(LhPath path);
+// Measured single-thread store bandwidth (GB/s) into a buffer of `bytes` (memset, the
+// fastest stores the library has), so the roofline's other side at the table's own size.
+double lh_measure_store_bandwidth(std::size_t bytes);
 
 }  // namespace prt
