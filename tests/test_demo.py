@@ -79,14 +79,23 @@ def test_window_under_xvfb(bundle, tmp_path):
 
 
 def test_bench_table(bundle, tmp_path):
-    report = tmp_path / "bench.json"
-    completed = run(DEMO, bundle, "--bench", "--frames", "2", "--size", "160x90", "--json", report)
+    """The talk's table in one command: every bundle's methods (named by what they store),
+    the unshadowed baseline once, with and without the LH update, as JSON and Markdown."""
+    report, markdown = tmp_path / "bench.json", tmp_path / "bench.md"
+    model = read_bundle(bundle)
+    raw_only = tmp_path / "raw_only.prtb"
+    write_bundle(raw_only, dataclasses.replace(model, pca=None))
+    completed = run(DEMO, bundle, raw_only, "--bench", "--frames", "2", "--size", "160x90", "--json", report,
+                    "--markdown", markdown)
     assert completed.returncode == 0, completed.stderr
-    for method in ("unshadowed", "raw", "pca"):
-        assert method in completed.stdout
+    order, components = model.visibility_order, model.pca.components
+    names = {"unshadowed", f"raw order {order}", f"PCA {components} (order {order})"}
+    for method in names:
+        assert method in completed.stdout and f"| {method} |" in markdown.read_text()
     document = json.loads(report.read_text())
     figures = document["methods"]
-    assert set(figures) == {"unshadowed", "raw", "pca"}
+    again = f"raw order {order} [raw_only.prtb]"  # the same kind from another bundle: named by its file
+    assert set(figures) == names | {again} and figures[again]["bundle"] == str(raw_only)
     assert all(v["with_lh_update_ms"] > 0 and v["without_lh_update_ms"] > 0 and v["gl_timer_draw_ms"] > 0
                for v in figures.values())
     # a CPU rasteriser's timer query covers part of the work only: the wall clock is trusted there
@@ -192,3 +201,17 @@ def test_unusable_camera_hint_is_named_and_the_geometry_framed(bundle, tmp_path,
     assert completed.returncode == 0 and reason in completed.stdout and "framing the geometry" in completed.stdout
     assert run(DEMO, bundle, "--headless", "--out", tmp_path / "plain.png", "--size", "160x90").returncode == 0
     assert (tmp_path / "broken.png").read_bytes() == (tmp_path / "plain.png").read_bytes()
+
+
+def test_gpu_bench_script_writes_the_table(bundle, tmp_path):
+    """scripts/gpu-bench.sh (what a GPU machine runs, building nothing) over a folder of
+    bundles writes the table as JSON and Markdown, naming the clock it trusts."""
+    folder = tmp_path / "bundles"
+    folder.mkdir()
+    shutil.copy(bundle, folder / "a.prtb")
+    completed = run("bash", ROOT / "scripts" / "gpu-bench.sh", tmp_path / "out", "--bundles", folder,
+                    "--size", "64x36", "--frames", "1")
+    assert completed.returncode == 0, completed.stderr
+    document = json.loads((tmp_path / "out" / "gpu-bench.json").read_text())
+    assert "unshadowed" in document["methods"] and document["trusted_clock"] in ("wall", "gl_timer")
+    assert "| unshadowed |" in (tmp_path / "out" / "gpu-bench.md").read_text()

@@ -9,7 +9,7 @@
 //   prt-demo BUNDLE --headless --out frame.png [--size WxH] [--method auto|raw|pca|per_mesh|unshadowed]
 //   sky options everywhere: --hour H --turbidity T --latitude L --day D --sun analytic|sh
 //                           --shadow-map N --sun-window W
-//   prt-demo BUNDLE --bench [--frames N] [--size WxH] [--json FILE]
+//   prt-demo BUNDLE [BUNDLE...] --bench [--frames N] [--size WxH] [--json FILE] [--markdown FILE]
 //   (in the window, --frames N closes it after N frames and --out saves the last one)
 //
 // View: the bundle's camera hint, else the geometry framed (scene_view.h). Lighting: the
@@ -51,7 +51,8 @@
 namespace {
 
 struct Options {
-  std::string bundle, out = "frame.png", json, method = "auto", probes;
+  std::string bundle, out = "frame.png", json, markdown, method = "auto", probes;
+  std::vector<std::string> more_bundles;  // --bench: every bundle's methods in one table
   double hour = 10.5;
   prt::SkySettings sky;  // turbidity, day, latitude, sun window; the hour comes from `hour`
   bool headless = false, bench = false, frames_given = false, out_given = false;
@@ -64,7 +65,7 @@ struct Options {
 };
 
 [[noreturn]] void usage(const char* message) {
-  std::fprintf(stderr, "prt-demo: %s\nusage: prt-demo BUNDLE [--headless --out FILE.png] [--bench [--frames N] [--json F]] "
+  std::fprintf(stderr, "prt-demo: %s\nusage: prt-demo BUNDLE [--headless --out FILE.png] [BUNDLE... --bench [--frames N] [--json F] [--markdown F]] "
                        "[--size WxH] [--method auto|raw|pca|per_mesh|unshadowed] [--hour H] [--turbidity T] [--latitude L] [--day D] "
                        "[--sun analytic|sh] [--shadow-map N] [--sun-window none|hann|lanczos|sinc4|nonnegative] [--cosine-order 3|5|7] "
                "[--tone aces|reinhard] [--exposure auto|X] [--background sky|none] [--probes DIR]\n",
@@ -93,7 +94,8 @@ Options parse(int argc, char** argv) {
       return argv[++i];
     };
     if (a == "--help" || a == "-h") {
-      std::printf("usage: prt-demo BUNDLE [--headless --out FILE.png] [--bench [--frames N] [--json F]] [--size WxH] "
+      std::printf("usage: prt-demo BUNDLE [--headless --out FILE.png] [BUNDLE... --bench [--frames N] [--json F] "
+                  "[--markdown F]] [--size WxH] "
                   "[--method auto|raw|pca|per_mesh|unshadowed]\n"
                   "                [--hour H] [--turbidity T] [--latitude L] [--day D] [--sun analytic|sh] [--shadow-map N]\n"
                   "                [--sun-window W] [--tone aces|reinhard] [--exposure auto|X] [--background sky|none]\n"
@@ -111,6 +113,7 @@ Options parse(int argc, char** argv) {
     else if (a == "--bench") o.bench = true;
     else if (a == "--out") o.out = value(), o.out_given = true;
     else if (a == "--json") o.json = value();
+    else if (a == "--markdown") o.markdown = value();
     else if (a == "--method") o.method = value();
     else if (a == "--probes") o.probes = value();
     else if (a == "--hour") o.hour = number(value(), a);
@@ -151,8 +154,9 @@ Options parse(int argc, char** argv) {
         usage("--size must look like 1280x720");
     } else if (!a.empty() && a[0] == '-') usage(("unknown option " + a).c_str());
     else if (o.bundle.empty()) o.bundle = a;
-    else usage("only one bundle");
+    else o.more_bundles.push_back(a);
   }
+  if (!o.more_bundles.empty() && !o.bench) usage("several bundles are for --bench only (the talk's table)");
   if (o.bundle.empty()) usage("no bundle given");
   if (!o.probes.empty() && (o.headless || o.bench))
     usage("--probes lights the window only (key P); --headless and --bench render the sky at --hour");
@@ -365,59 +369,89 @@ double median(std::vector<double> v) {
   return v[v.size() / 2];
 }
 
+// What a bundle's methods are called in the table: "raw order N", "PCA M (order N)",
+// "per mesh (format 1.2)"; the unshadowed baseline once.
+std::vector<std::pair<std::string, prt::RenderMethod>> bench_methods(const prt::Renderer& renderer, bool first) {
+  std::vector<std::pair<std::string, prt::RenderMethod>> methods;
+  if (first) methods.push_back({"unshadowed", prt::RenderMethod::unshadowed});
+  const std::string order = std::to_string(renderer.visibility_order());
+  if (renderer.has_raw()) methods.push_back({"raw order " + order, prt::RenderMethod::raw});
+  if (renderer.pca_components() > 0)
+    methods.push_back({"PCA " + std::to_string(renderer.pca_components()) + " (order " + order + ")",
+                       prt::RenderMethod::pca});
+  if (renderer.has_representation_sets()) methods.push_back({"per mesh (format 1.2)", prt::RenderMethod::per_mesh});
+  return methods;
+}
+
 int bench(const Options& o) {
   auto context = prt::create_egl_context();
-  Scene scene(o);
-  prt::Renderer& renderer = scene.renderer;
-  const prt::OrbitView& view = scene.view;
-  const int order = renderer.lighting_order();
-  std::printf("prt-demo --bench: %s, %dx%d, %d frames per figure, %s, view: %s\n", o.bundle.c_str(), o.width, o.height,
-              o.frames, context->description().c_str(), view.source.c_str());
-  // which clock to trust: a CPU rasteriser's timer query covers only the submitting thread
+  // which clock to trust: a CPU rasteriser's timer query covers only part of the work
   const std::string description = context->description();
   const bool software = description.find("llvmpipe") != std::string::npos ||
                         description.find("softpipe") != std::string::npos;
-  std::printf("  %-12s %22s %22s %14s   (trusted: %s)\n", "method", "with LH update", "without LH update",
+  std::vector<std::string> bundles = {o.bundle};
+  bundles.insert(bundles.end(), o.more_bundles.begin(), o.more_bundles.end());
+  std::printf("prt-demo --bench: %zu bundle(s), %dx%d, %d frames per figure, %s\n", bundles.size(), o.width, o.height,
+              o.frames, description.c_str());
+  std::printf("  %-24s %22s %22s %14s   (trusted: %s)\n", "method", "with LH update", "without LH update",
               "GL timer", software ? "wall clock, a CPU rasteriser" : "GL timer query, a GPU");
   std::string json = "{\"size\": [" + std::to_string(o.width) + ", " + std::to_string(o.height) + "], \"methods\": {";
-  std::vector<std::pair<std::string, prt::RenderMethod>> methods = {{"unshadowed", prt::RenderMethod::unshadowed}};
-  if (renderer.has_raw()) methods.push_back({"raw", prt::RenderMethod::raw});
-  if (renderer.pca_components() > 0) methods.push_back({"pca", prt::RenderMethod::pca});
-  if (renderer.has_representation_sets()) methods.push_back({"per_mesh", prt::RenderMethod::per_mesh});
+  std::string markdown = "| method | with LH update (ms) | fps | without LH update (ms) | fps | GL timer (ms) |\n"
+                         "|---|---:|---:|---:|---:|---:|\n";
   bool first = true;
-  for (const auto& [name, method] : methods) {
-    double results[2], gpu_ms = 0.0;
-    for (int update = 1; update >= 0; --update) {
-      std::vector<double> frames, gpu_frames;
-      for (int f = 0; f < o.frames + 2; ++f) {  // two warm-up frames (shader compilation)
-        const float t = float(f) / float(o.frames);
-        renderer.set_camera(prt::orbit_camera(view, view.yaw - 0.4f + 0.8f * t, view.pitch));
-        const double hour = 9.0 + 6.0 * double(t);
-        const std::vector<float> lighting = daylight(order, o.sky, hour, o.analytic_sun);
-        const auto start = std::chrono::steady_clock::now();
-        light_sky(renderer, lighting, o.sky, hour, o.analytic_sun, update == 1 || f == 0);
-        renderer.render(method);
-        if (f >= 2) {
-          frames.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
-          gpu_frames.push_back(renderer.timings().gpu_draw_us / 1000.0);
+  std::vector<std::string> used;  // a row name twice (two bundles of one kind) gets its file's name
+  for (std::size_t b = 0; b < bundles.size(); ++b) {
+    Options one = o;
+    one.bundle = bundles[b];
+    Scene scene(one);
+    prt::Renderer& renderer = scene.renderer;
+    const prt::OrbitView& view = scene.view;
+    const int order = renderer.lighting_order();
+    for (auto [name, method] : bench_methods(renderer, b == 0)) {
+      if (std::find(used.begin(), used.end(), name) != used.end())
+        name += " [" + bundles[b].substr(bundles[b].find_last_of('/') + 1) + "]";
+      used.push_back(name);
+      double results[2], gpu_ms = 0.0;
+      for (int update = 1; update >= 0; --update) {
+        std::vector<double> frames, gpu_frames;
+        for (int f = 0; f < o.frames + 2; ++f) {  // two warm-up frames (shader compilation)
+          const float t = float(f) / float(o.frames);
+          renderer.set_camera(prt::orbit_camera(view, view.yaw - 0.4f + 0.8f * t, view.pitch));
+          const double hour = 9.0 + 6.0 * double(t);
+          const std::vector<float> lighting = daylight(order, o.sky, hour, o.analytic_sun);
+          const auto start = std::chrono::steady_clock::now();
+          light_sky(renderer, lighting, o.sky, hour, o.analytic_sun, update == 1 || f == 0);
+          renderer.render(method);
+          if (f >= 2) {
+            frames.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
+            gpu_frames.push_back(renderer.timings().gpu_draw_us / 1000.0);
+          }
         }
+        results[1 - update] = median(frames);
+        if (update == 0) gpu_ms = median(gpu_frames);
       }
-      results[1 - update] = median(frames);
-      if (update == 0) gpu_ms = median(gpu_frames);
+      std::printf("  %-24s %10.2f ms %6.1f fps %10.2f ms %6.1f fps %11.2f ms\n", name.c_str(), results[0],
+                  1000.0 / results[0], results[1], 1000.0 / results[1], gpu_ms);
+      json += std::string(first ? "" : ", ") + "\"" + name + "\": {\"with_lh_update_ms\": " +
+              std::to_string(results[0]) + ", \"without_lh_update_ms\": " + std::to_string(results[1]) +
+              ", \"gl_timer_draw_ms\": " + std::to_string(gpu_ms) + ", \"bundle\": \"" + bundles[b] + "\"}";
+      char line[256];
+      std::snprintf(line, sizeof(line), "| %s | %.2f | %.1f | %.2f | %.1f | %.2f |\n", name.c_str(), results[0],
+                    1000.0 / results[0], results[1], 1000.0 / results[1], gpu_ms);
+      markdown += line;
+      first = false;
     }
-    std::printf("  %-12s %10.2f ms %6.1f fps %10.2f ms %6.1f fps %11.2f ms\n", name.c_str(), results[0],
-                1000.0 / results[0], results[1], 1000.0 / results[1], gpu_ms);
-    json += std::string(first ? "" : ", ") + "\"" + name + "\": {\"with_lh_update_ms\": " + std::to_string(results[0]) +
-            ", \"without_lh_update_ms\": " + std::to_string(results[1]) +
-            ", \"gl_timer_draw_ms\": " + std::to_string(gpu_ms) + "}";
-    first = false;
   }
   json += std::string("}, \"trusted_clock\": \"") + (software ? "wall" : "gl_timer") + "\", \"context\": \"" +
           description + "\"}\n";
-  if (!o.json.empty()) {
-    FILE* file = std::fopen(o.json.c_str(), "w");
-    if (!file) throw std::runtime_error("cannot write " + o.json);
-    std::fputs(json.c_str(), file);
+  markdown += "\n" + std::to_string(o.width) + " x " + std::to_string(o.height) + ", median of " +
+              std::to_string(o.frames) + " frames, " + description + "; trusted clock: " +
+              (software ? "wall (a CPU rasteriser)" : "the GL timer query (a GPU)") + ".\n";
+  for (const auto& [path, text] : {std::pair{o.json, json}, std::pair{o.markdown, markdown}}) {
+    if (path.empty()) continue;
+    FILE* file = std::fopen(path.c_str(), "w");
+    if (!file) throw std::runtime_error("cannot write " + path);
+    std::fputs(text.c_str(), file);
     std::fclose(file);
   }
   return 0;
