@@ -478,3 +478,29 @@ def test_a_mesh_can_override_its_representation(tmp_path):
     manifest.write_text(text.replace('representation = "per_mesh"\n', ""))
     with pytest.raises(CookError, match=r"meshes\[1\]\.visibility: applies to \[visibility\] representation"):
         cook(manifest, tmp_path / "bad.prtb")
+
+
+def test_frame_cost_model_breaks_ties_in_bytes(tmp_path):
+    """Among candidates of equal bytes the one the frame-cost model draws faster comes first:
+    raw order 3 before PCA 12 (24 B each) under the shipped llvmpipe model (PCA's layers
+    cost more there), PCA 12 first under a model where they cost less (a GPU, as the talk
+    measured); fit_model recovers a line from frame ratios; a broken model file is named."""
+    from prt.cook.frame_cost import fit_model, load_model
+
+    raw3, pca12 = rep.Candidate("raw", 3, 9), rep.Candidate("pca", 6, 12)
+    assert raw3.bytes_per_texel() == pca12.bytes_per_texel() == 24
+    shipped = load_model()
+    assert shipped["pca"]["per_layer"] > shipped["raw"]["per_layer"]
+    assert sorted([pca12, raw3], key=lambda c: c.cost(2, shipped))[0] == raw3
+    gpu = {"raw": {"intercept": 1.0, "per_layer": 0.3}, "pca": {"intercept": 1.0, "per_layer": 0.05}}
+    assert sorted([raw3, pca12], key=lambda c: c.cost(2, gpu))[0] == pca12
+    rows = [{"method": "raw", "order": n, "components": 0, "ratio_to_unshadowed": 1.1 + 0.07 * math.ceil(n * n / 4)}
+            for n in (3, 4, 6, 8)]
+    rows += [{"method": "pca", "order": 6, "components": m, "ratio_to_unshadowed": 1.0 + 0.2 * math.ceil(m / 4)}
+             for m in (4, 12, 24)]
+    model = fit_model(rows, "test", "1x1")
+    assert model["raw"]["per_layer"] == pytest.approx(0.07) and model["pca"]["intercept"] == pytest.approx(1.0)
+    broken = tmp_path / "model.json"
+    broken.write_text('{"raw": {"intercept": 1}}')
+    with pytest.raises(ValueError, match="model.json: not a frame-cost model"):
+        load_model(broken)

@@ -3,7 +3,10 @@ raw order 4 and 6 and PCA 12/16/24 (order 6), each drawn at 1280x720 with its me
 with the unshadowed baseline in the same run; CPU wall clock around draw + glFinish
 (GL timer queries are meaningless on llvmpipe), medians of --frames frames, reported as
 ratios to unshadowed. The talk (Quadro 3600M) measured PCA 12 at 3.5x the speed of
-uncompressed order 6."""
+uncompressed order 6. --model FILE fits the representation selection's frame-cost model
+to the figures (prt/cook/frame_cost.py: the ratio to unshadowed as a line in texture layers
+read, per kind) and writes it, for `[selection] frame_cost = FILE` or as the default that
+ships in prt/cook/frame_cost.json."""
 
 from __future__ import annotations
 
@@ -19,8 +22,9 @@ from .common import REPOSITORY, write_json
 from ..cook import cook
 from ..cook.variants import variant_manifest
 
-VARIANTS = [("raw order 4", 4, 0, "raw"), ("raw order 6", 6, 0, "raw"), ("PCA 12", 6, 12, "pca"),
-            ("PCA 16", 6, 16, "pca"), ("PCA 24", 6, 24, "pca")]
+VARIANTS = [("raw order 3", 3, 0, "raw"), ("raw order 4", 4, 0, "raw"), ("raw order 6", 6, 0, "raw"),
+            ("raw order 8", 8, 0, "raw"), ("PCA 4", 6, 4, "pca"), ("PCA 12", 6, 12, "pca"), ("PCA 16", 6, 16, "pca"),
+            ("PCA 24", 6, 24, "pca")]
 
 
 def lighting(order: int) -> np.ndarray:
@@ -40,6 +44,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--size", default="1280x720")
     parser.add_argument("--frames", type=int, default=5)
     parser.add_argument("--json", type=Path, default=None)
+    parser.add_argument("--model", type=Path, default=None,
+                        help="write the selection's frame-cost model fitted to these figures (JSON)")
     args = parser.parse_args(argv)
     width, height = (int(v) for v in args.size.split("x"))
     renderer = Renderer(width=width, height=height)
@@ -56,7 +62,7 @@ def main(argv: list[str] | None = None) -> int:
             medians = frame_ms(renderer, [method, "unshadowed"], args.frames)
             cost, baseline = medians[method], medians["unshadowed"]
             rows.append({"variant": name, "method": method, "frame_ms": cost, "unshadowed_ms": baseline,
-                         "ratio_to_unshadowed": cost / baseline})
+                         "ratio_to_unshadowed": cost / baseline, "order": order, "components": components})
     print(f"frame cost at {width}x{height}, {renderer.context_description}, median of {args.frames} frames")
     print(f"  {'variant':12s} {'ms':>9s} {'unshadowed ms':>14s} {'ratio':>7s}")
     for row in rows:
@@ -67,6 +73,13 @@ def main(argv: list[str] | None = None) -> int:
     print(f"  PCA 12 vs raw order 6: {order6['frame_ms'] / pca12['frame_ms']:.2f}x faster (talk: 3.5x on a 2008 GPU)")
     if args.json:
         write_json(args.json, {"size": [width, height], "renderer": renderer.context_description, "rows": rows})
+    if args.model:
+        from ..cook.frame_cost import fit_model
+
+        model = fit_model(rows, renderer.context_description, f"{width}x{height}")
+        write_json(args.model, model)
+        print(f"  frame-cost model: raw {model['raw']['intercept']:.2f} + {model['raw']['per_layer']:.3f}/layer, "
+              f"PCA {model['pca']['intercept']:.2f} + {model['pca']['per_layer']:.3f}/layer -> {args.model}")
     return 0
 
 

@@ -566,8 +566,10 @@ def _selection_stage(manifest: Manifest, cache: StageCache, unwrapped: Unwrapped
     from . import selection
 
     probes = {str(probe): hashes.get(str(probe)) for probe in manifest.selection["probes"]}
+    from .frame_cost import load_model
+
     key = cache.key("selection", {"bake": baked.key, "unwrap": unwrapped.key, "settings": manifest.settings(),
-                                  "probes": probes})
+                                  "probes": probes, "frame_cost": load_model()})
     cached = cache.load("selection", key)
     if cached is not None:
         report = from_json_array(cached["report"])

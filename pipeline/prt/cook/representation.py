@@ -46,7 +46,9 @@ aside, applied to the samples).
 
 Costs: bytes per lightmap texel as the bundle stores them (four float16 or float32 values
 per layer: raw order N uses ceil(N²/4) layers, PCA M uses ceil(M/4)); among candidates of
-equal bytes the one with fewer coefficients to shade wins (a smaller order, raw before PCA).
+equal bytes the one the frame-cost model (frame_cost.py, calibrated by prt-bench frame)
+draws faster wins, then the one with fewer coefficients to shade (a smaller order, raw
+before PCA).
 """
 
 from __future__ import annotations
@@ -89,10 +91,18 @@ class Candidate:
             return f"CPCA {self.clusters} x {self.components} of order {self.order}"
         return f"PCA {self.components} of order {self.order}"
 
-    def cost(self, value_bytes: int = 2) -> tuple:
-        """Sort key: bytes per texel, then coefficients shaded, then raw, PCA, CPCA."""
-        return (self.bytes_per_texel(value_bytes), self.values(), ("raw", "none", "pca", "cpca").index(self.kind),
-                self.order, self.clusters)
+    def frame_ratio(self, frame_model: dict) -> float:
+        """The modelled frame time over unshadowed's (frame_cost.py)."""
+        from .frame_cost import frame_ratio
+
+        return frame_ratio(frame_model, self.kind, self.order, self.components)
+
+    def cost(self, value_bytes: int = 2, frame_model: dict | None = None) -> tuple:
+        """Sort key: bytes per texel, then the modelled frame cost (with a frame-cost model,
+        frame_cost.py), then coefficients shaded, then raw, PCA, CPCA."""
+        frame = round(self.frame_ratio(frame_model), 6) if frame_model is not None else 0.0
+        return (self.bytes_per_texel(value_bytes), frame, self.values(),
+                ("raw", "none", "pca", "cpca").index(self.kind), self.order, self.clusters)
 
 
 CPCA_CLUSTERS = (4, 16)
@@ -255,7 +265,7 @@ def sample_cpca(samples: np.ndarray, order: int, clusters: int, iterations: int 
 
 
 def evaluate(samples: np.ndarray, references: list[tuple], options: list[Candidate], value_dtype,
-             basis: dict | None = None) -> list[dict]:
+             basis: dict | None = None, frame_model: dict | None = None) -> list[dict]:
     """Every option's errors on one mesh's samples (S, 64), cheapest first: "total" (the
     worst over lightings of e), "error", its share beyond the most accurate option,
     sqrt(max(total² - best², 0)), and "standard_error" of that (over the points).
@@ -266,13 +276,14 @@ def evaluate(samples: np.ndarray, references: list[tuple], options: list[Candida
         basis |= {(c.order, c.clusters): sample_cpca(samples, c.order, c.clusters) for c in options if c.kind == "cpca"}
     value_bytes = np.dtype(value_dtype).itemsize
     found = []
-    for c in sorted(options, key=lambda c: c.cost(value_bytes)):
+    for c in sorted(options, key=lambda c: c.cost(value_bytes, frame_model)):
         visibility = reconstruct(c, samples, basis, value_dtype)
         terms = [point_terms(candidate_shading(c, visibility, shading), truth, noise)
                  for shading, truth, noise in references]
         squares = [ratio(a, b) for a, b in terms]
         worst = int(np.argmax(squares))
         found.append({"candidate": c, "label": c.label(), "bytes_per_texel": c.bytes_per_texel(value_bytes),
+                      "frame_ratio": c.frame_ratio(frame_model) if frame_model is not None else None,
                       "total": math.sqrt(squares[worst]), "terms": terms, "worst_lighting": worst})
     best = min(found, key=lambda entry: entry["total"])
     for entry in found:

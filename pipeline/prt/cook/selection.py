@@ -94,6 +94,9 @@ def select(*, coefficients: np.ndarray, validity: np.ndarray, positions: np.ndar
     `texel_weights`: each mesh's share of the lightmap (area x (density x scale)²)."""
     from .. import ground_truth as gt
 
+    from .frame_cost import load_model
+
+    frame_model = load_model()
     reference_count = coefficients.shape[-1]
     lightings, truth_lightings, lighting_names = selection_lightings(selection)
     with threadpool_limits(limits=1):  # the same sums, so the same choice, on every machine
@@ -160,7 +163,8 @@ def select(*, coefficients: np.ndarray, validity: np.ndarray, positions: np.ndar
             own_basis = {order: rep.sample_pca(mesh["fit"], order) for order in orders}
             own_basis |= {(c.order, c.clusters): rep.sample_cpca(mesh["fit"], c.order, c.clusters)
                           for c in mesh_options if c.kind == "cpca"}
-            own = rep.evaluate(mesh["samples"], mesh["references"], mesh_options, storage_dtype, own_basis)
+            own = rep.evaluate(mesh["samples"], mesh["references"], mesh_options, storage_dtype, own_basis,
+                               frame_model)
             chosen = rep.cheapest(own, budget)
             # what a bundle with representation sets stores for it (mesh_sets.py): CPCA is not
             # storable, and PCA only where the manifest lets the selection choose it
@@ -169,7 +173,7 @@ def select(*, coefficients: np.ndarray, validity: np.ndarray, positions: np.ndar
             floor = min(e["total"] for e in own)
             share = texel_weights[mesh["number"]] / total_weight
             for entry in rep.evaluate(mesh["samples"], mesh["references"], scene_options, storage_dtype,
-                                      scene_basis):
+                                      scene_basis, frame_model):
                 # the floor is the mesh's most accurate candidate of all, "none" and its own PCA included
                 added = rep.added_error(entry["total"], floor)
                 scene_squares[entry["candidate"]] += share * added ** 2
@@ -186,22 +190,25 @@ def select(*, coefficients: np.ndarray, validity: np.ndarray, positions: np.ndar
                                     else 0, "label": stored["label"], "bytes_per_texel": stored["bytes_per_texel"],
                                     "error": stored["error"], "standard_error": stored["standard_error"]},
                          "candidates": [{"label": e["label"], "bytes_per_texel": e["bytes_per_texel"],
+                                         "frame_ratio": e["frame_ratio"],
                                          "error": e["error"], "standard_error": e["standard_error"],
                                          "total": e["total"]} for e in own]})
     scene_errors = {c: math.sqrt(value) for c, value in scene_squares.items()}
     scene_errors_se = {c: rep.added_standard_error(scene_errors[c], math.sqrt(scene_spread[c])) for c in scene_options}
-    ordered = sorted(scene_options, key=lambda c: c.cost(value_bytes))
+    ordered = sorted(scene_options, key=lambda c: c.cost(value_bytes, frame_model))
     within = [c for c in ordered if scene_errors[c] <= budget]
     scene_choice = within[0] if within else min(ordered, key=lambda c: scene_errors[c])
     raw_order_6 = rep.Candidate("raw", 6, 36).bytes_per_texel(value_bytes)
     per_mesh_bytes = sum(r["texel_share"] * r["choice_bytes_per_texel"] for r in rows)
     report = {
         "budget": budget, "met": bool(within), "samples_per_mesh": per_mesh, "truth_samples": rep.TRUTH_SAMPLES,
+        "frame_cost_model": {key: frame_model[key] for key in ("renderer", "size", "raw", "pca") if key in frame_model},
         "normal_tilt_degrees": rep.NORMAL_TILT_DEGREES, "lightings": lighting_names,
         "scene": {"choice": scene_choice.label(), "bytes_per_texel": scene_choice.bytes_per_texel(value_bytes),
                   "error": scene_errors[scene_choice], "standard_error": scene_errors_se[scene_choice],
                   "worst_mesh_error": worst[scene_choice],
                   "candidates": [{"label": c.label(), "bytes_per_texel": c.bytes_per_texel(value_bytes),
+                                  "frame_ratio": c.frame_ratio(frame_model),
                                   "error": scene_errors[c], "standard_error": scene_errors_se[c],
                                   "worst_mesh_error": worst[c]} for c in ordered]},
         "raw_order_6_bytes_per_texel": raw_order_6,
