@@ -107,40 +107,21 @@ class ExtractedSun:
 
 
 def extract_sun(image: np.ndarray, radius_degrees: float = 4.0, min_fraction: float = 0.05) -> ExtractedSun | None:
-    """The probe's dominant light, when it has one: the texels within `radius_degrees` of its
-    brightest texel that are brighter than their surround (the median of the ring out to
-    twice the radius), less that surround, as a distant light of direction their
-    energy-weighted mean and irradiance their Σ (L - surround) Ω. The probe keeps the
-    surround in their place, so the two together hold the probe's energy exactly. None when
-    that light carries less than `min_fraction` of the probe's ∫ Y dΩ (an overcast probe or
-    an interior: no sun to take out). Its SH (project_latlong of `image`) then rings less,
-    and the light gets an exact cosine and a sharp shadow (docs/accuracy.md)."""
-    image = np.asarray(image, np.float64)
-    height, width = image.shape[:2]
-    directions = _runtime.latlong_directions(height, width)
-    solid = np.repeat(np.asarray(_runtime.latlong_row_solid_angles(height, width))[:, None], width, axis=1)
-    luminance = image @ LUMINANCE
-    total = float((luminance * solid).sum())
-    if not total > 0.0:
+    """The probe's dominant light, when it has one (probe.h extract_dominant_light, which
+    prt-demo uses too): the texels within `radius_degrees` of its brightest texel that are
+    brighter than their surround (the median of the ring out to twice the radius), less that
+    surround, as a distant light of direction their energy-weighted mean and irradiance their
+    Σ (L - surround) Ω. The probe keeps the surround in their place, so the two together hold
+    the probe's energy exactly. None when that light carries less than `min_fraction` of the
+    probe's ∫ Y dΩ (an overcast probe or an interior: no sun to take out). Its SH
+    (project_latlong of `image`) then rings less, and the light gets an exact cosine and a
+    sharp shadow (docs/accuracy.md)."""
+    found = _runtime.extract_dominant_light(np.ascontiguousarray(image, np.float32), radius_degrees=radius_degrees,
+                                            min_fraction=min_fraction)
+    if found is None:
         return None
-    peak = directions[np.unravel_index(int(np.argmax(luminance)), luminance.shape)]
-    cosine = directions @ peak
-    inner, outer = math.cos(math.radians(radius_degrees)), math.cos(math.radians(2 * radius_degrees))
-    ring = (cosine < inner) & (cosine >= outer)
-    surround = np.median(image[ring], axis=0) if ring.any() else np.zeros(3)
-    taken = (cosine >= inner) & (luminance > float(surround @ LUMINANCE))
-    excess = np.clip(image[taken] - surround, 0.0, None)
-    energy = excess * solid[taken][:, None]
-    fraction = float((energy @ LUMINANCE).sum()) / total
-    if fraction < min_fraction:
-        return None
-    weight = energy @ LUMINANCE
-    direction = (directions[taken] * weight[:, None]).sum(axis=0)
-    direction /= np.linalg.norm(direction)
-    rest = image.copy()
-    rest[taken] -= excess
-    return ExtractedSun(image=rest.astype(np.float32), direction=direction, irradiance=energy.sum(axis=0),
-                        fraction=fraction, solid_angle=float(solid[taken].sum()))
+    return ExtractedSun(image=found["image"], direction=found["direction"], irradiance=found["irradiance"],
+                        fraction=float(found["fraction"]), solid_angle=float(found["solid_angle"]))
 
 
 def blend(lightings: Sequence[np.ndarray], weights: Sequence[float]) -> np.ndarray:

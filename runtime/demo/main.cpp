@@ -213,6 +213,8 @@ struct DemoLighting {
   std::vector<std::string> names;                 // probe names, in load order
   std::vector<std::vector<double>> probes;        // SH per probe (order^2 x 3)
   std::vector<prt::LatLongImage> images;          // the probes themselves, for the background
+  std::vector<prt::ExtractedLight> lights;        // each probe's dominant light (probe.h), for the analytic sun
+  std::vector<std::vector<double>> residuals;     // SH of each probe without it (empty: no light to take out)
   std::unique_ptr<prt::DayCycle> day_cycle;       // when all of the day's probes loaded (day_cycle.h)
   int mode = 0;                                   // 0 sky, 1..n probe n-1, n+1 day cycle
 
@@ -232,6 +234,10 @@ struct DemoLighting {
         prt::LatLongImage image = prt::load_exr_probe(path, &repairs);
         d.probes.push_back(prt::project_probe(image, order));
         d.names.push_back(name);
+        prt::ExtractedLight light = prt::extract_dominant_light(image);
+        d.residuals.push_back(light.has_light ? prt::project_probe(light.image, order) : std::vector<double>{});
+        light.image = prt::LatLongImage{};  // only its direction and irradiance are needed
+        d.lights.push_back(light);
         d.images.push_back(image);
         if (day_images.size() < prt::kDayCycleKeyCount && name == prt::kDayCycleKeys[day_images.size()].probe)
           day_images.push_back(std::move(image));
@@ -254,6 +260,18 @@ struct DemoLighting {
   // The probe drawn behind the scene in this mode (none for the sky and the day cycle).
   const prt::LatLongImage* image() const {
     return mode >= 1 && mode <= int(images.size()) ? &images[std::size_t(mode - 1)] : nullptr;
+  }
+
+  // The probe's dominant light in this mode, when it has one (the analytic sun of a probe).
+  const prt::ExtractedLight* light() const {
+    return mode >= 1 && mode <= int(lights.size()) && lights[std::size_t(mode - 1)].has_light
+               ? &lights[std::size_t(mode - 1)] : nullptr;
+  }
+
+  // The SH of this mode's probe without its dominant light.
+  std::vector<float> residual() const {
+    const std::vector<double>& c = residuals[std::size_t(mode - 1)];
+    return std::vector<float>(c.begin(), c.end());
   }
 
   std::vector<float> at(int order, const prt::SkySettings& sky, double hour) const {
@@ -571,10 +589,16 @@ int window(const Options& o) {
       if (lighting_source.mode == 0) {
         lighting = daylight(order, o.sky, hour, analytic_sun);
         light_sky(renderer, lighting, o.sky, hour, analytic_sun, update);
+      } else if (const prt::ExtractedLight* light = analytic_sun ? lighting_source.light() : nullptr) {
+        // the probe's dominant light drawn as the analytic sun, the rest of it in the SH
+        lighting = lighting_source.residual();
+        renderer.set_lighting(lighting.data(), order, update);
+        renderer.set_sun({float(light->direction[0]), float(light->direction[1]), float(light->direction[2])},
+                         {float(light->irradiance[0]), float(light->irradiance[1]), float(light->irradiance[2])});
       } else {
         lighting = lighting_source.at(order, o.sky, hour);
         renderer.set_lighting(lighting.data(), order, update);
-        renderer.clear_sun();  // a probe's light is all in its SH
+        renderer.clear_sun();  // all of the probe's light in its SH (the day cycle, or --sun sh)
       }
       // the environment behind the scene, renewed when the hour or the lighting changes
       if (o.background && (lighting_source.mode != background_mode || std::abs(hour - background_hour) > 0.01)) {

@@ -90,6 +90,23 @@ void bind_probe(py::module_& m) {
       py::arg("image"),
       "Luminance-weighted mean direction of a y_up lat-long probe's light (length: 0 uniform, 1 one source).");
   m.def(
+      "extract_dominant_light",
+      [](const Array<float>& image, double radius_degrees, double min_fraction) -> py::object {
+        const ExtractedLight found = extract_dominant_light(latlong_image(image, "extract_dominant_light"),
+                                                            radius_degrees, min_fraction);
+        if (!found.has_light) return py::none();
+        py::dict out;
+        out["image"] = to_array(found.image);
+        out["direction"] = py::array_t<double>(3, found.direction.data());
+        out["irradiance"] = py::array_t<double>(3, found.irradiance.data());
+        out["fraction"] = found.fraction;
+        out["solid_angle"] = found.solid_angle;
+        return out;
+      },
+      py::arg("image"), py::kw_only(), py::arg("radius_degrees") = 4.0, py::arg("min_fraction") = 0.05,
+      "A probe's dominant light taken out (probe.h extract_dominant_light): None, or {'image', 'direction',\n"
+      "'irradiance', 'fraction', 'solid_angle'}.");
+  m.def(
       "azimuth_turn",
       [](std::array<double, 3> from, std::array<double, 3> to) { return azimuth_turn(from.data(), to.data()); },
       py::arg("from_direction"), py::arg("to_direction"),

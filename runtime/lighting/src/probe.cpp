@@ -136,6 +136,69 @@ std::array<double, 3> probe_light_moment(const LatLongImage& image, LatLongFrame
   return {moment[0] / flux, moment[1] / flux, moment[2] / flux};
 }
 
+ExtractedLight extract_dominant_light(const LatLongImage& image, double radius_degrees, double min_fraction,
+                                      LatLongFrame frame) {
+  ExtractedLight found;
+  const std::size_t texels = std::size_t(image.width) * image.height;
+  if (texels == 0) return found;
+  const std::vector<double> directions = latlong_directions(image.height, image.width, frame);
+  const std::vector<double> rows = latlong_row_solid_angles(image.height, image.width);
+  const double weights[3] = {0.2126, 0.7152, 0.0722};
+  auto luminance = [&](const float* rgb) { return weights[0] * rgb[0] + weights[1] * rgb[1] + weights[2] * rgb[2]; };
+  double total = 0.0, brightest = -1.0;
+  std::size_t peak = 0;
+  for (std::size_t t = 0; t < texels; ++t) {
+    const double y = luminance(&image.rgb[3 * t]);
+    total += y * rows[t / std::size_t(image.width)];
+    if (y > brightest) brightest = y, peak = t;
+  }
+  if (!(total > 0.0)) return found;
+  const double* s = &directions[3 * peak];
+  const double inner = std::cos(radius_degrees * 3.14159265358979323846 / 180.0);
+  const double outer = std::cos(2.0 * radius_degrees * 3.14159265358979323846 / 180.0);
+  std::vector<float> ring[3];
+  for (std::size_t t = 0; t < texels; ++t) {
+    const double* d = &directions[3 * t];
+    const double c = d[0] * s[0] + d[1] * s[1] + d[2] * s[2];
+    if (c < inner && c >= outer)
+      for (int k = 0; k < 3; ++k) ring[k].push_back(image.rgb[3 * t + std::size_t(k)]);
+  }
+  double surround[3] = {0, 0, 0};
+  for (int k = 0; k < 3; ++k) {  // the median (the mean of the two middle values for an even count)
+    std::vector<float>& v = ring[k];
+    if (v.empty()) continue;
+    std::sort(v.begin(), v.end());
+    const std::size_t n = v.size();
+    surround[k] = n % 2 ? double(v[n / 2]) : 0.5 * (double(v[n / 2 - 1]) + double(v[n / 2]));
+  }
+  const double surround_luminance = weights[0] * surround[0] + weights[1] * surround[1] + weights[2] * surround[2];
+  found.image = image;
+  double energy = 0.0, direction[3] = {0, 0, 0};
+  for (std::size_t t = 0; t < texels; ++t) {
+    const double* d = &directions[3 * t];
+    if (d[0] * s[0] + d[1] * s[1] + d[2] * s[2] < inner) continue;
+    float* rgb = &found.image.rgb[3 * t];
+    if (!(luminance(rgb) > surround_luminance)) continue;
+    const double omega = rows[t / std::size_t(image.width)];
+    double excess_luminance = 0.0;
+    for (int k = 0; k < 3; ++k) {
+      const double excess = std::max(double(rgb[k]) - surround[k], 0.0);
+      found.irradiance[std::size_t(k)] += excess * omega;
+      excess_luminance += weights[k] * excess * omega;
+      rgb[k] = float(double(rgb[k]) - excess);
+    }
+    energy += excess_luminance;
+    for (int a = 0; a < 3; ++a) direction[a] += excess_luminance * d[a];
+    found.solid_angle += omega;
+  }
+  found.fraction = energy / total;
+  const double length = std::sqrt(direction[0] * direction[0] + direction[1] * direction[1] + direction[2] * direction[2]);
+  if (found.fraction < min_fraction || !(length > 0.0)) return ExtractedLight{};
+  for (int a = 0; a < 3; ++a) found.direction[std::size_t(a)] = direction[a] / length;
+  found.has_light = true;
+  return found;
+}
+
 double azimuth_turn(const double from[3], const double to[3]) {
   // Rotating (x, z) about +Y by t gives (x cos t + z sin t, -x sin t + z cos t): the angle
   // from `from` to `to` in that sense is atan2(z_f x_t - x_f z_t, x_f x_t + z_f z_t).

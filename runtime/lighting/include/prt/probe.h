@@ -47,6 +47,26 @@ LatLongImage load_exr_probe(const std::string& path, ProbeRepairs* repairs, Prob
 // In place; returns what was repaired.
 ProbeRepairs repair_probe(LatLongImage& image);
 
+// A probe's dominant light taken out of it (the sun of an outdoor probe, a lamp): the texels
+// within `radius_degrees` of its brightest texel that are brighter than their surround (the
+// per-channel median of the ring out to twice the radius) give up their excess over it, as a
+// distant light of direction their excess-luminance-weighted mean and irradiance their
+// Σ (L - surround) Ω; the probe keeps the surround in their place, so probe and light hold
+// the original's energy exactly. Nothing (has_light false) when that light carries less than
+// `min_fraction` of the probe's ∫ Y dΩ. For Renderer::set_sun: the light gets an exact
+// cosine and a sharp shadow, and the probe's SH rings less (docs/accuracy.md).
+struct ExtractedLight {
+  bool has_light = false;
+  LatLongImage image;                         // the probe without the light
+  std::array<double, 3> direction{0, 1, 0};   // unit, towards the light (the probe's frame)
+  std::array<double, 3> irradiance{0, 0, 0};  // RGB
+  double fraction = 0.0;                      // of the probe's luminance the light carries
+  double solid_angle = 0.0;                   // of the texels taken
+};
+ExtractedLight extract_dominant_light(const LatLongImage& image, double radius_degrees = 4.0,
+                                      double min_fraction = 0.05, LatLongFrame frame = LatLongFrame::y_up);
+
+
 // The luminance-weighted first moment of the probe's light, ∫ Y(w) w dw / ∫ Y(w) dw, with
 // Rec. 709 luminance Y and exact texel solid angles: it points where the light comes from
 // on average (what the SH linear band carries) and its length is 0 for uniform light and 1
