@@ -411,11 +411,11 @@ int bench(const Options& o) {
   bundles.insert(bundles.end(), o.more_bundles.begin(), o.more_bundles.end());
   std::printf("prt-demo --bench: %zu bundle(s), %dx%d, %d frames per figure, %s\n", bundles.size(), o.width, o.height,
               o.frames, description.c_str());
-  std::printf("  %-24s %22s %22s %14s   (trusted: %s)\n", "method", "with LH update", "without LH update",
-              "GL timer", software ? "wall clock, a CPU rasteriser" : "GL timer query, a GPU");
+  std::printf("  %-24s %22s %22s %14s %8s   (trusted: %s)\n", "method", "with LH update", "without LH update",
+              "GL timer", "update", software ? "wall clock, a CPU rasteriser" : "GL timer query, a GPU");
   std::string json = "{\"size\": [" + std::to_string(o.width) + ", " + std::to_string(o.height) + "], \"methods\": {";
-  std::string markdown = "| method | with LH update (ms) | fps | without LH update (ms) | fps | GL timer (ms) |\n"
-                         "|---|---:|---:|---:|---:|---:|\n";
+  std::string markdown = "| method | with LH update (ms) | fps | without LH update (ms) | fps | GL timer (ms) | "
+                         "update share |\n|---|---:|---:|---:|---:|---:|---:|\n";
   bool first = true;
   std::vector<std::string> used;  // a row name twice (two bundles of one kind) gets its file's name
   for (std::size_t b = 0; b < bundles.size(); ++b) {
@@ -448,14 +448,17 @@ int bench(const Options& o) {
         results[1 - update] = median(frames);
         if (update == 0) gpu_ms = median(gpu_frames);
       }
-      std::printf("  %-24s %10.2f ms %6.1f fps %10.2f ms %6.1f fps %11.2f ms\n", name.c_str(), results[0],
-                  1000.0 / results[0], results[1], 1000.0 / results[1], gpu_ms);
+      // the update's share of the frame: what the frame loses without it (noise can make it < 0)
+      const double update_share = 1.0 - results[1] / results[0];
+      std::printf("  %-24s %10.2f ms %6.1f fps %10.2f ms %6.1f fps %11.2f ms %7.0f%%\n", name.c_str(), results[0],
+                  1000.0 / results[0], results[1], 1000.0 / results[1], gpu_ms, 100.0 * update_share);
       json += std::string(first ? "" : ", ") + "\"" + name + "\": {\"with_lh_update_ms\": " +
               std::to_string(results[0]) + ", \"without_lh_update_ms\": " + std::to_string(results[1]) +
-              ", \"gl_timer_draw_ms\": " + std::to_string(gpu_ms) + ", \"bundle\": \"" + bundles[b] + "\"}";
+              ", \"gl_timer_draw_ms\": " + std::to_string(gpu_ms) + ", \"update_share\": " +
+              std::to_string(update_share) + ", \"bundle\": \"" + bundles[b] + "\"}";
       char line[256];
-      std::snprintf(line, sizeof(line), "| %s | %.2f | %.1f | %.2f | %.1f | %.2f |\n", name.c_str(), results[0],
-                    1000.0 / results[0], results[1], 1000.0 / results[1], gpu_ms);
+      std::snprintf(line, sizeof(line), "| %s | %.2f | %.1f | %.2f | %.1f | %.2f | %.0f%% |\n", name.c_str(),
+                    results[0], 1000.0 / results[0], results[1], 1000.0 / results[1], gpu_ms, 100.0 * update_share);
       markdown += line;
       first = false;
     }

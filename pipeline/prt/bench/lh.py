@@ -22,6 +22,7 @@ from __future__ import annotations
 import argparse
 import os
 import platform
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -31,6 +32,23 @@ from .. import _runtime
 from .common import median_seconds, write_json
 
 PATHS = ("scalar", "sse", "avx2", "avx512")
+
+
+def day_cycle_blend_us(repeats: int) -> dict:
+    """Median time of DayCycle.lighting (the blend a frame of the day cycle pays before the LH
+    update) per lighting order of visibility orders 3/4/6/8 at N_H = 3, over the real probes
+    (assets/probes; {} when they are missing)."""
+    from ..lighting import probe_day_cycle
+    from .common import REPOSITORY
+
+    folder = REPOSITORY / "assets" / "probes"
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UserWarning)  # the probes' repaired texels (docs/lighting.md)
+            cycles = {order: probe_day_cycle(folder, order + 2) for order in (3, 4, 6, 8)}
+    except (ValueError, OSError):
+        return {}
+    return {order: median_seconds(lambda c=cycle: c.lighting(11.3), repeats) * 1e6 for order, cycle in cycles.items()}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -99,8 +117,12 @@ def main(argv: list[str] | None = None) -> int:
         for path in paths:
             row["paths"][path]["speedup_vs_numpy"] = numpy_seconds * 1e6 / row["paths"][path]["us"]
 
+    blends = day_cycle_blend_us(args.repeats)
     print(f"LH update, dual paraboloid 2x{args.resolution}x{args.resolution}, N_H = 3, one thread, "
           f"median of {args.repeats}")
+    if blends:
+        print("  the lighting's own update, the probe day cycle's blend of its two neighbouring probes' SH (C++): "
+              + ", ".join(f"order {order}: {us:.1f} us" for order, us in blends.items()))
     print("  measured peak of each path's instructions (GFLOP/s, one thread; best, and min..max of its probes): "
           + ", ".join(f"{p} {v:.1f} ({spread[p]['min']:.1f}..{spread[p]['max']:.1f}, {spread[p]['probes']})"
                       for p, v in peaks.items()))
@@ -120,7 +142,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.json:
         write_json(args.json, {"machine": {"platform": platform.platform(), "cpus": os.cpu_count()},
                                "resolution": args.resolution, "peaks_gflops": peaks, "peak_spread_gflops": spread,
-                               "blas": blas, "rows": rows})
+                               "blas": blas, "rows": rows, "day_cycle_blend_us": blends})
     return 0
 
 
