@@ -62,8 +62,9 @@ class IndependentLhTable:
     (N_L² + N_H² + 2) u Σ_k |h_k| Σ_j |Γ_ikj| |L_j|, u = 2^-24 (first order in u; the
     lighting is float32 on both sides, so it adds nothing)."""
 
-    def __init__(self, visibility_order, cosine_order, lighting, resolution=32):
-        self.table = prt.LhTable(resolution=resolution, visibility_order=visibility_order, cosine_order=cosine_order)
+    def __init__(self, visibility_order, cosine_order, lighting, resolution=32, parameterization="dual_paraboloid"):
+        self.table = prt.LhTable(resolution=resolution, visibility_order=visibility_order, cosine_order=cosine_order,
+                                 parameterization=parameterization)
         n, nh, nl = visibility_order, cosine_order, visibility_order + cosine_order - 1
         lighting = np.asarray(lighting, np.float64)
         assert lighting.shape == (nl * nl, 3), lighting.shape

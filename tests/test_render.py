@@ -316,6 +316,39 @@ np.save({str(tmp_path / "other.npy")!r}, r.render_image("raw"))
     assert np.abs(egl - other).max() <= 1e-5 * np.abs(egl).max()
 
 
+def test_octahedral_table_matches_cpu_evaluation(renderer, scene):
+    """The octahedral LH table (Renderer.lh_parameterization): raw and classic PRT equal the
+    CPU formula from an independent float64 octahedral table within the bounds of
+    test_methods_match_cpu_evaluation; switching back gives the dual paraboloid's image bit
+    for bit, and the lighting is kept across the switch."""
+    order, path, bundle = scene
+    lighting = sun_lighting(order + 2)
+    setup_view(renderer, path, lighting)
+    dual = renderer.render_image("raw")
+    rows, columns = interior_pixels(renderer)
+    evaluation = Evaluation(bundle, attributes_at(renderer, rows, columns))
+    renderer.lh_parameterization = "octahedral"
+    try:
+        assert renderer.lh_parameterization == "octahedral"
+        lh = IndependentLhTable(order, 3, lighting, parameterization="octahedral")
+        for method, geometric in (("raw", False), ("classic_prt", True)):
+            def formula(e, geometric=geometric):
+                values = e.lh_table(lh, normals=e.geometric if geometric else None)
+                return e.albedo / np.pi * np.einsum("pi,pic->pc", e.visibility(), values)
+
+            cpu = formula(evaluation)
+            rounding = evaluation.lh_rounding(lh, normals=evaluation.geometric if geometric else None)
+            bound = (ALBEDO_STEP * evaluation.textured[:, None] * np.abs(cpu / np.maximum(evaluation.albedo, 1e-12))
+                     + evaluation.tilt_spread(formula, NORMAL_TILT) + rounding + 1e-5 * np.abs(cpu) + 1e-6)
+            error = np.abs(renderer.render_image(method)[rows, columns].astype(np.float64) - cpu)
+            assert np.all(error <= bound), (method, float(error.max()), float((error / bound).max()))
+        with pytest.raises(ValueError, match="dual_paraboloid or octahedral"):
+            renderer.lh_parameterization = "cube"
+    finally:
+        renderer.lh_parameterization = "dual_paraboloid"
+    np.testing.assert_array_equal(renderer.render_image("raw"), dual)
+
+
 def test_every_render_method_draws(renderer, scene):
     """Each name of prt.render.RENDER_METHODS (the C++ table the shader's defines come from)
     draws a finite image, the shading methods light the scene, and render + read_pixels is

@@ -170,6 +170,15 @@ void bind_renderer(py::module_& m) {
       .def("clear_environment", [](PyRenderer& self) { self.current().clear_environment(); })
       .def_property_readonly("has_environment", [](PyRenderer& self) { return self.renderer->has_environment(); })
       .def_property_readonly("has_sun", [](PyRenderer& self) { return self.renderer->has_sun(); })
+      .def_property("lh_parameterization",
+                    [](PyRenderer& self) { return std::string(lh_parameterization_name(self.renderer->lh_parameterization())); },
+                    [](PyRenderer& self, const std::string& name) {
+                      const auto parsed = parse_lh_parameterization(name);
+                      if (!parsed) throw py::value_error("lh_parameterization must be dual_paraboloid or octahedral, got '" +
+                                                         name + "'");
+                      self.current().set_lh_parameterization(*parsed);
+                    },
+                    "The LH table's parameterisation: dual_paraboloid (default) or octahedral.")
       .def_property("sun_shadow_map",
                     [](PyRenderer& self) { return self.renderer->sun_shadow_map_resolution(); },
                     [](PyRenderer& self, int resolution) {

@@ -29,7 +29,9 @@ density bakes the lightmap at 3 to 24 texels per metre (thin occluders and conta
 against memory); --sweep sun draws each method with the sun in the SH (Hann-windowed), with
 the analytic sun (the dome alone in the SH, the sun per pixel: Renderer.set_sun) at cosine
 orders 3, 5 and 7, and with the sun's shadow map (2048 texels a side) for its shadow, and
-prints how far the cut cosine biases an unoccluded up-facing surface either way."""
+prints how far the cut cosine biases an unoccluded up-facing surface either way; --sweep lh
+draws raw orders 4 and 6 with the LH table as a dual paraboloid (2R x R texels) and as an
+octahedral map (R x R), with the table's bytes and its update time."""
 
 from __future__ import annotations
 
@@ -62,6 +64,7 @@ VARIANTS = {
     "density": [(f"raw order 4, {d:g} texels/m", 4, 0, {"texels_per_metre": d}) for d in (3.0, 6.0, 12.0, 24.0)],
     "sun": [("raw order 3", 3, 0, {}), ("raw order 4", 4, 0, {}), ("raw order 6", 6, 0, {}),
             ("PCA 12", 6, 12, {}), ("PCA 24", 6, 24, {})],
+    "lh": [("raw order 4", 4, 0, {}), ("raw order 6", 6, 0, {})],
 }
 SWEPT = {"rays": "rays_per_texel", "pca": "pca_components", "normals": "normal_strength",
          "density": "texels_per_metre"}
@@ -70,6 +73,8 @@ SWEPT = {"rays": "rays_per_texel", "pca": "pca_components", "normals": "normal_s
 def settings_for(name: str, sweep: str) -> list[tuple[str, str, int, str]]:
     """(label, method, cosine order, sun window) drawn for a variant."""
     method = "pca" if name.startswith("PCA") else "raw"
+    if sweep == "lh":  # the LH table's parameterisations, in the renderer (the window field names it)
+        return [(f"{name}, {table}", method, 3, f"hann:{table}") for table in ("dual_paraboloid", "octahedral")]
     if sweep == "sun":  # the sun in the SH (Hann-windowed) against the analytic sun, at each cosine order
         rows = [(f"{name}, sun in the SH", method, 3, "hann")]
         rows += [(f"{name}, analytic sun, N_H {n}", method, n, "analytic") for n in (3, 5, 7)]
@@ -109,6 +114,8 @@ def set_sky(renderer, hour: float, cosine_order: int, window: str) -> None:
     """The Preetham sky at `hour`: its sun in the SH under `window`, or with window
     "analytic" the dome alone in the SH and the sun through Renderer.set_sun ("shadow_map":
     with the sun's shadow map, SHADOW_MAP texels a side)."""
+    window, _, table = window.partition(":")
+    renderer.lh_parameterization = table or "dual_paraboloid"
     renderer.cosine_order = cosine_order
     renderer.sun_shadow_map = SHADOW_MAP if window == "shadow_map" else 0
     analytic = window in ("analytic", "shadow_map")
@@ -242,7 +249,8 @@ def main(argv: list[str] | None = None) -> int:
                              "rays per texel; pca: PCA M = 1..16 at order 4; storage: float16 against float32 "
                              "visibility at orders 4 and 6; normals: normal maps at 0..4 times their strength; "
                              "density: the lightmap at 3..24 texels per metre; sun: the sun in the SH against "
-                             "the analytic sun at N_H 3, 5, 7")
+                             "the analytic sun at N_H 3, 5, 7; lh: the LH table's dual paraboloid against the "
+                             "octahedral map")
     args = parser.parse_args(argv)
     if args.chart:
         try:
@@ -293,6 +301,11 @@ def main(argv: list[str] | None = None) -> int:
                 set_sky(timer, 12.0, cosine_order, window)
                 medians = frame_ms(timer, [method, "unshadowed"], args.frames)
                 ms, unshadowed_ms = medians[method], medians["unshadowed"]
+                update_us = [timer.timings["lh_update_us"]]
+                for _ in range(args.frames):  # the LH update alone, for the lh sweep's table costs
+                    set_sky(timer, 12.0, cosine_order, window)
+                    update_us.append(timer.timings["lh_update_us"])
+                table = timer.lh_texture()
                 row = {"label": label, "method": method, "visibility_order": order, "pca_components": components,
                        "rays_per_texel": options.get("rays_per_texel", 128),
                        "storage": options.get("storage", "float16"), "normal_strength": options.get("normal_strength"),
@@ -300,6 +313,8 @@ def main(argv: list[str] | None = None) -> int:
                        "cosine_order": cosine_order, "sun_window": window,
                        "bytes_per_texel": 0.0 if method == "unshadowed" else bytes_per_texel,  # AO reads the visibility
                        "frame_ms": ms, "unshadowed_ms": unshadowed_ms, "frame_ratio": ms / unshadowed_ms,
+                       "lh_parameterization": timer.lh_parameterization, "lh_table_bytes": int(table.nbytes),
+                       "lh_update_us": float(np.median(update_us)),
                        "lightings": per_hour,
                        "mean_relative_rmse": float(np.mean([e["relative_rmse"] for key, e in per_hour.items()
                                                             if not key.startswith("probe ")]))}

@@ -133,8 +133,19 @@ void cosine_basis_any(vec3 n, int order, out float h[49]) {
   }
 }
 
-// Dual paraboloid with concentric mapping, corner-sampled (runtime/lh/src/lh_parameterization.cpp).
+// The LH table's lookup (runtime/lh/src/lh_parameterization.cpp), corner-sampled: dual
+// paraboloid with concentric mapping (the default), or octahedral (lh_octahedral).
+uniform bool lh_octahedral;
+
+vec2 octahedral_coordinates(vec3 d) {
+  vec2 uv = d.xz / (abs(d.x) + abs(d.y) + abs(d.z));
+  if (d.y < 0.0) uv = (1.0 - abs(uv.yx)) * vec2(uv.x >= 0.0 ? 1.0 : -1.0, uv.y >= 0.0 ? 1.0 : -1.0);
+  vec2 grid = clamp((uv + 1.0) * 0.5 * float(lh_resolution - 1), 0.0, float(lh_resolution - 1));
+  return (grid + 0.5) / float(lh_resolution);
+}
+
 vec2 lh_coordinates(vec3 d) {
+  if (lh_octahedral) return octahedral_coordinates(d);
   bool upper = d.y >= 0.0;
   vec2 disc = d.xz / (1.0 + abs(d.y));
   float r = length(disc);

@@ -374,13 +374,7 @@ void Renderer::load_bundle(const BundleReader& bundle) {
     pca_vectors_input_.insert(pca_vectors_input_.end(), basis.as<float>(), basis.as<float>() + basis.rows * coefficients);
   }
 
-  if (lh_texture_) glDeleteTextures(1, &lh_texture_);
-  glCreateTextures(GL_TEXTURE_2D_ARRAY, 1, &lh_texture_);
-  const LhLayout layout = make_lh_layout(LhParameterization::dual_paraboloid, kLhResolution);
-  glTextureStorage3D(lh_texture_, 1, GL_RGBA32F, layout.width, layout.height, GLsizei(3 * layer_count(coefficients)));
-  for (GLenum wrap : {GL_TEXTURE_WRAP_S, GL_TEXTURE_WRAP_T}) glTextureParameteri(lh_texture_, wrap, GL_CLAMP_TO_EDGE);
-  glTextureParameteri(lh_texture_, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
-  glTextureParameteri(lh_texture_, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+  create_lh_texture();
   lighting_.clear();
   sun_enabled_ = false;  // a new bundle starts unlit, the analytic sun off as well as the SH lighting
   sun_irradiance_ = {0, 0, 0};
@@ -434,11 +428,31 @@ RenderMethod Renderer::default_method() const {
   return has_raw_ ? RenderMethod::raw : RenderMethod::pca;
 }
 
+void Renderer::create_lh_texture() {
+  if (lh_texture_) glDeleteTextures(1, &lh_texture_);
+  glCreateTextures(GL_TEXTURE_2D_ARRAY, 1, &lh_texture_);
+  const LhLayout layout = make_lh_layout(lh_parameterization_, kLhResolution);
+  const std::uint64_t coefficients = std::uint64_t(visibility_order_) * visibility_order_;
+  glTextureStorage3D(lh_texture_, 1, GL_RGBA32F, layout.width, layout.height, GLsizei(3 * layer_count(coefficients)));
+  for (GLenum wrap : {GL_TEXTURE_WRAP_S, GL_TEXTURE_WRAP_T}) glTextureParameteri(lh_texture_, wrap, GL_CLAMP_TO_EDGE);
+  glTextureParameteri(lh_texture_, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+  glTextureParameteri(lh_texture_, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+}
+
+void Renderer::set_lh_parameterization(LhParameterization parameterization) {
+  if (parameterization == lh_parameterization_) return;
+  lh_parameterization_ = parameterization;
+  if (!lh_table_) return;
+  create_lh_texture();
+  build_lh_table();  // the lighting is kept
+  check_gl("the LH table's parameterisation");
+}
+
 void Renderer::build_lh_table() {
   // Keep the lighting across a change of cosine order (it is re-cut to the new order).
   const std::vector<float> previous = lighting_;
   const int previous_order = lh_table_ ? lh_table_->lighting_order() : 0;
-  lh_table_ = std::make_unique<LhTable>(make_lh_layout(LhParameterization::dual_paraboloid, kLhResolution),
+  lh_table_ = std::make_unique<LhTable>(make_lh_layout(lh_parameterization_, kLhResolution),
                                         visibility_order_, cosine_order_);
   lh_rows_.assign(lh_table_->texel_count() * lh_table_->row_stride(), 0.0f);
   cosine_scales_ = cosine_scales(cosine_order_);
@@ -644,6 +658,8 @@ void Renderer::render(RenderMethod method) {
   glUniform1i(glGetUniformLocation(program_, "visibility_order"), visibility_order_);
   glUniform1i(glGetUniformLocation(program_, "pca_components"), pca_components_);
   glUniform1i(glGetUniformLocation(program_, "lh_resolution"), lh_table_->layout().resolution);
+  glUniform1i(glGetUniformLocation(program_, "lh_octahedral"),
+              lh_parameterization_ == LhParameterization::octahedral ? 1 : 0);
   const int lh_layers = int(layer_count(std::uint64_t(visibility_order_) * visibility_order_));
   glUniform1i(glGetUniformLocation(program_, "lh_layers"), lh_layers);
   glUniform1i(glGetUniformLocation(program_, "visibility_layers"), lh_layers);

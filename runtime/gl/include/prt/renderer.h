@@ -102,6 +102,10 @@ class Renderer {
   void set_base_level_only(bool enabled) { base_level_only_ = enabled; }
   bool base_level_only() const { return base_level_only_; }
   void set_lh_path(LhPath path) { lh_path_ = path; }
+  // The LH table's parameterisation (lh_parameterization.h): the dual paraboloid (default,
+  // 2R x R texels) or the octahedral map (R x R); the table is rebuilt, the lighting kept.
+  void set_lh_parameterization(LhParameterization parameterization);
+  LhParameterization lh_parameterization() const { return lh_parameterization_; }
 
   void render(RenderMethod method);
   void read_pixels(float* rgba) const;  // height x width x 4, top row first
@@ -135,6 +139,7 @@ class Renderer {
   };
   void upload_lh_table();
   void build_lh_table();
+  void create_lh_texture();
   void load_sets(const BundleReader& bundle);
   void release_sets();
   void update_pca_buffer(unsigned buffer, int visibility_order, int components, const std::vector<float>& input);
@@ -167,6 +172,7 @@ class Renderer {
   float irradiance_[27] = {0};
   float view_projection_[16] = {0};
   LhPath lh_path_ = LhPath::best;
+  LhParameterization lh_parameterization_ = LhParameterization::dual_paraboloid;
   bool sun_enabled_ = false;
   std::array<float, 3> sun_direction_{0, 1, 0}, sun_irradiance_{0, 0, 0};
   ShWindowKind sun_window_ = ShWindowKind::none;
