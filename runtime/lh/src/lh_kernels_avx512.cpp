@@ -1,4 +1,9 @@
-// AVX-512F (compiled with -mavx512f): one 16-wide output vector x 8 texels per step.
+// AVX-512F (compiled with -mavx512f): two 16-wide output vectors x 8 texels per step (a
+// third vector, when the row has an odd count, one x 8). Per k the step loads 2 vectors of
+// the matrix and broadcasts 8 weights for 16 FMAs: 10 loads for 16 FMAs keeps the two load
+// ports behind the two FMA ports. (One vector x 8 texels loaded 9 for 8 FMAs, broadcasting
+// every weight again for each 16 outputs: load-bound, at 24-35% of the roofline.) Sixteen
+// accumulators, a multiple of the FMA latency (4) x ports (2).
 #include <immintrin.h>
 
 #include <chrono>
@@ -7,19 +12,47 @@
 
 namespace prt::lh_kernels {
 
+namespace {
+
+// 8 texels from t, one output vector at o.
+void avx512_one_vector(const float* h, int K, const float* B, std::size_t stride, std::size_t t, std::size_t o,
+                       float* out) {
+  __m512 acc[8];
+  for (int r = 0; r < 8; ++r) acc[r] = _mm512_setzero_ps();
+  const float* h0 = h + t * K;
+  for (int k = 0; k < K; ++k) {
+    const __m512 b = _mm512_loadu_ps(B + std::size_t(k) * stride + o);
+    for (int r = 0; r < 8; ++r) acc[r] = _mm512_fmadd_ps(_mm512_set1_ps(h0[r * K + k]), b, acc[r]);
+  }
+  for (int r = 0; r < 8; ++r) _mm512_storeu_ps(out + (t + r) * stride + o, acc[r]);
+}
+
+}  // namespace
+
 void avx512(const float* h, int K, const float* B, std::size_t stride, std::size_t begin, std::size_t end, float* out) {
   std::size_t t = begin;
-  for (; t + 8 <= end; t += 8)
-    for (std::size_t o = 0; o < stride; o += 16) {
-      __m512 acc[8];
-      for (int r = 0; r < 8; ++r) acc[r] = _mm512_setzero_ps();
+  for (; t + 8 <= end; t += 8) {
+    std::size_t o = 0;
+    for (; o + 32 <= stride; o += 32) {
+      __m512 acc0[8], acc1[8];
+      for (int r = 0; r < 8; ++r) acc0[r] = acc1[r] = _mm512_setzero_ps();
       const float* h0 = h + t * K;
       for (int k = 0; k < K; ++k) {
-        const __m512 b = _mm512_loadu_ps(B + std::size_t(k) * stride + o);
-        for (int r = 0; r < 8; ++r) acc[r] = _mm512_fmadd_ps(_mm512_set1_ps(h0[r * K + k]), b, acc[r]);
+        const __m512 b0 = _mm512_loadu_ps(B + std::size_t(k) * stride + o);
+        const __m512 b1 = _mm512_loadu_ps(B + std::size_t(k) * stride + o + 16);
+        for (int r = 0; r < 8; ++r) {
+          const __m512 w = _mm512_set1_ps(h0[r * K + k]);
+          acc0[r] = _mm512_fmadd_ps(w, b0, acc0[r]);
+          acc1[r] = _mm512_fmadd_ps(w, b1, acc1[r]);
+        }
       }
-      for (int r = 0; r < 8; ++r) _mm512_storeu_ps(out + (t + r) * stride + o, acc[r]);
+      for (int r = 0; r < 8; ++r) {
+        _mm512_storeu_ps(out + (t + r) * stride + o, acc0[r]);
+        _mm512_storeu_ps(out + (t + r) * stride + o + 16, acc1[r]);
+      }
     }
+    if (o < stride) avx512_one_vector(h, K, B, stride, t, o, out);  // rows are whole vectors (a multiple of 16)
+  }
   for (; t < end; ++t)
     for (std::size_t o = 0; o < stride; o += 16) {
       __m512 acc = _mm512_setzero_ps();
