@@ -22,6 +22,7 @@ pipeline/prt/cook/representation.py and selection.py). What must hold:
 
 from __future__ import annotations
 
+import json
 import math
 import subprocess
 import sys
@@ -504,3 +505,18 @@ def test_frame_cost_model_breaks_ties_in_bytes(tmp_path):
     broken.write_text('{"raw": {"intercept": 1}}')
     with pytest.raises(ValueError, match="model.json: not a frame-cost model"):
         load_model(broken)
+
+
+def test_a_manifest_names_its_frame_cost_model(tmp_path):
+    """[selection] frame_cost: the selection uses that model (its report says so) instead of
+    the shipped one, and a broken file is named before the bake."""
+    model = {"renderer": "a GPU", "size": "1280x720", "raw": {"intercept": 1.0, "per_layer": 0.3},
+             "pca": {"intercept": 1.0, "per_layer": 0.05}}
+    (tmp_path / "gpu.json").write_text(json.dumps(model))
+    text = PLANE.replace("[[materials]]", '[selection]\nframe_cost = "gpu.json"\n[[materials]]')
+    bundle = cooked(tmp_path, text)
+    assert bundle.metadata["selection"]["frame_cost_model"]["renderer"] == "a GPU"
+    assert bundle.metadata["settings"]["selection"]["frame_cost"] == "gpu.json"  # relative: no absolute path
+    (tmp_path / "gpu.json").write_text("{}")
+    with pytest.raises(CookError, match=r"selection\.frame_cost: .*gpu\.json: not a frame-cost model"):
+        cooked(tmp_path, text, name="broken")

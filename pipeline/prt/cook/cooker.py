@@ -569,7 +569,7 @@ def _selection_stage(manifest: Manifest, cache: StageCache, unwrapped: Unwrapped
     from .frame_cost import load_model
 
     key = cache.key("selection", {"bake": baked.key, "unwrap": unwrapped.key, "settings": manifest.settings(),
-                                  "probes": probes, "frame_cost": load_model()})
+                                  "probes": probes, "frame_cost": load_model(manifest.selection.get("frame_cost"))})
     cached = cache.load("selection", key)
     if cached is not None:
         report = from_json_array(cached["report"])

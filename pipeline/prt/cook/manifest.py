@@ -120,6 +120,7 @@ class Manifest:
              **({"mesh_visibility": [entry.visibility for entry in self.meshes]}
                 if any(entry.visibility for entry in self.meshes) else {}),
               "selection": {key: [os.path.relpath(v, self.path.parent) for v in value] if key == "probes"
+                            else os.path.relpath(value, self.path.parent) if key == "frame_cost"
                             else value for key, value in self.selection.items()}} if self.selects else {})
 
 
@@ -415,12 +416,14 @@ def _selection(r: _Reader, data, selects: bool) -> dict[str, Any]:
     """[selection]: the lightings the representation is validated under (representation.py):
     the Preetham sky at `hours` of `day_of_year` at `latitude` with `turbidity` (its dome;
     with `sun = true` its sun disc too), and the lat-long OpenEXR `probes` (paths relative
-    to the manifest)."""
+    to the manifest); `frame_cost`: the frame-cost model that breaks ties in bytes
+    (frame_cost.py; default: the one that ships)."""
     if data is None:
         data = {}
     elif not selects:
         r.fail("selection", 'applies to visibility.order = "auto" or visibility.pca_components = "auto"')
-    table = r.table(data, "selection", {"latitude", "day_of_year", "turbidity", "hours", "sun", "probes"})
+    table = r.table(data, "selection", {"latitude", "day_of_year", "turbidity", "hours", "sun", "probes",
+                                        "frame_cost"})
     hours = table.get("hours", list(SELECTION_HOURS))
     if (not isinstance(hours, list) or not hours or len(hours) > 48
             or not all(isinstance(h, (int, float)) and not isinstance(h, bool) and 0 <= h <= 24 for h in hours)):
@@ -433,4 +436,6 @@ def _selection(r: _Reader, data, selects: bool) -> dict[str, Any]:
             "turbidity": r.number(table, "turbidity", "selection", 3.0, float, 1.7, 10.0),
             "hours": [float(h) for h in hours],
             "sun": r.number(table, "sun", "selection", False, bool),
-            "probes": [r.file(probe, f"selection.probes[{number}]")[0] for number, probe in enumerate(probes)]}
+            "probes": [r.file(probe, f"selection.probes[{number}]")[0] for number, probe in enumerate(probes)],
+            # a frame-cost model of the target (prt-bench frame --model), else the one that ships
+            **({"frame_cost": r.file(table["frame_cost"], "selection.frame_cost")[0]} if "frame_cost" in table else {})}

@@ -67,10 +67,17 @@ def selection_lightings(selection: dict) -> tuple[list, list, list[str]]:
 
 
 def check_probes(manifest) -> None:
-    """Read every [selection] probe before the cook's long stages: a bad file is a CookError
-    naming it now, not after the bake."""
+    """Read every [selection] probe (and the frame-cost model, if one is named) before the
+    cook's long stages: a bad file is a CookError naming it now, not after the bake."""
     from ..lighting import read_probe
     from .errors import CookError
+    from .frame_cost import load_model
+
+    if manifest.selection.get("frame_cost") is not None:
+        try:
+            load_model(manifest.selection["frame_cost"])
+        except ValueError as error:
+            raise CookError(f"{manifest.path}: selection.frame_cost: {error}") from None
 
     for probe in manifest.selection.get("probes", []):
         try:
@@ -96,7 +103,7 @@ def select(*, coefficients: np.ndarray, validity: np.ndarray, positions: np.ndar
 
     from .frame_cost import load_model
 
-    frame_model = load_model()
+    frame_model = load_model(selection.get("frame_cost"))
     reference_count = coefficients.shape[-1]
     lightings, truth_lightings, lighting_names = selection_lightings(selection)
     with threadpool_limits(limits=1):  # the same sums, so the same choice, on every machine
