@@ -86,6 +86,11 @@ def main(argv: list[str] | None = None) -> int:
             if path in probes:
                 probes[path].append(_runtime.lh_measure_fma_peak(path))
             row["paths"][path] = {"us": seconds * 1e6}
+        # the best path on every core, a thread started per update (LhTable.update's threads)
+        threads = os.cpu_count() or 1
+        best = paths[-1]
+        row["threads"] = {"path": best, "threads": threads, "us": median_seconds(
+            lambda: table.update_into(lighting, out, path=best, threads=threads), args.repeats) * 1e6}
         rows.append(row)
     peaks = {p: max(values) for p, values in probes.items()}
     spread = {p: {"min": min(values), "median": float(np.median(values)), "max": max(values), "probes": len(values)}
@@ -139,6 +144,9 @@ def main(argv: list[str] | None = None) -> int:
             share = f"{100 * figure['fraction_of_roofline']:.0f}%rf " if figure["fraction_of_roofline"] else ""
             cells.append(f"{figure['us']:7.1f}us {share}{figure['speedup_vs_numpy']:4.1f}x")
         print(f"  {row['order']:5d} " + "".join(f"{c:>22s}" for c in cells) + f"{row['numpy_us']:10.1f}us")
+    print("  the best path on every core (a thread started per update): " + ", ".join(
+        f"order {row['order']}: {row['threads']['us']:.1f} us ({row['threads']['threads']} threads) against "
+        f"{row['paths'][row['threads']['path']]['us']:.1f} us on one" for row in rows))
     if args.json:
         write_json(args.json, {"machine": {"platform": platform.platform(), "cpus": os.cpu_count()},
                                "resolution": args.resolution, "peaks_gflops": peaks, "peak_spread_gflops": spread,

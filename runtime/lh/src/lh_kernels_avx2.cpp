@@ -2,6 +2,7 @@
 // eight independent FMA chains to cover the FMA latency.
 #include <immintrin.h>
 
+#include <algorithm>
 #include <chrono>
 
 #include "lh_kernels.h"
@@ -56,20 +57,26 @@ double fma_peak_avx2() {
   for (int i = 0; i < 10; ++i) a[i] = _mm256_set1_ps(1.0f + 1e-7f * i);
   volatile float multiplier = 0.9999999f, addend = 1e-7f;  // unknown to the compiler
   const __m256 m = _mm256_set1_ps(multiplier), c = _mm256_set1_ps(addend);
-  const long iterations = 4'000'000;  // about 10 ms: short probes, many of them (the bench takes the best)
-  const auto start = std::chrono::steady_clock::now();
-  for (long n = 0; n < iterations; ++n)
-    for (int i = 0; i < 10; ++i) {
-      a[i] = _mm256_fmadd_ps(a[i], m, c);
-    }
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  // 20 bursts of about 0.5 ms, the fastest kept: a burst the OS interrupts (a busy, shared
+  // machine) does not lower the peak, as one long probe's average would
+  const long iterations = 200'000;
+  double best = 1e30;
+  for (int burst = 0; burst < 20; ++burst) {
+    const auto start = std::chrono::steady_clock::now();
+    for (long n = 0; n < iterations; ++n)
+      for (int i = 0; i < 10; ++i) {
+        a[i] = _mm256_fmadd_ps(a[i], m, c);
+      }
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    best = std::min(best, seconds);
+  }
   __m256 total = a[0];
   for (int i = 1; i < 10; ++i) total = _mm256_add_ps(total, a[i]);
   float sink[8];
   _mm256_storeu_ps(sink, total);
   volatile float keep = sink[0];
   (void)keep;
-  return double(iterations) * 10 * 8 * 2 / seconds / 1e9;
+  return double(iterations) * 10 * 8 * 2 / best / 1e9;
 }
 
 }  // namespace prt::lh_kernels

@@ -6,6 +6,7 @@
 // accumulators, a multiple of the FMA latency (4) x ports (2).
 #include <immintrin.h>
 
+#include <algorithm>
 #include <chrono>
 
 #include "lh_kernels.h"
@@ -67,18 +68,24 @@ double fma_peak_avx512() {
   for (int i = 0; i < 12; ++i) a[i] = _mm512_set1_ps(1.0f + 1e-7f * i);
   volatile float multiplier = 0.9999999f, addend = 1e-7f;  // unknown to the compiler
   const __m512 m = _mm512_set1_ps(multiplier), c = _mm512_set1_ps(addend);
-  const long iterations = 2'000'000;  // about 10 ms: short probes, many of them (the bench takes the best)
-  const auto start = std::chrono::steady_clock::now();
-  for (long n = 0; n < iterations; ++n)
-    for (int i = 0; i < 12; ++i) {
-      a[i] = _mm512_fmadd_ps(a[i], m, c);
-    }
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  // 20 bursts of about 0.5 ms, the fastest kept: a burst the OS interrupts (a busy, shared
+  // machine) does not lower the peak, as one long probe's average would
+  const long iterations = 100'000;
+  double best = 1e30;
+  for (int burst = 0; burst < 20; ++burst) {
+    const auto start = std::chrono::steady_clock::now();
+    for (long n = 0; n < iterations; ++n)
+      for (int i = 0; i < 12; ++i) {
+        a[i] = _mm512_fmadd_ps(a[i], m, c);
+      }
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    best = std::min(best, seconds);
+  }
   __m512 total = a[0];
   for (int i = 1; i < 12; ++i) total = _mm512_add_ps(total, a[i]);
   volatile float keep = _mm512_reduce_add_ps(total);
   (void)keep;
-  return double(iterations) * 12 * 16 * 2 / seconds / 1e9;
+  return double(iterations) * 12 * 16 * 2 / best / 1e9;
 }
 
 }  // namespace prt::lh_kernels

@@ -1,6 +1,7 @@
 // SSE (baseline x86-64): 4-wide multiply + add, 2 output vectors x 4 texels per step.
 #include <immintrin.h>
 
+#include <algorithm>
 #include <chrono>
 
 #include "lh_kernels.h"
@@ -55,27 +56,33 @@ double fma_peak_sse() {
   for (int i = 0; i < 6; ++i) x[i] = _mm_set1_ps(1.0f + float(i + 1) / 64.0f);  // distinct, exact, not 1
   volatile float multiplier = 0.9999999f;  // unknown to the compiler
   __m128 m0 = _mm_set1_ps(multiplier), m1 = _mm_set1_ps(multiplier * 0.5f);
-  const long iterations = 4'000'000;  // about 10 ms: short probes, many of them (the bench takes the best)
-  const auto start = std::chrono::steady_clock::now();
-  for (long n = 0; n < iterations; ++n) {
-    asm volatile("" : "+x"(m0), "+x"(m1));
-    acc[0] = _mm_add_ps(acc[0], _mm_mul_ps(x[0], m0));
-    acc[1] = _mm_add_ps(acc[1], _mm_mul_ps(x[1], m0));
-    acc[2] = _mm_add_ps(acc[2], _mm_mul_ps(x[2], m0));
-    acc[3] = _mm_add_ps(acc[3], _mm_mul_ps(x[3], m0));
-    acc[4] = _mm_add_ps(acc[4], _mm_mul_ps(x[4], m0));
-    acc[5] = _mm_add_ps(acc[5], _mm_mul_ps(x[5], m0));
-    acc[6] = _mm_add_ps(acc[6], _mm_mul_ps(x[0], m1));
-    acc[7] = _mm_add_ps(acc[7], _mm_mul_ps(x[1], m1));
+  // 20 bursts of about 0.5 ms, the fastest kept: a burst the OS interrupts (a busy, shared
+  // machine) does not lower the peak, as one long probe's average would
+  const long iterations = 200'000;
+  double best = 1e30;
+  for (int burst = 0; burst < 20; ++burst) {
+    const auto start = std::chrono::steady_clock::now();
+    for (long n = 0; n < iterations; ++n) {
+      asm volatile("" : "+x"(m0), "+x"(m1));
+      acc[0] = _mm_add_ps(acc[0], _mm_mul_ps(x[0], m0));
+      acc[1] = _mm_add_ps(acc[1], _mm_mul_ps(x[1], m0));
+      acc[2] = _mm_add_ps(acc[2], _mm_mul_ps(x[2], m0));
+      acc[3] = _mm_add_ps(acc[3], _mm_mul_ps(x[3], m0));
+      acc[4] = _mm_add_ps(acc[4], _mm_mul_ps(x[4], m0));
+      acc[5] = _mm_add_ps(acc[5], _mm_mul_ps(x[5], m0));
+      acc[6] = _mm_add_ps(acc[6], _mm_mul_ps(x[0], m1));
+      acc[7] = _mm_add_ps(acc[7], _mm_mul_ps(x[1], m1));
+    }
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    best = std::min(best, seconds);
   }
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   float sink[4];
   __m128 total = acc[0];
   for (int i = 1; i < 8; ++i) total = _mm_add_ps(total, acc[i]);
   _mm_storeu_ps(sink, total);
   volatile float keep = sink[0];
   (void)keep;
-  return double(iterations) * 8 * 4 * 2 / seconds / 1e9;
+  return double(iterations) * 8 * 4 * 2 / best / 1e9;
 }
 
 }  // namespace prt::lh_kernels
