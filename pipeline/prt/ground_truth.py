@@ -7,7 +7,9 @@ What the runtime approximates, computed without SH: at each surface point,
 with the exact Embree visibility of the bundle's own triangles, the surface blocking
 everything below its geometric horizon, the normal-mapped shading normal n_s, the full
 environment as a piecewise-constant lat-long image (y_up, the function the SH projection
-integrates) and the sun as a small distant disc. Estimator and noise:
+integrates) and the sun as a small distant disc. With `bounces` > 0 the blocked directions
+see the surfaces they hit, diffuse with the scene's albedo (SceneAlbedo: each material's
+colour times its sRGB texture), so S gains the inter-reflected light. Estimator and noise:
 pipeline/ground_truth/include/prt_ground_truth/ground_truth.h (cosine and environment sampling combined
 with the balance heuristic; iid standard error per point).
 
@@ -24,7 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import _ground_truth
-from .bundle import BundleReader
+from .bundle import BundleReader, read_bundle
 from .lighting import SUN_SOLID_ANGLE, sky_radiance, sun_direction, sun_radiance
 from .sh import latlong_directions
 
@@ -49,16 +51,61 @@ def sky(hour: float = 10.5, day_of_year: float = 172.0, latitude: float = 45.0, 
     return Lighting(radiance.reshape(height, 2 * height, 3).astype(np.float32), sun, disc)
 
 
+@dataclass
+class SceneAlbedo:
+    """The diffuse reflectance of the traced triangles, for the bounces: triangle t has
+    albedo colour[m] x texture (sRGB RGBA8, level 0, bilinear, repeating) at
+    uvs x uv_transform[m, :2] + uv_transform[m, 2:], m = triangle_material[t]."""
+
+    triangle_material: np.ndarray  # (T,) uint32
+    colour: np.ndarray  # (M, 3) float32, linear, each in [0, 1]
+    uv_transform: np.ndarray | None = None  # (M, 4) scale u, v, offset u, v
+    texture: np.ndarray | None = None  # (M,) int32 index into textures or -1
+    textures: tuple = ()  # (H, W, 4) uint8 each
+    uvs: np.ndarray | None = None  # (V, 2) float32 material UVs
+
+    @staticmethod
+    def uniform(triangle_count: int, colour) -> SceneAlbedo:
+        """One untextured colour on every triangle."""
+        return SceneAlbedo(np.zeros(triangle_count, np.uint32),
+                           np.asarray(colour, np.float32).reshape(1, 3) * np.ones((1, 3), np.float32))
+
+    def arguments(self) -> dict:
+        return {"triangle_material": np.asarray(self.triangle_material, np.uint32),
+                "material_colour": np.asarray(self.colour, np.float32), "material_uv": self.uv_transform,
+                "material_texture": self.texture, "textures": list(self.textures), "uvs": self.uvs}
+
+
+def scene_albedo(bundle_path: str | os.PathLike) -> SceneAlbedo:
+    """The SceneAlbedo of a bundle's triangles, as its materials shade them."""
+    bundle = read_bundle(bundle_path)
+    triangle_material = np.zeros(len(bundle.indices), np.uint32)
+    for submesh in bundle.submeshes:
+        first = int(submesh["first_triangle"])
+        triangle_material[first:first + int(submesh["triangle_count"])] = submesh["material"]
+    materials = bundle.materials
+    transform = np.concatenate([materials["uv_scale"], materials["uv_offset"]], axis=1).astype(np.float32)
+    return SceneAlbedo(triangle_material, np.ascontiguousarray(materials["albedo"][:, :3], np.float32), transform,
+                       np.asarray(materials["albedo_texture"], np.int32),
+                       tuple(np.ascontiguousarray(t.levels[0]) for t in bundle.textures),
+                       np.asarray(bundle.uv0, np.float32))
+
+
 def shading(positions: np.ndarray, indices: np.ndarray, points: np.ndarray, geometric_normals: np.ndarray,
             shading_normals: np.ndarray, lighting: Lighting, samples: int = 256, seed: int = 0,
-            threads: int = 0) -> tuple[np.ndarray, np.ndarray]:
-    """S and its standard error, (n, 3) each, at `points` of the scene (positions, indices)."""
+            threads: int = 0, bounces: int = 0, albedo: SceneAlbedo | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """S and its standard error, (n, 3) each, at `points` of the scene (positions, indices);
+    `bounces` > 0 follows diffuse paths over `albedo` (required then) for up to that many hits."""
+    if bounces > 0 and albedo is None:
+        raise ValueError("ground truth: bounces need the scene's albedo (SceneAlbedo)")
+    surfaces = albedo.arguments() if albedo is not None and bounces > 0 else {}
     sun = {}
     if lighting.sun_direction is not None:
         sun = {"sun_direction": np.asarray(lighting.sun_direction, np.float32).tolist(),
                "sun_irradiance": np.asarray(lighting.sun_irradiance, np.float32).tolist()}
     result = _ground_truth.ground_truth_shading(positions, indices, points, geometric_normals, shading_normals,
-                                         lighting.environment, samples=samples, seed=seed, threads=threads, **sun)
+                                                lighting.environment, samples=samples, seed=seed, threads=threads,
+                                                bounces=bounces, **sun, **surfaces)
     return result["mean"], result["standard_error"]
 
 
@@ -97,11 +144,13 @@ def surface(renderer, bundle_path: str | os.PathLike) -> Surface:
                    albedo=renderer.render_image("albedo")[drawn])
 
 
-def render_surface(pixels: Surface, lighting: Lighting, samples: int = 256, seed: int = 0, threads: int = 0) -> dict:
+def render_surface(pixels: Surface, lighting: Lighting, samples: int = 256, seed: int = 0, threads: int = 0,
+                   bounces: int = 0, albedo: SceneAlbedo | None = None) -> dict:
     """The reference image of a Surface: {"image": (H, W, 3), "standard_error": (H, W, 3),
-    "drawn": (H, W) bool}."""
+    "drawn": (H, W) bool}; with `bounces`, over the scene's `albedo`."""
     mean, error = shading(pixels.positions, pixels.indices, pixels.points, pixels.geometric_normals,
-                          pixels.shading_normals, lighting, samples=samples, seed=seed, threads=threads)
+                          pixels.shading_normals, lighting, samples=samples, seed=seed, threads=threads,
+                          bounces=bounces, albedo=albedo)
     image = np.zeros(pixels.drawn.shape + (3,), np.float32)
     standard_error = np.zeros_like(image)
     image[pixels.drawn] = pixels.albedo * mean
@@ -110,7 +159,10 @@ def render_surface(pixels: Surface, lighting: Lighting, samples: int = 256, seed
 
 
 def render(renderer, bundle_path: str | os.PathLike, lighting: Lighting, samples: int = 256, seed: int = 0,
-           threads: int = 0) -> dict:
+           threads: int = 0, bounces: int = 0) -> dict:
     """The reference image for the renderer's current camera and bundle (loaded from
-    `bundle_path`): {"image": (H, W, 3), "standard_error": (H, W, 3), "drawn": (H, W) bool}."""
-    return render_surface(surface(renderer, bundle_path), lighting, samples=samples, seed=seed, threads=threads)
+    `bundle_path`): {"image": (H, W, 3), "standard_error": (H, W, 3), "drawn": (H, W) bool};
+    `bounces` > 0 adds that many diffuse bounces over the bundle's own materials."""
+    albedo = scene_albedo(bundle_path) if bounces > 0 else None
+    return render_surface(surface(renderer, bundle_path), lighting, samples=samples, seed=seed, threads=threads,
+                          bounces=bounces, albedo=albedo)

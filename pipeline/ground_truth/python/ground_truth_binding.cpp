@@ -25,7 +25,10 @@ using Array = py::array_t<T, py::array::c_style | py::array::forcecast>;
 py::dict ground_truth(Array<float> positions, Array<std::uint32_t> indices, Array<float> points,
                       Array<float> geometric_normals, Array<float> shading_normals, Array<float> environment,
                       std::optional<std::array<float, 3>> sun_direction, std::optional<std::array<float, 3>> sun_irradiance,
-                      int samples, std::uint32_t seed, float bias_scale, int threads) {
+                      int samples, std::uint32_t seed, float bias_scale, int threads, int bounces,
+                      std::optional<Array<std::uint32_t>> triangle_material, std::optional<Array<float>> material_colour,
+                      std::optional<Array<float>> material_uv, std::optional<Array<std::int32_t>> material_texture,
+                      std::vector<Array<std::uint8_t>> textures, std::optional<Array<float>> uvs) {
   auto rows_of = [](const py::array& a, py::ssize_t columns, const char* name) {
     if (a.ndim() != 2 || a.shape(1) != columns)
       throw py::value_error(std::string("ground truth: ") + name + " must have shape (n, " + std::to_string(columns) + ")");
@@ -54,8 +57,40 @@ py::dict ground_truth(Array<float> positions, Array<std::uint32_t> indices, Arra
     for (int a = 0; a < 3; ++a) env.sun_direction[a] = (*sun_direction)[std::size_t(a)];
     for (int a = 0; a < 3; ++a) env.sun_irradiance[a] = (*sun_irradiance)[std::size_t(a)];
   }
+  SceneAlbedo albedo;
+  if (triangle_material) {
+    if (!material_colour || material_colour->ndim() != 2 || material_colour->shape(1) != 3)
+      throw py::value_error("ground truth: material_colour must have shape (M, 3)");
+    const py::ssize_t materials = material_colour->shape(0);
+    if (triangle_material->ndim() != 1 || triangle_material->shape(0) != triangles)
+      throw py::value_error("ground truth: triangle_material needs one entry per triangle");
+    if (material_uv && (material_uv->ndim() != 2 || material_uv->shape(0) != materials || material_uv->shape(1) != 4))
+      throw py::value_error("ground truth: material_uv must have shape (M, 4): scale u, v, offset u, v");
+    if (material_texture && (material_texture->ndim() != 1 || material_texture->shape(0) != materials))
+      throw py::value_error("ground truth: material_texture needs one entry per material");
+    if (uvs && rows_of(*uvs, 2, "uvs") != vertices) throw py::value_error("ground truth: uvs need one row per vertex");
+    albedo.triangle_material = triangle_material->data();
+    albedo.uvs = uvs ? uvs->data() : nullptr;
+    for (py::ssize_t m = 0; m < materials; ++m) {
+      AlbedoMaterial material;
+      for (int c = 0; c < 3; ++c) material.colour[c] = material_colour->at(m, c);
+      if (material_uv)
+        for (int a = 0; a < 2; ++a) material.uv_scale[a] = material_uv->at(m, a), material.uv_offset[a] = material_uv->at(m, 2 + a);
+      material.texture = material_texture ? material_texture->at(m) : -1;
+      albedo.materials.push_back(material);
+    }
+    for (const auto& texture : textures) {
+      if (texture.ndim() != 3 || texture.shape(2) != 4)
+        throw py::value_error("ground truth: each albedo texture must have shape (H, W, 4), sRGB RGBA8");
+      albedo.textures.push_back({texture.data(), int(texture.shape(1)), int(texture.shape(0))});
+    }
+  } else if (material_colour || material_uv || material_texture || !textures.empty() || uvs) {
+    throw py::value_error("ground truth: the albedo arrays need triangle_material");
+  }
   GroundTruthSettings settings;
   settings.samples = samples;
+  settings.bounces = bounces;
+  settings.albedo = triangle_material ? &albedo : nullptr;
   settings.seed = seed;
   settings.bias_scale = bias_scale;
   settings.threads = threads;
@@ -120,7 +155,12 @@ PYBIND11_MODULE(_ground_truth, m) {
   m.def("ground_truth_shading", &ground_truth, py::arg("positions"), py::arg("indices"), py::arg("points"),
         py::arg("geometric_normals"), py::arg("shading_normals"), py::arg("environment"), py::kw_only(),
         py::arg("sun_direction") = py::none(), py::arg("sun_irradiance") = py::none(), py::arg("samples") = 256,
-        py::arg("seed") = 0, py::arg("bias_scale") = 1.0f, py::arg("threads") = 0,
+        py::arg("seed") = 0, py::arg("bias_scale") = 1.0f, py::arg("threads") = 0, py::arg("bounces") = 0,
+        py::arg("triangle_material") = py::none(), py::arg("material_colour") = py::none(),
+        py::arg("material_uv") = py::none(), py::arg("material_texture") = py::none(),
+        py::arg("textures") = std::vector<Array<std::uint8_t>>{}, py::arg("uvs") = py::none(),
         "Monte Carlo S(x) = 1/pi ∫ L V max(n_s.w, 0) dw at each point, with its standard error:\n"
-        "{'mean': (n, 3), 'standard_error': (n, 3), 'rays', 'seconds'} (prt_ground_truth/ground_truth.h).");
+        "{'mean': (n, 3), 'standard_error': (n, 3), 'rays', 'seconds'} (prt_ground_truth/ground_truth.h).\n"
+        "With bounces > 0, a blocked direction sees the hit surface's albedo x S there (diffuse paths; the\n"
+        "albedo per triangle's material: colour x sRGB texture at uvs x scale + offset).");
 }

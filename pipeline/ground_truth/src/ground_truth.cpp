@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 #include "prt_raytrace/embree_scene.h"
@@ -118,6 +119,105 @@ Vec3 cosine_direction(double u0, double u1, Vec3 n, Vec3 t, Vec3 b) {
   return normalize(t * float(r * std::cos(phi)) + b * float(r * std::sin(phi)) + n * float(z));
 }
 
+// albedo(y) of SceneAlbedo at a hit: colour x texture, the texture bilinear in linear light
+// with repeat wrapping and texel (x, y) centred at ((x + 1/2)/W, (y + 1/2)/H) (glTF UVs).
+class AlbedoLookup {
+ public:
+  AlbedoLookup(const SceneAlbedo* albedo, const TriangleMesh& mesh) : albedo_(albedo), mesh_(mesh) {
+    for (int i = 0; i < 256; ++i) {
+      const double c = i / 255.0;  // IEC 61966-2-1
+      decode_[i] = c <= 0.04045 ? c / 12.92 : std::pow((c + 0.055) / 1.055, 2.4);
+    }
+  }
+
+  void at(const Tracer::Hit& hit, double out[3]) const {
+    const AlbedoMaterial& material = albedo_->materials[albedo_->triangle_material[hit.triangle]];
+    for (int c = 0; c < 3; ++c) out[c] = material.colour[c];
+    if (material.texture < 0 || !albedo_->uvs) return;
+    const std::uint32_t* tri = mesh_.indices + 3 * std::size_t(hit.triangle);
+    const double w0 = 1.0 - double(hit.u) - double(hit.v);
+    double uv[2];
+    for (int a = 0; a < 2; ++a) {
+      const double blended = w0 * albedo_->uvs[2 * tri[0] + a] + hit.u * albedo_->uvs[2 * tri[1] + a] +
+                             hit.v * albedo_->uvs[2 * tri[2] + a];
+      uv[a] = blended * material.uv_scale[a] + material.uv_offset[a];
+    }
+    const AlbedoTexture& texture = albedo_->textures[std::size_t(material.texture)];
+    const double x = uv[0] * texture.width - 0.5, y = uv[1] * texture.height - 0.5;
+    const double x0 = std::floor(x), y0 = std::floor(y), fx = x - x0, fy = y - y0;
+    double texel[3] = {0, 0, 0};
+    for (int corner = 0; corner < 4; ++corner) {
+      const double weight = (corner & 1 ? fx : 1.0 - fx) * (corner & 2 ? fy : 1.0 - fy);
+      const long column = wrap(long(x0) + (corner & 1), texture.width), row = wrap(long(y0) + (corner >> 1), texture.height);
+      const std::uint8_t* rgba = texture.rgba + (std::size_t(row) * std::size_t(texture.width) + std::size_t(column)) * 4;
+      for (int c = 0; c < 3; ++c) texel[c] += weight * decode_[rgba[c]];
+    }
+    for (int c = 0; c < 3; ++c) out[c] *= texel[c];
+  }
+
+ private:
+  static long wrap(long i, long n) { return ((i % n) + n) % n; }
+
+  const SceneAlbedo* albedo_;
+  const TriangleMesh& mesh_;
+  double decode_[256];
+};
+
+// What a path adds after its first blocked cosine direction (header, "Diffuse
+// inter-reflection"): `throughput` x the environment and sun terms at each hit, estimated as at
+// the first vertex, with Russian roulette after three bounces. Returns the rays it traced.
+std::uint64_t add_bounces(const Tracer& tracer, const EnvironmentSampler& sampler, const Environment& environment,
+                          const AlbedoLookup& albedo, const GroundTruthSettings& settings, Vec3 origin,
+                          Vec3 direction, Random& random, double estimate[3]) {
+  const Vec3 sun = normalize(load3(environment.sun_direction));
+  std::uint64_t rays = 1;
+  Tracer::Hit hit;
+  if (!tracer.closest_hit(origin, direction, std::numeric_limits<float>::infinity(), &hit)) return rays;
+  double throughput[3] = {1, 1, 1};
+  for (int bounce = 1;; ++bounce) {
+    double reflectance[3];
+    albedo.at(hit, reflectance);
+    for (int c = 0; c < 3; ++c) throughput[c] *= reflectance[c];
+    const double largest = std::max({throughput[0], throughput[1], throughput[2]});
+    if (!(largest > 0.0)) return rays;
+    if (bounce > 3) {
+      const double survival = std::min(0.95, largest);
+      if (random.uniform() >= survival) return rays;
+      for (double& value : throughput) value /= survival;
+    }
+    const Vec3 normal = dot(hit.face_normal, direction) < 0.0f ? hit.face_normal : hit.face_normal * -1.0f;
+    const Vec3 at = offset_ray_origin(origin + direction * hit.t, normal, settings.bias_scale);
+    Vec3 t, b;
+    tangent_frame(normal, &t, &b);
+    const double u0 = random.uniform(), u1 = random.uniform();
+    const double v0 = random.uniform(), v1 = random.uniform(), v2 = random.uniform(), v3 = random.uniform();
+    auto add = [&](const float* radiance, double weight) {
+      for (int c = 0; c < 3; ++c) estimate[c] += throughput[c] * double(radiance[c]) * weight;
+    };
+    if (!sampler.empty()) {
+      const Vec3 d = sampler.sample(v0, v1, v2, v3);
+      const float cosine = dot(normal, d);
+      ++rays;
+      if (cosine > 0.0f && !tracer.occluded(at, d))
+        add(sampler.radiance(d), cosine / kPi / (cosine / kPi + sampler.pdf(d)));
+    }
+    if (environment.has_sun && dot(normal, sun) > 0.0f) {
+      ++rays;
+      if (!tracer.occluded(at, sun)) add(environment.sun_irradiance, dot(normal, sun) / kPi);
+    }
+    const Vec3 next = cosine_direction(u0, u1, normal, t, b);
+    ++rays;
+    if (!tracer.closest_hit(at, next, std::numeric_limits<float>::infinity(), &hit)) {
+      const float cosine = dot(normal, next);
+      if (cosine > 0.0f) add(sampler.radiance(next), cosine / kPi / (cosine / kPi + sampler.pdf(next)));
+      return rays;
+    }
+    if (bounce >= settings.bounces) return rays;
+    origin = at;
+    direction = next;
+  }
+}
+
 void validate(const TriangleMesh& mesh, const float* positions, const float* geometric, const float* shading, std::size_t count,
               const Environment& env, const GroundTruthSettings& s) {
   auto require = [](bool ok, const std::string& message) {
@@ -135,6 +235,29 @@ void validate(const TriangleMesh& mesh, const float* positions, const float* geo
       require(std::isfinite(env.sun_irradiance[a]) && env.sun_irradiance[a] >= 0.0f && std::isfinite(env.sun_direction[a]),
               "the sun must be finite and non-negative");
   require(s.samples >= 1 && s.samples <= (1 << 24), "samples must be 1..2^24");
+  require(s.bounces >= 0 && s.bounces <= 1024, "bounces must be 0..1024");
+  if (s.bounces > 0) {
+    require(s.albedo != nullptr, "bounces need the scene's albedo");
+    const SceneAlbedo& albedo = *s.albedo;
+    require(!albedo.materials.empty() && albedo.triangle_material, "the scene's albedo has no materials");
+    for (std::size_t i = 0; i < mesh.triangle_count; ++i)
+      require(albedo.triangle_material[i] < albedo.materials.size(),
+              "triangle " + std::to_string(i) + " names material " + std::to_string(albedo.triangle_material[i]) +
+                  " of " + std::to_string(albedo.materials.size()));
+    for (const AlbedoMaterial& material : albedo.materials) {
+      for (float c : material.colour)
+        require(std::isfinite(c) && c >= 0.0f && c <= 1.0f, "albedo colours must lie in [0, 1]");
+      for (int a = 0; a < 2; ++a)
+        require(std::isfinite(material.uv_scale[a]) && std::isfinite(material.uv_offset[a]), "UV transforms must be finite");
+      require(material.texture >= -1 && material.texture < int(albedo.textures.size()),
+              "albedo texture " + std::to_string(material.texture) + " of " + std::to_string(albedo.textures.size()));
+      require(material.texture < 0 || albedo.uvs, "a textured albedo needs UVs");
+    }
+    for (const AlbedoTexture& texture : albedo.textures)
+      require(texture.rgba && texture.width >= 1 && texture.height >= 1, "an albedo texture is empty");
+    if (albedo.uvs)
+      for (std::size_t i = 0; i < mesh.vertex_count * 2; ++i) require(std::isfinite(albedo.uvs[i]), "UVs must be finite");
+  }
   require(std::isfinite(s.bias_scale) && s.bias_scale > 0.0f, "bias scale must be a positive number");
   require(s.threads >= 0 && s.threads <= kMaxThreads,
           "threads must be 0 (every core) to " + std::to_string(kMaxThreads));
@@ -153,6 +276,9 @@ GroundTruthResult ground_truth_shading(const TriangleMesh& mesh, const float* po
   const Tracer tracer{scene.get(), mesh};
   const EnvironmentSampler sampler(environment);
   const Vec3 sun = normalize(load3(environment.sun_direction));
+  const bool bouncing = settings.bounces > 0;
+  const AlbedoLookup albedo(settings.albedo, mesh);
+  std::atomic<std::uint64_t> bounce_rays{0};
 
   GroundTruthResult result;
   result.mean.assign(count * 3, 0.0f);
@@ -168,6 +294,8 @@ GroundTruthResult ground_truth_shading(const TriangleMesh& mesh, const float* po
         Vec3 t, b;
         tangent_frame(ns, &t, &b);
         Random random(p, settings.seed);
+        Random bounce_random(p, hash32(settings.seed ^ 0x2545f491u));  // its own stream: albedo 0 changes nothing
+        std::uint64_t rays_of_bounces = 0;
         double sum[3] = {0, 0, 0}, sum_squares[3] = {0, 0, 0};
         for (int first = 0; first < settings.samples; first += kIterationsPerBatch) {
           const int n = std::min(kIterationsPerBatch, settings.samples - first);
@@ -193,12 +321,19 @@ GroundTruthResult ground_truth_shading(const TriangleMesh& mesh, const float* po
               const float* radiance = sampler.radiance(d);
               for (int c = 0; c < 3; ++c) estimate[c] += double(radiance[c]) * cosine / kPi / density;
             }
+            // the blocked cosine direction sees the surface it hit, of radiance albedo(y) S(y); drawn
+            // with density cos/pi, that integrand's estimate is albedo(y) S(y) itself (weight 1)
+            const Vec3 d = directions[2 * j];
+            if (bouncing && blocked[2 * j] && dot(ns, d) > 0.0f && dot(ng, d) > 0.0f)
+              rays_of_bounces += add_bounces(tracer, sampler, environment, albedo, settings, origin, d, bounce_random,
+                                             estimate);
             for (int c = 0; c < 3; ++c) sum[c] += estimate[c], sum_squares[c] += estimate[c] * estimate[c];
           }
         }
         double sun_term[3] = {0, 0, 0};
         if (environment.has_sun && dot(ns, sun) > 0.0f && dot(ng, sun) > 0.0f && !tracer.occluded(origin, sun))
           for (int c = 0; c < 3; ++c) sun_term[c] = double(environment.sun_irradiance[c]) * dot(ns, sun) / kPi;
+        bounce_rays.fetch_add(rays_of_bounces, std::memory_order_relaxed);
         const double k = settings.samples;
         for (int c = 0; c < 3; ++c) {
           const double mean = sum[c] / k;
@@ -211,7 +346,8 @@ GroundTruthResult ground_truth_shading(const TriangleMesh& mesh, const float* po
   });
   if (settings.cancel && settings.cancel->load()) throw std::runtime_error("ground truth cancelled");
   device.check("ground truth rays");
-  result.rays = std::uint64_t(count) * (2 * std::uint64_t(settings.samples) + (environment.has_sun ? 1 : 0));
+  result.rays = std::uint64_t(count) * (2 * std::uint64_t(settings.samples) + (environment.has_sun ? 1 : 0)) +
+                bounce_rays.load();
   result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return result;
 }

@@ -31,7 +31,9 @@ the analytic sun (the dome alone in the SH, the sun per pixel: Renderer.set_sun)
 orders 3, 5 and 7, and with the sun's shadow map (2048 texels a side) for its shadow, and
 prints how far the cut cosine biases an unoccluded up-facing surface either way; --sweep lh
 draws raw orders 4 and 6 with the LH table as a dual paraboloid (2R x R texels) and as an
-octahedral map (R x R), with the table's bytes and its update time."""
+octahedral map (R x R), with the table's bytes and its update time. --bounces N gives the
+reference N diffuse bounces over the bundle's own albedo (colour x texture): the light every
+method here leaves out."""
 
 from __future__ import annotations
 
@@ -241,6 +243,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--probe", type=Path, action="append", default=[],
                         help="also light with this lat-long EXR probe (repeatable; sun windows do not apply)")
     parser.add_argument("--samples", type=int, default=512, help="ground-truth iterations per pixel (2 rays each)")
+    parser.add_argument("--bounces", type=int, default=0,
+                        help="diffuse bounces in the reference, over the bundle's own albedo (0: direct light only, "
+                             "what every method models)")
     parser.add_argument("--frames", type=int, default=9)
     parser.add_argument("--json", type=Path, default=None)
     parser.add_argument("--chart", type=Path, default=None, help="PNG: error vs frame cost and vs memory")
@@ -252,6 +257,8 @@ def main(argv: list[str] | None = None) -> int:
                              "the analytic sun at N_H 3, 5, 7; lh: the LH table's dual paraboloid against the "
                              "octahedral map")
     args = parser.parse_args(argv)
+    if not 0 <= args.bounces <= 1024:
+        parser.error("--bounces must be 0..1024")
     if args.chart:
         try:
             import matplotlib  # noqa: F401
@@ -285,7 +292,9 @@ def main(argv: list[str] | None = None) -> int:
             if digest not in reference_cache:
                 lightings = {f"{hour:g}h": gt.sky(hour=hour) for hour in args.hours}
                 lightings.update({probe.name: probe.lighting for probe in probes})
-                reference_cache[digest] = {key: gt.render_surface(pixels, lighting, samples=args.samples)
+                albedo = gt.scene_albedo(bundle) if args.bounces else None
+                reference_cache[digest] = {key: gt.render_surface(pixels, lighting, samples=args.samples,
+                                                                  bounces=args.bounces, albedo=albedo)
                                            for key, lighting in lightings.items()}
             references = reference_cache[digest]
             for label, method, cosine_order, window in settings_for(name, args.sweep):
@@ -337,7 +346,7 @@ def main(argv: list[str] | None = None) -> int:
     else:
         result_bias = {}
     result = {**result_bias, "scene": str(args.scene), "size": [width, height], "time_size": [time_width, time_height],
-              "sweep": args.sweep, "samples": args.samples, "hours": args.hours,
+              "sweep": args.sweep, "samples": args.samples, "bounces": args.bounces, "hours": args.hours,
               "probes": [str(p) for p in args.probe], "rows": rows, "reference_relative_noise_max": noise}
     if args.json:
         write_json(args.json, result)

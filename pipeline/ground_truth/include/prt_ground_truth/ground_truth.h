@@ -15,6 +15,20 @@
 // heuristic (Veach 1997). Each point's stream is seeded from (point index, seed) with
 // independent pseudo-random numbers, so results do not depend on the thread count, and
 // the standard error is the iid one: sqrt(sample variance of the iterations / N).
+//
+// Diffuse inter-reflection (GroundTruthSettings::bounces > 0, SceneAlbedo given): the light
+// arriving from a surface is its outgoing radiance albedo(y) S(y), so S solves
+//
+//   S(x) = 1/pi ∫ [ L(w) V(x, w) + (1 - V(x, w)) albedo(y) S(y) ] [n_g . w > 0] max(n . w, 0) dw,
+//
+// y the first hit along w. The cosine direction of each iteration that is blocked becomes a
+// path: at each hit y (two-sided, its face normal turned towards the ray) the path takes
+// albedo(y) into its throughput and estimates S(y)'s environment and sun terms there as at x
+// (the same two strategies and balance heuristic, plus a sun shadow ray), then goes on along a
+// cosine direction about the face normal. Russian roulette after three bounces keeps it
+// unbiased (survival q = min(0.95, largest throughput component), throughput / q), and a path
+// stops after `bounces` hits. Bounce random numbers come from a second stream per point, so
+// albedo 0 (or bounces 0) gives the direct-only estimate bit for bit.
 #pragma once
 
 #include <atomic>
@@ -36,8 +50,30 @@ struct Environment {
   float sun_irradiance[3] = {0, 0, 0};  // radiance x solid angle of the disc
 };
 
+// The scene's diffuse reflectance at a hit, for the bounces: albedo = colour x the material's
+// sRGB texture (level 0, bilinear in linear light, repeating) at uv = VUV0 x scale + offset.
+struct AlbedoTexture {
+  const std::uint8_t* rgba = nullptr;  // height x width x 4, sRGB
+  int width = 0, height = 0;
+};
+
+struct AlbedoMaterial {
+  float colour[3] = {1, 1, 1};  // linear RGB
+  float uv_scale[2] = {1, 1}, uv_offset[2] = {0, 0};
+  int texture = -1;  // index into SceneAlbedo::textures or -1
+};
+
+struct SceneAlbedo {
+  const std::uint32_t* triangle_material = nullptr;  // per triangle, < materials.size()
+  const float* uvs = nullptr;                        // vertex_count x 2, or nullptr (untextured)
+  std::vector<AlbedoMaterial> materials;
+  std::vector<AlbedoTexture> textures;
+};
+
 struct GroundTruthSettings {
   int samples = 256;          // iterations per point (two rays each)
+  int bounces = 0;            // diffuse bounces per path: 0 = direct light only
+  const SceneAlbedo* albedo = nullptr;  // required when bounces > 0
   std::uint32_t seed = 0;
   float bias_scale = 1.0f;    // ray-origin offset, as in the bake
   int threads = 0;            // 0: all cores (at most raytrace::kMaxThreads)

@@ -35,8 +35,15 @@ struct Tracer {
   RTCScene scene;
   const TriangleMesh& mesh;
 
-  // Closest hit: returns t (infinity on a miss) and the hit triangle's unit face normal.
-  float intersect(Vec3 origin, Vec3 direction, float tfar, Vec3* face_normal) const {
+  struct Hit {
+    float t = 0;
+    std::uint32_t triangle = 0;
+    float u = 0, v = 0;  // Embree's barycentrics: point = (1 - u - v) p0 + u p1 + v p2
+    Vec3 face_normal;    // unit, counter-clockwise front
+  };
+
+  // Closest hit within tfar; false on a miss.
+  bool closest_hit(Vec3 origin, Vec3 direction, float tfar, Hit* out) const {
     RTCIntersectContext context;
     rtcInitIntersectContext(&context);
     RTCRayHit hit;
@@ -44,13 +51,25 @@ struct Tracer {
     hit.hit.geomID = RTC_INVALID_GEOMETRY_ID;
     hit.hit.primID = RTC_INVALID_GEOMETRY_ID;
     rtcIntersect1(scene, &context, &hit);
-    if (hit.hit.geomID == RTC_INVALID_GEOMETRY_ID) return std::numeric_limits<float>::infinity();
+    if (hit.hit.geomID == RTC_INVALID_GEOMETRY_ID) return false;
     const std::uint32_t* tri = mesh.indices + 3 * std::size_t(hit.hit.primID);
     const Vec3 p0 = load3(mesh.positions + 3 * std::size_t(tri[0]));
     const Vec3 p1 = load3(mesh.positions + 3 * std::size_t(tri[1]));
     const Vec3 p2 = load3(mesh.positions + 3 * std::size_t(tri[2]));
-    *face_normal = normalize(cross(p1 - p0, p2 - p0));  // counter-clockwise front faces
-    return hit.ray.tfar;
+    out->t = hit.ray.tfar;
+    out->triangle = hit.hit.primID;
+    out->u = hit.hit.u;
+    out->v = hit.hit.v;
+    out->face_normal = normalize(cross(p1 - p0, p2 - p0));
+    return true;
+  }
+
+  // Closest hit: returns t (infinity on a miss) and the hit triangle's unit face normal.
+  float intersect(Vec3 origin, Vec3 direction, float tfar, Vec3* face_normal) const {
+    Hit hit;
+    if (!closest_hit(origin, direction, tfar, &hit)) return std::numeric_limits<float>::infinity();
+    *face_normal = hit.face_normal;
+    return hit.t;
   }
 
   // Occlusion of `count` rays (shared tnear 0, tfar infinity) in packets of the widest
