@@ -3,8 +3,9 @@
   independently tested pieces (product matrices, rotated zonal h(n)) within the float32
   rounding bound of the two sums involved, for visibility orders 2..8 and cosine orders 3/5/7;
 - table lookups with the shader's filtering (bilinear, clamped inside a tile) converge at
-  second order to the exact M_L h(n) for both parameterisations; the table is C0 across the
-  dual paraboloid's equator and the octahedral folds; the error figures are reported;
+  second order to the exact M_L h(n) for every parameterisation (dual paraboloid, octahedral,
+  cube map, latitude-longitude); the table is C0 across the dual paraboloid's equator, the
+  octahedral folds, the cube's edges and the latitude-longitude seam;
 - the PCA path's vectors satisfy c_m · h(n) = b_m · LH(n)."""
 
 import numpy as np
@@ -41,8 +42,11 @@ def reference(table, lighting):
     return exact, bound
 
 
+LAYOUTS = ["dual_paraboloid", "octahedral", "cube_map", "latitude_longitude"]
+
+
 @pytest.mark.parametrize("order,cosine", [(2, 3), (3, 3), (4, 3), (6, 3), (8, 3), (4, 5), (6, 7)])
-@pytest.mark.parametrize("parameterization", ["dual_paraboloid", "octahedral"])
+@pytest.mark.parametrize("parameterization", LAYOUTS)
 def test_every_path_matches_float64(order, cosine, parameterization):
     table = prt.LhTable(parameterization=parameterization, resolution=8, visibility_order=order, cosine_order=cosine)
     lighting = np.random.default_rng(order * 10 + cosine).normal(size=(table.lighting_order ** 2, 3)).astype(np.float32)
@@ -82,7 +86,7 @@ def lookup_error(parameterization, resolution, cosine, order=4, samples=20000):
     return float(np.abs(error).max() / scale), float(np.sqrt(np.mean(error ** 2)) / scale)
 
 
-@pytest.mark.parametrize("parameterization", ["dual_paraboloid", "octahedral"])
+@pytest.mark.parametrize("parameterization", LAYOUTS)
 @pytest.mark.parametrize("cosine", [3, 5])
 def test_lookups_converge_at_second_order(parameterization, cosine):
     errors = [lookup_error(parameterization, r, cosine) for r in (16, 32, 64)]
@@ -114,6 +118,44 @@ def test_octahedral_folds_are_continuous():
     # mirror-image edge texels hold the same direction, hence the same value
     np.testing.assert_allclose(directions[0, 1:r // 2], directions[0, r - 2:r // 2 - 1:-1], atol=1e-6)
     np.testing.assert_allclose(values[0, 1:r // 2], values[0, r - 2:r // 2 - 1:-1], rtol=1e-5, atol=1e-5)
+
+
+@pytest.mark.parametrize("parameterization", ["cube_map", "latitude_longitude"])
+def test_tile_edges_and_seams_are_continuous(parameterization):
+    """Directions just either side of every cube edge (or of the latitude-longitude seam at
+    azimuth 0, and around the poles) look up values that differ by O(offset): no seam jump."""
+    table = prt.LhTable(parameterization=parameterization, resolution=16, visibility_order=4)
+    values = table.update(np.random.default_rng(6).normal(size=(36, 3)).astype(np.float32)).astype(np.float64)
+    t = np.linspace(-0.999, 0.999, 61)
+    if parameterization == "cube_map":
+        # the 12 edges: two components of magnitude 1 (signs), the third along the edge
+        edges = [np.stack([sa * np.ones_like(t), sb * np.ones_like(t), t], axis=1)[:, np.roll([0, 1, 2], k)]
+                 for k in range(3) for sa in (1, -1) for sb in (1, -1)]
+        pairs = []
+        for edge in edges:
+            sides = np.abs(edge) > 0.9999
+            for epsilon in (1e-3, 1e-5):
+                a, b = edge.copy(), edge.copy()
+                first, second = np.flatnonzero(sides[0])
+                a[:, first] *= 1 - epsilon  # just onto the second face
+                b[:, second] *= 1 - epsilon  # just onto the first
+                pairs.append((a, b, epsilon))
+    else:
+        phi = np.linspace(0.05, np.pi - 0.05, 61)
+        pairs = []
+        for epsilon in (1e-3, 1e-5):
+            a = np.stack([np.sin(phi) * np.cos(epsilon), np.cos(phi), np.sin(phi) * np.sin(epsilon)], axis=1)
+            b = a * [1, 1, -1]  # azimuth 2π − ε
+            pairs.append((a, b, epsilon))
+            pole_a = np.stack([np.full(61, epsilon), np.ones(61), np.zeros(61)], axis=1)
+            azimuths = np.linspace(0, 2 * np.pi, 61)
+            pole_b = np.stack([epsilon * np.cos(azimuths), np.ones(61), epsilon * np.sin(azimuths)], axis=1)
+            pairs.append((pole_a, pole_b, epsilon))
+    for a, b, epsilon in pairs:
+        a = a / np.linalg.norm(a, axis=1, keepdims=True)
+        b = b / np.linalg.norm(b, axis=1, keepdims=True)
+        gap = np.abs(bilinear_lookup(table, values, a) - bilinear_lookup(table, values, b)).max()
+        assert gap < 40 * epsilon * np.abs(values).max(), (epsilon, gap)
 
 
 def test_pca_vectors_match_the_table():

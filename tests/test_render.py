@@ -316,21 +316,22 @@ np.save({str(tmp_path / "other.npy")!r}, r.render_image("raw"))
     assert np.abs(egl - other).max() <= 1e-5 * np.abs(egl).max()
 
 
-def test_octahedral_table_matches_cpu_evaluation(renderer, scene):
-    """The octahedral LH table (Renderer.lh_parameterization): raw and classic PRT equal the
-    CPU formula from an independent float64 octahedral table within the bounds of
-    test_methods_match_cpu_evaluation; switching back gives the dual paraboloid's image bit
-    for bit, and the lighting is kept across the switch."""
+@pytest.mark.parametrize("layout", ["octahedral", "cube_map", "latitude_longitude"])
+def test_other_table_layouts_match_cpu_evaluation(renderer, scene, layout):
+    """The octahedral, cube-map and latitude-longitude LH tables (Renderer.lh_parameterization):
+    raw and classic PRT equal the CPU formula from an independent float64 table of the same
+    layout within the bounds of test_methods_match_cpu_evaluation; switching back gives the dual
+    paraboloid's image bit for bit, and the lighting is kept across the switch."""
     order, path, bundle = scene
     lighting = sun_lighting(order + 2)
     setup_view(renderer, path, lighting)
     dual = renderer.render_image("raw")
     rows, columns = interior_pixels(renderer)
     evaluation = Evaluation(bundle, attributes_at(renderer, rows, columns))
-    renderer.lh_parameterization = "octahedral"
+    renderer.lh_parameterization = layout
     try:
-        assert renderer.lh_parameterization == "octahedral"
-        lh = IndependentLhTable(order, 3, lighting, parameterization="octahedral")
+        assert renderer.lh_parameterization == layout
+        lh = IndependentLhTable(order, 3, lighting, parameterization=layout)
         for method, geometric in (("raw", False), ("classic_prt", True)):
             def formula(e, geometric=geometric):
                 values = e.lh_table(lh, normals=e.geometric if geometric else None)
@@ -342,7 +343,7 @@ def test_octahedral_table_matches_cpu_evaluation(renderer, scene):
                      + evaluation.tilt_spread(formula, NORMAL_TILT) + rounding + 1e-5 * np.abs(cpu) + 1e-6)
             error = np.abs(renderer.render_image(method)[rows, columns].astype(np.float64) - cpu)
             assert np.all(error <= bound), (method, float(error.max()), float((error / bound).max()))
-        with pytest.raises(ValueError, match="dual_paraboloid or octahedral"):
+        with pytest.raises(ValueError, match="cube_map or latitude_longitude"):
             renderer.lh_parameterization = "cube"
     finally:
         renderer.lh_parameterization = "dual_paraboloid"

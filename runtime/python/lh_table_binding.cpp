@@ -15,7 +15,7 @@ LhPath parse_path(const std::string& name) {
 
 LhParameterization parse_parameterization(const std::string& name) {
   if (const auto parameterization = parse_lh_parameterization(name)) return *parameterization;
-  throw py::value_error("parameterization must be 'dual_paraboloid' or 'octahedral', got '" + name + "'");
+  throw py::value_error("parameterization must be 'dual_paraboloid', 'octahedral', 'cube_map' or 'latitude_longitude', got '" + name + "'");
 }
 
 const float* check_lighting(const LhTable& table, const Array<float>& lighting) {

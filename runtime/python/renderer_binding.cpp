@@ -174,11 +174,12 @@ void bind_renderer(py::module_& m) {
                     [](PyRenderer& self) { return std::string(lh_parameterization_name(self.renderer->lh_parameterization())); },
                     [](PyRenderer& self, const std::string& name) {
                       const auto parsed = parse_lh_parameterization(name);
-                      if (!parsed) throw py::value_error("lh_parameterization must be dual_paraboloid or octahedral, got '" +
+                      if (!parsed) throw py::value_error("lh_parameterization must be dual_paraboloid, octahedral, cube_map or latitude_longitude, got '" +
                                                          name + "'");
                       self.current().set_lh_parameterization(*parsed);
                     },
-                    "The LH table's parameterisation: dual_paraboloid (default) or octahedral.")
+                    "The LH table's parameterisation: dual_paraboloid (default), octahedral, cube_map or\n"
+                    "latitude_longitude (runtime/lh/include/prt/lh_parameterization.h).")
       .def_property("sun_shadow_map",
                     [](PyRenderer& self) { return self.renderer->sun_shadow_map_resolution(); },
                     [](PyRenderer& self, int resolution) {

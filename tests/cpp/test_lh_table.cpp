@@ -10,8 +10,11 @@
 namespace prt {
 namespace {
 
+constexpr LhParameterization kParameterizations[] = {LhParameterization::dual_paraboloid, LhParameterization::octahedral,
+                                                     LhParameterization::cube_map, LhParameterization::latitude_longitude};
+
 TEST(LhTable, PathsAgreeWithScalar) {
-  for (LhParameterization parameterization : {LhParameterization::dual_paraboloid, LhParameterization::octahedral})
+  for (LhParameterization parameterization : kParameterizations)
     for (int order : {2, 4, 6, 8}) {
       const LhTable table(make_lh_layout(parameterization, 8), order, 3);
       std::mt19937 rng(order);
@@ -30,12 +33,13 @@ TEST(LhTable, PathsAgreeWithScalar) {
 }
 
 TEST(LhParameterization, TexelDirectionsMapBackToTheirTexels) {
-  for (LhParameterization parameterization : {LhParameterization::dual_paraboloid, LhParameterization::octahedral}) {
+  for (LhParameterization parameterization : kParameterizations) {
     const LhLayout layout = make_lh_layout(parameterization, 16);
     const std::vector<float> directions = lh_texel_directions(layout);
     for (int y = 1; y < layout.height - 1; ++y)
       for (int x = 0; x < layout.width; ++x) {
         if (x % layout.resolution == 0 || x % layout.resolution == layout.resolution - 1) continue;  // edges fold
+        if (y % layout.resolution == 0 || y % layout.resolution == layout.resolution - 1) continue;  // cube tiles
         const float* d = &directions[(std::size_t(y) * layout.width + x) * 3];
         EXPECT_NEAR(d[0] * d[0] + d[1] * d[1] + d[2] * d[2], 1.0f, 1e-5f);
         float u, v;
@@ -55,7 +59,8 @@ TEST(LhTable, PathAndParameterizationNamesParseBack) {
   for (LhPath path : {LhPath::scalar, LhPath::sse, LhPath::avx2, LhPath::avx512, LhPath::best})
     EXPECT_EQ(parse_lh_path(lh_path_name(path)), path);
   EXPECT_FALSE(parse_lh_path("neon").has_value());
-  for (LhParameterization p : {LhParameterization::dual_paraboloid, LhParameterization::octahedral})
+  for (LhParameterization p : {LhParameterization::dual_paraboloid, LhParameterization::octahedral,
+                               LhParameterization::cube_map, LhParameterization::latitude_longitude})
     EXPECT_EQ(parse_lh_parameterization(lh_parameterization_name(p)), p);
   EXPECT_FALSE(parse_lh_parameterization("cube").has_value());
 }

@@ -30,8 +30,9 @@ against memory); --sweep sun draws each method with the sun in the SH (Hann-wind
 the analytic sun (the dome alone in the SH, the sun per pixel: Renderer.set_sun) at cosine
 orders 3, 5 and 7, and with the sun's shadow map (2048 texels a side) for its shadow, and
 prints how far the cut cosine biases an unoccluded up-facing surface either way; --sweep lh
-draws raw orders 4 and 6 with the LH table as a dual paraboloid (2R x R texels) and as an
-octahedral map (R x R), with the table's bytes and its update time. --bounces N gives the
+draws raw orders 4 and 6 with the LH table as a dual paraboloid (2R x R texels), an
+octahedral map (R x R), a cube map (3R x 2R) and latitude-longitude (2R x R), with the
+table's bytes and its update time. --bounces N gives the
 reference N diffuse bounces over the bundle's own albedo (colour x texture): the light every
 method here leaves out."""
 
@@ -76,7 +77,8 @@ def settings_for(name: str, sweep: str) -> list[tuple[str, str, int, str]]:
     """(label, method, cosine order, sun window) drawn for a variant."""
     method = "pca" if name.startswith("PCA") else "raw"
     if sweep == "lh":  # the LH table's parameterisations, in the renderer (the window field names it)
-        return [(f"{name}, {table}", method, 3, f"hann:{table}") for table in ("dual_paraboloid", "octahedral")]
+        tables = ("dual_paraboloid", "octahedral", "cube_map", "latitude_longitude")
+        return [(f"{name}, {table}", method, 3, f"hann:{table}") for table in tables]
     if sweep == "sun":  # the sun in the SH (Hann-windowed) against the analytic sun, at each cosine order
         rows = [(f"{name}, sun in the SH", method, 3, "hann")]
         rows += [(f"{name}, analytic sun, N_H {n}", method, n, "analytic") for n in (3, 5, 7)]
@@ -255,7 +257,7 @@ def main(argv: list[str] | None = None) -> int:
                              "visibility at orders 4 and 6; normals: normal maps at 0..4 times their strength; "
                              "density: the lightmap at 3..24 texels per metre; sun: the sun in the SH against "
                              "the analytic sun at N_H 3, 5, 7; lh: the LH table's dual paraboloid against the "
-                             "octahedral map")
+                             "octahedral, cube-map and latitude-longitude layouts")
     args = parser.parse_args(argv)
     if not 0 <= args.bounces <= 1024:
         parser.error("--bounces must be 0..1024")

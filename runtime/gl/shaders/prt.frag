@@ -133,19 +133,42 @@ void cosine_basis_any(vec3 n, int order, out float h[49]) {
   }
 }
 
-// The LH table's lookup (runtime/lh/src/lh_parameterization.cpp), corner-sampled: dual
-// paraboloid with concentric mapping (the default), or octahedral (lh_octahedral).
-uniform bool lh_octahedral;
+// The LH table's lookup (runtime/lh/src/lh_parameterization.cpp), corner-sampled: lh_layout 0
+// dual paraboloid with concentric mapping (the default), 1 octahedral, 2 cube map (six tiles
+// in 3R x 2R), 3 latitude-longitude (2R x R).
+uniform int lh_layout;
+
+vec2 lh_grid(vec2 square) {
+  return clamp((square + 1.0) * 0.5 * float(lh_resolution - 1), 0.0, float(lh_resolution - 1));
+}
 
 vec2 octahedral_coordinates(vec3 d) {
   vec2 uv = d.xz / (abs(d.x) + abs(d.y) + abs(d.z));
   if (d.y < 0.0) uv = (1.0 - abs(uv.yx)) * vec2(uv.x >= 0.0 ? 1.0 : -1.0, uv.y >= 0.0 ? 1.0 : -1.0);
-  vec2 grid = clamp((uv + 1.0) * 0.5 * float(lh_resolution - 1), 0.0, float(lh_resolution - 1));
-  return (grid + 0.5) / float(lh_resolution);
+  return (lh_grid(uv) + 0.5) / float(lh_resolution);
+}
+
+vec2 cube_coordinates(vec3 d) {
+  vec3 a = abs(d);
+  int axis = a.x >= a.y && a.x >= a.z ? 0 : (a.y >= a.z ? 1 : 2);
+  int face = 2 * axis + (d[axis] < 0.0 ? 1 : 0);
+  vec2 square = vec2(d[(axis + 1) % 3], d[(axis + 2) % 3]) / a[axis];
+  vec2 grid = lh_grid(square) + vec2(float(face % 3), float(face / 3)) * float(lh_resolution);
+  return (grid + 0.5) / vec2(3 * lh_resolution, 2 * lh_resolution);
+}
+
+vec2 latitude_longitude_coordinates(vec3 d) {
+  float phi = atan(d.z, d.x);
+  if (phi < 0.0) phi += 2.0 * PI;
+  float theta = acos(clamp(d.y, -1.0, 1.0));
+  vec2 grid = vec2(min(phi / (2.0 * PI), 1.0) * float(2 * lh_resolution - 1), theta / PI * float(lh_resolution - 1));
+  return (grid + 0.5) / vec2(2 * lh_resolution, lh_resolution);
 }
 
 vec2 lh_coordinates(vec3 d) {
-  if (lh_octahedral) return octahedral_coordinates(d);
+  if (lh_layout == 1) return octahedral_coordinates(d);
+  if (lh_layout == 2) return cube_coordinates(d);
+  if (lh_layout == 3) return latitude_longitude_coordinates(d);
   bool upper = d.y >= 0.0;
   vec2 disc = d.xz / (1.0 + abs(d.y));
   float r = length(disc);
@@ -158,7 +181,7 @@ vec2 lh_coordinates(vec3 d) {
     else if (phi < 1.25 * PI) s = vec2(-r, -(phi - PI) / (0.25 * PI) * r);
     else s = vec2((phi - 1.5 * PI) / (0.25 * PI) * r, -r);
   }
-  vec2 grid = clamp((s + 1.0) * 0.5 * float(lh_resolution - 1), 0.0, float(lh_resolution - 1));
+  vec2 grid = lh_grid(s);
   if (!upper) grid.x += float(lh_resolution);
   vec2 size = vec2(2 * lh_resolution, lh_resolution);
   return (grid + 0.5) / size;  // texel centres at integers + 1/2

@@ -658,8 +658,7 @@ void Renderer::render(RenderMethod method) {
   glUniform1i(glGetUniformLocation(program_, "visibility_order"), visibility_order_);
   glUniform1i(glGetUniformLocation(program_, "pca_components"), pca_components_);
   glUniform1i(glGetUniformLocation(program_, "lh_resolution"), lh_table_->layout().resolution);
-  glUniform1i(glGetUniformLocation(program_, "lh_octahedral"),
-              lh_parameterization_ == LhParameterization::octahedral ? 1 : 0);
+  glUniform1i(glGetUniformLocation(program_, "lh_layout"), int(lh_parameterization_));  // the shader's numbering
   const int lh_layers = int(layer_count(std::uint64_t(visibility_order_) * visibility_order_));
   glUniform1i(glGetUniformLocation(program_, "lh_layers"), lh_layers);
   glUniform1i(glGetUniformLocation(program_, "visibility_layers"), lh_layers);

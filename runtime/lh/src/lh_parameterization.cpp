@@ -8,6 +8,11 @@ namespace prt {
 namespace {
 
 constexpr float kQuarterPi = 0.78539816339744830962f;
+constexpr float kPi = 4.0f * kQuarterPi;
+
+// The cube map's face axes: major axis a and the two in-face axes (u, v) in cyclic order.
+constexpr int kCubeAxis[6] = {0, 0, 1, 1, 2, 2};
+constexpr float kCubeSign[6] = {1, -1, 1, -1, 1, -1};
 
 // Shirley & Chiu concentric square [-1, 1]^2 -> unit disc, and its inverse.
 void square_to_disc(float sx, float sy, float* dx, float* dy) {
@@ -70,8 +75,20 @@ LhLayout make_lh_layout(LhParameterization parameterization, int resolution) {
   LhLayout layout;
   layout.parameterization = parameterization;
   layout.resolution = resolution;
-  layout.width = parameterization == LhParameterization::dual_paraboloid ? 2 * resolution : resolution;
-  layout.height = resolution;
+  switch (parameterization) {
+    case LhParameterization::dual_paraboloid:
+    case LhParameterization::latitude_longitude:
+      layout.width = 2 * resolution;
+      layout.height = resolution;
+      break;
+    case LhParameterization::octahedral:
+      layout.width = layout.height = resolution;
+      break;
+    case LhParameterization::cube_map:
+      layout.width = 3 * resolution;
+      layout.height = 2 * resolution;
+      break;
+  }
   return layout;
 }
 
@@ -79,12 +96,15 @@ const char* lh_parameterization_name(LhParameterization parameterization) {
   switch (parameterization) {
     case LhParameterization::dual_paraboloid: return "dual_paraboloid";
     case LhParameterization::octahedral: return "octahedral";
+    case LhParameterization::cube_map: return "cube_map";
+    case LhParameterization::latitude_longitude: return "latitude_longitude";
   }
   return "unknown";
 }
 
 std::optional<LhParameterization> parse_lh_parameterization(std::string_view name) {
-  for (LhParameterization p : {LhParameterization::dual_paraboloid, LhParameterization::octahedral})
+  for (LhParameterization p : {LhParameterization::dual_paraboloid, LhParameterization::octahedral,
+                               LhParameterization::cube_map, LhParameterization::latitude_longitude})
     if (name == lh_parameterization_name(p)) return p;
   return std::nullopt;
 }
@@ -103,6 +123,16 @@ std::vector<float> lh_texel_directions(const LhLayout& layout) {
         d[0] = 2.0f * a;
         d[1] = (tile == 0 ? 1.0f : -1.0f) * (1.0f - r2);
         d[2] = 2.0f * b;
+      } else if (layout.parameterization == LhParameterization::cube_map) {
+        const int face = (y / r) * 3 + x / r, axis = kCubeAxis[face];
+        d[axis] = kCubeSign[face];
+        d[(axis + 1) % 3] = grid_to_square(x % r, r);
+        d[(axis + 2) % 3] = grid_to_square(y % r, r);
+      } else if (layout.parameterization == LhParameterization::latitude_longitude) {
+        const float phi = 2.0f * kPi * float(x) / float(layout.width - 1), theta = kPi * float(y) / float(r - 1);
+        d[0] = std::sin(theta) * std::cos(phi);
+        d[1] = std::cos(theta);
+        d[2] = std::sin(theta) * std::sin(phi);
       } else {
         const float u = grid_to_square(x, r), v = grid_to_square(y, r);
         d[0] = u;
@@ -129,6 +159,19 @@ void lh_lookup_coordinates(const LhLayout& layout, const float direction[3], flo
     disc_to_square(direction[0] * scale, direction[2] * scale, &sx, &sy);
     *x = square_to_grid(sx, r) + (upper ? 0.0f : float(r));
     *y = square_to_grid(sy, r);
+  } else if (layout.parameterization == LhParameterization::cube_map) {
+    const float ax = std::fabs(direction[0]), ay = std::fabs(direction[1]), az = std::fabs(direction[2]);
+    const int axis = ax >= ay && ax >= az ? 0 : (ay >= az ? 1 : 2);
+    const int face = 2 * axis + (direction[axis] < 0.0f ? 1 : 0);
+    const float major = std::fabs(direction[axis]);
+    *x = square_to_grid(direction[(axis + 1) % 3] / major, r) + float((face % 3) * r);
+    *y = square_to_grid(direction[(axis + 2) % 3] / major, r) + float((face / 3) * r);
+  } else if (layout.parameterization == LhParameterization::latitude_longitude) {
+    float phi = std::atan2(direction[2], direction[0]);
+    if (phi < 0.0f) phi += 2.0f * kPi;
+    const float theta = std::acos(std::min(std::max(direction[1], -1.0f), 1.0f));
+    *x = std::min(phi / (2.0f * kPi), 1.0f) * float(layout.width - 1);
+    *y = theta / kPi * float(r - 1);
   } else {
     const float l1 = std::fabs(direction[0]) + std::fabs(direction[1]) + std::fabs(direction[2]);
     float u = direction[0] / l1, v = direction[2] / l1;

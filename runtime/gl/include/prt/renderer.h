@@ -103,7 +103,8 @@ class Renderer {
   bool base_level_only() const { return base_level_only_; }
   void set_lh_path(LhPath path) { lh_path_ = path; }
   // The LH table's parameterisation (lh_parameterization.h): the dual paraboloid (default,
-  // 2R x R texels) or the octahedral map (R x R); the table is rebuilt, the lighting kept.
+  // 2R x R texels), the octahedral map (R x R), the cube map (3R x 2R) or latitude-longitude
+  // (2R x R); the table is rebuilt, the lighting kept.
   void set_lh_parameterization(LhParameterization parameterization);
   LhParameterization lh_parameterization() const { return lh_parameterization_; }
 

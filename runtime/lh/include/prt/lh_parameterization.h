@@ -14,6 +14,17 @@
 // square [-1, 1]^2 is the octahedron |x| + |y| + |z| = 1 unfolded with +Y as the centre,
 // lower half folded out to the corners. The square's boundary is the fold: opposite edge
 // points that are mirror images hold the same direction.
+//
+// Cube map: six R x R tiles in a 3R x 2R atlas, tile f = 0..5 for the faces +X, -X, +Y, -Y,
+// +Z, -Z at (f mod 3, f div 3). Face (axis a, sign σ) holds d ∝ σ e_a + s e_u + t e_v with
+// (u, v) the next two axes in cyclic order (x: y, z; y: z, x; z: x, y) and (s, t) in
+// [-1, 1]^2; a direction goes to the face of its largest |component|. Kept as tiles of one
+// 2D texture, not a GL cube map, so every layout shares the upload and the layer fetch; the
+// corner sampling stands in for seamless cube filtering.
+//
+// Latitude-longitude (the naive baseline): one 2R x R tile, column i at azimuth
+// φ = 2π i / (2R - 1) about +Y (φ = atan2(z, x)), row j at polar angle θ = π j / (R - 1); the
+// first and last columns are the same meridian and every texel of a pole row is the pole.
 #pragma once
 
 #include <cstddef>
@@ -23,9 +34,11 @@
 
 namespace prt {
 
-enum class LhParameterization { dual_paraboloid, octahedral };
+// The values are the fragment shader's lh_layout numbers.
+enum class LhParameterization { dual_paraboloid = 0, octahedral = 1, cube_map = 2, latitude_longitude = 3 };
 
-const char* lh_parameterization_name(LhParameterization parameterization);  // "dual_paraboloid", "octahedral"
+// "dual_paraboloid", "octahedral", "cube_map", "latitude_longitude"
+const char* lh_parameterization_name(LhParameterization parameterization);
 std::optional<LhParameterization> parse_lh_parameterization(std::string_view name);
 
 struct LhLayout {
