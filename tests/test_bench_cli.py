@@ -60,3 +60,21 @@ def test_selection_writes_its_rows_as_json(tmp_path, capsys):
     assert stored["raw order 8"]["added"] == 0 and stored["raw order 8"]["held_out_added"] == 0
     assert stored["per mesh"]["visibility_bytes"] < stored["raw order 6"]["visibility_bytes"]
     assert all(entry["error"] > 0 and entry["held_out_error"] > 0 for entry in stored.values())
+
+
+def test_layouts_writes_its_rows_as_json(tmp_path, capsys):
+    """Each layout at each resolution and order: texels as the layout defines them, the bytes
+    of its RGBA32F layers, and lookup errors that shrink with the resolution."""
+    arguments = ["layouts", "--resolutions", "cube_map:6,12 latitude_longitude:8", "--orders", "3",
+                 "--samples", "2000", "--repeats", "3", "--json", str(tmp_path / "layouts.json")]
+    assert bench.main(arguments) == 0
+    rows = json.loads((tmp_path / "layouts.json").read_text())["rows"]
+    assert [(row["layout"], row["resolution"]) for row in rows] == [("cube_map", 6), ("cube_map", 12),
+                                                                    ("latitude_longitude", 8)]
+    assert [row["texels"] for row in rows] == [6 * 36, 6 * 144, 2 * 64]
+    assert all(row["table_bytes"] == row["texels"] * 3 * 3 * 16 for row in rows)  # 9 coefficients: 3 layers a colour
+    assert rows[1]["rms_relative_error"] < rows[0]["rms_relative_error"] / 3
+    assert all(0 < row["rms_relative_error"] <= row["max_relative_error"] < 1 for row in rows)
+    assert "latitude_longitude" in capsys.readouterr().out
+    with pytest.raises(SystemExit):
+        bench.main(["layouts", "--resolutions", "sphere:8"])

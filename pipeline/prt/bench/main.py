@@ -6,6 +6,7 @@
   bake-scenes  invalid-texel and seam figures on the analytic scenes (docs/baker.md)
   seams        seam stitching at scale: direct per-component solve vs conjugate gradients (docs/baker.md)
   lh           LH-table update per SIMD path vs FMA peak and NumPy (docs/runtime.md)
+  layouts      the LH table's parameterisations: texels, bytes, lookup error, update time (docs/runtime.md)
   frame        frame cost of every method vs unshadowed (docs/runtime.md)
   accuracy     error vs the Monte Carlo ground truth, frame cost, memory (docs/accuracy.md)
   selection    representation chosen against an error budget, checked on held-out lightings (docs/accuracy.md)
@@ -22,8 +23,8 @@ from ..cli import quiet_broken_pipe
 
 # name -> module of prt.bench with a main(argv) -> int
 BENCHMARKS = {"sh": "sh", "bundle": "bundle", "bake": "bake", "bake-scenes": "bake_scenes", "seams": "seams",
-              "lh": "lh", "frame": "frame", "accuracy": "accuracy", "selection": "selection", "cook": "cook",
-              "scaling": "scaling", "distributed": "distributed"}
+              "lh": "lh", "layouts": "layouts", "frame": "frame", "accuracy": "accuracy", "selection": "selection",
+              "cook": "cook", "scaling": "scaling", "distributed": "distributed"}
 
 
 @quiet_broken_pipe
