@@ -95,7 +95,11 @@ def test_ctrl_c_stops_the_reference():
             sys.exit(130)
         sys.exit(0)
     """
-    with subprocess.Popen([sys.executable, "-c", textwrap.dedent(code)], stdout=subprocess.PIPE, text=True) as process:
+    # A shell that runs the suite in the background (`cmd &` without job control) starts it with
+    # SIGINT ignored, and Python keeps an inherited SIG_IGN instead of installing its
+    # KeyboardInterrupt handler: the child must start with the default disposition.
+    with subprocess.Popen([sys.executable, "-c", textwrap.dedent(code)], stdout=subprocess.PIPE, text=True,
+                          preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL)) as process:
         try:
             assert process.stdout.readline().strip() == "started"
             time.sleep(0.5)
