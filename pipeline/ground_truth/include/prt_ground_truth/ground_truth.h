@@ -36,10 +36,14 @@
 #include <string>
 #include <vector>
 
+#include "prt_raytrace/albedo.h"
 #include "prt_raytrace/mesh.h"
 
 namespace prt::ground_truth {
 
+using raytrace::AlbedoMaterial;
+using raytrace::AlbedoTexture;
+using raytrace::SceneAlbedo;
 using raytrace::TriangleMesh;
 
 struct Environment {
@@ -48,26 +52,6 @@ struct Environment {
   bool has_sun = false;
   float sun_direction[3] = {0, 1, 0};   // unit, towards the sun
   float sun_irradiance[3] = {0, 0, 0};  // radiance x solid angle of the disc
-};
-
-// The scene's diffuse reflectance at a hit, for the bounces: albedo = colour x the material's
-// sRGB texture (level 0, bilinear in linear light, repeating) at uv = VUV0 x scale + offset.
-struct AlbedoTexture {
-  const std::uint8_t* rgba = nullptr;  // height x width x 4, sRGB
-  int width = 0, height = 0;
-};
-
-struct AlbedoMaterial {
-  float colour[3] = {1, 1, 1};  // linear RGB
-  float uv_scale[2] = {1, 1}, uv_offset[2] = {0, 0};
-  int texture = -1;  // index into SceneAlbedo::textures or -1
-};
-
-struct SceneAlbedo {
-  const std::uint32_t* triangle_material = nullptr;  // per triangle, < materials.size()
-  const float* uvs = nullptr;                        // vertex_count x 2, or nullptr (untextured)
-  std::vector<AlbedoMaterial> materials;
-  std::vector<AlbedoTexture> textures;
 };
 
 struct GroundTruthSettings {
