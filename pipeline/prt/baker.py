@@ -21,8 +21,30 @@ bake_visibility(positions, normals, lightmap_uvs, indices, *, lightmap_size=(W, 
     float32 in world space, "validity", "coverage" (H, W) bool, "charts" (H, W) int32,
     "sample_positions", "sample_normals" (H, W, 3) float32 and "stats" (counts, rays,
     seconds, seam mismatch before/after).
+
+bake_indirect(positions, normals, lightmap_uvs, indices, bake, albedo, *, rays_per_texel=128,
+              bounces=1, seed=0, bias_scale=1.0, threads=0, embree_config="", progress=None) -> dict
+    The order-3 world-SH transfer of diffusely bounced light at every valid texel of `bake`
+    (a bake_visibility result of the same unpaged lightmap), over `albedo` (prt.albedo.SceneAlbedo):
+    "transfer" (H, W, 3, 9) colour-major, so the bounced S at a texel under lighting with SH
+    coefficients L (9, 3) is Σ_j L[j, c] transfer[c, j]; "direct" (H, W, 9), the direct
+    transfer the bounces start from; "rays", "hits", "unlit_hits" (hits whose four lightmap
+    texels are all invalid), "seconds" (baker.h, bake_indirect).
 """
 
-from ._baker import MAX_THREADS, bake_visibility, raw_occlusion_throughput
+from __future__ import annotations
 
-__all__ = ["MAX_THREADS", "bake_visibility", "raw_occlusion_throughput"]
+from ._baker import MAX_THREADS, bake_visibility, raw_occlusion_throughput
+from ._baker import bake_indirect as _bake_indirect
+from .albedo import SceneAlbedo
+
+__all__ = ["MAX_THREADS", "bake_indirect", "bake_visibility", "raw_occlusion_throughput"]
+
+
+def bake_indirect(positions, normals, lightmap_uvs, indices, bake: dict, albedo: SceneAlbedo, *,
+                  rays_per_texel: int = 128, bounces: int = 1, seed: int = 0, bias_scale: float = 1.0,
+                  threads: int = 0, embree_config: str = "", progress=None) -> dict:
+    return _bake_indirect(positions, normals, lightmap_uvs, indices, sample_positions=bake["sample_positions"],
+                          sample_normals=bake["sample_normals"], validity=bake["validity"], **albedo.arguments(),
+                          rays_per_texel=rays_per_texel, bounces=bounces, seed=seed, bias_scale=bias_scale,
+                          threads=threads, embree_config=embree_config, progress=progress)

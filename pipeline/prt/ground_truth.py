@@ -26,7 +26,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import _ground_truth
-from .bundle import BundleReader, read_bundle
+from .albedo import SceneAlbedo, scene_albedo
+from .bundle import BundleReader
 from .lighting import SUN_SOLID_ANGLE, sky_radiance, sun_direction, sun_radiance
 from .sh import latlong_directions
 
@@ -49,46 +50,6 @@ def sky(hour: float = 10.5, day_of_year: float = 172.0, latitude: float = 45.0, 
     sun = sun_direction(hour=hour, day_of_year=day_of_year, latitude=latitude)
     disc = SUN_SOLID_ANGLE * sun_radiance(hour=hour, day_of_year=day_of_year, latitude=latitude, turbidity=turbidity)
     return Lighting(radiance.reshape(height, 2 * height, 3).astype(np.float32), sun, disc)
-
-
-@dataclass
-class SceneAlbedo:
-    """The diffuse reflectance of the traced triangles, for the bounces: triangle t has
-    albedo colour[m] x texture (sRGB RGBA8, level 0, bilinear, repeating) at
-    uvs x uv_transform[m, :2] + uv_transform[m, 2:], m = triangle_material[t]."""
-
-    triangle_material: np.ndarray  # (T,) uint32
-    colour: np.ndarray  # (M, 3) float32, linear, each in [0, 1]
-    uv_transform: np.ndarray | None = None  # (M, 4) scale u, v, offset u, v
-    texture: np.ndarray | None = None  # (M,) int32 index into textures or -1
-    textures: tuple = ()  # (H, W, 4) uint8 each
-    uvs: np.ndarray | None = None  # (V, 2) float32 material UVs
-
-    @staticmethod
-    def uniform(triangle_count: int, colour) -> SceneAlbedo:
-        """One untextured colour on every triangle."""
-        return SceneAlbedo(np.zeros(triangle_count, np.uint32),
-                           np.asarray(colour, np.float32).reshape(1, 3) * np.ones((1, 3), np.float32))
-
-    def arguments(self) -> dict:
-        return {"triangle_material": np.asarray(self.triangle_material, np.uint32),
-                "material_colour": np.asarray(self.colour, np.float32), "material_uv": self.uv_transform,
-                "material_texture": self.texture, "textures": list(self.textures), "uvs": self.uvs}
-
-
-def scene_albedo(bundle_path: str | os.PathLike) -> SceneAlbedo:
-    """The SceneAlbedo of a bundle's triangles, as its materials shade them."""
-    bundle = read_bundle(bundle_path)
-    triangle_material = np.zeros(len(bundle.indices), np.uint32)
-    for submesh in bundle.submeshes:
-        first = int(submesh["first_triangle"])
-        triangle_material[first:first + int(submesh["triangle_count"])] = submesh["material"]
-    materials = bundle.materials
-    transform = np.concatenate([materials["uv_scale"], materials["uv_offset"]], axis=1).astype(np.float32)
-    return SceneAlbedo(triangle_material, np.ascontiguousarray(materials["albedo"][:, :3], np.float32), transform,
-                       np.asarray(materials["albedo_texture"], np.int32),
-                       tuple(np.ascontiguousarray(t.levels[0]) for t in bundle.textures),
-                       np.asarray(bundle.uv0, np.float32))
 
 
 def shading(positions: np.ndarray, indices: np.ndarray, points: np.ndarray, geometric_normals: np.ndarray,

@@ -10,6 +10,7 @@
 #include <optional>
 #include <thread>
 
+#include "albedo_arrays.h"
 #include "prt_baker/baker.h"
 #include "prt_raytrace/threads.h"
 
@@ -91,43 +92,21 @@ const char* phase_name(int phase) {
   return names[std::min(std::max(phase, 0), 5)];
 }
 
-template <class T>
-py::array_t<T> to_array(std::vector<T>&& values, std::vector<py::ssize_t> shape) {
-  // The array takes the vector over (no copy: a 2048² page at order 8 is 1 GiB of float32),
-  // and the capsule frees it with the last reference.
-  auto* owned = new std::vector<T>(std::move(values));
-  py::capsule free_when_done(owned, [](void* data) { delete static_cast<std::vector<T>*>(data); });
-  return py::array_t<T>(shape, owned->data(), free_when_done);
-}
-
-py::dict bake(Array<float> positions, Array<float> normals, Array<float> lightmap_uvs, Array<std::uint32_t> indices,
-              std::pair<int, int> lightmap_size, int order, int rays_per_texel, std::uint32_t seed, int supersamples,
-              float bias_scale, bool push_out, int classification_rays, float invalid_threshold, int gutter,
-              bool stitch_seams, float seam_regularization, int threads, const std::string& embree_config,
-              std::function<void(std::uint64_t, std::uint64_t, const char*)> progress_callback,
-              const std::string& seam_solver, std::optional<Array<std::uint32_t>> triangle_pages,
-              std::uint32_t page, float noise_tolerance, int seam_direct_limit) {
-  const MeshArrays arrays = check_mesh(positions, normals, lightmap_uvs, indices);
-  BakeSettings settings =
-      make_settings(lightmap_size, order, rays_per_texel, seed, supersamples, bias_scale, push_out,
-                    classification_rays, invalid_threshold, gutter, stitch_seams, seam_regularization, threads,
-                    embree_config, seam_solver, noise_tolerance, seam_direct_limit);
-  set_pages(settings, triangle_pages, page, indices);
-  const TriangleMesh mesh = arrays.mesh();
-  BakeProgress progress;
-  BakeResult result;
-  // The worker stores its exception, then raises `failed` (release); this thread reads
-  // `failure` only after seeing `failed` (acquire) or after joining.
+// Runs `work` (which sets progress.phase to 5 when it ends) on its own thread without the
+// GIL; this thread reports progress to the callback and turns Ctrl-C into a cancel. The
+// worker stores its exception, then raises `failed` (release); this thread reads `failure`
+// only after seeing `failed` (acquire) or after joining.
+void run_with_progress(BakeProgress& progress,
+                       const std::function<void(std::uint64_t, std::uint64_t, const char*)>& progress_callback,
+                       const std::function<void()>& work) {
   std::exception_ptr failure;
   std::atomic<bool> failed{false};
   bool finished = false;
   {
-    // The bake runs on its own thread without the GIL; this thread reports progress
-    // and turns Ctrl-C into a cancel.
     py::gil_scoped_release release;
     std::thread worker([&] {
       try {
-        result = bake_visibility(mesh, settings, &progress);
+        work();
       } catch (...) {
         failure = std::current_exception();
         failed.store(true, std::memory_order_release);
@@ -156,6 +135,34 @@ py::dict bake(Array<float> positions, Array<float> normals, Array<float> lightma
     worker.join();
   }
   if (failure) std::rethrow_exception(failure);
+}
+
+template <class T>
+py::array_t<T> to_array(std::vector<T>&& values, std::vector<py::ssize_t> shape) {
+  // The array takes the vector over (no copy: a 2048² page at order 8 is 1 GiB of float32),
+  // and the capsule frees it with the last reference.
+  auto* owned = new std::vector<T>(std::move(values));
+  py::capsule free_when_done(owned, [](void* data) { delete static_cast<std::vector<T>*>(data); });
+  return py::array_t<T>(shape, owned->data(), free_when_done);
+}
+
+py::dict bake(Array<float> positions, Array<float> normals, Array<float> lightmap_uvs, Array<std::uint32_t> indices,
+              std::pair<int, int> lightmap_size, int order, int rays_per_texel, std::uint32_t seed, int supersamples,
+              float bias_scale, bool push_out, int classification_rays, float invalid_threshold, int gutter,
+              bool stitch_seams, float seam_regularization, int threads, const std::string& embree_config,
+              std::function<void(std::uint64_t, std::uint64_t, const char*)> progress_callback,
+              const std::string& seam_solver, std::optional<Array<std::uint32_t>> triangle_pages,
+              std::uint32_t page, float noise_tolerance, int seam_direct_limit) {
+  const MeshArrays arrays = check_mesh(positions, normals, lightmap_uvs, indices);
+  BakeSettings settings =
+      make_settings(lightmap_size, order, rays_per_texel, seed, supersamples, bias_scale, push_out,
+                    classification_rays, invalid_threshold, gutter, stitch_seams, seam_regularization, threads,
+                    embree_config, seam_solver, noise_tolerance, seam_direct_limit);
+  set_pages(settings, triangle_pages, page, indices);
+  const TriangleMesh mesh = arrays.mesh();
+  BakeProgress progress;
+  BakeResult result;
+  run_with_progress(progress, progress_callback, [&] { result = bake_visibility(mesh, settings, &progress); });
 
   const py::ssize_t h = result.height, w = result.width, n = result.coefficient_count;
   py::dict stats;
@@ -214,6 +221,47 @@ py::dict raw_throughput(Array<float> positions, Array<float> normals, Array<floa
   return out;
 }
 
+py::dict indirect(Array<float> positions, Array<float> normals, Array<float> lightmap_uvs, Array<std::uint32_t> indices,
+              Array<float> sample_positions, Array<float> sample_normals, Array<bool> validity,
+              Array<std::uint32_t> triangle_material, Array<float> material_colour,
+              std::optional<Array<float>> material_uv, std::optional<Array<std::int32_t>> material_texture,
+              std::vector<Array<std::uint8_t>> textures, std::optional<Array<float>> uvs, int rays_per_texel,
+              int bounces, std::uint32_t seed, float bias_scale, int threads, const std::string& embree_config,
+              std::function<void(std::uint64_t, std::uint64_t, const char*)> progress_callback) {
+  const MeshArrays arrays = check_mesh(positions, normals, lightmap_uvs, indices);
+  if (validity.ndim() != 2) throw py::value_error("indirect bake: validity must have shape (H, W)");
+  const py::ssize_t h = validity.shape(0), w = validity.shape(1);
+  for (const auto* samples : {&sample_positions, &sample_normals})
+    if (samples->ndim() != 3 || samples->shape(0) != h || samples->shape(1) != w || samples->shape(2) != 3)
+      throw py::value_error("indirect bake: sample_positions and sample_normals must have shape (H, W, 3) like validity");
+  const SceneAlbedo albedo = raytrace::scene_albedo_from_arrays(
+      "indirect bake", indices.shape(0), positions.shape(0), triangle_material, material_colour, material_uv,
+      material_texture, textures, uvs);
+  IndirectSettings settings;
+  settings.rays_per_texel = rays_per_texel;
+  settings.bounces = bounces;
+  settings.seed = seed;
+  settings.bias_scale = bias_scale;
+  settings.threads = threads;
+  settings.embree_config = embree_config;
+  const TriangleMesh mesh = arrays.mesh();
+  const auto* valid = reinterpret_cast<const std::uint8_t*>(validity.data());
+  BakeProgress progress;
+  IndirectResult result;
+  run_with_progress(progress, progress_callback, [&] {
+    result = bake_indirect(mesh, albedo, sample_positions.data(), sample_normals.data(), valid, int(w), int(h),
+                           settings, &progress);
+  });
+  py::dict out;
+  out["direct"] = to_array(std::move(result.direct), {h, w, 9});
+  out["transfer"] = to_array(std::move(result.transfer), {h, w, 3, 9});
+  out["rays"] = result.rays;
+  out["hits"] = result.hits;
+  out["unlit_hits"] = result.unlit_hits;
+  out["seconds"] = result.seconds;
+  return out;
+}
+
 }  // namespace
 
 }  // namespace prt::baker
@@ -235,4 +283,13 @@ PYBIND11_MODULE(_baker, m) {
         py::arg("indices"), py::kw_only(), py::arg("lightmap_size"), py::arg("rays_per_texel") = 256,
         py::arg("seed") = 0, py::arg("threads") = 0, py::arg("triangle_pages") = py::none(), py::arg("page") = 0,
         "Benchmark reference: the occlusion pass's rays traced by a minimal rtcOccluded1 loop.");
+  m.def("bake_indirect", &indirect, py::arg("positions"), py::arg("normals"), py::arg("lightmap_uvs"), py::arg("indices"),
+        py::kw_only(), py::arg("sample_positions"), py::arg("sample_normals"), py::arg("validity"),
+        py::arg("triangle_material"), py::arg("material_colour"), py::arg("material_uv") = py::none(),
+        py::arg("material_texture") = py::none(), py::arg("textures") = std::vector<Array<std::uint8_t>>{},
+        py::arg("uvs") = py::none(), py::arg("rays_per_texel") = 128, py::arg("bounces") = 1, py::arg("seed") = 0,
+        py::arg("bias_scale") = 1.0f, py::arg("threads") = 0, py::arg("embree_config") = "",
+        py::arg("progress") = nullptr,
+        "Order-3 transfer of diffusely bounced light per valid texel of a bake (prt_baker/baker.h):\n"
+        "{'direct': (H, W, 9), 'transfer': (H, W, 3, 9) colour-major, 'rays', 'hits', 'unlit_hits', 'seconds'}.");
 }

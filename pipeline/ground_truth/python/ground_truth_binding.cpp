@@ -11,6 +11,7 @@
 #include <optional>
 #include <stdexcept>
 
+#include "albedo_arrays.h"
 #include "prt_ground_truth/ground_truth.h"
 
 namespace py = pybind11;
@@ -57,36 +58,9 @@ py::dict ground_truth(Array<float> positions, Array<std::uint32_t> indices, Arra
     for (int a = 0; a < 3; ++a) env.sun_direction[a] = (*sun_direction)[std::size_t(a)];
     for (int a = 0; a < 3; ++a) env.sun_irradiance[a] = (*sun_irradiance)[std::size_t(a)];
   }
-  SceneAlbedo albedo;
-  if (triangle_material) {
-    if (!material_colour || material_colour->ndim() != 2 || material_colour->shape(1) != 3)
-      throw py::value_error("ground truth: material_colour must have shape (M, 3)");
-    const py::ssize_t materials = material_colour->shape(0);
-    if (triangle_material->ndim() != 1 || triangle_material->shape(0) != triangles)
-      throw py::value_error("ground truth: triangle_material needs one entry per triangle");
-    if (material_uv && (material_uv->ndim() != 2 || material_uv->shape(0) != materials || material_uv->shape(1) != 4))
-      throw py::value_error("ground truth: material_uv must have shape (M, 4): scale u, v, offset u, v");
-    if (material_texture && (material_texture->ndim() != 1 || material_texture->shape(0) != materials))
-      throw py::value_error("ground truth: material_texture needs one entry per material");
-    if (uvs && rows_of(*uvs, 2, "uvs") != vertices) throw py::value_error("ground truth: uvs need one row per vertex");
-    albedo.triangle_material = triangle_material->data();
-    albedo.uvs = uvs ? uvs->data() : nullptr;
-    for (py::ssize_t m = 0; m < materials; ++m) {
-      AlbedoMaterial material;
-      for (int c = 0; c < 3; ++c) material.colour[c] = material_colour->at(m, c);
-      if (material_uv)
-        for (int a = 0; a < 2; ++a) material.uv_scale[a] = material_uv->at(m, a), material.uv_offset[a] = material_uv->at(m, 2 + a);
-      material.texture = material_texture ? material_texture->at(m) : -1;
-      albedo.materials.push_back(material);
-    }
-    for (const auto& texture : textures) {
-      if (texture.ndim() != 3 || texture.shape(2) != 4)
-        throw py::value_error("ground truth: each albedo texture must have shape (H, W, 4), sRGB RGBA8");
-      albedo.textures.push_back({texture.data(), int(texture.shape(1)), int(texture.shape(0))});
-    }
-  } else if (material_colour || material_uv || material_texture || !textures.empty() || uvs) {
-    throw py::value_error("ground truth: the albedo arrays need triangle_material");
-  }
+  const SceneAlbedo albedo = raytrace::scene_albedo_from_arrays("ground truth", triangles, vertices, triangle_material,
+                                                               material_colour, material_uv, material_texture,
+                                                               textures, uvs);
   GroundTruthSettings settings;
   settings.samples = samples;
   settings.bounces = bounces;

@@ -23,10 +23,12 @@
 #include <string>
 #include <vector>
 
+#include "prt_raytrace/albedo.h"
 #include "prt_raytrace/mesh.h"
 
 namespace prt::baker {
 
+using raytrace::SceneAlbedo;
 using raytrace::TriangleMesh;
 
 
@@ -110,5 +112,46 @@ BakeResult bake_visibility(const TriangleMesh& mesh, const BakeSettings& setting
 // (same samples, directions, offsets and tiles, in the same 16-wide rtcOccluded16
 // packets), traced and counted, nothing else. Returns rays per second; `rays` receives the count.
 double raw_occlusion_throughput(const TriangleMesh& mesh, const BakeSettings& settings, std::uint64_t* rays);
+
+// Indirect light (docs/baker.md, "Indirect light"): for every valid texel x of a baked
+// lightmap, at its sample position with its geometric normal n_g, the order-3 world-SH transfer
+// of the light that reaches x after 1..B diffuse bounces, per colour c:
+//
+//   D_j(x)         = 1/π ∫ Y_j(ω) V(x, ω) max(n_g·ω, 0) dω                          (direct, no albedo)
+//   T^1_cj(x)      = 1/π ∫ (1 − V(x, ω)) a_c(y) D_j(y) max(n_g·ω, 0) dω              (one bounce)
+//   T^(b+1)_cj(x)  = 1/π ∫ (1 − V(x, ω)) a_c(y) (D_j(y) + T^b_cj(y)) max(n_g·ω, 0) dω
+//
+// y the first surface along ω (diffuse, two-sided), a its albedo (SceneAlbedo). Under a distant
+// lighting with SH coefficients L_cj (order 3 or more) the bounced S at x is Σ_j L_cj T^B_cj(x),
+// the same quantity the Monte Carlo reference adds with its bounces (up to the order-3 cut of
+// the lighting seen by D). Estimated with K cosine-distributed rays per texel, the same
+// scrambled-Sobol directions in every pass (a sequence per texel: thread-independent); D and T
+// at a hit are read from the lightmap at the hit's lightmap UV, bilinear over the valid texels
+// of the four around it (a hit with none valid counts as unlit: `unlit_hits`). Only for an
+// unpaged lightmap: every triangle's lightmap UVs address this lightmap.
+struct IndirectSettings {
+  int rays_per_texel = 128;   // K
+  int bounces = 1;            // B: 1..64
+  std::uint32_t seed = 0;
+  float bias_scale = 1.0f;
+  int threads = 0;            // 0: all cores
+  std::string embree_config;
+};
+
+struct IndirectResult {
+  int width = 0, height = 0;
+  std::vector<float> direct;    // H x W x 9: D_j
+  std::vector<float> transfer;  // H x W x 3 x 9: T^B_cj, colour-major
+  std::uint64_t rays = 0, unlit_hits = 0, hits = 0;
+  double seconds = 0;
+};
+
+// `sample_positions`, `sample_normals` (H x W x 3) and `validity` (H x W) are a bake's
+// (BakeResult); the mesh needs its lightmap UVs. Progress: texels per pass (phase 3), then
+// phase 5. Throws std::invalid_argument for bad input, std::runtime_error for Embree errors
+// and "bake cancelled".
+IndirectResult bake_indirect(const TriangleMesh& mesh, const SceneAlbedo& albedo, const float* sample_positions,
+                             const float* sample_normals, const std::uint8_t* validity, int width, int height,
+                             const IndirectSettings& settings, BakeProgress* progress = nullptr);
 
 }  // namespace prt::baker
