@@ -31,8 +31,9 @@ def grid_mesh(cells: int):
 
 
 def sample_bundle(order=3, lightmap=(8, 6), visibility_dtype=np.float16, pca_components=4, raw=True,
-                  textures=True, seed=0, pages=0) -> Bundle:
-    """`pages` > 1: a paged lightmap (format 1.1), the grid's rows of triangles spread over the pages."""
+                  textures=True, seed=0, pages=0, indirect=False) -> Bundle:
+    """`pages` > 1: a paged lightmap (format 1.1), the grid's rows of triangles spread over the pages;
+    `indirect`: with an indirect-light transfer (format 1.3)."""
     rng = np.random.default_rng(seed)
     positions, normals, tangents, uv, indices = grid_mesh(4)
     width, height = lightmap
@@ -68,7 +69,8 @@ def sample_bundle(order=3, lightmap=(8, 6), visibility_dtype=np.float16, pca_com
                   "provenance": {"inputs": {"meshes/grid.gltf": "sha256:" + "0" * 64}, "tools": {"prt": "test"}}},
         positions=positions, normals=normals, tangents=tangents, uv0=uv * 4, uv1=uv, indices=indices,
         submeshes=submeshes, materials=np.array(materials, dtype=fmt.MATERIAL_RECORD), visibility_order=order,
-        validity=validity, visibility=visibility, pca=pca, textures=texture_list, page=page)
+        validity=validity, visibility=visibility, pca=pca, textures=texture_list, page=page,
+        indirect=rng.uniform(0, 0.3, size=(height, width, 3, 9)).astype(np.float16) if indirect else None)
 
 
 def sets_bundle(seed=0, visibility_dtype=np.float16, kinds=("raw", "pca", "none")) -> Bundle:
@@ -101,7 +103,8 @@ def sets_bundle(seed=0, visibility_dtype=np.float16, kinds=("raw", "pca", "none"
 
 def write_fuzz_seeds(directory) -> list:
     """Seed bundles for prt_bundle_fuzz: raw float16 (with a camera hint) and float32, PCA
-    only, both, no textures, a paged lightmap (format 1.1), representation sets (1.2)."""
+    only, both, no textures, a paged lightmap (format 1.1), representation sets (1.2), an
+    indirect-light transfer (1.3)."""
     from pathlib import Path
 
     from prt.bundle import write_bundle
@@ -115,6 +118,7 @@ def write_fuzz_seeds(directory) -> list:
         "both_no_textures": dict(order=2, textures=False),
         "wide_lightmap": dict(order=3, lightmap=(17, 3)),
         "paged": dict(order=3, pages=3),
+        "indirect": dict(order=3, indirect=True),
         "sets": None,
     }
     paths = []
@@ -138,6 +142,9 @@ def assert_same(a, b):
     else:
         np.testing.assert_array_equal(a.page, b.page)
     _assert_same_visibility(a, b)
+    assert (a.indirect is None) == (b.indirect is None)
+    if a.indirect is not None:
+        np.testing.assert_array_equal(a.indirect, b.indirect)
     assert (a.representation_sets is None) == (b.representation_sets is None)
     for set_a, set_b in zip(a.representation_sets or [], b.representation_sets or []):
         assert (set_a.kind, set_a.visibility_order, set_a.pages) == (set_b.kind, set_b.visibility_order, set_b.pages)

@@ -7,7 +7,8 @@ give the same verdict on every file, and read accepted files to identical Bundle
   ignored (zero reserved fields and padding, no trailing bytes, finite materials, META a
   strict JSON object without a byte-order mark, unit normals and tangents, handedness +-1,
   lightmap UVs in [0, 1], the paged lightmap's flag, page count and vertex pages, and each
-  rule of the representation sets of format 1.2), with the same message;
+  rule of the representation sets of format 1.2 and of the indirect-light transfer of 1.3),
+  with the same message;
 - harmless changes (an unknown chunk, optional flag bits, a newer minor version, a finite
   vertex moved) are still accepted by both."""
 
@@ -60,7 +61,7 @@ def write_table(data: bytearray, table: np.ndarray) -> None:
 
 SAMPLES = {"raw16 + PCA": dict(), "raw32, order 6": dict(order=6, visibility_dtype=np.float32, pca_components=0),
            "PCA only": dict(raw=False, pca_components=3), "paged (1.1)": dict(pages=3),
-           "representation sets (1.2)": None}
+           "representation sets (1.2)": None, "indirect light (1.3)": dict(indirect=True)}
 
 
 def sample_bytes(name: str) -> bytes:
@@ -263,6 +264,40 @@ SET_RULES = {
     "page of a set out of range": (lambda: sets_patched(b"VPAG", 0, np.uint16(2).tobytes()),
                                    "chunk VPAG names page 2 of 2"),
 }
+
+
+def with_indirect_chunk(bundle, height: int, width: int) -> bytes:
+    """`bundle` encoded with an INDT chunk of height x width texels added, past the writer's checks."""
+    from prt.bundle import writer
+
+    layers = writer.to_layers(np.full((height, width, fmt.INDIRECT_COEFFICIENTS), 0.1, np.float16))
+    chunks = writer.build_chunks(bundle) + [(b"INDT", fmt.F16, 4, len(layers), layers.tobytes())]
+    original = writer.build_chunks, writer.validate
+    writer.build_chunks, writer.validate = (lambda _: chunks), (lambda _: None)
+    try:
+        return encode_bundle(bundle)
+    finally:
+        writer.build_chunks, writer.validate = original
+
+
+INDIRECT_RULES = {  # the sample's lightmap is 8 x 6
+    "INDT with pages": (lambda: with_indirect_chunk(sample_bundle(pages=3), 6, 8),
+                        r"chunk INDT needs one unpaged lightmap \(no pages, no representation sets\)"),
+    "INDT with sets": (lambda: with_indirect_chunk(sets_bundle(), 6, 8),
+                       r"chunk INDT needs one unpaged lightmap \(no pages, no representation sets\)"),
+    "INDT of another size": (lambda: with_indirect_chunk(sample_bundle(), 4, 4),
+                             "chunk INDT does not match the lightmap size"),
+}
+
+
+@pytest.mark.parametrize("rule", INDIRECT_RULES)
+def test_both_readers_refuse_what_the_indirect_transfer_forbids(rule):
+    make, message = INDIRECT_RULES[rule]
+    data = make()
+    with pytest.raises(BundleError, match=message):
+        parse_bundle(memoryview(data))
+    with pytest.raises(BundleError, match=message):
+        bundle_from_reader(prt.BundleReader.from_bytes(data))
 
 
 @pytest.mark.parametrize("rule", SET_RULES)

@@ -45,6 +45,33 @@ def test_paged_lightmap_round_trips_as_format_1_1(tmp_path, kind):
     assert (single.minor, single.flags) == (0, 0) and b"VPAG" not in single.chunks
 
 
+@pytest.mark.parametrize("kind", ["raw", "pca", "both"])
+def test_indirect_transfer_round_trips_as_format_1_3(tmp_path, kind):
+    """An indirect-light transfer is written as 1.3 with chunk INDT (layered like VISR, no flag:
+    an older reader skips it and draws without the bounced light); the writer refuses one with
+    pages, with representation sets, or of the wrong shape or type."""
+    bundle = sample_bundle(raw=kind != "pca", pca_components=0 if kind == "raw" else 5, indirect=True)
+    path = tmp_path / "indirect.prtb"
+    write_bundle(path, bundle)
+    back = read_bundle(path)
+    assert_same(bundle, back)
+    assert back.indirect.shape == (6, 8, 3, 9) and back.metadata["format_version"] == "1.3"
+    layout = parse_layout(memoryview(path.read_bytes()))
+    assert (layout.minor, layout.flags) == (3, 0) and layout.chunks[b"INDT"].rows == 7 * 6 * 8
+    paged = sample_bundle(pages=3)
+    paged.indirect = bundle.indirect
+    with pytest.raises(BundleError, match="needs an unpaged lightmap"):
+        encode_bundle(paged)
+    sets = sets_bundle()
+    sets.indirect = bundle.indirect
+    with pytest.raises(BundleError, match="not stored with representation sets"):
+        encode_bundle(sets)
+    for wrong in (bundle.indirect.astype(np.float32), bundle.indirect[:, :, :2]):
+        bundle.indirect = wrong
+        with pytest.raises(BundleError, match="indirect-light transfer"):
+            encode_bundle(bundle)
+
+
 @pytest.mark.parametrize("kinds", [("raw", "pca", "none"), ("none",), ("pca", "pca"), ("raw", "none", "raw")])
 @pytest.mark.parametrize("dtype", [np.float16, np.float32])
 def test_representation_sets_round_trip_as_format_1_2(tmp_path, kinds, dtype):

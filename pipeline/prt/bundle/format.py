@@ -67,6 +67,9 @@ TEXTURE_RECORD = np.dtype([("width", "<u4"), ("height", "<u4"), ("levels", "<u4"
 assert (LIGHTMAP_RECORD.itemsize, SUBMESH_RECORD.itemsize, MATERIAL_RECORD.itemsize, TEXTURE_RECORD.itemsize,
         REPRESENTATION_SET_RECORD.itemsize) == (16, 16, 48, 32, 32)
 
+# The indirect-light transfer per texel: 3 colours x 9 order-3 SH coefficients, colour-major.
+INDIRECT_COEFFICIENTS = 27
+
 TEXTURE_FORMAT_ALBEDO_SRGB8 = 1
 TEXTURE_FORMAT_NORMAL_RGBA8 = 2
 
@@ -90,6 +93,7 @@ CHUNKS = {
     b"PCAB": ((F32,), None),
     b"PCAW": ((F16,), 4),
     b"VPAG": ((U16,), 1),
+    b"INDT": ((F16,), 4),
     b"REPS": ((RECORD,), REPRESENTATION_SET_RECORD.itemsize),
 }
 REQUIRED_CHUNKS = (b"META", b"LMAP", b"VPOS", b"VNRM", b"VTAN", b"VUV0", b"VUV1", b"INDX", b"SUBM", b"MATL",

@@ -93,6 +93,7 @@ class Bundle:
     textures: list[Texture] = field(default_factory=list)
     page: np.ndarray | None = None  # (V,) uint16 lightmap page of each vertex (of its set, with sets); None: one page
     representation_sets: list[RepresentationSet] | None = None  # format 1.2: the submeshes' lightmaps
+    indirect: np.ndarray | None = None  # (H, W, 3, 9) float16: bounced-light transfer (format 1.3, INDT); unpaged only
 
     @property
     def lightmap_size(self) -> tuple[int, int]:

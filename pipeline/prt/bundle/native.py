@@ -47,6 +47,10 @@ def bundle_from_reader(reader) -> Bundle:
         basis = np.array(reader.array("PCAB")).reshape(-1, order * order)
         pca = PcaVisibility(np.array(reader.array("PCAM")).reshape(-1), basis,
                             from_layers(np.array(reader.array("PCAW")), height, width, len(basis), "PCAW", pages))
+    indirect = None
+    if reader.has("INDT"):
+        indirect = from_layers(np.array(reader.array("INDT")), height, width, fmt.INDIRECT_COEFFICIENTS,
+                               "INDT").reshape(height, width, 3, 9)
     return Bundle(
         metadata=json.loads(bytes(reader.array("META")).decode("utf-8")),
         positions=np.array(reader.array("VPOS")), normals=np.array(reader.array("VNRM")),
@@ -56,7 +60,8 @@ def bundle_from_reader(reader) -> Bundle:
         validity=None if sets is not None else np.array(reader.array("VMSK")).reshape(
             (pages, height, width) if pages else (height, width)).astype(bool),
         visibility=visibility, pca=pca, textures=textures,
-        page=np.array(reader.array("VPAG")).reshape(-1) if paged else None, representation_sets=sets)
+        page=np.array(reader.array("VPAG")).reshape(-1) if paged else None, representation_sets=sets,
+        indirect=indirect)
 
 
 def _sets_from_reader(reader) -> list[RepresentationSet]:

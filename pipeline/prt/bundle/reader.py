@@ -335,7 +335,14 @@ def parse_bundle(data: bytes | memoryview) -> Bundle:
     mask = contents.array(b"VMSK")
     if mask.size and int(mask.max()) > 1:
         _fail("chunk VMSK holds values other than 0 and 1")
-    sets, validity, visibility, pca = None, None, None, None
+    sets, validity, visibility, pca, indirect = None, None, None, None, None
+    if contents.has(b"INDT"):
+        if with_sets or paged:
+            _fail("chunk INDT needs one unpaged lightmap (no pages, no representation sets)")
+        if contents.entry(b"INDT").rows != fmt.layer_count(fmt.INDIRECT_COEFFICIENTS) * height * width:
+            _fail("chunk INDT does not match the lightmap size")
+        indirect = from_layers(contents.array(b"INDT"), height, width, fmt.INDIRECT_COEFFICIENTS,
+                               "INDT").reshape(height, width, 3, 9)
     if with_sets:
         sets = _read_sets(contents, set_records, mask)
     else:
@@ -364,7 +371,7 @@ def parse_bundle(data: bytes | memoryview) -> Bundle:
     return Bundle(metadata=metadata, positions=positions, normals=attributes[b"VNRM"], tangents=attributes[b"VTAN"],
                   uv0=attributes[b"VUV0"], uv1=attributes[b"VUV1"], indices=indices, submeshes=submeshes,
                   materials=materials, visibility_order=order, validity=validity, visibility=visibility, pca=pca,
-                  textures=textures, page=page, representation_sets=sets)
+                  textures=textures, page=page, representation_sets=sets, indirect=indirect)
 
 
 def _set_records(contents: _Contents, lightmap: tuple[int, int, int, int]) -> np.ndarray:

@@ -90,6 +90,9 @@ def _validate_lightmap(bundle: Bundle) -> None:
         _check_array("PCA basis", bundle.pca.basis, np.float32, (None, order * order))
         _require(bundle.pca.components >= 1, "PCA needs at least one component")
         _check_array("PCA weights", bundle.pca.weights, np.float16, (*lead, height, width, bundle.pca.components))
+    if bundle.indirect is not None:
+        _require(not paged, "indirect-light transfer needs an unpaged lightmap")
+        _check_array("indirect-light transfer", bundle.indirect, np.float16, (height, width, 3, 9))
 
 
 
@@ -191,6 +194,7 @@ def validate(bundle: Bundle) -> None:
                          f"needs {wanted}")
 
     if bundle.representation_sets is not None:
+        _require(bundle.indirect is None, "indirect-light transfer is not stored with representation sets")
         _validate_sets(bundle)
     else:
         _require(not bundle.submeshes["representation_set"].any(),
@@ -202,8 +206,11 @@ def validate(bundle: Bundle) -> None:
 
 
 def format_minor(bundle: Bundle) -> int:
-    """The lowest minor that holds the bundle: 1.2 for representation sets, 1.1 for a paged
-    lightmap, else 1.0, so every older 1.x reader reads what it can draw."""
+    """The lowest minor that holds the bundle: 1.3 for indirect-light transfer, 1.2 for
+    representation sets, 1.1 for a paged lightmap, else 1.0, so every older 1.x reader reads
+    what it can draw (an older reader skips INDT and draws without the bounced light)."""
+    if bundle.indirect is not None:
+        return 3
     if bundle.representation_sets is not None:
         return 2
     return 1 if bundle.page is not None else 0
@@ -272,6 +279,9 @@ def build_chunks(bundle: Bundle) -> list[tuple[bytes, int, int, int, bytes]]:
         chunks.append((b"PCAB", fmt.F32, order * order, bundle.pca.components,
                        np.ascontiguousarray(bundle.pca.basis, "<f4").tobytes()))
         chunks.append(_weights_chunk([bundle.pca.weights]))
+    if bundle.indirect is not None:
+        layers = to_layers(np.asarray(bundle.indirect, np.float16).reshape(height, width, fmt.INDIRECT_COEFFICIENTS))
+        chunks.append((b"INDT", fmt.F16, 4, len(layers), _little_endian_bytes(layers)))
     return chunks
 
 

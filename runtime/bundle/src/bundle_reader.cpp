@@ -37,6 +37,11 @@ struct KnownChunk {
 
 constexpr std::uint16_t t(ElementType type) { return std::uint16_t(type); }
 
+// INDT (1.3): 3 colours x 9 order-3 SH coefficients per texel, for one unpaged lightmap.
+constexpr std::uint64_t kIndirectCoefficients = 27;
+constexpr const char* kIndirectNeedsOneLightmap =
+    "chunk INDT needs one unpaged lightmap (no pages, no representation sets)";
+
 const KnownChunk kKnownChunks[] = {
     {chunk::metadata, {t(ElementType::text), 0}, 1, true},
     {chunk::lightmap, {t(ElementType::record), 0}, sizeof(LightmapRecord), true},
@@ -58,6 +63,7 @@ const KnownChunk kKnownChunks[] = {
     {chunk::vertex_pages, {t(ElementType::u16), 0}, 1, false},
     // Required exactly when the representation-sets flag is set (validate_layout).
     {chunk::representation_sets, {t(ElementType::record), 0}, sizeof(RepresentationSetRecord), false},
+    {chunk::indirect_transfer, {t(ElementType::f16), 0}, 4, false},
 };
 
 const KnownChunk* known_chunk(std::uint32_t fourcc) {
@@ -426,6 +432,11 @@ BundleResult BundleReader::validate_visibility() {
   }
   if (!raw && pca_present == 0)
     return fail(BundleStatus::missing_chunk, "bundle has neither raw (VISR) nor PCA visibility");
+  if (has(chunk::indirect_transfer)) {
+    if (paged) return fail(BundleStatus::bad_chunk, kIndirectNeedsOneLightmap);
+    if (entries_[find(chunk::indirect_transfer)].rows != layer_count(kIndirectCoefficients) * texels)
+      return fail(BundleStatus::bad_chunk, "chunk INDT does not match the lightmap size");
+  }
   return BundleResult{};
 }
 
@@ -541,6 +552,7 @@ BundleResult BundleReader::validate_set_chunks() {
     return fail(BundleStatus::bad_chunk, "chunk VMSK does not match the lightmap size");
 
   const bool has_raw = has(chunk::visibility_raw);
+  if (has(chunk::indirect_transfer)) return fail(BundleStatus::bad_chunk, kIndirectNeedsOneLightmap);
   if (raw && !has_raw) return fail(BundleStatus::missing_chunk, "a raw representation set needs chunk VISR");
   if (has_raw && !raw) return fail(BundleStatus::bad_chunk, "chunk VISR without a raw representation set");
   if (has_raw && entries_[find(chunk::visibility_raw)].rows != total.visibility)
@@ -725,6 +737,7 @@ BundleResult BundleReader::check_contents(std::size_t index) const {
     case chunk::pca_mean:
     case chunk::pca_basis:
     case chunk::pca_weights:
+    case chunk::indirect_transfer:
       if (!all_finite(data, e.size, e.element_type)) return fail(BundleStatus::invalid_contents, name + " has non-finite values");
       break;
     case chunk::validity:

@@ -78,6 +78,7 @@ inline constexpr std::uint32_t pca_basis = make_fourcc("PCAB");
 inline constexpr std::uint32_t pca_weights = make_fourcc("PCAW");
 inline constexpr std::uint32_t vertex_pages = make_fourcc("VPAG");
 inline constexpr std::uint32_t representation_sets = make_fourcc("REPS");
+inline constexpr std::uint32_t indirect_transfer = make_fourcc("INDT");  // 1.3: bounced light, 27 float16 a texel
 }  // namespace chunk
 
 struct BundleHeader {
