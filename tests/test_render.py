@@ -681,3 +681,45 @@ def test_environment_fills_the_background_with_the_sun_disc(renderer, scene):
     np.testing.assert_array_equal(renderer.render_image("material", alpha=True), material)
     renderer.clear_environment()
     np.testing.assert_array_equal(renderer.render_image("raw", alpha=True), before)
+
+
+@pytest.mark.parametrize("method", ["raw", "pca", "classic_prt", "unoccluded"])
+def test_bounced_light_matches_cpu_evaluation(renderer, scene, tmp_path, method):
+    """A bundle with an indirect-light transfer (format 1.3, INDT): the bounced term each method
+    adds, the image with it less the image without (Renderer.indirect), equals
+    albedo Σ_j L'_cj T_cj(uv1) from the bundle's float16 transfer, L' the first nine lighting
+    coefficients plus, with the analytic sun on, E y_j(s); unshadowed adds nothing."""
+    order, _, bundle = scene
+    rng = np.random.default_rng(order)
+    height, width = bundle.validity.shape
+    with_bounces = dataclasses.replace(
+        bundle, indirect=rng.uniform(0.0, 0.2, size=(height, width, 3, 9)).astype(np.float16))
+    path = tmp_path / "bounced.prtb"
+    write_bundle(path, with_bounces)
+    lighting = sun_lighting(order + 2)
+    setup_view(renderer, path, lighting)
+    assert renderer.has_indirect and renderer.indirect
+    rows, columns = interior_pixels(renderer)
+    evaluation = Evaluation(with_bounces, attributes_at(renderer, rows, columns))
+    transfer = uv_lookup(with_bounces.indirect.reshape(height, width, 27).astype(np.float64), evaluation.lightmap_uv,
+                         wrap=False).reshape(-1, 3, 9)
+    for sun in (None, (np.array([0.3, 0.8, 0.5]) / np.linalg.norm([0.3, 0.8, 0.5]), (2.0, 1.8, 1.5))):
+        light = lighting[:9].astype(np.float64)
+        if sun is not None:
+            renderer.set_sun(direction=tuple(sun[0]), irradiance=sun[1])
+            light = light + np.outer(prt.sh_evaluate(3, sun[0][None, :])[0], sun[1])
+        renderer.indirect = False
+        direct = renderer.render_image(method)[rows, columns].astype(np.float64)
+        renderer.indirect = True
+        bounced = renderer.render_image(method)[rows, columns].astype(np.float64) - direct
+        cpu = evaluation.albedo * np.einsum("pcj,jc->pc", transfer, light)
+        bound = (ALBEDO_STEP * evaluation.textured[:, None] * np.abs(cpu / np.maximum(evaluation.albedo, 1e-12))
+                 + 1e-5 * (np.abs(cpu) + np.abs(direct)) + 1e-6)
+        error = np.abs(bounced - cpu)
+        assert np.all(error <= bound), (method, sun is not None, float(error.max()), float((error / bound).max()))
+        assert np.abs(cpu).max() > 0.01
+    renderer.clear_sun()
+    renderer.indirect = False
+    unshadowed = renderer.render_image("unshadowed")
+    renderer.indirect = True
+    np.testing.assert_array_equal(renderer.render_image("unshadowed"), unshadowed)

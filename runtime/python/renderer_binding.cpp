@@ -114,6 +114,12 @@ void bind_renderer(py::module_& m) {
       .def_property_readonly("visibility_order", [](PyRenderer& self) { return self.renderer->visibility_order(); })
       .def_property_readonly("pca_components", [](PyRenderer& self) { return self.renderer->pca_components(); })
       .def_property_readonly("has_raw", [](PyRenderer& self) { return self.renderer->has_raw(); })
+      .def_property_readonly("has_indirect", [](PyRenderer& self) { return self.renderer->has_indirect(); },
+                             "Whether the loaded bundle has the bounced-light transfer (chunk INDT, format 1.3).")
+      .def_property("indirect", [](PyRenderer& self) { return self.renderer->indirect(); },
+                    [](PyRenderer& self, bool value) { self.current().set_indirect(value); },
+                    "Draw the bundle's bounced light (raw, pca, classic_prt, unoccluded): on by default where\n"
+                    "the bundle has it; False draws direct light only (Renderer::set_indirect).")
       .def_property_readonly("has_representation_sets",
                              [](PyRenderer& self) { return self.renderer->has_representation_sets(); })
       .def_property_readonly("default_method",

@@ -13,6 +13,8 @@
 // PCA: the fourth lane of each lighting vector's first term holds b_m . (w y(s))), V = 1
 // without visibility, and n_g for n in classic PRT; with the sun's shadow map on, the
 // methods with visibility take V from it instead.
+// With indirect_enabled (a bundle with chunk INDT) they add the bounced light
+//   I_ind = albedo Σ_j L'_cj T_cj(uv1)      (T: the baked transfer, colour-major, 9 c + j)
 // per_mesh is not a code here: the renderer draws each submesh with its representation
 // set's raw, PCA or unoccluded code and that set's textures (format 1.2).
 // n is the normal-mapped normal (glTF tangent space, +Y green); h(n) the clamped cosine of
@@ -61,6 +63,9 @@ layout(binding = 2) uniform sampler2DArray visibility;   // layer page * visibil
 layout(binding = 3) uniform sampler2DArray lh_table;     // layer (colour * lh_layers + g)
 layout(binding = 4) uniform sampler2DArray pca_weights;  // layer page * ceil(M / 4) + g: components 4g..4g+3
 layout(binding = 5) uniform sampler2DShadow sun_shadow_map;
+layout(binding = 6) uniform sampler2DArray indirect_transfer;  // layer g: coefficients 4g..4g+3 of T (9 c + j)
+uniform bool indirect_enabled;      // the bundle's bounced light, for raw, PCA, classic PRT, unoccluded
+uniform vec3 indirect_light[9];     // order-3 lighting plus the analytic sun's projection, RGB
 
 // c_m = M_L^T b_m, (m, k): rgb of c_m[k]; m = 0 is the mean. N_H = 3 reads a uniform block
 // (fast on llvmpipe), N_H = 5 and 7 a storage buffer (65 x 49 vec4 outgrow a uniform block).
@@ -302,6 +307,17 @@ void main() {
       }
       result *= clamp(ao / PI, 0.0, 1.0);
     }
+  }
+  if (indirect_enabled) {
+    vec3 bounced = vec3(0.0);
+    for (int g = 0; g < 7; ++g) {
+      vec4 t = texture(indirect_transfer, vec3(lightmap_uv, float(g)));
+      for (int lane = 0; lane < 4; ++lane) {
+        int i = 4 * g + lane;
+        if (i < 27) bounced[i / 9] += t[lane] * indirect_light[i % 9][i / 9];
+      }
+    }
+    result += PI * bounced;  // I_ind = albedo Σ L' T: in `result`'s units, times π
   }
   radiance = vec4(rho / PI * result, 1.0);
 }

@@ -124,6 +124,7 @@ void check_drawable(const BundleReader& bundle) {
   }
   if (bundle.has(chunk::visibility_raw))
     fits(lightmap.width, lightmap.height, layer_count(coefficients) * bundle.page_count(), "the raw visibility");
+  if (bundle.has(chunk::indirect_transfer)) require(bundle, chunk::indirect_transfer);
   if (bundle.has(chunk::pca_mean)) {
     require(bundle, chunk::pca_mean);
     const ChunkView basis = require(bundle, chunk::pca_basis);
@@ -264,7 +265,7 @@ Renderer::~Renderer() {
   glDeleteQueries(1, &time_query_);
   glDeleteBuffers(7, buffers_);
   if (pca_buffer_) glDeleteBuffers(1, &pca_buffer_);
-  for (unsigned t : {visibility_texture_, lh_texture_, pca_texture_, colour_})
+  for (unsigned t : {visibility_texture_, lh_texture_, pca_texture_, indirect_texture_, colour_})
     if (t) glDeleteTextures(1, &t);
   if (!textures_.empty()) glDeleteTextures(GLsizei(textures_.size()), textures_.data());
   glDeleteRenderbuffers(1, &depth_);
@@ -363,6 +364,12 @@ void Renderer::load_bundle(const BundleReader& bundle) {
   release_sets();
   has_raw_ = bundle.has(chunk::visibility_raw) && !bundle.has_representation_sets();
   if (has_raw_) make_array(visibility_texture_, require(bundle, chunk::visibility_raw), int(layer_count(coefficients)));
+  has_indirect_ = bundle.has(chunk::indirect_transfer);  // the reader allows it with one unpaged lightmap only
+  if (has_indirect_) {
+    const ChunkView transfer = require(bundle, chunk::indirect_transfer);
+    make_layer_array(indirect_texture_, transfer.data, transfer.element_type, lightmap.width,
+                     lightmap.height, int(layer_count(27)));
+  }
   pca_components_ = 0;
   if (bundle.has_representation_sets()) {
     load_sets(bundle);
@@ -675,6 +682,22 @@ void Renderer::render(RenderMethod method) {
   }
   glUniform1i(glGetUniformLocation(program_, "base_level_only"), base_level_only_ ? 1 : 0);
   glUniform3fv(glGetUniformLocation(program_, "irradiance_light"), 9, irradiance_);
+  const bool bounced = indirect() && (method == RenderMethod::raw || method == RenderMethod::pca ||
+                                      method == RenderMethod::classic_prt || method == RenderMethod::unoccluded);
+  glUniform1i(glGetUniformLocation(program_, "indirect_enabled"), bounced ? 1 : 0);
+  if (bounced) {
+    // the bounced light sees the whole lighting: the SH and, when it is separate, the sun
+    float light[27];
+    std::copy(irradiance_, irradiance_ + 27, light);
+    if (sun_enabled_) {
+      double y[9];
+      sh_evaluate<double>(3, sun_direction_[0], sun_direction_[1], sun_direction_[2], y);
+      for (int j = 0; j < 9; ++j)
+        for (int c = 0; c < 3; ++c) light[3 * j + c] += float(sun_irradiance_[std::size_t(c)] * y[j]);
+    }
+    glUniform3fv(glGetUniformLocation(program_, "indirect_light"), 9, light);
+    glBindTextureUnit(6, indirect_texture_);
+  }
   glUniform1i(glGetUniformLocation(program_, "cosine_order"), cosine_order_);
   glUniform1fv(glGetUniformLocation(program_, "cosine_scale"), GLsizei(cosine_scales_.size()), cosine_scales_.data());
   glBindTextureUnit(2, visibility_texture_);

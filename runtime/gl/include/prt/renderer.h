@@ -83,6 +83,15 @@ class Renderer {
   void set_sun_shadow_map(int resolution);
   int sun_shadow_map_resolution() const;
 
+  // Bounced light (a bundle with chunk INDT, format 1.3): raw, PCA, classic PRT and unoccluded
+  // add I_ind = albedo Σ_j L'_cj T_cj(uv1), T the baked order-3 transfer of diffusely bounced
+  // light (docs/baker.md, "Indirect light") and L' the first nine lighting coefficients plus,
+  // with the analytic sun on, the sun's own projection E y_j(s) (the sun is not in the SH
+  // then, but its light bounces). On by default where the bundle has the transfer.
+  void set_indirect(bool enabled) { indirect_enabled_ = enabled; }
+  bool indirect() const { return indirect_enabled_ && has_indirect_; }
+  bool has_indirect() const { return has_indirect_; }
+
   // The environment behind the scene (environment.h): a lat-long radiance image (height x
   // width x 3 floats, width = 2 height), plus the analytic sun's disc, drawn after the scene
   // where nothing else was, by the shading methods (not the debug outputs), with alpha 0.
@@ -158,7 +167,8 @@ class Renderer {
   float bounds_radius_ = 1.0f;  // the bounding sphere the sun's shadow map is fitted to
   unsigned program_ = 0, framebuffer_ = 0, colour_ = 0, depth_ = 0, vertex_array_ = 0;
   unsigned buffers_[7] = {0, 0, 0, 0, 0, 0, 0};  // five attributes, indices, lightmap pages
-  unsigned visibility_texture_ = 0, lh_texture_ = 0, pca_texture_ = 0, pca_buffer_ = 0;
+  unsigned visibility_texture_ = 0, lh_texture_ = 0, pca_texture_ = 0, pca_buffer_ = 0, indirect_texture_ = 0;
+  bool has_indirect_ = false, indirect_enabled_ = true;
   std::vector<unsigned> textures_;
   std::vector<Submesh> submeshes_;
   std::vector<SetResources> sets_;
