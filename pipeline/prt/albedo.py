@@ -12,7 +12,7 @@ import numpy as np
 
 from .bundle import read_bundle
 
-__all__ = ["SceneAlbedo", "scene_albedo"]
+__all__ = ["SceneAlbedo", "bundle_albedo", "scene_albedo"]
 
 
 @dataclass
@@ -40,9 +40,8 @@ class SceneAlbedo:
                 "material_texture": self.texture, "textures": list(self.textures), "uvs": self.uvs}
 
 
-def scene_albedo(bundle_path: str | os.PathLike) -> SceneAlbedo:
-    """The SceneAlbedo of a bundle's triangles, as its materials shade them."""
-    bundle = read_bundle(bundle_path)
+def bundle_albedo(bundle) -> SceneAlbedo:
+    """The SceneAlbedo of a Bundle's triangles, as its materials shade them."""
     triangle_material = np.zeros(len(bundle.indices), np.uint32)
     for submesh in bundle.submeshes:
         first = int(submesh["first_triangle"])
@@ -53,3 +52,8 @@ def scene_albedo(bundle_path: str | os.PathLike) -> SceneAlbedo:
                        np.asarray(materials["albedo_texture"], np.int32),
                        tuple(np.ascontiguousarray(t.levels[0]) for t in bundle.textures),
                        np.asarray(bundle.uv0, np.float32))
+
+
+def scene_albedo(bundle_path: str | os.PathLike) -> SceneAlbedo:
+    """The SceneAlbedo of a bundle file's triangles, as its materials shade them."""
+    return bundle_albedo(read_bundle(bundle_path))

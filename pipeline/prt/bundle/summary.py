@@ -80,6 +80,14 @@ def format_summary(summary: dict) -> str:
         f"{visibility['bytes']:,} bytes, {visibility['bytes_per_texel']:.1f} bytes per texel",
         "  chunks     " + " ".join(f"{c['fourcc']}({c['size']:,})" for c in summary["chunks"]),
     ]
+    indirect = (summary.get("metadata") or {}).get("indirect")
+    chunk_sizes = {c["fourcc"]: c["size"] for c in summary["chunks"]}
+    if "INDT" in chunk_sizes:
+        detail = (f"{indirect['bounces']} bounces, {indirect['rays_per_texel']} rays a texel, "
+                  f"{indirect['unlit_hits']:,} of {indirect['hits']:,} hits unlit; "
+                  if isinstance(indirect, dict) and {"bounces", "rays_per_texel", "hits", "unlit_hits"} <= set(indirect)
+                  else "")
+        lines.append(f"  indirect   order-3 transfer per colour, float16; {detail}{chunk_sizes['INDT']:,} bytes")
     selection = (summary.get("metadata") or {}).get("selection")
     if isinstance(selection, dict):
         try:

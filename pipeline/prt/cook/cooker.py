@@ -272,6 +272,8 @@ class BakedLightmap:
     validity: np.ndarray  # (H, W)
     stats: dict  # BAKE_STATS and the seam mismatches
     rays_per_second: float  # 0 when the stage came from the cache
+    sample_positions: np.ndarray | None = None  # (H, W, 3), kept for the indirect bake (unpaged only)
+    sample_normals: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -449,12 +451,14 @@ class _PageResults:
 
     def __init__(self, pages: int):
         self.pages, self.coefficients, self.validity, self.stats = pages, None, None, []
+        self.samples = {}
 
     def add(self, page: int, result: dict) -> None:
         coefficients, validity = result.pop("coefficients"), result.pop("validity")
         self.stats.append(result["stats"])
         if self.pages == 1:  # the baker's own array (it hands it over without a copy): keep it
             self.coefficients, self.validity = coefficients[None], validity[None]
+            self.samples = {name: result[name] for name in ("sample_positions", "sample_normals") if name in result}
             return
         if self.coefficients is None:
             self.coefficients = np.empty((self.pages, *coefficients.shape), coefficients.dtype)
@@ -464,7 +468,8 @@ class _PageResults:
 
     def merged(self) -> dict:
         if self.pages == 1:
-            return {"coefficients": self.coefficients[0], "validity": self.validity[0], "stats": self.stats[0]}
+            return {"coefficients": self.coefficients[0], "validity": self.validity[0], "stats": self.stats[0],
+                    **self.samples}
         stats = {name: sum(int(s[name]) for s in self.stats) for name in BAKE_STATS}
         for name in ("seam_mismatch_before", "seam_mismatch_after"):
             stats[name] = max(float(s[name]) for s in self.stats)
@@ -485,13 +490,17 @@ def _bake_stage(manifest: Manifest, cache: StageCache, unwrapped: UnwrappedMesh,
 
     from .distributed import bake_page
 
+    samples = manifest.indirect_bounces > 0 and pages is None and unwrapped.pages == 1
     key = cache.key("bake", {"unwrap": unwrapped.key, "order": manifest.visibility_order,
                              "rays": manifest.rays_per_texel, "seed": manifest.seed, "baker": manifest.baker,
-                             "noise_tolerance": manifest.noise_tolerance, "pages": pages})
+                             "noise_tolerance": manifest.noise_tolerance, "pages": pages,
+                             **({"samples": True} if samples else {})})
     cached = cache.load("bake", key)
     if cached is not None:
         return BakedLightmap(key=key, coefficients=cached["coefficients"], validity=cached["validity"],
-                             stats=from_json_array(cached["stats"]), rays_per_second=0.0)
+                             stats=from_json_array(cached["stats"]), rays_per_second=0.0,
+                             sample_positions=cached.get("sample_positions"),
+                             sample_normals=cached.get("sample_normals"))
     width, height = unwrapped.resolution
     paged = unwrapped.pages > 1
     pages = unwrapped.pages if pages is None else pages
@@ -507,7 +516,8 @@ def _bake_stage(manifest: Manifest, cache: StageCache, unwrapped: UnwrappedMesh,
         from .distributed import bake_pages
 
         with tqdm(total=pages, unit="page", desc=f"bake on {scheduler}", disable=quiet, leave=False) as bar:
-            results = bake_pages(scheduler, scene, settings, pages, done=lambda page: bar.update(1), cancel=cancel)
+            results = bake_pages(scheduler, scene, settings, pages, done=lambda page: bar.update(1), cancel=cancel,
+                                 samples=samples)
         gathered = _PageResults(pages)
         for page, result in enumerate(results):
             gathered.add(page, result)
@@ -522,7 +532,7 @@ def _bake_stage(manifest: Manifest, cache: StageCache, unwrapped: UnwrappedMesh,
                 bar.set_postfix_str(phase if pages == 1 else f"page {page + 1}/{pages}: {phase}", refresh=False)
                 bar.update(first + done - bar.n)
 
-            gathered.add(page, bake_page(scene, settings, page, progress))  # a Dask worker's call, here
+            gathered.add(page, bake_page(scene, settings, page, progress, samples))  # a Dask worker's call, here
     return _stored_bake(cache, key, gathered.merged())
 
 
@@ -531,11 +541,12 @@ def _stored_bake(cache: StageCache, key: str, result: dict) -> BakedLightmap:
     stats = {name: int(result["stats"][name]) for name in BAKE_STATS}
     stats["seam_mismatch_before"] = float(result["stats"]["seam_mismatch_before"])
     stats["seam_mismatch_after"] = float(result["stats"]["seam_mismatch_after"])
+    samples = {name: result[name] for name in ("sample_positions", "sample_normals") if name in result}
     cache.store("bake", key, {"coefficients": result["coefficients"], "validity": result["validity"],
-                              "stats": json_array(stats)})
+                              "stats": json_array(stats), **samples})
     return BakedLightmap(key=key, coefficients=result["coefficients"], validity=result["validity"],
                          stats=from_json_array(json_array(stats)),
-                         rays_per_second=result["stats"]["occlusion_rays_per_second"])
+                         rays_per_second=result["stats"]["occlusion_rays_per_second"], **samples)
 
 
 def _pca_stage(manifest: Manifest, cache: StageCache, baked: BakedLightmap) -> CompressedVisibility | None:
@@ -742,6 +753,67 @@ def gltf_camera(plan: ScenePlan, positions: np.ndarray) -> dict | None:
         distance = max(float(np.linalg.norm(high - low)) / 2, 1.0)
     return {"eye": [float(v) for v in eye], "target": [float(v) for v in eye + forward * distance],
             "fov": float(plan.camera["fov"])}
+
+
+def _indirect_stage(manifest: Manifest, unwrapped: UnwrappedMesh, baked: BakedLightmap, bundle: Bundle, jobs: int,
+                    quiet: bool, cancel=None) -> tuple[np.ndarray, dict]:
+    """[indirect]: the bounced-light transfer of the scene's one lightmap (prt.baker.bake_indirect)
+    over the bundle's own materials, as float16 (H, W, 3, 9) for INDT, and its statistics."""
+    from tqdm import tqdm
+
+    from ..albedo import bundle_albedo
+    from ..baker import bake_indirect
+
+    if unwrapped.pages > 1:
+        raise CookError(f"{manifest.path}: indirect: needs the scene on one lightmap page, and its charts fill "
+                        f"{unwrapped.pages} pages of lightmap.max_page_size {manifest.max_page_size}: raise that, or "
+                        f"lower the texel density")
+    samples = {"sample_positions": baked.sample_positions, "sample_normals": baked.sample_normals,
+               "validity": baked.validity.reshape(baked.sample_positions.shape[:2])}
+    width, height = unwrapped.resolution
+    with tqdm(total=(manifest.indirect_bounces + 1) * width * height, unit="texel", unit_scale=True, desc="indirect",
+              disable=quiet, leave=False) as bar:
+        def progress(done, total, phase):
+            if cancel is not None:
+                cancel()
+            bar.update(done - bar.n)
+
+        try:
+            result = bake_indirect(bundle.positions, bundle.normals, bundle.uv1, bundle.indices, samples,
+                                   bundle_albedo(bundle), rays_per_texel=manifest.indirect_rays,
+                                   bounces=manifest.indirect_bounces, seed=manifest.seed, threads=jobs,
+                                   progress=progress)
+        except ValueError as error:
+            raise CookError(f"{manifest.path}: indirect: {error}") from None
+    stats = {"bounces": manifest.indirect_bounces, "rays_per_texel": manifest.indirect_rays,
+             "rays": int(result["rays"]), "hits": int(result["hits"]), "unlit_hits": int(result["unlit_hits"])}
+    transfer = dilated(result["transfer"].reshape(height, width, 27), samples["validity"], manifest.padding + 2)
+    return transfer.reshape(height, width, 3, 9).astype(np.float16), stats
+
+
+def dilated(values: np.ndarray, valid: np.ndarray, rings: int) -> np.ndarray:
+    """`values` (H, W, C) with each invalid texel within `rings` texels of a valid one set to
+    the mean of its already-set 8-neighbours, ring by ring (so the renderer's bilinear lookup
+    at a chart's edge does not fetch zeros from the gutter); the rest stay as they are."""
+    values = values.astype(np.float64, copy=True)
+    filled = valid.astype(bool).copy()
+    height, width = filled.shape
+    for _ in range(rings):
+        total = np.zeros_like(values)
+        count = np.zeros(filled.shape, np.int32)
+        padded_values = np.pad(values * filled[..., None], ((1, 1), (1, 1), (0, 0)))
+        padded_filled = np.pad(filled, 1)
+        for dy in (-1, 0, 1):
+            for dx in (-1, 0, 1):
+                if dy or dx:
+                    total += padded_values[1 + dy:1 + dy + height, 1 + dx:1 + dx + width]
+                    count += padded_filled[1 + dy:1 + dy + height, 1 + dx:1 + dx + width]
+        ring = ~filled & (count > 0)
+        if not ring.any():
+            break
+        values[ring] = total[ring] / count[ring][:, None]
+        filled |= ring
+    return values
 
 
 def assemble_bundle(manifest: Manifest, unwrapped: UnwrappedMesh, baked: BakedLightmap,
@@ -988,6 +1060,10 @@ def cook(manifest_path, output, *, jobs: int = 0, force: bool = False, quiet: bo
     else:
         bundle = assemble_bundle(manifest, unwrapped, baked, compressed, textures, slots, provenance, plan, camera,
                                  selected)
+        if manifest.indirect_bounces:
+            bundle.indirect, bundle.metadata["indirect"] = timed("indirect", _indirect_stage, manifest, unwrapped,
+                                                                 baked, bundle, jobs, quiet, check)
+            begin += stage_seconds["indirect"]  # the bundle stage's time without it
     # the bundle holds what is stored (float16): drop the float32 bake before encoding the file
     baked = dataclasses.replace(baked, coefficients=None)
     try:

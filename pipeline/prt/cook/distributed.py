@@ -51,8 +51,9 @@ def check_scheduler(address: str) -> None:
     client.close()
 
 
-def bake_page(scene: dict, settings: dict, page: int, progress=None) -> dict:
-    """One page's bake: coefficients, validity and statistics (not the debug arrays). The
+def bake_page(scene: dict, settings: dict, page: int, progress=None, samples: bool = False) -> dict:
+    """One page's bake: coefficients, validity and statistics (not the debug arrays; with
+    `samples`, also the sample positions and normals the indirect bake starts from). The
     local cook and the Dask workers both bake through this call, which is why their
     bundles are the same bytes."""
     from ..baker import bake_visibility
@@ -60,10 +61,13 @@ def bake_page(scene: dict, settings: dict, page: int, progress=None) -> dict:
     paging = {} if scene["triangle_pages"] is None else {"triangle_pages": scene["triangle_pages"], "page": page}
     result = bake_visibility(scene["positions"], scene["normals"], scene["uv1"], scene["indices"], **settings,
                              **paging, progress=progress)
-    return {"coefficients": result["coefficients"], "validity": result["validity"], "stats": result["stats"]}
+    kept = ("sample_positions", "sample_normals") if samples else ()
+    return {"coefficients": result["coefficients"], "validity": result["validity"], "stats": result["stats"],
+            **{name: result[name] for name in kept}}
 
 
-def bake_pages(address: str, scene: dict, settings: dict, pages: int, done=None, cancel=None) -> list[dict]:
+def bake_pages(address: str, scene: dict, settings: dict, pages: int, done=None, cancel=None,
+               samples: bool = False) -> list[dict]:
     """Every page's bake on the cluster at `address`, in page order. `done(page)` is called
     as each page comes back; `cancel()` may raise to stop (the tasks are cancelled)."""
     from distributed import as_completed
@@ -76,7 +80,8 @@ def bake_pages(address: str, scene: dict, settings: dict, pages: int, done=None,
             settings = {**settings, "threads": max((os.cpu_count() or 1) // len(client.scheduler_info()["workers"]), 1)}
         shared = client.scatter(scene, broadcast=True)
         token = uuid.uuid4().hex  # task keys unique to this cook on a shared cluster
-        futures = [client.submit(bake_page, shared, settings, page, key=f"prt-bake-{token}-page-{page}", pure=False)
+        futures = [client.submit(bake_page, shared, settings, page, None, samples, key=f"prt-bake-{token}-page-{page}",
+                                 pure=False)
                    for page in range(pages)]
         numbers = {future.key: page for page, future in enumerate(futures)}
         for future in as_completed(futures):

@@ -95,6 +95,9 @@ class Manifest:
     error_budget: float = 0.05
     selection: dict[str, Any] = field(default_factory=dict)  # latitude, day_of_year, turbidity, hours, probes
     per_mesh: bool = False             # representation = "per_mesh": each mesh its own choice (mesh_sets.py)
+    # [indirect]: the bounced-light transfer (prt.baker.bake_indirect) stored as INDT; 0 bounces: none
+    indirect_bounces: int = 0
+    indirect_rays: int = 128
 
     @property
     def selects(self) -> bool:
@@ -121,7 +124,9 @@ class Manifest:
                 if any(entry.visibility for entry in self.meshes) else {}),
               "selection": {key: [os.path.relpath(v, self.path.parent) for v in value] if key == "probes"
                             else os.path.relpath(value, self.path.parent) if key == "frame_cost"
-                            else value for key, value in self.selection.items()}} if self.selects else {})
+                            else value for key, value in self.selection.items()}} if self.selects else {}) | (
+            {"indirect": {"bounces": self.indirect_bounces, "rays_per_texel": self.indirect_rays}}
+            if self.indirect_bounces else {})
 
 
 BAKER_KEYS = {
@@ -243,7 +248,8 @@ def load_manifest(path: str | Path) -> Manifest:
     path = resolved(os.fspath(path), str(absolute(path)))
     data = _read_manifest(path)
     r = _Reader(path)
-    r.table(data, "", {"scene", "lightmap", "visibility", "selection", "baker", "materials", "meshes", "camera"})
+    r.table(data, "", {"scene", "lightmap", "visibility", "selection", "baker", "materials", "meshes", "camera",
+                       "indirect"})
 
     scene = r.table(data.get("scene", {}), "scene", {"name"})
     name = scene.get("name", path.stem)
@@ -378,13 +384,20 @@ def load_manifest(path: str | Path) -> Manifest:
                   "target": list(r.vector(table, "target", "camera", (0.0, 0.5, 0.0), 3)),
                   "fov": r.number(table, "fov", "camera", 50.0, float, 5.0, 170.0)}
 
+    indirect = r.table(data.get("indirect", {}), "indirect", {"bounces", "rays_per_texel"})
+    bounces = r.number(indirect, "bounces", "indirect", 1 if "indirect" in data else 0, int, 1, 64) \
+        if "indirect" in data else 0
+    indirect_rays = r.number(indirect, "rays_per_texel", "indirect", 128, int, 1, 1 << 16)
+    if bounces and per_mesh:
+        r.fail("indirect", 'needs one lightmap for the scene: not with visibility.representation = "per_mesh"')
+
     return Manifest(path=path, name=name, materials=materials, meshes=meshes, texels_per_metre=density,
                     resolution=resolution, padding=padding, uv_source=uv_source, max_page_size=max_page_size,
                     packing=packing, visibility_order=order,
                     pca_components=pca, rays_per_texel=rays, seed=seed, storage=storage, store_raw=store_raw,
                     baker=baker, camera=camera, order_auto=order_auto, pca_auto=pca_auto, rays_auto=rays_auto,
                     error_budget=budget,
-                    selection=selection, per_mesh=per_mesh)
+                    selection=selection, per_mesh=per_mesh, indirect_bounces=bounces, indirect_rays=indirect_rays)
 
 
 def _mesh_visibility(r, entry: dict, where: str, per_mesh: bool) -> tuple[str, int, int] | None:
