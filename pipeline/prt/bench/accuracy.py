@@ -33,8 +33,9 @@ prints how far the cut cosine biases an unoccluded up-facing surface either way;
 draws raw orders 4 and 6 with the LH table as a dual paraboloid (2R x R texels), an
 octahedral map (R x R), a cube map (3R x 2R) and latitude-longitude (2R x R), with the
 table's bytes and its update time. --bounces N gives the
-reference N diffuse bounces over the bundle's own albedo (colour x texture): the light every
-method here leaves out."""
+reference N diffuse bounces over the bundle's own albedo (colour x texture); --indirect N
+cooks every variant with N bounces of baked indirect light (format 1.3) and draws each
+setting with it (", + indirect") and without."""
 
 from __future__ import annotations
 
@@ -248,6 +249,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--bounces", type=int, default=0,
                         help="diffuse bounces in the reference, over the bundle's own albedo (0: direct light only, "
                              "what every method models)")
+    parser.add_argument("--indirect", type=int, default=0,
+                        help="cook every variant with [indirect] bounces = N and draw each setting with and "
+                             "without its bounced light (\", + indirect\" rows); pair with --bounces")
     parser.add_argument("--frames", type=int, default=9)
     parser.add_argument("--json", type=Path, default=None)
     parser.add_argument("--chart", type=Path, default=None, help="PNG: error vs frame cost and vs memory")
@@ -261,6 +265,8 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if not 0 <= args.bounces <= 1024:
         parser.error("--bounces must be 0..1024")
+    if not 0 <= args.indirect <= 64:
+        parser.error("--indirect must be 0..64")
     if args.chart:
         try:
             import matplotlib  # noqa: F401
@@ -278,7 +284,8 @@ def main(argv: list[str] | None = None) -> int:
     reference_cache: dict[str, dict] = {}
     with tempfile.TemporaryDirectory() as scratch:
         for name, order, components, options in VARIANTS[args.sweep]:
-            manifest = variant_manifest(args.scene, Path(scratch), order, components, **options)
+            manifest = variant_manifest(args.scene, Path(scratch), order, components, **options,
+                                        indirect_bounces=args.indirect)
             bundle = manifest.with_suffix(".prtb")
             cook(manifest, bundle, quiet=True)
             reader = BundleReader(str(bundle))
@@ -299,7 +306,11 @@ def main(argv: list[str] | None = None) -> int:
                                                                   bounces=args.bounces, albedo=albedo)
                                            for key, lighting in lightings.items()}
             references = reference_cache[digest]
-            for label, method, cosine_order, window in settings_for(name, args.sweep):
+            drawn_settings = [(label + (", + indirect" if bounced else ""), method, cosine_order, window, bounced)
+                              for label, method, cosine_order, window in settings_for(name, args.sweep)
+                              for bounced in ((False, True) if args.indirect and method != "unshadowed" else (False,))]
+            for label, method, cosine_order, window, bounced in drawn_settings:
+                renderer.indirect = timer.indirect = bounced
                 per_hour = {}
                 for key, reference in references.items():
                     if key.startswith("probe "):
@@ -325,7 +336,8 @@ def main(argv: list[str] | None = None) -> int:
                        "bytes_per_texel": 0.0 if method == "unshadowed" else bytes_per_texel,  # AO reads the visibility
                        "frame_ms": ms, "unshadowed_ms": unshadowed_ms, "frame_ratio": ms / unshadowed_ms,
                        "lh_parameterization": timer.lh_parameterization, "lh_table_bytes": int(table.nbytes),
-                       "lh_update_us": float(np.median(update_us)),
+                       "lh_update_us": float(np.median(update_us)), "indirect": bounced,
+                       "indirect_bytes_per_texel": reader.array("INDT").nbytes / texels if bounced else 0.0,
                        "lightings": per_hour,
                        "mean_relative_rmse": float(np.mean([e["relative_rmse"] for key, e in per_hour.items()
                                                             if not key.startswith("probe ")]))}
