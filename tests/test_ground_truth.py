@@ -247,3 +247,27 @@ def test_accuracy_sweep_of_normal_strength_stays_bounded(tmp_path):
     errors = {row["normal_strength"]: row["lightings"]["7h"]["relative_rmse"] for row in result["rows"]}
     assert sorted(errors) == [0.0, 1.0, 2.0, 4.0] and all(np.isfinite(list(errors.values())))
     assert errors[4.0] < 1.5 * errors[0.0] + 5 * result["reference_relative_noise_max"]
+
+
+@pytest.mark.slow
+def test_baked_bounces_bring_the_methods_closer_to_the_reference_with_bounces(tmp_path):
+    """--indirect 2 with --bounces 4: every variant drawn with its baked bounced light is
+    closer to the reference with bounces than without it. Both are compared with the same
+    reference, so its noise adds nearly the same to both errors (it enters their difference
+    only through the cross term with the change, far below the noise itself): each pair must
+    improve, and the improvement averaged over the pairs must exceed the reference's noise."""
+    import json
+
+    from prt.bench.accuracy import main
+
+    assert main(["--sweep", "lh", "--size", "64x36", "--time-size", "32x18", "--hours", "12", "--samples", "256",
+                 "--frames", "1", "--bounces", "4", "--indirect", "2", "--json", str(tmp_path / "indirect.json")]) == 0
+    result = json.loads((tmp_path / "indirect.json").read_text())
+    assert result["bounces"] == 4
+    errors = {row["label"]: row["lightings"]["12h"]["relative_rmse"] for row in result["rows"]}
+    noise = result["reference_relative_noise_max"]
+    pairs = [(label, label + ", + indirect") for label in errors if not label.endswith(", + indirect")]
+    assert len(pairs) == 8 and all(second in errors for _, second in pairs)
+    assert all(errors[second] < errors[first] for first, second in pairs), errors
+    assert np.mean([errors[first] - errors[second] for first, second in pairs]) > noise, (errors, noise)
+    assert all(row["indirect_bytes_per_texel"] == 56 for row in result["rows"] if row["indirect"])
