@@ -5,7 +5,8 @@
 //                                                    [ ] time of day, A animates the day, P cycles
 //                                                    sky / each probe / probe day cycle,
 //                                                    U toggles the analytic sun, M its shadow
-//                                                    map, S saves demo.png, Esc quits
+//                                                    map, I the baked bounced light, S saves
+//                                                    demo.png, Esc quits
 //   prt-demo BUNDLE --headless --out frame.png [--size WxH] [--method auto|raw|pca|per_mesh|unshadowed]
 //   sky options everywhere: --hour H --turbidity T --latitude L --day D --sun analytic|sh
 //                           --shadow-map N --sun-window W
@@ -105,7 +106,8 @@ Options parse(int argc, char** argv) {
                   "(45), day of year D (172). The sun: analytic (default: per pixel, exact cosine, its shadow from the\n"
                   "baked visibility, or from a shadow map of N x N texels: --shadow-map, default 2048, 0 for the bake's)\n"
                   "or sh (in the SH lighting, windowed by W, default hann). The window also offers the probes in DIR;\n"
-                  "keys: U toggles the analytic sun, M its shadow map. Display: the filmic ACES fit (Narkowicz 2015) or\n"
+                  "keys: U toggles the analytic sun, M its shadow map, I the bundle's baked bounced light (format 1.3).\n"
+                  "Display: the filmic ACES fit (Narkowicz 2015) or\n"
                   "Reinhard after an exposure that puts a white up-facing surface at middle grey (auto) or X; the sky\n"
                   "(or the probe) with the sun's disc behind the scene unless --background none.\n");
       std::exit(0);
@@ -567,6 +569,10 @@ int window(const Options& o) {
       if (m_now && !m_down) renderer.set_sun_shadow_map(renderer.sun_shadow_map_resolution() ? 0 : 2048);
       u_down = u_now;
       m_down = m_now;
+      static bool i_down = false;
+      const bool i_now = glfwGetKey(handle, GLFW_KEY_I) == GLFW_PRESS;
+      if (i_now && !i_down) renderer.set_indirect(!renderer.indirect());
+      i_down = i_now;
       static bool a_down = false, p_down = false;
       const bool a_now = glfwGetKey(handle, GLFW_KEY_A) == GLFW_PRESS, p_now = glfwGetKey(handle, GLFW_KEY_P) == GLFW_PRESS;
       if (a_now && !a_down) animate = !animate;
