@@ -31,9 +31,9 @@ def grid_mesh(cells: int):
 
 
 def sample_bundle(order=3, lightmap=(8, 6), visibility_dtype=np.float16, pca_components=4, raw=True,
-                  textures=True, seed=0, pages=0, indirect=False) -> Bundle:
+                  textures=True, seed=0, pages=0, indirect=False, indirect_components=0) -> Bundle:
     """`pages` > 1: a paged lightmap (format 1.1), the grid's rows of triangles spread over the pages;
-    `indirect`: with an indirect-light transfer (format 1.3)."""
+    `indirect`: with an indirect-light transfer (format 1.3), `indirect_components` > 0: PCA-compressed."""
     rng = np.random.default_rng(seed)
     positions, normals, tangents, uv, indices = grid_mesh(4)
     width, height = lightmap
@@ -70,7 +70,11 @@ def sample_bundle(order=3, lightmap=(8, 6), visibility_dtype=np.float16, pca_com
         positions=positions, normals=normals, tangents=tangents, uv0=uv * 4, uv1=uv, indices=indices,
         submeshes=submeshes, materials=np.array(materials, dtype=fmt.MATERIAL_RECORD), visibility_order=order,
         validity=validity, visibility=visibility, pca=pca, textures=texture_list, page=page,
-        indirect=rng.uniform(0, 0.3, size=(height, width, 3, 9)).astype(np.float16) if indirect else None)
+        indirect=rng.uniform(0, 0.3, size=(height, width, 3, 9)).astype(np.float16) if indirect else None,
+        indirect_pca=PcaVisibility(rng.uniform(0, 0.1, 27).astype(np.float32),
+                                   rng.normal(size=(indirect_components, 27)).astype(np.float32),
+                                   rng.normal(size=(height, width, indirect_components)).astype(np.float16))
+        if indirect_components else None)
 
 
 def sets_bundle(seed=0, visibility_dtype=np.float16, kinds=("raw", "pca", "none")) -> Bundle:
@@ -119,6 +123,7 @@ def write_fuzz_seeds(directory) -> list:
         "wide_lightmap": dict(order=3, lightmap=(17, 3)),
         "paged": dict(order=3, pages=3),
         "indirect": dict(order=3, indirect=True),
+        "indirect_pca": dict(order=3, indirect_components=5),
         "sets": None,
     }
     paths = []
@@ -145,6 +150,9 @@ def assert_same(a, b):
     assert (a.indirect is None) == (b.indirect is None)
     if a.indirect is not None:
         np.testing.assert_array_equal(a.indirect, b.indirect)
+    assert (a.indirect_pca is None) == (b.indirect_pca is None)
+    for name in ("mean", "basis", "weights") if a.indirect_pca is not None else ():
+        np.testing.assert_array_equal(getattr(a.indirect_pca, name), getattr(b.indirect_pca, name), err_msg=name)
     assert (a.representation_sets is None) == (b.representation_sets is None)
     for set_a, set_b in zip(a.representation_sets or [], b.representation_sets or []):
         assert (set_a.kind, set_a.visibility_order, set_a.pages) == (set_b.kind, set_b.visibility_order, set_b.pages)

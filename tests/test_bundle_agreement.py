@@ -61,7 +61,8 @@ def write_table(data: bytearray, table: np.ndarray) -> None:
 
 SAMPLES = {"raw16 + PCA": dict(), "raw32, order 6": dict(order=6, visibility_dtype=np.float32, pca_components=0),
            "PCA only": dict(raw=False, pca_components=3), "paged (1.1)": dict(pages=3),
-           "representation sets (1.2)": None, "indirect light (1.3)": dict(indirect=True)}
+           "representation sets (1.2)": None, "indirect light (1.3)": dict(indirect=True),
+           "indirect light PCA (1.3)": dict(indirect_components=5)}
 
 
 def sample_bytes(name: str) -> bytes:
@@ -266,12 +267,11 @@ SET_RULES = {
 }
 
 
-def with_indirect_chunk(bundle, height: int, width: int) -> bytes:
-    """`bundle` encoded with an INDT chunk of height x width texels added, past the writer's checks."""
+def with_chunks(bundle, extra: list) -> bytes:
+    """`bundle` encoded with the chunks `extra` added, past the writer's checks."""
     from prt.bundle import writer
 
-    layers = writer.to_layers(np.full((height, width, fmt.INDIRECT_COEFFICIENTS), 0.1, np.float16))
-    chunks = writer.build_chunks(bundle) + [(b"INDT", fmt.F16, 4, len(layers), layers.tobytes())]
+    chunks = writer.build_chunks(bundle) + extra
     original = writer.build_chunks, writer.validate
     writer.build_chunks, writer.validate = (lambda _: chunks), (lambda _: None)
     try:
@@ -280,13 +280,43 @@ def with_indirect_chunk(bundle, height: int, width: int) -> bytes:
         writer.build_chunks, writer.validate = original
 
 
+def with_indirect_chunk(bundle, height: int, width: int) -> bytes:
+    """`bundle` encoded with an INDT chunk of height x width texels added."""
+    from prt.bundle import writer
+
+    layers = writer.to_layers(np.full((height, width, fmt.INDIRECT_COEFFICIENTS), 0.1, np.float16))
+    return with_chunks(bundle, [(b"INDT", fmt.F16, 4, len(layers), layers.tobytes())])
+
+
+def indirect_pca_chunks(components: int, height: int = 6, width: int = 8, rows_of_mean: int = 1) -> list:
+    from prt.bundle import writer
+
+    weights = writer.to_layers(np.full((height, width, components), 0.5, np.float16))
+    return [(b"INDM", fmt.F32, 27, rows_of_mean, np.zeros((rows_of_mean, 27), "<f4").tobytes()),
+            (b"INDB", fmt.F32, 27, components, np.ones((components, 27), "<f4").tobytes()),
+            (b"INDW", fmt.F16, 4, len(weights), weights.tobytes())]
+
+
 INDIRECT_RULES = {  # the sample's lightmap is 8 x 6
     "INDT with pages": (lambda: with_indirect_chunk(sample_bundle(pages=3), 6, 8),
-                        r"chunk INDT needs one unpaged lightmap \(no pages, no representation sets\)"),
+                        r"indirect-light transfer needs one unpaged lightmap \(no pages, no representation sets\)"),
     "INDT with sets": (lambda: with_indirect_chunk(sets_bundle(), 6, 8),
-                       r"chunk INDT needs one unpaged lightmap \(no pages, no representation sets\)"),
+                       r"indirect-light transfer needs one unpaged lightmap \(no pages, no representation sets\)"),
     "INDT of another size": (lambda: with_indirect_chunk(sample_bundle(), 4, 4),
                              "chunk INDT does not match the lightmap size"),
+    "INDW of another size": (lambda: with_chunks(sample_bundle(), indirect_pca_chunks(3, 4, 4)),
+                             "chunk INDW does not match the lightmap size and component count"),
+    "INDB of 28 rows": (lambda: with_chunks(sample_bundle(), indirect_pca_chunks(28)),
+                        "chunk INDB must have 1..27 rows of 27 values"),
+    "INDM of two rows": (lambda: with_chunks(sample_bundle(), indirect_pca_chunks(3, rows_of_mean=2)),
+                         "chunk INDM must be one row of 27 values"),
+    "INDW without INDB": (lambda: with_chunks(sample_bundle(), indirect_pca_chunks(3)[::2]),
+                          "PCA-compressed indirect light needs all of INDM, INDB and INDW"),
+    "INDT and its PCA": (lambda: with_chunks(sample_bundle(indirect=True), indirect_pca_chunks(3)),
+                         r"indirect-light transfer is stored raw \(INDT\) or PCA-compressed \(INDM, INDB, INDW\), "
+                         "not both"),
+    "PCA with pages": (lambda: with_chunks(sample_bundle(pages=3), indirect_pca_chunks(3)),
+                       r"indirect-light transfer needs one unpaged lightmap"),
 }
 
 

@@ -72,6 +72,22 @@ def test_indirect_transfer_round_trips_as_format_1_3(tmp_path, kind):
             encode_bundle(bundle)
 
 
+def test_indirect_pca_round_trips_as_format_1_3(tmp_path):
+    """The transfer PCA-compressed: INDM (mean), INDB (M x 27 basis), INDW (weights layered like
+    PCAW); never beside INDT."""
+    bundle = sample_bundle(indirect_components=5)
+    path = tmp_path / "indirect-pca.prtb"
+    write_bundle(path, bundle)
+    back = read_bundle(path)
+    assert_same(bundle, back)
+    assert back.indirect is None and back.indirect_pca.components == 5 and back.metadata["format_version"] == "1.3"
+    layout = parse_layout(memoryview(path.read_bytes()))
+    assert layout.chunks[b"INDW"].rows == 2 * 6 * 8 and b"INDT" not in layout.chunks
+    bundle.indirect = sample_bundle(indirect=True).indirect
+    with pytest.raises(BundleError, match="not both"):
+        encode_bundle(bundle)
+
+
 @pytest.mark.parametrize("kinds", [("raw", "pca", "none"), ("none",), ("pca", "pca"), ("raw", "none", "raw")])
 @pytest.mark.parametrize("dtype", [np.float16, np.float32])
 def test_representation_sets_round_trip_as_format_1_2(tmp_path, kinds, dtype):

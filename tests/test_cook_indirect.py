@@ -7,6 +7,9 @@ over the scene's own materials (prt.baker.bake_indirect) and stores it as INDT (
 - a red box on a grey floor bounces red: the floor sees nothing but the box and the sky, so
   after one bounce its transfer's red-to-green ratio is the box's albedo ratio (9, within
   float16 rounding), and the floor next to the box gets more of it than far from it;
+- indirect.pca_components = M stores it PCA-compressed (INDM, INDB, INDW): at M = 27 the
+  reconstruction equals the raw transfer within the float16 steps of both, and the captured
+  variance of M is in META;
 - bad [indirect] settings are CookErrors naming the key."""
 
 import numpy as np
@@ -100,11 +103,29 @@ def test_a_red_box_bounces_red_onto_the_floor(tmp_path):
     assert np.median(constant[..., 0][near]) > 2 * np.median(constant[..., 0][far])
 
 
+def test_pca_compressed_transfer(tmp_path):
+    raw = read_bundle(cook_scene(tmp_path, "[indirect]\nbounces = 2", folder="raw")).indirect.astype(np.float64)
+    full = read_bundle(cook_scene(tmp_path, "[indirect]\nbounces = 2\npca_components = 27", folder="full"))
+    assert full.indirect is None and full.indirect_pca.components == 27
+    pca = full.indirect_pca
+    weights = pca.weights.astype(np.float64)
+    rebuilt = (pca.mean + weights @ pca.basis.astype(np.float64)).reshape(raw.shape)
+    step = 2.0 ** -11  # float16's relative step
+    bound = step * (np.abs(raw) + (np.abs(weights) @ np.abs(pca.basis)).reshape(raw.shape)) + 1e-7
+    valid = full.validity
+    assert np.all(np.abs(rebuilt - raw)[valid] <= bound[valid])
+    four = read_bundle(cook_scene(tmp_path, "[indirect]\nbounces = 2\npca_components = 4", folder="four"))
+    report = four.metadata["indirect"]["pca"]
+    assert report["components"] == 4 and 0 < report["captured_variance"] <= 1 and report["rmse"] >= 0
+    assert four.metadata["settings"]["indirect"]["pca_components"] == 4
+
+
 @pytest.mark.parametrize("table, message", [
     ("[indirect]\nbounces = 0", "indirect.bounces"),
     ("[indirect]\nbounces = 65", "indirect.bounces"),
     ("[indirect]\nrays = 8", "indirect.rays"),
     ("[indirect]\nrays_per_texel = 0", "indirect.rays_per_texel"),
+    ("[indirect]\npca_components = 28", "indirect.pca_components"),
 ])
 def test_bad_indirect_settings(tmp_path, table, message):
     with pytest.raises(CookError, match=message):

@@ -723,3 +723,40 @@ def test_bounced_light_matches_cpu_evaluation(renderer, scene, tmp_path, method)
     unshadowed = renderer.render_image("unshadowed")
     renderer.indirect = True
     np.testing.assert_array_equal(renderer.render_image("unshadowed"), unshadowed)
+
+
+@pytest.mark.parametrize("components", [3, 27])
+def test_pca_compressed_bounced_light_matches_cpu_evaluation(renderer, scene, tmp_path, components):
+    """The transfer PCA-compressed (INDM, INDB, INDW): the bounced term equals
+    albedo (d_0 + Σ_m w_m(uv1) d_m), d_m = L' . (mean, basis_m), from the bundle's own mean,
+    basis and float16 weights, with the sun on (its projection in L')."""
+    order, _, bundle = scene
+    rng = np.random.default_rng(components)
+    height, width = bundle.validity.shape
+    pca = prt.bundle.PcaVisibility(rng.uniform(0.0, 0.1, 27).astype(np.float32),
+                                   rng.normal(0.0, 0.05, size=(components, 27)).astype(np.float32),
+                                   rng.normal(0.0, 1.0, size=(height, width, components)).astype(np.float16))
+    with_bounces = dataclasses.replace(bundle, indirect_pca=pca)
+    path = tmp_path / "bounced-pca.prtb"
+    write_bundle(path, with_bounces)
+    lighting = sun_lighting(order + 2)
+    setup_view(renderer, path, lighting)
+    assert renderer.has_indirect
+    sun = np.array([0.3, 0.8, 0.5]) / np.linalg.norm([0.3, 0.8, 0.5])
+    renderer.set_sun(direction=tuple(sun), irradiance=(2.0, 1.8, 1.5))
+    light = lighting[:9].astype(np.float64) + np.outer(prt.sh_evaluate(3, sun[None, :])[0], (2.0, 1.8, 1.5))
+    rows, columns = interior_pixels(renderer)
+    evaluation = Evaluation(with_bounces, attributes_at(renderer, rows, columns))
+    weights = uv_lookup(pca.weights.astype(np.float64), evaluation.lightmap_uv, wrap=False)
+    transfer = (pca.mean.astype(np.float64) + weights @ pca.basis.astype(np.float64)).reshape(-1, 3, 9)
+    renderer.indirect = False
+    direct = renderer.render_image("raw")[rows, columns].astype(np.float64)
+    renderer.indirect = True
+    bounced = renderer.render_image("raw")[rows, columns].astype(np.float64) - direct
+    cpu = evaluation.albedo * np.einsum("pcj,jc->pc", transfer, light)
+    bound = (ALBEDO_STEP * evaluation.textured[:, None] * np.abs(cpu / np.maximum(evaluation.albedo, 1e-12))
+             + 1e-5 * (np.abs(cpu) + np.abs(direct) + evaluation.albedo * np.einsum(
+                 "pcj,jc->pc", np.abs(transfer), np.abs(light))) + 1e-6)
+    error = np.abs(bounced - cpu)
+    assert np.all(error <= bound), (float(error.max()), float((error / bound).max()))
+    assert np.abs(cpu).max() > 0.01

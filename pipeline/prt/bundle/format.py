@@ -94,6 +94,9 @@ CHUNKS = {
     b"PCAW": ((F16,), 4),
     b"VPAG": ((U16,), 1),
     b"INDT": ((F16,), 4),
+    b"INDM": ((F32,), 27),
+    b"INDB": ((F32,), 27),
+    b"INDW": ((F16,), 4),
     b"REPS": ((RECORD,), REPRESENTATION_SET_RECORD.itemsize),
 }
 REQUIRED_CHUNKS = (b"META", b"LMAP", b"VPOS", b"VNRM", b"VTAN", b"VUV0", b"VUV1", b"INDX", b"SUBM", b"MATL",

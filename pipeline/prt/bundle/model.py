@@ -94,6 +94,8 @@ class Bundle:
     page: np.ndarray | None = None  # (V,) uint16 lightmap page of each vertex (of its set, with sets); None: one page
     representation_sets: list[RepresentationSet] | None = None  # format 1.2: the submeshes' lightmaps
     indirect: np.ndarray | None = None  # (H, W, 3, 9) float16: bounced-light transfer (format 1.3, INDT); unpaged only
+    # or the transfer PCA-compressed (INDM, INDB, INDW): mean (27,), basis (M, 27) float32, weights (H, W, M) float16
+    indirect_pca: PcaVisibility | None = None
 
     @property
     def lightmap_size(self) -> tuple[int, int]:

@@ -47,10 +47,14 @@ def bundle_from_reader(reader) -> Bundle:
         basis = np.array(reader.array("PCAB")).reshape(-1, order * order)
         pca = PcaVisibility(np.array(reader.array("PCAM")).reshape(-1), basis,
                             from_layers(np.array(reader.array("PCAW")), height, width, len(basis), "PCAW", pages))
-    indirect = None
+    indirect = indirect_pca = None
     if reader.has("INDT"):
         indirect = from_layers(np.array(reader.array("INDT")), height, width, fmt.INDIRECT_COEFFICIENTS,
                                "INDT").reshape(height, width, 3, 9)
+    if reader.has("INDM"):
+        basis = np.array(reader.array("INDB")).reshape(-1, fmt.INDIRECT_COEFFICIENTS)
+        indirect_pca = PcaVisibility(np.array(reader.array("INDM")).reshape(-1), basis,
+                                     from_layers(np.array(reader.array("INDW")), height, width, len(basis), "INDW"))
     return Bundle(
         metadata=json.loads(bytes(reader.array("META")).decode("utf-8")),
         positions=np.array(reader.array("VPOS")), normals=np.array(reader.array("VNRM")),
@@ -61,7 +65,7 @@ def bundle_from_reader(reader) -> Bundle:
             (pages, height, width) if pages else (height, width)).astype(bool),
         visibility=visibility, pca=pca, textures=textures,
         page=np.array(reader.array("VPAG")).reshape(-1) if paged else None, representation_sets=sets,
-        indirect=indirect)
+        indirect=indirect, indirect_pca=indirect_pca)
 
 
 def _sets_from_reader(reader) -> list[RepresentationSet]:

@@ -335,14 +335,8 @@ def parse_bundle(data: bytes | memoryview) -> Bundle:
     mask = contents.array(b"VMSK")
     if mask.size and int(mask.max()) > 1:
         _fail("chunk VMSK holds values other than 0 and 1")
-    sets, validity, visibility, pca, indirect = None, None, None, None, None
-    if contents.has(b"INDT"):
-        if with_sets or paged:
-            _fail("chunk INDT needs one unpaged lightmap (no pages, no representation sets)")
-        if contents.entry(b"INDT").rows != fmt.layer_count(fmt.INDIRECT_COEFFICIENTS) * height * width:
-            _fail("chunk INDT does not match the lightmap size")
-        indirect = from_layers(contents.array(b"INDT"), height, width, fmt.INDIRECT_COEFFICIENTS,
-                               "INDT").reshape(height, width, 3, 9)
+    sets, validity, visibility, pca = None, None, None, None
+    indirect, indirect_pca = _read_indirect(contents, with_sets or paged, height, width)
     if with_sets:
         sets = _read_sets(contents, set_records, mask)
     else:
@@ -371,7 +365,34 @@ def parse_bundle(data: bytes | memoryview) -> Bundle:
     return Bundle(metadata=metadata, positions=positions, normals=attributes[b"VNRM"], tangents=attributes[b"VTAN"],
                   uv0=attributes[b"VUV0"], uv1=attributes[b"VUV1"], indices=indices, submeshes=submeshes,
                   materials=materials, visibility_order=order, validity=validity, visibility=visibility, pca=pca,
-                  textures=textures, page=page, representation_sets=sets, indirect=indirect)
+                  textures=textures, page=page, representation_sets=sets, indirect=indirect, indirect_pca=indirect_pca)
+
+
+def _read_indirect(contents: _Contents, not_one_lightmap: bool, height: int, width: int):
+    """INDT, or INDM + INDB + INDW (docs/bundle-format.md, format 1.3): (transfer, PCA)."""
+    pca_chunks = [contents.has(f) for f in (b"INDM", b"INDB", b"INDW")]
+    if not contents.has(b"INDT") and not any(pca_chunks):
+        return None, None
+    if not_one_lightmap:
+        _fail("indirect-light transfer needs one unpaged lightmap (no pages, no representation sets)")
+    if any(pca_chunks) and not all(pca_chunks):
+        _fail("PCA-compressed indirect light needs all of INDM, INDB and INDW")
+    if contents.has(b"INDT") and all(pca_chunks):
+        _fail("indirect-light transfer is stored raw (INDT) or PCA-compressed (INDM, INDB, INDW), not both")
+    count = fmt.INDIRECT_COEFFICIENTS
+    if contents.has(b"INDT"):
+        if contents.entry(b"INDT").rows != fmt.layer_count(count) * height * width:
+            _fail("chunk INDT does not match the lightmap size")
+        return from_layers(contents.array(b"INDT"), height, width, count, "INDT").reshape(height, width, 3, 9), None
+    if contents.entry(b"INDM").rows != 1:
+        _fail("chunk INDM must be one row of 27 values")
+    components = contents.entry(b"INDB").rows
+    if not 1 <= components <= count:
+        _fail("chunk INDB must have 1..27 rows of 27 values")
+    if contents.entry(b"INDW").rows != fmt.layer_count(components) * height * width:
+        _fail("chunk INDW does not match the lightmap size and component count")
+    return None, PcaVisibility(contents.array(b"INDM").reshape(-1), contents.array(b"INDB").reshape(-1, count),
+                               from_layers(contents.array(b"INDW"), height, width, components, "INDW"))
 
 
 def _set_records(contents: _Contents, lightmap: tuple[int, int, int, int]) -> np.ndarray:

@@ -82,12 +82,15 @@ def format_summary(summary: dict) -> str:
     ]
     indirect = (summary.get("metadata") or {}).get("indirect")
     chunk_sizes = {c["fourcc"]: c["size"] for c in summary["chunks"]}
-    if "INDT" in chunk_sizes:
+    if "INDT" in chunk_sizes or "INDW" in chunk_sizes:
         detail = (f"{indirect['bounces']} bounces, {indirect['rays_per_texel']} rays a texel, "
                   f"{indirect['unlit_hits']:,} of {indirect['hits']:,} hits unlit; "
                   if isinstance(indirect, dict) and {"bounces", "rays_per_texel", "hits", "unlit_hits"} <= set(indirect)
                   else "")
-        lines.append(f"  indirect   order-3 transfer per colour, float16; {detail}{chunk_sizes['INDT']:,} bytes")
+        stored = ("float16" if "INDT" in chunk_sizes else
+                  f"PCA {next(c['rows'] for c in summary['chunks'] if c['fourcc'] == 'INDB')} components")
+        size = sum(chunk_sizes.get(name, 0) for name in ("INDT", "INDM", "INDB", "INDW"))
+        lines.append(f"  indirect   order-3 transfer per colour, {stored}; {detail}{size:,} bytes")
     selection = (summary.get("metadata") or {}).get("selection")
     if isinstance(selection, dict):
         try:

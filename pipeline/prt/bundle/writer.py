@@ -90,9 +90,19 @@ def _validate_lightmap(bundle: Bundle) -> None:
         _check_array("PCA basis", bundle.pca.basis, np.float32, (None, order * order))
         _require(bundle.pca.components >= 1, "PCA needs at least one component")
         _check_array("PCA weights", bundle.pca.weights, np.float16, (*lead, height, width, bundle.pca.components))
-    if bundle.indirect is not None:
+    if bundle.indirect is not None or bundle.indirect_pca is not None:
         _require(not paged, "indirect-light transfer needs an unpaged lightmap")
+        _require(bundle.indirect is None or bundle.indirect_pca is None,
+                 "indirect-light transfer is stored raw (INDT) or PCA-compressed (INDM, INDB, INDW), not both")
+    if bundle.indirect is not None:
         _check_array("indirect-light transfer", bundle.indirect, np.float16, (height, width, 3, 9))
+    if bundle.indirect_pca is not None:
+        pca = bundle.indirect_pca
+        _check_array("indirect-light PCA mean", pca.mean, np.float32, (fmt.INDIRECT_COEFFICIENTS,))
+        _check_array("indirect-light PCA basis", pca.basis, np.float32, (None, fmt.INDIRECT_COEFFICIENTS))
+        _require(1 <= pca.components <= fmt.INDIRECT_COEFFICIENTS,
+                 f"indirect-light PCA has 1..{fmt.INDIRECT_COEFFICIENTS} components, not {pca.components}")
+        _check_array("indirect-light PCA weights", pca.weights, np.float16, (height, width, pca.components))
 
 
 
@@ -194,7 +204,8 @@ def validate(bundle: Bundle) -> None:
                          f"needs {wanted}")
 
     if bundle.representation_sets is not None:
-        _require(bundle.indirect is None, "indirect-light transfer is not stored with representation sets")
+        _require(bundle.indirect is None and bundle.indirect_pca is None,
+                 "indirect-light transfer is not stored with representation sets")
         _validate_sets(bundle)
     else:
         _require(not bundle.submeshes["representation_set"].any(),
@@ -209,7 +220,7 @@ def format_minor(bundle: Bundle) -> int:
     """The lowest minor that holds the bundle: 1.3 for indirect-light transfer, 1.2 for
     representation sets, 1.1 for a paged lightmap, else 1.0, so every older 1.x reader reads
     what it can draw (an older reader skips INDT and draws without the bounced light)."""
-    if bundle.indirect is not None:
+    if bundle.indirect is not None or bundle.indirect_pca is not None:
         return 3
     if bundle.representation_sets is not None:
         return 2
@@ -282,6 +293,13 @@ def build_chunks(bundle: Bundle) -> list[tuple[bytes, int, int, int, bytes]]:
     if bundle.indirect is not None:
         layers = to_layers(np.asarray(bundle.indirect, np.float16).reshape(height, width, fmt.INDIRECT_COEFFICIENTS))
         chunks.append((b"INDT", fmt.F16, 4, len(layers), _little_endian_bytes(layers)))
+    if bundle.indirect_pca is not None:
+        pca = bundle.indirect_pca
+        chunks.append((b"INDM", fmt.F32, fmt.INDIRECT_COEFFICIENTS, 1, np.ascontiguousarray(pca.mean, "<f4").tobytes()))
+        chunks.append((b"INDB", fmt.F32, fmt.INDIRECT_COEFFICIENTS, pca.components,
+                       np.ascontiguousarray(pca.basis, "<f4").tobytes()))
+        layers = to_layers(np.asarray(pca.weights, np.float16))
+        chunks.append((b"INDW", fmt.F16, 4, len(layers), _little_endian_bytes(layers)))
     return chunks
 
 

@@ -756,9 +756,10 @@ def gltf_camera(plan: ScenePlan, positions: np.ndarray) -> dict | None:
 
 
 def _indirect_stage(manifest: Manifest, unwrapped: UnwrappedMesh, baked: BakedLightmap, bundle: Bundle, jobs: int,
-                    quiet: bool, cancel=None) -> tuple[np.ndarray, dict]:
+                    quiet: bool, cancel=None) -> tuple[np.ndarray | None, PcaVisibility | None, dict]:
     """[indirect]: the bounced-light transfer of the scene's one lightmap (prt.baker.bake_indirect)
-    over the bundle's own materials, as float16 (H, W, 3, 9) for INDT, and its statistics."""
+    over the bundle's own materials: as float16 (H, W, 3, 9) for INDT, or PCA-compressed for
+    INDM/INDB/INDW (indirect.pca_components), and its statistics."""
     from tqdm import tqdm
 
     from ..albedo import bundle_albedo
@@ -788,7 +789,14 @@ def _indirect_stage(manifest: Manifest, unwrapped: UnwrappedMesh, baked: BakedLi
     stats = {"bounces": manifest.indirect_bounces, "rays_per_texel": manifest.indirect_rays,
              "rays": int(result["rays"]), "hits": int(result["hits"]), "unlit_hits": int(result["unlit_hits"])}
     transfer = dilated(result["transfer"].reshape(height, width, 27), samples["validity"], manifest.padding + 2)
-    return transfer.reshape(height, width, 3, 9).astype(np.float16), stats
+    if not manifest.indirect_components:
+        return transfer.reshape(height, width, 3, 9).astype(np.float16), None, stats
+    compressed = visibility_pca(transfer, samples["validity"], manifest.indirect_components, weights_dtype=np.float16)
+    stats["pca"] = {"components": manifest.indirect_components,
+                    "captured_variance": compressed.captured_variance[manifest.indirect_components - 1],
+                    "rmse": compressed.reconstruction_rmse[manifest.indirect_components - 1]}
+    return None, PcaVisibility(compressed.mean.astype(np.float32), compressed.basis.astype(np.float32),
+                               compressed.weights.astype(np.float16)), stats
 
 
 def dilated(values: np.ndarray, valid: np.ndarray, rings: int) -> np.ndarray:
@@ -1061,8 +1069,8 @@ def cook(manifest_path, output, *, jobs: int = 0, force: bool = False, quiet: bo
         bundle = assemble_bundle(manifest, unwrapped, baked, compressed, textures, slots, provenance, plan, camera,
                                  selected)
         if manifest.indirect_bounces:
-            bundle.indirect, bundle.metadata["indirect"] = timed("indirect", _indirect_stage, manifest, unwrapped,
-                                                                 baked, bundle, jobs, quiet, check)
+            bundle.indirect, bundle.indirect_pca, bundle.metadata["indirect"] = timed(
+                "indirect", _indirect_stage, manifest, unwrapped, baked, bundle, jobs, quiet, check)
             begin += stage_seconds["indirect"]  # the bundle stage's time without it
     # the bundle holds what is stored (float16): drop the float32 bake before encoding the file
     baked = dataclasses.replace(baked, coefficients=None)

@@ -98,6 +98,7 @@ class Manifest:
     # [indirect]: the bounced-light transfer (prt.baker.bake_indirect) stored as INDT; 0 bounces: none
     indirect_bounces: int = 0
     indirect_rays: int = 128
+    indirect_components: int = 0       # > 0: the transfer PCA-compressed to that many components
 
     @property
     def selects(self) -> bool:
@@ -125,7 +126,8 @@ class Manifest:
               "selection": {key: [os.path.relpath(v, self.path.parent) for v in value] if key == "probes"
                             else os.path.relpath(value, self.path.parent) if key == "frame_cost"
                             else value for key, value in self.selection.items()}} if self.selects else {}) | (
-            {"indirect": {"bounces": self.indirect_bounces, "rays_per_texel": self.indirect_rays}}
+            {"indirect": {"bounces": self.indirect_bounces, "rays_per_texel": self.indirect_rays,
+                          **({"pca_components": self.indirect_components} if self.indirect_components else {})}}
             if self.indirect_bounces else {})
 
 
@@ -384,10 +386,11 @@ def load_manifest(path: str | Path) -> Manifest:
                   "target": list(r.vector(table, "target", "camera", (0.0, 0.5, 0.0), 3)),
                   "fov": r.number(table, "fov", "camera", 50.0, float, 5.0, 170.0)}
 
-    indirect = r.table(data.get("indirect", {}), "indirect", {"bounces", "rays_per_texel"})
+    indirect = r.table(data.get("indirect", {}), "indirect", {"bounces", "rays_per_texel", "pca_components"})
     bounces = r.number(indirect, "bounces", "indirect", 1 if "indirect" in data else 0, int, 1, 64) \
         if "indirect" in data else 0
     indirect_rays = r.number(indirect, "rays_per_texel", "indirect", 128, int, 1, 1 << 16)
+    indirect_components = r.number(indirect, "pca_components", "indirect", 0, int, 0, 27)
     if bounces and per_mesh:
         r.fail("indirect", 'needs one lightmap for the scene: not with visibility.representation = "per_mesh"')
 
@@ -397,7 +400,8 @@ def load_manifest(path: str | Path) -> Manifest:
                     pca_components=pca, rays_per_texel=rays, seed=seed, storage=storage, store_raw=store_raw,
                     baker=baker, camera=camera, order_auto=order_auto, pca_auto=pca_auto, rays_auto=rays_auto,
                     error_budget=budget,
-                    selection=selection, per_mesh=per_mesh, indirect_bounces=bounces, indirect_rays=indirect_rays)
+                    selection=selection, per_mesh=per_mesh, indirect_bounces=bounces, indirect_rays=indirect_rays,
+                    indirect_components=indirect_components)
 
 
 def _mesh_visibility(r, entry: dict, where: str, per_mesh: bool) -> tuple[str, int, int] | None:

@@ -40,7 +40,7 @@ constexpr std::uint16_t t(ElementType type) { return std::uint16_t(type); }
 // INDT (1.3): 3 colours x 9 order-3 SH coefficients per texel, for one unpaged lightmap.
 constexpr std::uint64_t kIndirectCoefficients = 27;
 constexpr const char* kIndirectNeedsOneLightmap =
-    "chunk INDT needs one unpaged lightmap (no pages, no representation sets)";
+    "indirect-light transfer needs one unpaged lightmap (no pages, no representation sets)";
 
 const KnownChunk kKnownChunks[] = {
     {chunk::metadata, {t(ElementType::text), 0}, 1, true},
@@ -64,6 +64,9 @@ const KnownChunk kKnownChunks[] = {
     // Required exactly when the representation-sets flag is set (validate_layout).
     {chunk::representation_sets, {t(ElementType::record), 0}, sizeof(RepresentationSetRecord), false},
     {chunk::indirect_transfer, {t(ElementType::f16), 0}, 4, false},
+    {chunk::indirect_mean, {t(ElementType::f32), 0}, 27, false},
+    {chunk::indirect_basis, {t(ElementType::f32), 0}, 27, false},
+    {chunk::indirect_weights, {t(ElementType::f16), 0}, 4, false},
 };
 
 const KnownChunk* known_chunk(std::uint32_t fourcc) {
@@ -432,11 +435,33 @@ BundleResult BundleReader::validate_visibility() {
   }
   if (!raw && pca_present == 0)
     return fail(BundleStatus::missing_chunk, "bundle has neither raw (VISR) nor PCA visibility");
-  if (has(chunk::indirect_transfer)) {
-    if (paged) return fail(BundleStatus::bad_chunk, kIndirectNeedsOneLightmap);
+  return validate_indirect(paged, texels);
+}
+
+// INDT, or INDM + INDB + INDW (format 1.3), against the one unpaged lightmap.
+BundleResult BundleReader::validate_indirect(bool paged, std::uint64_t texels) const {
+  const int pca_present =
+      int(has(chunk::indirect_mean)) + int(has(chunk::indirect_basis)) + int(has(chunk::indirect_weights));
+  const bool raw = has(chunk::indirect_transfer);
+  if (!raw && pca_present == 0) return BundleResult{};
+  if (paged) return fail(BundleStatus::bad_chunk, kIndirectNeedsOneLightmap);
+  if (pca_present != 0 && pca_present != 3)
+    return fail(BundleStatus::missing_chunk, "PCA-compressed indirect light needs all of INDM, INDB and INDW");
+  if (raw && pca_present == 3)
+    return fail(BundleStatus::bad_chunk,
+                "indirect-light transfer is stored raw (INDT) or PCA-compressed (INDM, INDB, INDW), not both");
+  if (raw) {
     if (entries_[find(chunk::indirect_transfer)].rows != layer_count(kIndirectCoefficients) * texels)
       return fail(BundleStatus::bad_chunk, "chunk INDT does not match the lightmap size");
+    return BundleResult{};
   }
+  if (entries_[find(chunk::indirect_mean)].rows != 1)
+    return fail(BundleStatus::bad_chunk, "chunk INDM must be one row of 27 values");
+  const std::uint64_t components = entries_[find(chunk::indirect_basis)].rows;
+  if (components < 1 || components > kIndirectCoefficients)
+    return fail(BundleStatus::bad_chunk, "chunk INDB must have 1..27 rows of 27 values");
+  if (entries_[find(chunk::indirect_weights)].rows != layer_count(components) * texels)
+    return fail(BundleStatus::bad_chunk, "chunk INDW does not match the lightmap size and component count");
   return BundleResult{};
 }
 
@@ -552,7 +577,9 @@ BundleResult BundleReader::validate_set_chunks() {
     return fail(BundleStatus::bad_chunk, "chunk VMSK does not match the lightmap size");
 
   const bool has_raw = has(chunk::visibility_raw);
-  if (has(chunk::indirect_transfer)) return fail(BundleStatus::bad_chunk, kIndirectNeedsOneLightmap);
+  if (has(chunk::indirect_transfer) || has(chunk::indirect_mean) || has(chunk::indirect_basis) ||
+      has(chunk::indirect_weights))
+    return fail(BundleStatus::bad_chunk, kIndirectNeedsOneLightmap);
   if (raw && !has_raw) return fail(BundleStatus::missing_chunk, "a raw representation set needs chunk VISR");
   if (has_raw && !raw) return fail(BundleStatus::bad_chunk, "chunk VISR without a raw representation set");
   if (has_raw && entries_[find(chunk::visibility_raw)].rows != total.visibility)
@@ -738,6 +765,9 @@ BundleResult BundleReader::check_contents(std::size_t index) const {
     case chunk::pca_basis:
     case chunk::pca_weights:
     case chunk::indirect_transfer:
+    case chunk::indirect_mean:
+    case chunk::indirect_basis:
+    case chunk::indirect_weights:
       if (!all_finite(data, e.size, e.element_type)) return fail(BundleStatus::invalid_contents, name + " has non-finite values");
       break;
     case chunk::validity:

@@ -15,6 +15,7 @@
 // methods with visibility take V from it instead.
 // With indirect_enabled (a bundle with chunk INDT) they add the bounced light
 //   I_ind = albedo Σ_j L'_cj T_cj(uv1)      (T: the baked transfer, colour-major, 9 c + j)
+// or, PCA-compressed, I_ind = albedo (d_0 + Σ_m w_m(uv1) d_m) with d_m = L' . (mean, basis_m)
 // per_mesh is not a code here: the renderer draws each submesh with its representation
 // set's raw, PCA or unoccluded code and that set's textures (format 1.2).
 // n is the normal-mapped normal (glTF tangent space, +Y green); h(n) the clamped cosine of
@@ -66,6 +67,8 @@ layout(binding = 5) uniform sampler2DShadow sun_shadow_map;
 layout(binding = 6) uniform sampler2DArray indirect_transfer;  // layer g: coefficients 4g..4g+3 of T (9 c + j)
 uniform bool indirect_enabled;      // the bundle's bounced light, for raw, PCA, classic PRT, unoccluded
 uniform vec3 indirect_light[9];     // order-3 lighting plus the analytic sun's projection, RGB
+uniform int indirect_components;    // > 0: the transfer PCA-compressed, its weights bound as indirect_transfer
+uniform vec3 indirect_vectors[28];  // PCA: d_0 (the mean's) and d_m per colour, L' dotted with each row
 
 // c_m = M_L^T b_m, (m, k): rgb of c_m[k]; m = 0 is the mean. N_H = 3 reads a uniform block
 // (fast on llvmpipe), N_H = 5 and 7 a storage buffer (65 x 49 vec4 outgrow a uniform block).
@@ -308,7 +311,15 @@ void main() {
       result *= clamp(ao / PI, 0.0, 1.0);
     }
   }
-  if (indirect_enabled) {
+  if (indirect_enabled && indirect_components > 0) {
+    vec3 bounced = indirect_vectors[0];
+    for (int g = 0; 4 * g < indirect_components; ++g) {
+      vec4 w = texture(indirect_transfer, vec3(lightmap_uv, float(g)));
+      for (int lane = 0; lane < 4 && 4 * g + lane < indirect_components; ++lane)
+        bounced += w[lane] * indirect_vectors[4 * g + lane + 1];
+    }
+    result += PI * bounced;
+  } else if (indirect_enabled) {
     vec3 bounced = vec3(0.0);
     for (int g = 0; g < 7; ++g) {
       vec4 t = texture(indirect_transfer, vec3(lightmap_uv, float(g)));

@@ -364,11 +364,22 @@ void Renderer::load_bundle(const BundleReader& bundle) {
   release_sets();
   has_raw_ = bundle.has(chunk::visibility_raw) && !bundle.has_representation_sets();
   if (has_raw_) make_array(visibility_texture_, require(bundle, chunk::visibility_raw), int(layer_count(coefficients)));
-  has_indirect_ = bundle.has(chunk::indirect_transfer);  // the reader allows it with one unpaged lightmap only
-  if (has_indirect_) {
+  // the reader allows the transfer with one unpaged lightmap only
+  has_indirect_ = bundle.has(chunk::indirect_transfer) || bundle.has(chunk::indirect_mean);
+  indirect_components_ = 0;
+  indirect_mean_basis_.clear();
+  if (bundle.has(chunk::indirect_transfer)) {
     const ChunkView transfer = require(bundle, chunk::indirect_transfer);
     make_layer_array(indirect_texture_, transfer.data, transfer.element_type, lightmap.width,
                      lightmap.height, int(layer_count(27)));
+  } else if (has_indirect_) {
+    const ChunkView mean = require(bundle, chunk::indirect_mean), basis = require(bundle, chunk::indirect_basis);
+    const ChunkView weights = require(bundle, chunk::indirect_weights);
+    indirect_components_ = int(basis.rows);
+    indirect_mean_basis_.assign(mean.as<float>(), mean.as<float>() + 27);
+    indirect_mean_basis_.insert(indirect_mean_basis_.end(), basis.as<float>(), basis.as<float>() + basis.rows * 27);
+    make_layer_array(indirect_texture_, weights.data, weights.element_type, lightmap.width, lightmap.height,
+                     int(layer_count(basis.rows)));
   }
   pca_components_ = 0;
   if (bundle.has_representation_sets()) {
@@ -696,6 +707,19 @@ void Renderer::render(RenderMethod method) {
         for (int c = 0; c < 3; ++c) light[3 * j + c] += float(sun_irradiance_[std::size_t(c)] * y[j]);
     }
     glUniform3fv(glGetUniformLocation(program_, "indirect_light"), 9, light);
+    glUniform1i(glGetUniformLocation(program_, "indirect_components"), indirect_components_);
+    if (indirect_components_ > 0) {
+      // d_m,c = Σ_j L'_cj v_m,(9c + j) for the mean (m = 0) and each basis row
+      std::vector<float> vectors(std::size_t(indirect_components_ + 1) * 3, 0.0f);
+      for (int m = 0; m <= indirect_components_; ++m)
+        for (int c = 0; c < 3; ++c) {
+          double sum = 0.0;
+          for (int j = 0; j < 9; ++j)
+            sum += double(light[3 * j + c]) * indirect_mean_basis_[std::size_t(m) * 27 + std::size_t(9 * c + j)];
+          vectors[std::size_t(m) * 3 + std::size_t(c)] = float(sum);
+        }
+      glUniform3fv(glGetUniformLocation(program_, "indirect_vectors"), indirect_components_ + 1, vectors.data());
+    }
     glBindTextureUnit(6, indirect_texture_);
   }
   glUniform1i(glGetUniformLocation(program_, "cosine_order"), cosine_order_);

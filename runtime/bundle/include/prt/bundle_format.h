@@ -79,6 +79,9 @@ inline constexpr std::uint32_t pca_weights = make_fourcc("PCAW");
 inline constexpr std::uint32_t vertex_pages = make_fourcc("VPAG");
 inline constexpr std::uint32_t representation_sets = make_fourcc("REPS");
 inline constexpr std::uint32_t indirect_transfer = make_fourcc("INDT");  // 1.3: bounced light, 27 float16 a texel
+inline constexpr std::uint32_t indirect_mean = make_fourcc("INDM");      // 1.3: or PCA-compressed: mean,
+inline constexpr std::uint32_t indirect_basis = make_fourcc("INDB");     // basis (M x 27)
+inline constexpr std::uint32_t indirect_weights = make_fourcc("INDW");   // and weights (M float16 a texel)
 }  // namespace chunk
 
 struct BundleHeader {

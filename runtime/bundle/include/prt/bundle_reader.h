@@ -121,6 +121,7 @@ class BundleReader {
   BundleResult validate_layout();
   BundleResult validate_lightmap();
   BundleResult validate_visibility();
+  BundleResult validate_indirect(bool paged, std::uint64_t texels) const;
   BundleResult read_representation_sets();
   BundleResult validate_set_chunks();
   BundleResult check_contents(std::size_t index) const;

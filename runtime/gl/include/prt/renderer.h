@@ -83,11 +83,13 @@ class Renderer {
   void set_sun_shadow_map(int resolution);
   int sun_shadow_map_resolution() const;
 
-  // Bounced light (a bundle with chunk INDT, format 1.3): raw, PCA, classic PRT and unoccluded
-  // add I_ind = albedo Σ_j L'_cj T_cj(uv1), T the baked order-3 transfer of diffusely bounced
-  // light (docs/baker.md, "Indirect light") and L' the first nine lighting coefficients plus,
-  // with the analytic sun on, the sun's own projection E y_j(s) (the sun is not in the SH
-  // then, but its light bounces). On by default where the bundle has the transfer.
+  // Bounced light (a bundle with chunk INDT, or INDM/INDB/INDW, format 1.3): raw, PCA, classic
+  // PRT and unoccluded add I_ind = albedo Σ_j L'_cj T_cj(uv1), T the baked order-3 transfer of
+  // diffusely bounced light (docs/baker.md, "Indirect light") and L' the first nine lighting
+  // coefficients plus, with the analytic sun on, the sun's own projection E y_j(s) (the sun is
+  // not in the SH then, but its light bounces). PCA-compressed, T = mean + Σ_m w_m basis_m, so
+  // per frame d_m,c = Σ_j L'_cj basis_m,cj and per pixel I_ind = albedo (d_0 + Σ_m w_m d_m).
+  // On by default where the bundle has the transfer.
   void set_indirect(bool enabled) { indirect_enabled_ = enabled; }
   bool indirect() const { return indirect_enabled_ && has_indirect_; }
   bool has_indirect() const { return has_indirect_; }
@@ -169,6 +171,8 @@ class Renderer {
   unsigned buffers_[7] = {0, 0, 0, 0, 0, 0, 0};  // five attributes, indices, lightmap pages
   unsigned visibility_texture_ = 0, lh_texture_ = 0, pca_texture_ = 0, pca_buffer_ = 0, indirect_texture_ = 0;
   bool has_indirect_ = false, indirect_enabled_ = true;
+  int indirect_components_ = 0;              // > 0: the transfer is PCA-compressed
+  std::vector<float> indirect_mean_basis_;   // (1 + M) x 27: mean, then the basis rows
   std::vector<unsigned> textures_;
   std::vector<Submesh> submeshes_;
   std::vector<SetResources> sets_;
