@@ -40,6 +40,8 @@ setting with it (", + indirect") and without."""
 from __future__ import annotations
 
 import argparse
+import platform
+import time
 import tempfile
 from pathlib import Path
 
@@ -235,6 +237,59 @@ def chart(path: Path, rows: list[dict]) -> None:
     print(f"wrote {path}")
 
 
+def sun_chart(path: Path, rows: list[dict], title: str) -> None:
+    """--sweep sun: error against the stored bytes a texel (visibility, plus the bounced
+    light's with --indirect) for each sun treatment, with and without baked bounces, the
+    Pareto front drawn and its points labelled (cosine order 3 only)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    treatments = {"sun in the SH": "tab:red", "analytic sun": "tab:blue", "shadow-mapped sun": "tab:green"}
+    points = []
+    for row in rows:
+        treatment = next((name for name in treatments if name in row["label"]), None)
+        if treatment is None or row["cosine_order"] != 3:
+            continue
+        stored = row["bytes_per_texel"] + row.get("indirect_bytes_per_texel", 0.0)
+        representation = row["label"].split(",")[0].replace("raw order", "raw")
+        points.append((stored, row["mean_relative_rmse"], treatment, bool(row.get("indirect")), representation,
+                       row["method"]))
+    figure, axis = plt.subplots(figsize=(7.5, 4.6))
+    for stored, error, treatment, bounced, _, method in points:
+        colour = treatments[treatment]
+        axis.scatter(stored, error, marker="s" if method == "pca" else "o", s=36, edgecolors=colour,
+                     facecolors=colour if bounced else "none", linewidths=1.3)
+    front, best = [], float("inf")
+    for point in sorted(points, key=lambda p: (p[0], p[1])):
+        if point[1] < best:
+            front.append(point)
+            best = point[1]
+    axis.plot([p[0] for p in front], [p[1] for p in front], color="0.4", linewidth=1, linestyle="--", zorder=0,
+              label="Pareto front")
+    for number, (stored, error, _, bounced, representation, _) in enumerate(front):
+        axis.annotate(representation + (" + bounces" if bounced else ""), (stored, error), fontsize=7,
+                      xytext=(6, 6 + 9 * (number % 2)), textcoords="offset points")
+    for treatment, colour in treatments.items():
+        axis.scatter([], [], marker="o", edgecolors=colour, facecolors=colour, label=f"{treatment}, + bounces")
+        axis.scatter([], [], marker="o", edgecolors=colour, facecolors="none", label=f"{treatment}")
+    axis.scatter([], [], marker="o", edgecolors="0.3", facecolors="none", label="raw visibility (circles)")
+    axis.scatter([], [], marker="s", edgecolors="0.3", facecolors="none", label="PCA (squares)")
+    axis.set_xlim(-5, max(p[0] for p in points) * 1.18 + 5)
+    axis.set_xlabel("stored bytes per lightmap texel (visibility + bounced light)")
+    axis.set_ylabel("relative RMSE vs Monte Carlo with bounces\n(sky, mean over the hours)")
+    axis.set_title(title, fontsize=9)
+    axis.set_ylim(bottom=0)
+    axis.grid(alpha=0.3)
+    axis.legend(fontsize=7, ncol=2, loc="upper right")
+    figure.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    figure.savefig(path, dpi=110)
+    plt.close(figure)
+    print(f"wrote {path}")
+
+
 def main(argv: list[str] | None = None) -> int:
     root = REPOSITORY
     parser = argparse.ArgumentParser(prog="prt-bench accuracy", description=__doc__,
@@ -369,6 +424,9 @@ def main(argv: list[str] | None = None) -> int:
             chart(args.chart, rows)
         elif args.sweep in SWEPT:
             sweep_chart(args.chart, rows, args.sweep)
+        elif args.sweep == "sun":
+            sun_chart(args.chart, rows, f"{args.scene.stem}, {width}x{height}, {args.samples} iterations, reference "
+                      f"with {args.bounces} bounces\n{platform.node() or 'this machine'}, {time.strftime('%Y-%m-%d')}")
         else:
             print(f"no chart for --sweep {args.sweep} (a table is the figure)")
     return 0
