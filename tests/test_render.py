@@ -760,3 +760,43 @@ def test_pca_compressed_bounced_light_matches_cpu_evaluation(renderer, scene, tm
     error = np.abs(bounced - cpu)
     assert np.all(error <= bound), (float(error.max()), float((error / bound).max()))
     assert np.abs(cpu).max() > 0.01
+
+
+def test_half_precision_table_matches_cpu_evaluation(renderer, scene):
+    """Renderer.lh_precision = "float16": the table is stored as RGBA16F (filled from the
+    mapped upload buffer as half floats); raw and classic PRT equal the CPU formula from the
+    independent float64 table within the float32 bounds plus the half rounding of every entry
+    (relative step 2^-11, filtered by the same bilinear weights), the texture read back holds
+    exactly float16 values, and switching back gives the float32 image bit for bit."""
+    order, path, bundle = scene
+    lighting = sun_lighting(order + 2)
+    setup_view(renderer, path, lighting)
+    single = renderer.render_image("raw")
+    rows, columns = interior_pixels(renderer)
+    evaluation = Evaluation(bundle, attributes_at(renderer, rows, columns))
+    renderer.lh_precision = "float16"
+    try:
+        assert renderer.lh_precision == "float16"
+        layers = renderer.lh_texture()
+        np.testing.assert_array_equal(layers, layers.astype(np.float16).astype(np.float32))
+        lh = IndependentLhTable(order, 3, lighting)
+        for method, geometric in (("raw", False), ("classic_prt", True)):
+            normals = evaluation.geometric if geometric else None
+
+            def formula(e, normals=normals):
+                return e.albedo / np.pi * np.einsum("pi,pic->pc", e.visibility(), e.lh_table(lh, normals=normals))
+
+            cpu = formula(evaluation)
+            half = evaluation.albedo / np.pi * np.einsum(
+                "pi,pic->pc", np.abs(evaluation.visibility()),
+                lh.lookup(evaluation.shading if normals is None else normals, np.abs(lh.values))) * 2.0 ** -11
+            bound = (ALBEDO_STEP * evaluation.textured[:, None] * np.abs(cpu / np.maximum(evaluation.albedo, 1e-12))
+                     + evaluation.tilt_spread(formula, NORMAL_TILT) + evaluation.lh_rounding(lh, normals=normals)
+                     + half + 1e-5 * np.abs(cpu) + 1e-6)
+            error = np.abs(renderer.render_image(method)[rows, columns].astype(np.float64) - cpu)
+            assert np.all(error <= bound), (method, float(error.max()), float((error / bound).max()))
+        with pytest.raises(ValueError, match="float32 or float16"):
+            renderer.lh_precision = "float8"
+    finally:
+        renderer.lh_precision = "float32"
+    np.testing.assert_array_equal(renderer.render_image("raw"), single)

@@ -186,6 +186,15 @@ void bind_renderer(py::module_& m) {
                     },
                     "The LH table's parameterisation: dual_paraboloid (default), octahedral, cube_map or\n"
                     "latitude_longitude (runtime/lh/include/prt/lh_parameterization.h).")
+      .def_property("lh_precision",
+                    [](PyRenderer& self) { return std::string(self.renderer->lh_half_precision() ? "float16" : "float32"); },
+                    [](PyRenderer& self, const std::string& name) {
+                      if (name != "float32" && name != "float16")
+                        throw py::value_error("lh_precision must be float32 or float16, got '" + name + "'");
+                      self.current().set_lh_half_precision(name == "float16");
+                    },
+                    "Storage of the LH table: float32 (RGBA32F, the default) or float16 (RGBA16F), uploaded through\n"
+                    "a persistently mapped buffer either way (Renderer::set_lh_half_precision).")
       .def_property("sun_shadow_map",
                     [](PyRenderer& self) { return self.renderer->sun_shadow_map_resolution(); },
                     [](PyRenderer& self, int resolution) {

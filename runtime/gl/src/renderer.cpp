@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 #include <limits>
 #include <stdexcept>
@@ -260,6 +261,7 @@ Renderer::Renderer(int width, int height) : width_(width), height_(height) {
 
 Renderer::~Renderer() {
   release_sets();
+  release_lh_upload();
   sun_shadow_.reset();
   glDeleteProgram(depth_program_);
   glDeleteQueries(1, &time_query_);
@@ -451,10 +453,44 @@ void Renderer::create_lh_texture() {
   glCreateTextures(GL_TEXTURE_2D_ARRAY, 1, &lh_texture_);
   const LhLayout layout = make_lh_layout(lh_parameterization_, kLhResolution);
   const std::uint64_t coefficients = std::uint64_t(visibility_order_) * visibility_order_;
-  glTextureStorage3D(lh_texture_, 1, GL_RGBA32F, layout.width, layout.height, GLsizei(3 * layer_count(coefficients)));
+  const GLsizei layers = GLsizei(3 * layer_count(coefficients));
+  glTextureStorage3D(lh_texture_, 1, lh_half_ ? GL_RGBA16F : GL_RGBA32F, layout.width, layout.height, layers);
   for (GLenum wrap : {GL_TEXTURE_WRAP_S, GL_TEXTURE_WRAP_T}) glTextureParameteri(lh_texture_, wrap, GL_CLAMP_TO_EDGE);
   glTextureParameteri(lh_texture_, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
   glTextureParameteri(lh_texture_, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+  // the upload buffer: two regions of one table each, mapped once for the renderer's life
+  release_lh_upload();
+  lh_region_bytes_ = std::size_t(layout.width) * layout.height * std::size_t(layers) * 4 * (lh_half_ ? 2 : 4);
+  lh_region_bytes_ = (lh_region_bytes_ + 255) & ~std::size_t(255);
+  const GLbitfield flags = GL_MAP_WRITE_BIT | GL_MAP_PERSISTENT_BIT | GL_MAP_COHERENT_BIT;
+  glCreateBuffers(1, &lh_upload_buffer_);
+  glNamedBufferStorage(lh_upload_buffer_, GLsizeiptr(2 * lh_region_bytes_), nullptr, flags);
+  lh_upload_mapping_ = glMapNamedBufferRange(lh_upload_buffer_, 0, GLsizeiptr(2 * lh_region_bytes_), flags);
+  if (!lh_upload_mapping_) throw std::runtime_error("the LH table's upload buffer could not be mapped");
+  lh_region_ = 0;
+}
+
+void Renderer::release_lh_upload() {
+  for (void*& fence : lh_fences_)
+    if (fence) {
+      glDeleteSync(static_cast<GLsync>(fence));
+      fence = nullptr;
+    }
+  if (lh_upload_buffer_) {
+    if (lh_upload_mapping_) glUnmapNamedBuffer(lh_upload_buffer_);
+    glDeleteBuffers(1, &lh_upload_buffer_);
+  }
+  lh_upload_buffer_ = 0;
+  lh_upload_mapping_ = nullptr;
+}
+
+void Renderer::set_lh_half_precision(bool half) {
+  if (half == lh_half_) return;
+  lh_half_ = half;
+  if (!lh_table_) return;
+  create_lh_texture();
+  build_lh_table();  // the lighting is kept
+  check_gl("the LH table's precision");
 }
 
 void Renderer::set_lh_parameterization(LhParameterization parameterization) {
@@ -513,22 +549,76 @@ void Renderer::set_environment(const float* rgb, int width, int height) {
   check_gl("the environment upload");
 }
 
-std::vector<float> Renderer::lh_texture_layers() const { return lh_layers_; }
+std::vector<float> Renderer::lh_texture_layers() const {
+  if (!lh_table_) return {};
+  const std::size_t layers = 3 * layer_count(std::uint64_t(visibility_order_) * visibility_order_);
+  std::vector<float> out(layers * lh_table_->texel_count() * 4);
+  glGetTextureImage(lh_texture_, 0, GL_RGBA, GL_FLOAT, GLsizei(out.size() * sizeof(float)), out.data());
+  return out;
+}
+
+namespace {
+
+// IEEE 754 binary32 -> binary16, round to nearest even (the LH values are finite; overflow
+// goes to infinity and tiny values to the subnormals, as a hardware conversion would).
+std::uint16_t to_half(float value) {
+  std::uint32_t bits;
+  std::memcpy(&bits, &value, 4);
+  const std::uint32_t sign = (bits >> 16) & 0x8000u;
+  const std::uint32_t magnitude = bits & 0x7FFFFFFFu;
+  if (magnitude >= 0x47800000u) return std::uint16_t(sign | (magnitude > 0x7F800000u ? 0x7E00u : 0x7C00u));
+  if (magnitude < 0x38800000u) {  // subnormal half (or zero): align the mantissa, then round
+    const std::uint32_t shift = 113u - (magnitude >> 23);
+    if (shift > 24u) return std::uint16_t(sign);
+    const std::uint32_t mantissa = (magnitude & 0x7FFFFFu) | 0x800000u;
+    std::uint32_t half = mantissa >> (shift + 13u);
+    const std::uint32_t rest = mantissa & ((1u << (shift + 13u)) - 1u), halfway = 1u << (shift + 12u);
+    if (rest > halfway || (rest == halfway && (half & 1u))) ++half;
+    return std::uint16_t(sign | half);
+  }
+  std::uint32_t half = ((magnitude - 0x38000000u) >> 13);
+  const std::uint32_t rest = magnitude & 0x1FFFu;
+  if (rest > 0x1000u || (rest == 0x1000u && (half & 1u))) ++half;
+  return std::uint16_t(sign | half);
+}
+
+}  // namespace
 
 void Renderer::upload_lh_table() {
-  // Rows (texel, coefficient * 3 + colour) -> layers (colour * L + g, texel, 4).
+  // Rows (texel, coefficient * 3 + colour) -> layers (colour * L + g, texel, 4), written once,
+  // straight into this frame's region of the mapped upload buffer (converted to half for a
+  // half table); the region's last upload must be done with it first (its fence).
   const std::size_t texels = lh_table_->texel_count(), stride = lh_table_->row_stride();
   const int coefficients = visibility_order_ * visibility_order_;
   const std::size_t layers = layer_count(coefficients);
-  lh_layers_.assign(3 * layers * texels * 4, 0.0f);
-  for (std::size_t t = 0; t < texels; ++t) {
-    const float* row = &lh_rows_[t * stride];
-    for (int i = 0; i < coefficients; ++i)
-      for (int c = 0; c < 3; ++c)
-        lh_layers_[((std::size_t(c) * layers + std::size_t(i / 4)) * texels + t) * 4 + std::size_t(i % 4)] = row[i * 3 + c];
+  if (void*& fence = lh_fences_[lh_region_]) {
+    glClientWaitSync(static_cast<GLsync>(fence), GL_SYNC_FLUSH_COMMANDS_BIT, GLuint64(1000000000));
+    glDeleteSync(static_cast<GLsync>(fence));
+    fence = nullptr;
   }
+  unsigned char* region = static_cast<unsigned char*>(lh_upload_mapping_) + std::size_t(lh_region_) * lh_region_bytes_;
+  auto write = [&](auto* out, auto convert) {
+    for (std::size_t c = 0; c < 3; ++c)
+      for (std::size_t g = 0; g < layers; ++g) {
+        auto* layer = out + (c * layers + g) * texels * 4;
+        for (std::size_t t = 0; t < texels; ++t) {
+          const float* row = &lh_rows_[t * stride];
+          for (std::size_t lane = 0; lane < 4; ++lane) {
+            const std::size_t i = 4 * g + lane;
+            layer[t * 4 + lane] = convert(i < std::size_t(coefficients) ? row[i * 3 + c] : 0.0f);
+          }
+        }
+      }
+  };
+  if (lh_half_) write(reinterpret_cast<std::uint16_t*>(region), to_half);
+  else write(reinterpret_cast<float*>(region), [](float v) { return v; });
+  glBindBuffer(GL_PIXEL_UNPACK_BUFFER, lh_upload_buffer_);
   glTextureSubImage3D(lh_texture_, 0, 0, 0, 0, lh_table_->layout().width, lh_table_->layout().height,
-                      GLsizei(3 * layers), GL_RGBA, GL_FLOAT, lh_layers_.data());
+                      GLsizei(3 * layers), GL_RGBA, lh_half_ ? GL_HALF_FLOAT : GL_FLOAT,
+                      reinterpret_cast<const void*>(std::uintptr_t(lh_region_) * lh_region_bytes_));
+  glBindBuffer(GL_PIXEL_UNPACK_BUFFER, 0);
+  lh_fences_[lh_region_] = glFenceSync(GL_SYNC_GPU_COMMANDS_COMPLETE, 0);
+  lh_region_ = 1 - lh_region_;
 }
 
 void Renderer::set_lighting(const float* coefficients, int order, bool update_tables) {

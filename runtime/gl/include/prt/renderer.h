@@ -118,6 +118,13 @@ class Renderer {
   // (2R x R); the table is rebuilt, the lighting kept.
   void set_lh_parameterization(LhParameterization parameterization);
   LhParameterization lh_parameterization() const { return lh_parameterization_; }
+  // Storage of the LH table: float32 (RGBA32F, the default) or half (RGBA16F: half the bytes
+  // to write and fetch, entries rounded to float16, relative step 2^-11). Either way the
+  // update's rows are repacked once, straight into a persistently mapped, double-buffered
+  // pixel-unpack buffer (converted to half there), and the texture is filled from it on the
+  // GPU side: no intermediate CPU copy, no driver-side copy of a client array.
+  void set_lh_half_precision(bool half);
+  bool lh_half_precision() const { return lh_half_; }
 
   void render(RenderMethod method);
   void read_pixels(float* rgba) const;  // height x width x 4, top row first
@@ -135,7 +142,7 @@ class Renderer {
   RenderMethod default_method() const;
   const FrameTimings& timings() const { return timings_; }
   const LhTable* lh_table() const { return lh_table_.get(); }
-  std::vector<float> lh_texture_layers() const;  // what the LH texture holds (for tests)
+  std::vector<float> lh_texture_layers() const;  // what the LH texture holds, read back (for tests)
 
  private:
   struct Submesh {
@@ -182,7 +189,14 @@ class Renderer {
   bool has_raw_ = false, base_level_only_ = false;
   std::vector<float> pca_vectors_input_;  // (M + 1) x N^2: mean, then the basis
   std::unique_ptr<LhTable> lh_table_;
-  std::vector<float> lh_rows_, lh_layers_;
+  std::vector<float> lh_rows_;
+  bool lh_half_ = false;
+  unsigned lh_upload_buffer_ = 0;       // persistently mapped, two regions of region_bytes_
+  void* lh_upload_mapping_ = nullptr;
+  std::size_t lh_region_bytes_ = 0;
+  int lh_region_ = 0;                   // the region the next upload writes
+  void* lh_fences_[2] = {nullptr, nullptr};  // GLsync of each region's last upload
+  void release_lh_upload();
   std::vector<float> lighting_;            // lighting_order^2 x 3
   float irradiance_[27] = {0};
   float view_projection_[16] = {0};
