@@ -11,6 +11,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdint>
+#include <immintrin.h>
 #include <cstring>
 #include <limits>
 #include <stdexcept>
@@ -582,6 +583,26 @@ std::uint16_t to_half(float value) {
   return std::uint16_t(sign | half);
 }
 
+// The half table's repack with F16C (four lanes a texel in one conversion), where the CPU has
+// it: the scalar to_half costs five times the update itself on this machine.
+__attribute__((target("f16c"))) void repack_half_f16c(const float* rows, std::size_t stride, std::size_t texels,
+                                                      int coefficients, std::size_t layers, std::uint16_t* out) {
+  for (std::size_t c = 0; c < 3; ++c)
+    for (std::size_t g = 0; g < layers; ++g) {
+      std::uint16_t* layer = out + (c * layers + g) * texels * 4;
+      for (std::size_t t = 0; t < texels; ++t) {
+        const float* row = rows + t * stride;
+        float lanes[4];
+        for (std::size_t lane = 0; lane < 4; ++lane) {
+          const std::size_t i = 4 * g + lane;
+          lanes[lane] = i < std::size_t(coefficients) ? row[i * 3 + c] : 0.0f;
+        }
+        const __m128i packed = _mm_cvtps_ph(_mm_loadu_ps(lanes), _MM_FROUND_TO_NEAREST_INT);
+        _mm_storel_epi64(reinterpret_cast<__m128i*>(layer + t * 4), packed);
+      }
+    }
+}
+
 }  // namespace
 
 void Renderer::upload_lh_table() {
@@ -610,8 +631,13 @@ void Renderer::upload_lh_table() {
         }
       }
   };
-  if (lh_half_) write(reinterpret_cast<std::uint16_t*>(region), to_half);
-  else write(reinterpret_cast<float*>(region), [](float v) { return v; });
+  static const bool f16c = __builtin_cpu_supports("f16c");
+  if (lh_half_ && f16c)
+    repack_half_f16c(lh_rows_.data(), stride, texels, coefficients, layers, reinterpret_cast<std::uint16_t*>(region));
+  else if (lh_half_)
+    write(reinterpret_cast<std::uint16_t*>(region), to_half);
+  else
+    write(reinterpret_cast<float*>(region), [](float v) { return v; });
   glBindBuffer(GL_PIXEL_UNPACK_BUFFER, lh_upload_buffer_);
   glTextureSubImage3D(lh_texture_, 0, 0, 0, 0, lh_table_->layout().width, lh_table_->layout().height,
                       GLsizei(3 * layers), GL_RGBA, lh_half_ ? GL_HALF_FLOAT : GL_FLOAT,
