@@ -3,9 +3,13 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <vector>
 #include <random>
 
+#include "prt/half_float.h"
 #include "prt/lh_table.h"
+
+#include <immintrin.h>
 
 namespace prt {
 namespace {
@@ -65,4 +69,26 @@ TEST(LhTable, PathAndParameterizationNamesParseBack) {
   EXPECT_FALSE(parse_lh_parameterization("cube").has_value());
 }
 
+}  // namespace prt
+
+namespace prt {
+namespace {
+
+__attribute__((target("f16c"))) std::uint16_t hardware_half(float value) {
+  return std::uint16_t(_mm_extract_epi16(_mm_cvtps_ph(_mm_set_ss(value), _MM_FROUND_TO_NEAREST_INT), 0));
+}
+
+// The software conversion rounds as F16C does: normals, ties to even, subnormals, zero,
+// overflow to infinity, both signs, over a dense sweep of magnitudes.
+TEST(HalfFloat, MatchesTheHardwareConversion) {
+  if (!__builtin_cpu_supports("f16c")) GTEST_SKIP() << "no F16C to compare with";
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<float> exponent(-30.0f, 17.0f);
+  std::vector<float> values = {0.0f, -0.0f, 1.0f, -1.0f, 65504.0f, 65520.0f, 1e6f, 6.1035156e-05f, 5.9604645e-08f,
+                               2.9802322e-08f, 1.0f + 1.0f / 2048.0f, 1.0f + 3.0f / 2048.0f};
+  for (int i = 0; i < 200000; ++i) values.push_back((i % 2 ? -1.0f : 1.0f) * std::exp2(exponent(rng)));
+  for (float v : values) ASSERT_EQ(float_to_half(v), hardware_half(v)) << v;
+}
+
+}  // namespace
 }  // namespace prt

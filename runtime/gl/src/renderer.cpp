@@ -3,6 +3,7 @@
 #include <glad/gl.h>
 
 #include "prt/clamped_cosine.h"
+#include "prt/half_float.h"
 #include "prt/sh.h"
 #include "prt/sky.h"
 #include "prt/limits.h"
@@ -560,29 +561,6 @@ std::vector<float> Renderer::lh_texture_layers() const {
 
 namespace {
 
-// IEEE 754 binary32 -> binary16, round to nearest even (the LH values are finite; overflow
-// goes to infinity and tiny values to the subnormals, as a hardware conversion would).
-std::uint16_t to_half(float value) {
-  std::uint32_t bits;
-  std::memcpy(&bits, &value, 4);
-  const std::uint32_t sign = (bits >> 16) & 0x8000u;
-  const std::uint32_t magnitude = bits & 0x7FFFFFFFu;
-  if (magnitude >= 0x47800000u) return std::uint16_t(sign | (magnitude > 0x7F800000u ? 0x7E00u : 0x7C00u));
-  if (magnitude < 0x38800000u) {  // subnormal half (or zero): align the mantissa, then round
-    const std::uint32_t shift = 113u - (magnitude >> 23);
-    if (shift > 24u) return std::uint16_t(sign);
-    const std::uint32_t mantissa = (magnitude & 0x7FFFFFu) | 0x800000u;
-    std::uint32_t half = mantissa >> (shift + 13u);
-    const std::uint32_t rest = mantissa & ((1u << (shift + 13u)) - 1u), halfway = 1u << (shift + 12u);
-    if (rest > halfway || (rest == halfway && (half & 1u))) ++half;
-    return std::uint16_t(sign | half);
-  }
-  std::uint32_t half = ((magnitude - 0x38000000u) >> 13);
-  const std::uint32_t rest = magnitude & 0x1FFFu;
-  if (rest > 0x1000u || (rest == 0x1000u && (half & 1u))) ++half;
-  return std::uint16_t(sign | half);
-}
-
 // The half table's repack with F16C (four lanes a texel in one conversion), where the CPU has
 // it: the scalar to_half costs five times the update itself on this machine.
 __attribute__((target("f16c"))) void repack_half_f16c(const float* rows, std::size_t stride, std::size_t texels,
@@ -635,7 +613,7 @@ void Renderer::upload_lh_table() {
   if (lh_half_ && f16c)
     repack_half_f16c(lh_rows_.data(), stride, texels, coefficients, layers, reinterpret_cast<std::uint16_t*>(region));
   else if (lh_half_)
-    write(reinterpret_cast<std::uint16_t*>(region), to_half);
+    write(reinterpret_cast<std::uint16_t*>(region), float_to_half);
   else
     write(reinterpret_cast<float*>(region), [](float v) { return v; });
   glBindBuffer(GL_PIXEL_UNPACK_BUFFER, lh_upload_buffer_);
