@@ -28,7 +28,8 @@ namespace {
 constexpr int kCoefficients = 9;  // order 3
 constexpr int kTransfer = 3 * kCoefficients;
 constexpr double kPi = 3.14159265358979323846;
-constexpr std::uint32_t kIndirectSeed = 0x1d1ec7u;  // keeps these directions apart from the visibility bake's
+constexpr std::uint32_t kIndirectSeed = 0x1d1ec7u;
+constexpr std::size_t kRaysPerBatch = 64;  // traced in 16-wide packets  // keeps these directions apart from the visibility bake's
 
 void validate(const TriangleMesh& mesh, const float* positions, const float* normals, const std::uint8_t* validity,
               int width, int height, const IndirectSettings& settings) {
@@ -143,31 +144,41 @@ IndirectResult bake_indirect(const TriangleMesh& mesh, const SceneAlbedo& albedo
         tangent_frame(n, &tangent, &bitangent);
         const TexelSequence sequence(t, settings.seed ^ kIndirectSeed);
         double direct[kCoefficients] = {};
-        for (std::size_t k = 0; k < rays; ++k) {
-          float u0, u1;
-          sequence.point(std::uint32_t(k), &u0, &u1);
-          const float r = std::sqrt(u0), phi = float(2.0 * kPi) * u1;
-          const Vec3 d = normalize(tangent * (r * std::cos(phi)) + bitangent * (r * std::sin(phi)) +
-                                   n * std::sqrt(std::max(0.0f, 1.0f - u0)));
-          Tracer::Hit hit;
-          ++local_rays;
-          if (!tracer.closest_hit(origin, d, std::numeric_limits<float>::infinity(), &hit)) {
-            float y[kCoefficients];
-            evaluate(d.x, d.y, d.z, y);
-            for (int j = 0; j < kCoefficients; ++j) direct[j] += y[j];
-            continue;
+        for (std::size_t first = 0; first < rays; first += kRaysPerBatch) {
+          const int batch = int(std::min(kRaysPerBatch, rays - first));
+          Vec3 origins[kRaysPerBatch], directions[kRaysPerBatch];
+          Tracer::Hit hits[kRaysPerBatch];
+          std::uint8_t found[kRaysPerBatch];
+          for (int k = 0; k < batch; ++k) {
+            float u0, u1;
+            sequence.point(std::uint32_t(first + std::size_t(k)), &u0, &u1);
+            const float r = std::sqrt(u0), phi = float(2.0 * kPi) * u1;
+            directions[k] = normalize(tangent * (r * std::cos(phi)) + bitangent * (r * std::sin(phi)) +
+                                      n * std::sqrt(std::max(0.0f, 1.0f - u0)));
+            origins[k] = origin;
           }
-          ++local_hits;
-          Landing landing;
-          if (!reader.land(hit, &landing)) {
-            ++local_unlit;
-            continue;
+          tracer.closest_hit_batch(origins, directions, batch, hits, found);
+          local_rays += std::uint64_t(batch);
+          for (int k = 0; k < batch; ++k) {
+            const Vec3 d = directions[k];
+            if (!found[k]) {
+              float y[kCoefficients];
+              evaluate(d.x, d.y, d.z, y);
+              for (int j = 0; j < kCoefficients; ++j) direct[j] += y[j];
+              continue;
+            }
+            ++local_hits;
+            Landing landing;
+            if (!reader.land(hits[k], &landing)) {
+              ++local_unlit;
+              continue;
+            }
+            double a[3];
+            albedo_at.at(hits[k], a);
+            if (!(a[0] > 0.0 || a[1] > 0.0 || a[2] > 0.0)) continue;  // reflects nothing
+            for (int c = 0; c < 3; ++c) landing.albedo[c] = float(a[c]);
+            landings[t].push_back(landing);
           }
-          double a[3];
-          albedo_at.at(hit, a);
-          if (!(a[0] > 0.0 || a[1] > 0.0 || a[2] > 0.0)) continue;  // reflects nothing
-          for (int c = 0; c < 3; ++c) landing.albedo[c] = float(a[c]);
-          landings[t].push_back(landing);
         }
         for (int j = 0; j < kCoefficients; ++j) result.direct[t * kCoefficients + j] = float(direct[j] / double(rays));
       }

@@ -64,6 +64,53 @@ struct Tracer {
     return true;
   }
 
+  // Closest hits of `count` rays (tnear 0, tfar infinity) in 16-wide packets: found[i] = 1 and
+  // hits[i] filled where ray i hits something.
+  void closest_hit_batch(const Vec3* origins, const Vec3* directions, int count, Hit* hits,
+                         std::uint8_t* found) const {
+    RTCIntersectContext context;
+    rtcInitIntersectContext(&context);
+    context.flags = RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
+    for (int first = 0; first < count; first += 16) {
+      const int n = std::min(16, count - first);
+      alignas(64) RTCRayHit16 packet;
+      alignas(64) int valid[16];
+      for (int i = 0; i < 16; ++i) {
+        const int k = first + std::min(i, n - 1);
+        valid[i] = i < n ? -1 : 0;
+        packet.ray.org_x[i] = origins[k].x;
+        packet.ray.org_y[i] = origins[k].y;
+        packet.ray.org_z[i] = origins[k].z;
+        packet.ray.dir_x[i] = directions[k].x;
+        packet.ray.dir_y[i] = directions[k].y;
+        packet.ray.dir_z[i] = directions[k].z;
+        packet.ray.tnear[i] = 0.0f;
+        packet.ray.tfar[i] = std::numeric_limits<float>::infinity();
+        packet.ray.time[i] = 0.0f;
+        packet.ray.mask[i] = 0xFFFFFFFFu;
+        packet.ray.id[i] = unsigned(i);
+        packet.ray.flags[i] = 0;
+        packet.hit.geomID[i] = RTC_INVALID_GEOMETRY_ID;
+        packet.hit.primID[i] = RTC_INVALID_GEOMETRY_ID;
+      }
+      rtcIntersect16(valid, scene, &context, &packet);
+      for (int i = 0; i < n; ++i) {
+        found[first + i] = packet.hit.geomID[i] != RTC_INVALID_GEOMETRY_ID;
+        if (!found[first + i]) continue;
+        Hit& hit = hits[first + i];
+        hit.t = packet.ray.tfar[i];
+        hit.triangle = packet.hit.primID[i];
+        hit.u = packet.hit.u[i];
+        hit.v = packet.hit.v[i];
+        const std::uint32_t* tri = mesh.indices + 3 * std::size_t(hit.triangle);
+        const Vec3 p0 = load3(mesh.positions + 3 * std::size_t(tri[0]));
+        const Vec3 p1 = load3(mesh.positions + 3 * std::size_t(tri[1]));
+        const Vec3 p2 = load3(mesh.positions + 3 * std::size_t(tri[2]));
+        hit.face_normal = normalize(cross(p1 - p0, p2 - p0));
+      }
+    }
+  }
+
   // Closest hit: returns t (infinity on a miss) and the hit triangle's unit face normal.
   float intersect(Vec3 origin, Vec3 direction, float tfar, Vec3* face_normal) const {
     Hit hit;
