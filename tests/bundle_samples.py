@@ -7,7 +7,7 @@ import zlib
 
 import numpy as np
 
-from prt.bundle import (Bundle, PcaVisibility, RepresentationSet, Texture, build_mip_chain, material_record,
+from prt.bundle import (Bundle, ClusteredPcaVisibility, PcaVisibility, RepresentationSet, Texture, build_mip_chain, material_record,
                         submesh_records)
 from prt.bundle import format as fmt
 
@@ -79,7 +79,8 @@ def sample_bundle(order=3, lightmap=(8, 6), visibility_dtype=np.float16, pca_com
 
 def sets_bundle(seed=0, visibility_dtype=np.float16, kinds=("raw", "pca", "none")) -> Bundle:
     """Format 1.2: the sample grid's triangles in thirds, one representation set each (by
-    default raw order 3 on a 4x4 page, PCA order 4 with 2 components on two 2x3 pages, none)."""
+    default raw order 3 on a 4x4 page, PCA order 4 with 2 components on two 2x3 pages, none;
+    "cpca" (1.4): order 3, 3 clusters of 2 components on two 3x2 pages)."""
     rng = np.random.default_rng(seed)
     bundle = sample_bundle(order=3, seed=seed)
     sets = []
@@ -91,6 +92,11 @@ def sets_bundle(seed=0, visibility_dtype=np.float16, kinds=("raw", "pca", "none"
             sets.append(RepresentationSet("pca", 4, rng.random((2, 3, 2)) > 0.1, pca=PcaVisibility(
                 mean=rng.normal(size=16).astype(np.float32), basis=rng.normal(size=(2, 16)).astype(np.float32),
                 weights=rng.normal(size=(2, 3, 2, 2)).astype(np.float16))))
+        elif kind == "cpca":
+            sets.append(RepresentationSet("cpca", 3, rng.random((2, 2, 3)) > 0.1, pca=ClusteredPcaVisibility(
+                means=rng.normal(size=(3, 9)).astype(np.float32), bases=rng.normal(size=(3, 2, 9)).astype(np.float32),
+                weights=rng.normal(size=(2, 2, 3, 2)).astype(np.float16),
+                clusters=rng.integers(0, 3, size=(2, 2, 3)).astype(np.uint8))))
         else:
             sets.append(RepresentationSet("none"))
     triangles = len(bundle.indices)
@@ -125,11 +131,15 @@ def write_fuzz_seeds(directory) -> list:
         "indirect": dict(order=3, indirect=True),
         "indirect_pca": dict(order=3, indirect_components=5),
         "sets": None,
+        "sets_cpca": None,
     }
     paths = []
     for name, settings in variants.items():
         path = directory / f"{name}.prtb"
-        bundle = sets_bundle() if settings is None else sample_bundle(**settings)
+        if settings is None:
+            bundle = sets_bundle(kinds=("raw", "cpca", "none", "pca") if name == "sets_cpca" else ("raw", "pca", "none"))
+        else:
+            bundle = sample_bundle(**settings)
         if name == "raw16":  # a camera hint for the viewers' JSON parsing (prt::bundle_view)
             bundle.metadata["camera"] = {"eye": [3.0, 2.0, 3.5], "target": [0.5, 0.0, 0.5], "fov": 45.0}
         write_bundle(path, bundle)
@@ -176,7 +186,10 @@ def _assert_same_visibility(a, b):
     if a.pca is None:
         assert b.pca is None
     else:
-        for name in ("mean", "basis", "weights"):
+        assert type(a.pca) is type(b.pca)
+        names = ("means", "bases", "weights", "clusters") if isinstance(a.pca, ClusteredPcaVisibility) else (
+            "mean", "basis", "weights")
+        for name in names:
             np.testing.assert_array_equal(getattr(a.pca, name), getattr(b.pca, name), err_msg=name)
 
 

@@ -61,13 +61,16 @@ def write_table(data: bytearray, table: np.ndarray) -> None:
 
 SAMPLES = {"raw16 + PCA": dict(), "raw32, order 6": dict(order=6, visibility_dtype=np.float32, pca_components=0),
            "PCA only": dict(raw=False, pca_components=3), "paged (1.1)": dict(pages=3),
-           "representation sets (1.2)": None, "indirect light (1.3)": dict(indirect=True),
+           "representation sets (1.2)": None, "CPCA sets (1.4)": ("raw", "cpca", "none", "pca"),
+           "indirect light (1.3)": dict(indirect=True),
            "indirect light PCA (1.3)": dict(indirect_components=5)}
 
 
 def sample_bytes(name: str) -> bytes:
     settings = SAMPLES[name]
-    return encode_bundle(sets_bundle() if settings is None else sample_bundle(**settings))
+    if settings is None or isinstance(settings, tuple):
+        return encode_bundle(sets_bundle(kinds=settings or ("raw", "pca", "none")))
+    return encode_bundle(sample_bundle(**settings))
 
 
 @pytest.mark.parametrize("sample", SAMPLES)
@@ -100,7 +103,7 @@ def interesting(rng, old: int, bits: int) -> int:
     return int(choices[int(rng.integers(len(choices)))]) % (1 << bits)
 
 
-@pytest.mark.parametrize("sample", ["raw16 + PCA", "representation sets (1.2)"])
+@pytest.mark.parametrize("sample", ["raw16 + PCA", "representation sets (1.2)", "CPCA sets (1.4)"])
 @pytest.mark.parametrize("seed", range(25))
 def test_structural_mutations_get_the_same_verdict(sample, seed):
     """Header and chunk-table fields set to edge values with every CRC recomputed, so that the
@@ -202,9 +205,12 @@ RULES = {
 }
 
 
-def sets_patched(fourcc: bytes, offset: int, value: bytes) -> bytes:
+CPCA_KINDS = ("cpca", "none")
+
+
+def sets_patched(fourcc: bytes, offset: int, value: bytes, kinds=("raw", "pca", "none")) -> bytes:
     """The representation-sets sample with `value` written at `offset` in `fourcc`, CRCs fixed."""
-    data = bytearray(encode_bundle(sets_bundle()))
+    data = bytearray(encode_bundle(sets_bundle(kinds=kinds)))
     at = parse_layout(memoryview(bytes(data))).chunks[fourcc].offset + offset
     data[at:at + len(value)] = value
     fix_chunk_crc(data, fourcc)
@@ -235,14 +241,16 @@ SET_RULES = {
     "REPS without the flag": (lambda: bytes(rewrite_header(bytearray(encode_bundle(sets_bundle())), flags=0)),
                               "chunk REPS belongs to a bundle with representation sets only"),
     "unknown kind": (lambda: sets_patched(b"REPS", 0, u32(0)),
-                     r"representation set 0: kind 0 is not 1 \(raw\), 2 \(PCA\) or 3 \(none\)"),
-    "set reserved": (lambda: sets_patched(b"REPS", 32 + 24, u32(1)),
+                     r"representation set 0: kind 0 is not 1 \(raw\), 2 \(PCA\), 3 \(none\) or 4 \(CPCA\)"),
+    "set reserved": (lambda: sets_patched(b"REPS", 32 + 28, u32(1)),
                      "representation set 1: reserved fields are not zero"),
+    "PCA with clusters": (lambda: sets_patched(b"REPS", 32 + 24, u32(1)),
+                          "representation set 1: only a CPCA set has clusters"),
     "none with an order": (lambda: sets_patched(b"REPS", 64 + 4, u32(3)),
                            "representation set 2: a set of kind none has no order, components or texels"),
     "order 9": (lambda: sets_patched(b"REPS", 4, u32(9)), "representation set 0: visibility order 9 outside 2..8"),
     "raw with components": (lambda: sets_patched(b"REPS", 8, u32(1)),
-                            "representation set 0: only a PCA set has components"),
+                            "representation set 0: only a PCA or CPCA set has components"),
     "65 components": (lambda: sets_patched(b"REPS", 32 + 8, u32(65)),
                       "representation set 1: 65 PCA components outside 1..64"),
     "zero width": (lambda: sets_patched(b"REPS", 12, u32(0)),
@@ -264,6 +272,20 @@ SET_RULES = {
                                     "submesh 0 names representation set 5, but there are 3"),
     "page of a set out of range": (lambda: sets_patched(b"VPAG", 0, np.uint16(2).tobytes()),
                                    "chunk VPAG names page 2 of 2"),
+    # CPCA (1.4), the sample's sets: 0 CPCA order 3, 3 clusters of 2 components on two 3x2 pages, 1 none
+    "CPCA without clusters": (lambda: sets_patched(b"REPS", 24, u32(0), CPCA_KINDS),
+                              r"representation set 0: 0 CPCA clusters outside 1..256"),
+    "CPCA with 257 clusters": (lambda: sets_patched(b"REPS", 24, u32(257), CPCA_KINDS),
+                               r"representation set 0: 257 CPCA clusters outside 1..256"),
+    "CPCA with another cluster count": (lambda: sets_patched(b"REPS", 24, u32(2), CPCA_KINDS),
+                                        "chunk PCAM does not match the representation sets"),
+    "no CLID": (lambda: renamed(encode_bundle(sets_bundle(kinds=CPCA_KINDS)), b"CLID"),
+                "a CPCA representation set needs chunk CLID"),
+    "CLID without CPCA": (lambda: with_chunks(sets_bundle(), [(b"CLID", fmt.U8, 1, 4, bytes(4))]),
+                          "chunk CLID without a CPCA representation set"),
+    "a cluster that does not exist": (lambda: sets_patched(b"CLID", 5, bytes([3]), CPCA_KINDS),
+                                      "chunk CLID names cluster 3 of a set with 3"),
+    "CLID of another size": (lambda: cpca_with_clusters(bytes(11)), "chunk CLID does not match the representation sets"),
 }
 
 
@@ -272,6 +294,20 @@ def with_chunks(bundle, extra: list) -> bytes:
     from prt.bundle import writer
 
     chunks = writer.build_chunks(bundle) + extra
+    original = writer.build_chunks, writer.validate
+    writer.build_chunks, writer.validate = (lambda _: chunks), (lambda _: None)
+    try:
+        return encode_bundle(bundle)
+    finally:
+        writer.build_chunks, writer.validate = original
+
+
+def cpca_with_clusters(numbers: bytes) -> bytes:
+    """The CPCA sample with chunk CLID replaced by `numbers`."""
+    from prt.bundle import writer
+
+    bundle = sets_bundle(kinds=CPCA_KINDS)
+    chunks = [c for c in writer.build_chunks(bundle) if c[0] != b"CLID"] + [(b"CLID", fmt.U8, 1, len(numbers), numbers)]
     original = writer.build_chunks, writer.validate
     writer.build_chunks, writer.validate = (lambda _: chunks), (lambda _: None)
     try:

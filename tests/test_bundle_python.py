@@ -108,6 +108,43 @@ def test_representation_sets_round_trip_as_format_1_2(tmp_path, kinds, dtype):
     assert (b"VISR" in layout.chunks) == ("raw" in kinds) and (b"PCAW" in layout.chunks) == ("pca" in kinds)
 
 
+@pytest.mark.parametrize("kinds", [("cpca",), ("raw", "cpca", "none", "pca"), ("cpca", "pca", "cpca")])
+def test_cpca_sets_round_trip_as_format_1_4(tmp_path, kinds):
+    """A CPCA set keeps its K means, K bases, weights and a cluster number a texel; its
+    means and bases follow the PCA sets' in PCAM and PCAB in set order, its cluster numbers
+    are chunk CLID, and the file is 1.4."""
+    bundle = sets_bundle(kinds=kinds)
+    path = tmp_path / "cpca.prtb"
+    write_bundle(path, bundle)
+    back = read_bundle(path)
+    assert_same(bundle, back)
+    assert back.metadata["format_version"] == "1.4"
+    layout = parse_layout(memoryview(path.read_bytes()))
+    assert layout.minor == 4 and b"CLID" in layout.chunks
+    sets = [item for item in bundle.representation_sets if item.kind in ("pca", "cpca")]
+    assert layout.chunks[b"PCAM"].rows == sum(max(item.clusters, 1) * item.visibility_order ** 2 for item in sets)
+    assert layout.chunks[b"CLID"].rows == sum(item.pca.clusters.size for item in sets if item.kind == "cpca")
+    cpca = next(item for item in back.representation_sets if item.kind == "cpca")
+    texel = cpca.pca.clusters[1, 0, 2]
+    np.testing.assert_allclose(cpca.pca.reconstruct()[1, 0, 2], cpca.pca.means[texel].astype(np.float64)
+                               + cpca.pca.weights[1, 0, 2].astype(np.float64) @ cpca.pca.bases[texel])
+
+
+@pytest.mark.parametrize("mutate,message", [
+    (lambda s: setattr(s.pca, "clusters", np.full_like(s.pca.clusters, 3)), "names a CPCA cluster that does not exist"),
+    (lambda s: setattr(s.pca, "clusters", s.pca.clusters.astype(np.int64)), "CPCA clusters"),
+    (lambda s: setattr(s.pca, "bases", np.zeros((2, 2, 9), np.float32)), "CPCA bases"),
+    (lambda s: setattr(s.pca, "means", np.zeros((257, 9), np.float32)), "clusters outside 1..256"),
+    (lambda s: setattr(s.pca, "weights", np.zeros((2, 2, 3, 3), np.float16)), "CPCA weights"),
+])
+def test_writer_refuses_bad_cpca_sets(tmp_path, mutate, message):
+    bundle = sets_bundle(kinds=("cpca", "none"))
+    mutate(bundle.representation_sets[0])
+    with pytest.raises(BundleError, match=message):
+        write_bundle(tmp_path / "bad.prtb", bundle)
+    assert list(tmp_path.iterdir()) == []
+
+
 def test_set_data_lies_in_set_order():
     """A set's slice of a shared chunk starts where the previous set of its kind ends: the
     second raw set's layers follow the first's."""

@@ -31,6 +31,7 @@ const char* representation_kind_name(std::uint32_t kind) {
   switch (RepresentationKind(kind)) {
     case RepresentationKind::raw: return "raw";
     case RepresentationKind::pca: return "pca";
+    case RepresentationKind::cpca: return "cpca";
     default: return "none";
   }
 }
@@ -129,11 +130,13 @@ void bind_bundle_reader(py::module_& m) {
           d["width"] = r.width;
           d["height"] = r.height;
           d["pages"] = r.pages;
+          d["clusters"] = r.clusters;
           d["mask_row"] = set.mask_row;
           d["visibility_row"] = set.visibility_row;
           d["pca_mean_row"] = set.pca_mean_row;
           d["pca_basis_row"] = set.pca_basis_row;
           d["pca_weights_row"] = set.pca_weights_row;
+          d["cluster_row"] = set.cluster_row;
           out.append(d);
         }
         return out;

@@ -183,15 +183,15 @@ class Mutator {
   }
 
  private:
-  // One u32 field of one REPS record (kind, order, components, size, pages, reserved):
-  // kinds 0..4 and values at the edges of the order, component, size and page limits, so
+  // One u32 field of one REPS record (kind, order, components, size, pages, clusters, reserved):
+  // kinds 0..5 and values at the edges of the order, component, cluster, size and page limits, so
   // that each record rule is crossed from both sides.
   void mutate_set_record(Bytes& b, const ChunkEntry& e) {
     const std::uint64_t records = e.size / sizeof(prt::RepresentationSetRecord);
     if (records == 0) return;
     const std::uint64_t at = e.offset + below(records) * sizeof(prt::RepresentationSetRecord) +
                              below(sizeof(prt::RepresentationSetRecord) / 4) * 4;
-    const std::uint32_t edges[] = {0, 1, 2, 3, 4, 7, 8, 9, 63, 64, 65, 2047, 2048, 2049, 16383, 16384, 16385,
+    const std::uint32_t edges[] = {0, 1, 2, 3, 4, 5, 7, 8, 9, 63, 64, 65, 255, 256, 257, 2047, 2048, 2049, 16383, 16384, 16385,
                                    0xFFFFFFFFu, std::uint32_t(rng_())};
     const std::uint32_t value = edges[below(std::size(edges))];
     std::memcpy(b.data() + at, &value, 4);
@@ -228,10 +228,18 @@ std::uint64_t consume_sets(const prt::BundleReader& reader) {
     sum += slice_sum(reader, prt::chunk::validity, set.mask_row, texels);
     if (kind == prt::RepresentationKind::raw) {
       sum += slice_sum(reader, prt::chunk::visibility_raw, set.visibility_row, prt::layer_count(coefficients) * texels);
-    } else {
-      sum += slice_sum(reader, prt::chunk::pca_mean, set.pca_mean_row, coefficients);
-      sum += slice_sum(reader, prt::chunk::pca_basis, set.pca_basis_row, r.components * coefficients);
+    } else {  // PCA: one mean and basis; CPCA: one per cluster, and a cluster number a texel
+      const std::uint64_t bases = kind == prt::RepresentationKind::cpca ? r.clusters : 1;
+      sum += slice_sum(reader, prt::chunk::pca_mean, set.pca_mean_row, bases * coefficients);
+      sum += slice_sum(reader, prt::chunk::pca_basis, set.pca_basis_row, bases * r.components * coefficients);
       sum += slice_sum(reader, prt::chunk::pca_weights, set.pca_weights_row, prt::layer_count(r.components) * texels);
+      if (kind == prt::RepresentationKind::cpca) {
+        sum += slice_sum(reader, prt::chunk::cpca_clusters, set.cluster_row, texels);
+        prt::ChunkView clusters;
+        if (!reader.chunk(prt::chunk::cpca_clusters, &clusters)) std::abort();
+        for (std::uint64_t i = 0; i < texels; ++i)  // the renderer indexes the set's bases with them
+          if (clusters.data[set.cluster_row + i] >= r.clusters) std::abort();
+      }
     }
   }
   return sum;

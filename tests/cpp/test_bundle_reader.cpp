@@ -197,9 +197,9 @@ constexpr std::uint32_t kNone = std::uint32_t(RepresentationKind::none);
 TestBundle three_sets() {
   TestBundle b = geometry(3);
   b.put_records(chunk::representation_sets,
-                std::vector<RepresentationSetRecord>{{kRaw, 3, 0, 4, 4, 1, {0, 0}},
-                                                     {kPca, 4, 2, 2, 2, 2, {0, 0}},
-                                                     {kNone, 0, 0, 0, 0, 0, {0, 0}}});
+                std::vector<RepresentationSetRecord>{{kRaw, 3, 0, 4, 4, 1, 0, 0},
+                                                     {kPca, 4, 2, 2, 2, 2, 0, 0},
+                                                     {kNone, 0, 0, 0, 0, 0, 0, 0}});
   b.put_records(chunk::lightmap, std::vector<LightmapRecord>{{0, 0, 4, 0}});
   b.put(chunk::vertex_pages, ElementType::u16, 1, std::vector<std::uint16_t>{0, 1, 1});
   b.put(chunk::validity, ElementType::u8, 1, std::vector<std::uint8_t>(24, 1));
@@ -212,7 +212,7 @@ TestBundle three_sets() {
 
 // Set `index` becomes kind none; VMSK and LMAP follow (the other chunks are the test's).
 void make_none(TestBundle& b, std::size_t index, std::uint64_t mask_rows, std::uint32_t largest_order) {
-  b.set(index) = RepresentationSetRecord{kNone, 0, 0, 0, 0, 0, {0, 0}};
+  b.set(index) = RepresentationSetRecord{kNone, 0, 0, 0, 0, 0, 0, 0};
   b.resize(chunk::validity, mask_rows);
   b.lightmap().visibility_order = largest_order;
 }
@@ -250,7 +250,7 @@ TEST(BundleReaderSets, OpensAndPlacesEachSet) {
 
 TEST(BundleReaderSets, EverySetNoneIsABundle) {
   TestBundle b = geometry(1);
-  b.put_records(chunk::representation_sets, std::vector<RepresentationSetRecord>{{kNone, 0, 0, 0, 0, 0, {0, 0}}});
+  b.put_records(chunk::representation_sets, std::vector<RepresentationSetRecord>{{kNone, 0, 0, 0, 0, 0, 0, 0}});
   b.put_records(chunk::lightmap, std::vector<LightmapRecord>{{0, 0, 0, 0}});
   b.put_zeros(chunk::vertex_pages, ElementType::u16, 1, 3);
   b.put_zeros(chunk::validity, ElementType::u8, 1, 0);
@@ -334,11 +334,17 @@ TEST(BundleReaderSets, FlagsAndTheRepsChunk) {
 TEST(BundleReaderSets, EachRecordOnItsOwn) {
   expect_refused_at_open({
       {"kind 0", [](TestBundle& b) { b.set(0).kind = 0; }, BundleStatus::invalid_contents,
-       "representation set 0: kind 0 is not 1 (raw), 2 (PCA) or 3 (none)"},
+       "representation set 0: kind 0 is not 1 (raw), 2 (PCA), 3 (none) or 4 (CPCA)"},
       {"kind 7", [](TestBundle& b) { b.set(1).kind = 7; }, BundleStatus::invalid_contents,
-       "representation set 1: kind 7 is not 1 (raw), 2 (PCA) or 3 (none)"},
-      {"reserved", [](TestBundle& b) { b.set(2).reserved[1] = 1; }, BundleStatus::invalid_contents,
+       "representation set 1: kind 7 is not 1 (raw), 2 (PCA), 3 (none) or 4 (CPCA)"},
+      {"reserved", [](TestBundle& b) { b.set(2).reserved = 1; }, BundleStatus::invalid_contents,
        "representation set 2: reserved fields are not zero"},
+      {"PCA with clusters", [](TestBundle& b) { b.set(1).clusters = 2; }, BundleStatus::invalid_contents,
+       "representation set 1: only a CPCA set has clusters"},
+      {"CPCA without clusters", [](TestBundle& b) { b.set(1).kind = 4; }, BundleStatus::invalid_contents,
+       "representation set 1: 0 CPCA clusters outside 1..256"},
+      {"CPCA with 257 clusters", [](TestBundle& b) { b.set(1).kind = 4, b.set(1).clusters = 257; },
+       BundleStatus::invalid_contents, "representation set 1: 257 CPCA clusters outside 1..256"},
       {"none with texels", [](TestBundle& b) { b.set(2).width = 1; }, BundleStatus::invalid_contents,
        "representation set 2: a set of kind none has no order, components or texels"},
       {"none with an order", [](TestBundle& b) { b.set(2).visibility_order = 2; }, BundleStatus::invalid_contents,
@@ -348,7 +354,7 @@ TEST(BundleReaderSets, EachRecordOnItsOwn) {
       {"order 9", [](TestBundle& b) { b.set(1).visibility_order = 9; }, BundleStatus::invalid_contents,
        "representation set 1: visibility order 9 outside 2..8"},
       {"raw with components", [](TestBundle& b) { b.set(0).components = 1; }, BundleStatus::invalid_contents,
-       "representation set 0: only a PCA set has components"},
+       "representation set 0: only a PCA or CPCA set has components"},
       {"PCA without components", [](TestBundle& b) { b.set(1).components = 0; }, BundleStatus::invalid_contents,
        "representation set 1: 0 PCA components outside 1..64"},
       {"65 components", [](TestBundle& b) { b.set(1).components = 65; }, BundleStatus::invalid_contents,
@@ -383,7 +389,7 @@ TEST(BundleReaderSets, LightmapAndVertexPages) {
       {"VMSK of one set", [](TestBundle& b) { b.resize(chunk::validity, 16); }, BundleStatus::bad_chunk,
        "chunk VMSK does not match the lightmap size"},
       // The largest sizes the records allow: the sums stay exact (no overflow to a match).
-      {"largest set", [](TestBundle& b) { b.set(0) = {kRaw, 8, 0, 16384, 16384, 2048, {0, 0}};
+      {"largest set", [](TestBundle& b) { b.set(0) = {kRaw, 8, 0, 16384, 16384, 2048, 0, 0};
          b.lightmap().visibility_order = 8; }, BundleStatus::bad_chunk, "chunk VMSK does not match the lightmap size"},
   });
 }

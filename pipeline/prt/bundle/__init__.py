@@ -4,7 +4,8 @@ the C++ mmap reader (BundleReader, runtime/bundle)."""
 from .._runtime import BundleReader
 from .format import VERSION_MAJOR, VERSION_MINOR
 from .mips import build_mip_chain
-from .model import Bundle, BundleError, PcaVisibility, RepresentationSet, Texture, material_record, submesh_records
+from .model import (Bundle, BundleError, ClusteredPcaVisibility, PcaVisibility, RepresentationSet, Texture,
+                    material_record, submesh_records)
 from .reader import parse_bundle, parse_layout, read_bundle
 from .writer import encode_bundle, write_bundle
 
@@ -14,6 +15,7 @@ __all__ = [
     "VERSION_MINOR",
     "Bundle",
     "BundleError",
+    "ClusteredPcaVisibility",
     "PcaVisibility",
     "RepresentationSet",
     "Texture",

@@ -1,4 +1,4 @@
-"""Constants and record layouts of the .prtb bundle format, version 1.2.
+"""Constants and record layouts of the .prtb bundle format, version 1.4.
 
 docs/bundle-format.md is the specification; this module and
 runtime/bundle/include/prt/bundle_format.h are its two encodings and must agree (the round-trip
@@ -20,7 +20,7 @@ from .._runtime import BUNDLE_UNIT_TOLERANCE as UNIT_TOLERANCE  # noqa: F401
 
 MAGIC = b"PRTB\r\n\x1a\n"
 VERSION_MAJOR = 1
-VERSION_MINOR = 2
+VERSION_MINOR = 4
 HEADER_SIZE = 64
 CHUNK_ENTRY_SIZE = 48
 ALIGNMENT = 64
@@ -32,8 +32,9 @@ KNOWN_REQUIRED_FLAGS = FLAG_PAGED_LIGHTMAP | FLAG_REPRESENTATION_SETS
 MAX_LIGHTMAP_PAGES = 2048
 MAX_REPRESENTATION_SETS = 4096
 MAX_SET_PCA_COMPONENTS = 64  # what the renderer draws (renderer.h kMaxPcaComponents)
-KIND_RAW, KIND_PCA, KIND_NONE = 1, 2, 3
-KIND_NAMES = {KIND_RAW: "raw", KIND_PCA: "pca", KIND_NONE: "none"}
+MAX_CPCA_CLUSTERS = 256      # a cluster number is one byte (chunk CLID)
+KIND_RAW, KIND_PCA, KIND_NONE, KIND_CPCA = 1, 2, 3, 4
+KIND_NAMES = {KIND_RAW: "raw", KIND_PCA: "pca", KIND_NONE: "none", KIND_CPCA: "cpca"}
 
 HEADER = np.dtype([
     ("magic", "S8"), ("major", "<u2"), ("minor", "<u2"), ("flags", "<u4"), ("header_size", "<u4"),
@@ -58,7 +59,8 @@ LIGHTMAP_RECORD = np.dtype([("width", "<u4"), ("height", "<u4"), ("visibility_or
 SUBMESH_RECORD = np.dtype([("first_triangle", "<u4"), ("triangle_count", "<u4"), ("material", "<u4"),
                            ("representation_set", "<u4")])
 REPRESENTATION_SET_RECORD = np.dtype([("kind", "<u4"), ("visibility_order", "<u4"), ("components", "<u4"),
-                                      ("width", "<u4"), ("height", "<u4"), ("pages", "<u4"), ("reserved", "<u4", 2)])
+                                      ("width", "<u4"), ("height", "<u4"), ("pages", "<u4"), ("clusters", "<u4"),
+                                      ("reserved", "<u4")])
 MATERIAL_RECORD = np.dtype([("albedo", "<f4", 4), ("uv_scale", "<f4", 2), ("uv_offset", "<f4", 2),
                             ("albedo_texture", "<i4"), ("normal_texture", "<i4"), ("normal_strength", "<f4"),
                             ("reserved", "<u4")])
@@ -98,6 +100,7 @@ CHUNKS = {
     b"INDB": ((F32,), 27),
     b"INDW": ((F16,), 4),
     b"REPS": ((RECORD,), REPRESENTATION_SET_RECORD.itemsize),
+    b"CLID": ((U8,), 1),
 }
 REQUIRED_CHUNKS = (b"META", b"LMAP", b"VPOS", b"VNRM", b"VTAN", b"VUV0", b"VUV1", b"INDX", b"SUBM", b"MATL",
                    b"VMSK")

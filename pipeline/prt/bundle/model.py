@@ -44,15 +44,41 @@ class PcaVisibility:
 
 
 @dataclass
+class ClusteredPcaVisibility:
+    """Clustered PCA (CPCA): a texel x of cluster k = clusters[x] reconstructs as
+    v(x) ≈ means[k] + Σ_m weights[x, m] bases[k, m]."""
+
+    means: np.ndarray     # (K, N²) float32
+    bases: np.ndarray     # (K, M, N²) float32
+    weights: np.ndarray   # (P, H, W, M) float16
+    clusters: np.ndarray  # (P, H, W) uint8, each < K
+
+    @property
+    def components(self) -> int:
+        return int(self.bases.shape[1])
+
+    @property
+    def cluster_count(self) -> int:
+        return int(self.means.shape[0])
+
+    def reconstruct(self) -> np.ndarray:
+        """(P, H, W, N²) float64 visibility, texel by texel from its own cluster."""
+        weights = self.weights.astype(np.float64)
+        means, bases = self.means.astype(np.float64), self.bases.astype(np.float64)
+        clusters = self.clusters.astype(np.intp)
+        return means[clusters] + np.einsum("...m,...mi->...i", weights, bases[clusters])
+
+
+@dataclass
 class RepresentationSet:
     """One lightmap of a bundle with representation sets (format 1.2): the submeshes that
     name it draw with its representation. Kind "none" has no texels (unshadowed)."""
 
-    kind: str                              # "raw", "pca" or "none"
+    kind: str                              # "raw", "pca", "cpca" or "none"
     visibility_order: int = 0              # N (0 for none)
     validity: np.ndarray | None = None     # (P, H, W) bool; None for none
     visibility: np.ndarray | None = None   # raw: (P, H, W, N²) float16 or float32
-    pca: PcaVisibility | None = None       # pca: weights (P, H, W, M)
+    pca: PcaVisibility | ClusteredPcaVisibility | None = None  # pca, cpca: weights (P, H, W, M)
 
     @property
     def lightmap_size(self) -> tuple[int, int]:
@@ -66,12 +92,17 @@ class RepresentationSet:
     def components(self) -> int:
         return self.pca.components if self.pca is not None else 0
 
+    @property
+    def clusters(self) -> int:
+        return self.pca.cluster_count if self.kind == "cpca" else 0
+
     def bytes_per_texel(self, raw_bytes: int = 2) -> int:
-        """Visibility bytes per lightmap texel as stored (layers of four), mask excluded."""
+        """Visibility bytes per lightmap texel as stored (layers of four; CPCA adds its
+        one-byte cluster number), mask excluded."""
         if self.kind == "raw":
             return 4 * ((self.visibility_order ** 2 + 3) // 4) * raw_bytes
-        if self.kind == "pca":
-            return 4 * ((self.components + 3) // 4) * 2
+        if self.kind in ("pca", "cpca"):
+            return 4 * ((self.components + 3) // 4) * 2 + (self.kind == "cpca")
         return 0
 
 

@@ -10,7 +10,7 @@ import numpy as np
 
 from .. import _runtime
 from . import format as fmt
-from .model import Bundle, PcaVisibility, RepresentationSet, Texture
+from .model import Bundle, ClusteredPcaVisibility, PcaVisibility, RepresentationSet, Texture
 from .reader import from_layers
 
 
@@ -87,12 +87,19 @@ def _sets_from_reader(reader) -> list[RepresentationSet]:
             sets.append(RepresentationSet("raw", order, validity, visibility=from_layers(
                 layers, height, width, order * order, "VISR", pages)))
             continue
-        components, count = item["components"], order * order
-        mean = np.array(reader.array("PCAM")).reshape(-1)[item["pca_mean_row"]:item["pca_mean_row"] + count]
+        components, count, clusters = item["components"], order * order, max(item["clusters"], 1)
+        mean = np.array(reader.array("PCAM")).reshape(-1)[item["pca_mean_row"]:item["pca_mean_row"] + clusters * count]
         basis = np.array(reader.array("PCAB")).reshape(-1)[
-            item["pca_basis_row"]:item["pca_basis_row"] + components * count].reshape(components, count)
+            item["pca_basis_row"]:item["pca_basis_row"] + clusters * components * count]
         rows = texels * fmt.layer_count(components)
         layers = np.array(reader.array("PCAW"))[item["pca_weights_row"]:item["pca_weights_row"] + rows]
-        sets.append(RepresentationSet("pca", order, validity, pca=PcaVisibility(
-            mean, basis, from_layers(layers, height, width, components, "PCAW", pages))))
+        weights = from_layers(layers, height, width, components, "PCAW", pages)
+        if kind == "cpca":
+            numbers = np.array(reader.array("CLID")).reshape(-1)[item["cluster_row"]:item["cluster_row"] + texels]
+            sets.append(RepresentationSet("cpca", order, validity, pca=ClusteredPcaVisibility(
+                mean.reshape(clusters, count), basis.reshape(clusters, components, count), weights,
+                numbers.reshape(pages, height, width))))
+        else:
+            sets.append(RepresentationSet("pca", order, validity, pca=PcaVisibility(
+                mean, basis.reshape(components, count), weights)))
     return sets

@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from . import format as fmt
-from .model import Bundle, BundleError, PcaVisibility, RepresentationSet, Texture
+from .model import Bundle, BundleError, ClusteredPcaVisibility, PcaVisibility, RepresentationSet, Texture
 
 
 @dataclass(frozen=True)
@@ -405,9 +405,14 @@ def _set_records(contents: _Contents, lightmap: tuple[int, int, int, int]) -> np
             "kind", "visibility_order", "components", "width", "height", "pages"))
         where = f"representation set {number}"
         if kind not in fmt.KIND_NAMES:
-            _fail(f"{where}: kind {kind} is not 1 (raw), 2 (PCA) or 3 (none)")
-        if record["reserved"].any():
+            _fail(f"{where}: kind {kind} is not 1 (raw), 2 (PCA), 3 (none) or 4 (CPCA)")
+        if int(record["reserved"]):
             _fail(f"{where}: reserved fields are not zero")
+        clusters = int(record["clusters"])
+        if kind == fmt.KIND_CPCA and not 1 <= clusters <= fmt.MAX_CPCA_CLUSTERS:
+            _fail(f"{where}: {clusters} CPCA clusters outside 1..{fmt.MAX_CPCA_CLUSTERS}")
+        if kind != fmt.KIND_CPCA and clusters:
+            _fail(f"{where}: only a CPCA set has clusters")
         if kind == fmt.KIND_NONE:
             if order or components or width or height or pages:
                 _fail(f"{where}: a set of kind none has no order, components or texels")
@@ -415,8 +420,8 @@ def _set_records(contents: _Contents, lightmap: tuple[int, int, int, int]) -> np
         if not fmt.MIN_VISIBILITY_ORDER <= order <= fmt.MAX_VISIBILITY_ORDER:
             _fail(f"{where}: visibility order {order} outside 2..8")
         if kind == fmt.KIND_RAW and components:
-            _fail(f"{where}: only a PCA set has components")
-        if kind == fmt.KIND_PCA and not 1 <= components <= fmt.MAX_SET_PCA_COMPONENTS:
+            _fail(f"{where}: only a PCA or CPCA set has components")
+        if kind in (fmt.KIND_PCA, fmt.KIND_CPCA) and not 1 <= components <= fmt.MAX_SET_PCA_COMPONENTS:
             _fail(f"{where}: {components} PCA components outside 1..{fmt.MAX_SET_PCA_COMPONENTS}")
         if not (1 <= width <= fmt.MAX_TEXTURE_SIZE and 1 <= height <= fmt.MAX_TEXTURE_SIZE
                 and 1 <= pages <= fmt.MAX_LIGHTMAP_PAGES):
@@ -445,27 +450,37 @@ def _read_sets(contents: _Contents, records: np.ndarray, mask: np.ndarray) -> li
     pca_chunks = [contents.has(f) for f in (b"PCAM", b"PCAB", b"PCAW")]
     if any(pca_chunks) and not all(pca_chunks):
         _fail("PCA visibility needs all of PCAM, PCAB and PCAW")
-    if ("pca" in kinds) != all(pca_chunks):
-        _fail("a PCA representation set needs chunks PCAM, PCAB and PCAW" if "pca" in kinds
+    compressed = "pca" in kinds or "cpca" in kinds
+    if compressed != all(pca_chunks):
+        _fail("a PCA representation set needs chunks PCAM, PCAB and PCAW" if compressed
               else "PCA chunks without a PCA representation set")
+    if ("cpca" in kinds) != contents.has(b"CLID"):
+        _fail("a CPCA representation set needs chunk CLID" if "cpca" in kinds
+              else "chunk CLID without a CPCA representation set")
     raw = contents.array(b"VISR") if raw_rows else None
     if raw is not None and len(raw) != raw_rows:
         _fail("chunk VISR does not match the representation sets")
-    mean = basis = weights = None
-    if "pca" in kinds:
+    mean = basis = weights = clusters = None
+    if compressed:
         for fourcc in (b"PCAM", b"PCAB"):
             if contents.entry(fourcc).columns != 1:
                 _fail(f"chunk {fourcc.decode()} must have one column in a bundle with representation sets")
-        pca_records = [r for r, kind in zip(records, kinds) if kind == "pca"]
-        expected = {b"PCAM": sum(int(r["visibility_order"]) ** 2 for r in pca_records),
-                    b"PCAB": sum(int(r["components"]) * int(r["visibility_order"]) ** 2 for r in pca_records),
+        pca_records = [r for r, kind in zip(records, kinds) if kind in ("pca", "cpca")]
+        # a PCA set counts as one cluster (its "clusters" field is 0)
+        expected = {b"PCAM": sum(max(int(r["clusters"]), 1) * int(r["visibility_order"]) ** 2 for r in pca_records),
+                    b"PCAB": sum(max(int(r["clusters"]), 1) * int(r["components"]) * int(r["visibility_order"]) ** 2
+                                 for r in pca_records),
                     b"PCAW": sum(int(np.prod(shape(r))) * fmt.layer_count(int(r["components"])) for r in pca_records)}
+        if "cpca" in kinds:
+            expected[b"CLID"] = sum(int(np.prod(shape(r))) for r, kind in zip(records, kinds) if kind == "cpca")
         for fourcc, rows in expected.items():
             if contents.entry(fourcc).rows != rows:
                 _fail(f"chunk {fourcc.decode()} does not match the representation sets")
         mean, basis, weights = (contents.array(f).reshape(-1) if f != b"PCAW" else contents.array(f)
                                 for f in (b"PCAM", b"PCAB", b"PCAW"))
-    sets, at = [], {"mask": 0, "raw": 0, "mean": 0, "basis": 0, "weights": 0}
+        if "cpca" in kinds:
+            clusters = contents.array(b"CLID").reshape(-1)
+    sets, at = [], {"mask": 0, "raw": 0, "mean": 0, "basis": 0, "weights": 0, "clusters": 0}
 
     def take(name: str, count: int, source: np.ndarray) -> np.ndarray:
         start = at[name]
@@ -483,6 +498,18 @@ def _read_sets(contents: _Contents, records: np.ndarray, mask: np.ndarray) -> li
             layers = take("raw", pages * height * width * fmt.layer_count(order * order), raw)
             sets.append(RepresentationSet("raw", order, validity,
                                           visibility=from_layers(layers, height, width, order * order, "VISR", pages)))
+        elif kind == "cpca":
+            components, count = int(record["components"]), int(record["clusters"])
+            set_means = take("mean", count * order * order, mean).reshape(count, order * order)
+            set_bases = take("basis", count * components * order * order, basis).reshape(
+                count, components, order * order)
+            layers = take("weights", pages * height * width * fmt.layer_count(components), weights)
+            numbers = take("clusters", pages * height * width, clusters)
+            if len(numbers) and int(numbers.max()) >= count:
+                _fail(f"chunk CLID names cluster {int(numbers.max())} of a set with {count}")
+            sets.append(RepresentationSet("cpca", order, validity, pca=ClusteredPcaVisibility(
+                set_means.copy(), set_bases.copy(), from_layers(layers, height, width, components, "PCAW", pages),
+                numbers.reshape(pages, height, width).copy())))
         else:
             components = int(record["components"])
             set_mean = take("mean", order * order, mean)

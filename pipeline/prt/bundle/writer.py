@@ -12,7 +12,7 @@ import numpy as np
 
 from ..atomic import atomic_write_bytes
 from . import format as fmt
-from .model import Bundle, BundleError
+from .model import Bundle, BundleError, ClusteredPcaVisibility, PcaVisibility
 
 _ABSOLUTE_PATH = re.compile(r"^(/|\\\\|[A-Za-z]:[\\/])")
 
@@ -106,6 +106,23 @@ def _validate_lightmap(bundle: Bundle) -> None:
 
 
 
+def _validate_cpca(where: str, item, order: int, texels: tuple[int, int, int]) -> None:
+    """A CPCA set (format 1.4): K means and bases of M rows, M weights and a cluster a texel."""
+    cpca = item.pca
+    _require(item.visibility is None and isinstance(cpca, ClusteredPcaVisibility),
+             f"{where}: a CPCA set has clustered PCA and no raw")
+    _check_array(f"{where} CPCA means", cpca.means, np.float32, (None, order * order))
+    _require(1 <= cpca.cluster_count <= fmt.MAX_CPCA_CLUSTERS,
+             f"{where}: {cpca.cluster_count} CPCA clusters outside 1..{fmt.MAX_CPCA_CLUSTERS}")
+    _check_array(f"{where} CPCA bases", cpca.bases, np.float32, (cpca.cluster_count, None, order * order))
+    _require(1 <= cpca.components <= fmt.MAX_SET_PCA_COMPONENTS,
+             f"{where}: {cpca.components} CPCA components outside 1..{fmt.MAX_SET_PCA_COMPONENTS}")
+    _check_array(f"{where} CPCA weights", cpca.weights, np.float16, texels + (cpca.components,))
+    _check_array(f"{where} CPCA clusters", cpca.clusters, np.uint8, texels)
+    _require(int(cpca.clusters.max(initial=0)) < cpca.cluster_count,
+             f"{where}: a texel names a CPCA cluster that does not exist")
+
+
 def _validate_sets(bundle: Bundle) -> None:
     """Format 1.2: every submesh names one of the sets; each set is a lightmap of its own."""
     sets = bundle.representation_sets
@@ -121,7 +138,8 @@ def _validate_sets(bundle: Bundle) -> None:
     _require(len(raw_types) <= 1, "every raw set stores the same precision (one VISR chunk)")
     for number, item in enumerate(sets):
         where = f"representation set {number}"
-        _require(item.kind in ("raw", "pca", "none"), f"{where}: kind {item.kind!r} is not raw, pca or none")
+        _require(item.kind in ("raw", "pca", "cpca", "none"),
+                 f"{where}: kind {item.kind!r} is not raw, pca, cpca or none")
         if item.kind == "none":
             _require(item.validity is None and item.visibility is None and item.pca is None
                      and item.visibility_order == 0, f"{where}: a set of kind none has no order, components or texels")
@@ -141,8 +159,11 @@ def _validate_sets(bundle: Bundle) -> None:
                      f"{where}: a raw set has float16 or float32 visibility and no PCA")
             _check_array(f"{where} visibility", item.visibility, item.visibility.dtype,
                          (pages, height, width, order * order))
+        elif item.kind == "cpca":
+            _validate_cpca(where, item, order, (pages, height, width))
         else:
-            _require(item.visibility is None and item.pca is not None, f"{where}: a PCA set has PCA and no raw")
+            _require(item.visibility is None and isinstance(item.pca, PcaVisibility),
+                     f"{where}: a PCA set has PCA and no raw")
             _check_array(f"{where} PCA mean", item.pca.mean, np.float32, (order * order,))
             _check_array(f"{where} PCA basis", item.pca.basis, np.float32, (None, order * order))
             _require(1 <= item.pca.components <= fmt.MAX_SET_PCA_COMPONENTS,
@@ -217,9 +238,12 @@ def validate(bundle: Bundle) -> None:
 
 
 def format_minor(bundle: Bundle) -> int:
-    """The lowest minor that holds the bundle: 1.3 for indirect-light transfer, 1.2 for
-    representation sets, 1.1 for a paged lightmap, else 1.0, so every older 1.x reader reads
-    what it can draw (an older reader skips INDT and draws without the bounced light)."""
+    """The lowest minor that holds the bundle: 1.4 for a CPCA representation set, 1.3 for
+    indirect-light transfer, 1.2 for representation sets, 1.1 for a paged lightmap, else 1.0,
+    so every older 1.x reader reads what it can draw (an older reader skips INDT and draws
+    without the bounced light; one before 1.4 refuses the CPCA kind by name)."""
+    if bundle.representation_sets is not None and any(s.kind == "cpca" for s in bundle.representation_sets):
+        return 4
     if bundle.indirect is not None or bundle.indirect_pca is not None:
         return 3
     if bundle.representation_sets is not None:
@@ -318,10 +342,10 @@ def _set_chunks(sets: list) -> list[tuple]:
     """REPS and, in set order, each set's mask, raw layers and PCA (docs/bundle-format.md)."""
     records = np.zeros(len(sets), dtype=fmt.REPRESENTATION_SET_RECORD)
     for record, item in zip(records, sets):
-        record["kind"] = {"raw": fmt.KIND_RAW, "pca": fmt.KIND_PCA, "none": fmt.KIND_NONE}[item.kind]
+        record["kind"] = {name: code for code, name in fmt.KIND_NAMES.items()}[item.kind]
         record["visibility_order"], record["components"] = item.visibility_order, item.components
         record["width"], record["height"] = item.lightmap_size
-        record["pages"] = item.pages
+        record["pages"], record["clusters"] = item.pages, item.clusters
     chunks = [(b"REPS", fmt.RECORD, fmt.REPRESENTATION_SET_RECORD.itemsize, len(records), records.tobytes())]
     textured = [item for item in sets if item.kind != "none"]
     mask = np.concatenate([item.validity.reshape(-1) for item in textured] or [np.zeros(0, bool)]).astype(np.uint8)
@@ -329,13 +353,22 @@ def _set_chunks(sets: list) -> list[tuple]:
     raw = [item.visibility for item in sets if item.kind == "raw"]
     if raw:
         chunks.append(_raw_chunk(raw))
-    pca = [item.pca for item in sets if item.kind == "pca"]
+    # PCA and CPCA sets share the three PCA chunks: a CPCA set's K means, then its K bases
+    pca = [item.pca for item in sets if item.kind in ("pca", "cpca")]
     if pca:
-        mean = np.concatenate([p.mean for p in pca]).astype("<f4")
-        basis = np.concatenate([p.basis.reshape(-1) for p in pca]).astype("<f4")
+        mean = np.concatenate([(p.means if _is_cpca(p) else p.mean).reshape(-1) for p in pca]).astype("<f4")
+        basis = np.concatenate([(p.bases if _is_cpca(p) else p.basis).reshape(-1) for p in pca]).astype("<f4")
         chunks += [(b"PCAM", fmt.F32, 1, len(mean), mean.tobytes()), (b"PCAB", fmt.F32, 1, len(basis), basis.tobytes()),
                    _weights_chunk([p.weights for p in pca])]
+    clusters = [item.pca.clusters.reshape(-1) for item in sets if item.kind == "cpca"]
+    if clusters:
+        numbers = np.concatenate(clusters).astype(np.uint8)
+        chunks.append((b"CLID", fmt.U8, 1, len(numbers), numbers.tobytes()))
     return chunks
+
+
+def _is_cpca(visibility) -> bool:
+    return isinstance(visibility, ClusteredPcaVisibility)
 
 
 def encode_bundle(bundle: Bundle) -> bytes:

@@ -63,6 +63,7 @@ const KnownChunk kKnownChunks[] = {
     {chunk::vertex_pages, {t(ElementType::u16), 0}, 1, false},
     // Required exactly when the representation-sets flag is set (validate_layout).
     {chunk::representation_sets, {t(ElementType::record), 0}, sizeof(RepresentationSetRecord), false},
+    {chunk::cpca_clusters, {t(ElementType::u8), 0}, 1, false},
     {chunk::indirect_transfer, {t(ElementType::f16), 0}, 4, false},
     {chunk::indirect_mean, {t(ElementType::f32), 0}, 27, false},
     {chunk::indirect_basis, {t(ElementType::f32), 0}, 27, false},
@@ -470,12 +471,16 @@ namespace {
 // A REPS record on its own (docs/bundle-format.md, "Representation set record").
 BundleResult check_set_record(std::size_t index, const RepresentationSetRecord& r) {
   const std::string which = "representation set " + std::to_string(index) + ": ";
-  if (r.kind < std::uint32_t(RepresentationKind::raw) || r.kind > std::uint32_t(RepresentationKind::none))
+  if (r.kind < std::uint32_t(RepresentationKind::raw) || r.kind > std::uint32_t(RepresentationKind::cpca))
     return fail(BundleStatus::invalid_contents,
-                which + "kind " + std::to_string(r.kind) + " is not 1 (raw), 2 (PCA) or 3 (none)");
-  if (r.reserved[0] != 0 || r.reserved[1] != 0)
-    return fail(BundleStatus::invalid_contents, which + "reserved fields are not zero");
+                which + "kind " + std::to_string(r.kind) + " is not 1 (raw), 2 (PCA), 3 (none) or 4 (CPCA)");
+  if (r.reserved != 0) return fail(BundleStatus::invalid_contents, which + "reserved fields are not zero");
   const RepresentationKind kind = RepresentationKind(r.kind);
+  if (kind == RepresentationKind::cpca && (r.clusters < 1 || r.clusters > kMaxCpcaClusters))
+    return fail(BundleStatus::invalid_contents, which + std::to_string(r.clusters) + " CPCA clusters outside 1.." +
+                                                    std::to_string(kMaxCpcaClusters));
+  if (kind != RepresentationKind::cpca && r.clusters != 0)
+    return fail(BundleStatus::invalid_contents, which + "only a CPCA set has clusters");
   if (kind == RepresentationKind::none) {
     if (r.visibility_order | r.components | r.width | r.height | r.pages)
       return fail(BundleStatus::invalid_contents, which + "a set of kind none has no order, components or texels");
@@ -485,8 +490,8 @@ BundleResult check_set_record(std::size_t index, const RepresentationSetRecord& 
     return fail(BundleStatus::invalid_contents,
                 which + "visibility order " + std::to_string(r.visibility_order) + " outside 2..8");
   if (kind == RepresentationKind::raw && r.components != 0)
-    return fail(BundleStatus::invalid_contents, which + "only a PCA set has components");
-  if (kind == RepresentationKind::pca && (r.components < 1 || r.components > kMaxPcaSetComponents))
+    return fail(BundleStatus::invalid_contents, which + "only a PCA or CPCA set has components");
+  if (kind != RepresentationKind::raw && (r.components < 1 || r.components > kMaxPcaSetComponents))
     return fail(BundleStatus::invalid_contents,
                 which + std::to_string(r.components) + " PCA components outside 1.." + std::to_string(kMaxPcaSetComponents));
   const std::uint32_t size_limit = std::uint32_t(kMaxTextureSize);
@@ -500,11 +505,13 @@ BundleResult check_set_record(std::size_t index, const RepresentationSetRecord& 
 
 // Rows a valid set holds in each chunk. With the record limits one set holds at most
 // 2048 pages x 16384^2 texels x 16 layers = 2^43 rows, and 4096 sets 2^55: no overflow.
+// (A CPCA set of 256 clusters adds 256 x 64 x 64 basis rows: still far below 2^64.)
 struct SetRows {
-  std::uint64_t mask = 0, visibility = 0, mean = 0, basis = 0, weights = 0;
+  std::uint64_t mask = 0, visibility = 0, mean = 0, basis = 0, weights = 0, clusters = 0;
 
   SetRows& operator+=(const SetRows& o) {
     mask += o.mask, visibility += o.visibility, mean += o.mean, basis += o.basis, weights += o.weights;
+    clusters += o.clusters;
     return *this;
   }
 };
@@ -517,10 +524,12 @@ SetRows set_rows(const RepresentationSetRecord& r) {
   rows.mask = texels;
   if (RepresentationKind(r.kind) == RepresentationKind::raw) {
     rows.visibility = layer_count(coefficients) * texels;
-  } else {
-    rows.mean = coefficients;
-    rows.basis = std::uint64_t(r.components) * coefficients;
+  } else {  // PCA: one mean and basis; CPCA: one per cluster
+    const std::uint64_t bases = RepresentationKind(r.kind) == RepresentationKind::cpca ? r.clusters : 1;
+    rows.mean = bases * coefficients;
+    rows.basis = bases * r.components * coefficients;
     rows.weights = layer_count(r.components) * texels;
+    if (RepresentationKind(r.kind) == RepresentationKind::cpca) rows.clusters = texels;
   }
   return rows;
 }
@@ -547,6 +556,7 @@ BundleResult BundleReader::read_representation_sets() {
     set.pca_mean_row = before.mean;
     set.pca_basis_row = before.basis;
     set.pca_weights_row = before.weights;
+    set.cluster_row = before.clusters;
     before += set_rows(set.record);
     largest_order = std::max(largest_order, set.record.visibility_order);
     most_pages = std::max(most_pages, set.record.pages);
@@ -567,11 +577,12 @@ BundleResult BundleReader::validate_set_chunks() {
   if (entries_[find(chunk::vertex_pages)].rows != vertex_count_)
     return fail(BundleStatus::bad_chunk, "chunk VPAG has a different vertex count than VPOS");
   SetRows total;
-  bool raw = false, pca = false;
+  bool raw = false, pca = false, cpca = false;
   for (const RepresentationSet& set : sets_) {
     total += set_rows(set.record);
     raw = raw || RepresentationKind(set.record.kind) == RepresentationKind::raw;
-    pca = pca || RepresentationKind(set.record.kind) == RepresentationKind::pca;
+    cpca = cpca || RepresentationKind(set.record.kind) == RepresentationKind::cpca;
+    pca = pca || RepresentationKind(set.record.kind) == RepresentationKind::pca || cpca;
   }
   if (entries_[find(chunk::validity)].rows != total.mask)
     return fail(BundleStatus::bad_chunk, "chunk VMSK does not match the lightmap size");
@@ -590,6 +601,10 @@ BundleResult BundleReader::validate_set_chunks() {
     return fail(BundleStatus::missing_chunk, "PCA visibility needs all of PCAM, PCAB and PCAW");
   if (pca && pca_present == 0)
     return fail(BundleStatus::missing_chunk, "a PCA representation set needs chunks PCAM, PCAB and PCAW");
+  if (cpca && !has(chunk::cpca_clusters))
+    return fail(BundleStatus::missing_chunk, "a CPCA representation set needs chunk CLID");
+  if (!cpca && has(chunk::cpca_clusters))
+    return fail(BundleStatus::bad_chunk, "chunk CLID without a CPCA representation set");
   if (pca_present == 0) return BundleResult{};
   if (!pca) return fail(BundleStatus::bad_chunk, "PCA chunks without a PCA representation set");
   const ChunkEntry& mean = entries_[find(chunk::pca_mean)];
@@ -604,6 +619,8 @@ BundleResult BundleReader::validate_set_chunks() {
   if (basis.rows != total.basis) return fail(BundleStatus::bad_chunk, "chunk PCAB does not match the representation sets");
   if (weights.rows != total.weights)
     return fail(BundleStatus::bad_chunk, "chunk PCAW does not match the representation sets");
+  if (cpca && entries_[find(chunk::cpca_clusters)].rows != total.clusters)
+    return fail(BundleStatus::bad_chunk, "chunk CLID does not match the representation sets");
   return BundleResult{};
 }
 
@@ -769,6 +786,18 @@ BundleResult BundleReader::check_contents(std::size_t index) const {
     case chunk::indirect_basis:
     case chunk::indirect_weights:
       if (!all_finite(data, e.size, e.element_type)) return fail(BundleStatus::invalid_contents, name + " has non-finite values");
+      break;
+    case chunk::cpca_clusters:
+      // each CPCA set's slice names its own clusters only (the first set that does not is reported)
+      for (const RepresentationSet& set : sets_) {
+        if (RepresentationKind(set.record.kind) != RepresentationKind::cpca) continue;
+        const std::uint64_t texels = std::uint64_t(set.record.pages) * set.record.width * set.record.height;
+        std::uint8_t largest = 0;
+        for (std::uint64_t i = 0; i < texels; ++i) largest = std::max(largest, data[set.cluster_row + i]);
+        if (largest >= set.record.clusters)
+          return fail(BundleStatus::invalid_contents, "chunk CLID names cluster " + std::to_string(largest) +
+                                                          " of a set with " + std::to_string(set.record.clusters));
+      }
       break;
     case chunk::validity:
       for (std::uint64_t i = 0; i < e.size; ++i)

@@ -78,6 +78,7 @@ inline constexpr std::uint32_t pca_basis = make_fourcc("PCAB");
 inline constexpr std::uint32_t pca_weights = make_fourcc("PCAW");
 inline constexpr std::uint32_t vertex_pages = make_fourcc("VPAG");
 inline constexpr std::uint32_t representation_sets = make_fourcc("REPS");
+inline constexpr std::uint32_t cpca_clusters = make_fourcc("CLID");  // 1.4: a CPCA set's cluster a texel
 inline constexpr std::uint32_t indirect_transfer = make_fourcc("INDT");  // 1.3: bounced light, 27 float16 a texel
 inline constexpr std::uint32_t indirect_mean = make_fourcc("INDM");      // 1.3: or PCA-compressed: mean,
 inline constexpr std::uint32_t indirect_basis = make_fourcc("INDB");     // basis (M x 27)
@@ -119,16 +120,21 @@ struct SubmeshRecord {
   std::uint32_t reserved;  // 1.2 with representation sets: the submesh's set index
 };
 
-enum class RepresentationKind : std::uint32_t { raw = 1, pca = 2, none = 3 };
+enum class RepresentationKind : std::uint32_t { raw = 1, pca = 2, none = 3, cpca = 4 };
 
-// One record of REPS (1.2): a lightmap of its own with raw, PCA or no visibility.
+// A CPCA cluster number is one byte a texel (chunk CLID).
+inline constexpr std::uint32_t kMaxCpcaClusters = 256;
+
+// One record of REPS (1.2): a lightmap of its own with raw, PCA, clustered PCA (1.4) or no
+// visibility.
 struct RepresentationSetRecord {
   std::uint32_t kind;              // RepresentationKind
-  std::uint32_t visibility_order;  // 2..8 for raw and PCA, 0 for none
-  std::uint32_t components;        // 1..64 for PCA, 0 otherwise
-  std::uint32_t width, height;     // 1..16384 for raw and PCA, 0 for none
-  std::uint32_t pages;             // 1..2048 for raw and PCA, 0 for none
-  std::uint32_t reserved[2];
+  std::uint32_t visibility_order;  // 2..8 for raw, PCA and CPCA, 0 for none
+  std::uint32_t components;        // 1..64 for PCA and CPCA, 0 otherwise
+  std::uint32_t width, height;     // 1..16384 for raw, PCA and CPCA, 0 for none
+  std::uint32_t pages;             // 1..2048 for raw, PCA and CPCA, 0 for none
+  std::uint32_t clusters;          // 1..256 for CPCA (1.4; reserved zero before), 0 otherwise
+  std::uint32_t reserved;
 };
 
 struct MaterialRecord {

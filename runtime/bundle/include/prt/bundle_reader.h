@@ -69,9 +69,10 @@ struct RepresentationSet {
   RepresentationSetRecord record{};
   std::uint64_t mask_row = 0;         // VMSK: P * W * H per set with pages
   std::uint64_t visibility_row = 0;   // VISR: P * L(N^2) * H * W per raw set
-  std::uint64_t pca_mean_row = 0;     // PCAM: N^2 per PCA set
-  std::uint64_t pca_basis_row = 0;    // PCAB: M * N^2 per PCA set
-  std::uint64_t pca_weights_row = 0;  // PCAW: P * L(M) * H * W per PCA set
+  std::uint64_t pca_mean_row = 0;     // PCAM: N^2 per PCA set, K * N^2 per CPCA set
+  std::uint64_t pca_basis_row = 0;    // PCAB: M * N^2 per PCA set, K * M * N^2 per CPCA set
+  std::uint64_t pca_weights_row = 0;  // PCAW: P * L(M) * H * W per PCA or CPCA set
+  std::uint64_t cluster_row = 0;      // CLID: P * H * W per CPCA set
 };
 
 // The four-cc as printable text ("VPOS", or hex for unprintable bytes).
