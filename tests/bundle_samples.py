@@ -7,8 +7,8 @@ import zlib
 
 import numpy as np
 
-from prt.bundle import (Bundle, ClusteredPcaVisibility, PcaVisibility, RepresentationSet, Texture, build_mip_chain, material_record,
-                        submesh_records)
+from prt.bundle import (Bundle, ClusteredPcaVisibility, PcaVisibility, RepresentationSet, Texture, build_mip_chain,
+                        material_record, submesh_records)
 from prt.bundle import format as fmt
 
 
@@ -137,7 +137,8 @@ def write_fuzz_seeds(directory) -> list:
     for name, settings in variants.items():
         path = directory / f"{name}.prtb"
         if settings is None:
-            bundle = sets_bundle(kinds=("raw", "cpca", "none", "pca") if name == "sets_cpca" else ("raw", "pca", "none"))
+            kinds = ("raw", "cpca", "none", "pca") if name == "sets_cpca" else ("raw", "pca", "none")
+            bundle = sets_bundle(kinds=kinds)
         else:
             bundle = sample_bundle(**settings)
         if name == "raw16":  # a camera hint for the viewers' JSON parsing (prt::bundle_view)

@@ -285,7 +285,8 @@ SET_RULES = {
                           "chunk CLID without a CPCA representation set"),
     "a cluster that does not exist": (lambda: sets_patched(b"CLID", 5, bytes([3]), CPCA_KINDS),
                                       "chunk CLID names cluster 3 of a set with 3"),
-    "CLID of another size": (lambda: cpca_with_clusters(bytes(11)), "chunk CLID does not match the representation sets"),
+    "CLID of another size": (lambda: cpca_with_clusters(bytes(11)),
+                             "chunk CLID does not match the representation sets"),
 }
 
 
