@@ -22,7 +22,8 @@ import numpy as np
 import pytest
 
 import prt
-from prt.bundle import BundleError, RepresentationSet, read_bundle, submesh_records, write_bundle
+from prt.bundle import (BundleError, ClusteredPcaVisibility, RepresentationSet, read_bundle, submesh_records,
+                        write_bundle)
 from prt.cook import cook
 from render_reference import RENDER_SIZE as SIZE
 from render_reference import (Evaluation, IndependentLhTable, open_plane_tolerance, setup_view, sun_lighting,
@@ -439,6 +440,108 @@ def test_per_mesh_draws_each_set_in_its_representation(renderer, scene, tmp_path
     np.testing.assert_array_equal(image[drawn & (set_of_pixel == 1)], whole["pca"][drawn & (set_of_pixel == 1)])
     np.testing.assert_array_equal(image[drawn & (set_of_pixel == 2)],
                                   whole["unoccluded"][drawn & (set_of_pixel == 2)])
+
+
+CPCA_CLUSTERS, CPCA_COMPONENTS = 3, 4
+
+
+def _cpca_of(visibility: np.ndarray, clusters: np.ndarray, components: int) -> ClusteredPcaVisibility:
+    """A CPCA of raw (P, H, W, N²) visibility over the given cluster of each texel: per
+    cluster the mean and leading right-singular vectors of its texels, weights as float16."""
+    flat, numbers = visibility.reshape(-1, visibility.shape[-1]).astype(np.float64), clusters.reshape(-1)
+    count = int(numbers.max()) + 1
+    means = np.zeros((count, flat.shape[1]))
+    bases = np.zeros((count, components, flat.shape[1]))
+    weights = np.zeros((len(flat), components))
+    for k in range(count):
+        members = flat[numbers == k]
+        means[k] = members.mean(axis=0)
+        bases[k] = np.linalg.svd(members - means[k], full_matrices=False)[2][:components]
+        weights[numbers == k] = (members - means[k]) @ bases[k].T
+    return ClusteredPcaVisibility(means.astype(np.float32), bases.astype(np.float32),
+                                  weights.reshape(clusters.shape + (components,)).astype(np.float16),
+                                  clusters.astype(np.uint8))
+
+
+def _cpca_copy(bundle, order, clusters: np.ndarray, components: int = CPCA_COMPONENTS):
+    """`bundle` as one CPCA set over its own lightmap (format 1.4)."""
+    visibility = bundle.visibility[None].astype(np.float64)
+    cpca = _cpca_of(visibility, clusters, components)
+    submeshes = submesh_records([(*record.tolist()[:3], 0) for record in bundle.submeshes])
+    return dataclasses.replace(bundle, submeshes=submeshes, visibility=None, pca=None, validity=None,
+                               visibility_order=order, page=np.zeros(len(bundle.positions), np.uint16),
+                               representation_sets=[RepresentationSet("cpca", order, bundle.validity[None], pca=cpca)])
+
+
+def _stripes(height: int, width: int, count: int) -> np.ndarray:
+    """(1, H, W) cluster numbers in `count` vertical stripes of the lightmap, so that cluster
+    boundaries cross every chart."""
+    return np.broadcast_to(np.arange(width) * count // width, (1, height, width)).copy()
+
+
+@pytest.mark.parametrize("cosine_order", [3, 5])
+def test_cpca_set_matches_cpu_evaluation(renderer, scene, tmp_path, cosine_order):
+    """A CPCA set (K = 3 clusters in stripes of the lightmap, M = 4) draws, per pixel, the
+    float64 CPU formula ρ/π Σ_i v_i(x) LH_i(n) with v the bilinear filtering of each texel's
+    own-cluster reconstruction, mean_k + Σ_m w_m basis_k,m, and LH_i = (M_L h(n))_i exactly:
+    the pixels whose footprint lies in one cluster (the filtered-weights path) and those
+    across a cluster boundary (each texel shaded from its own cluster, then blended), both
+    within the bounds of test_methods_match_cpu_evaluation."""
+    order, path, bundle = scene
+    height, width = bundle.validity.shape
+    clusters = _stripes(height, width, CPCA_CLUSTERS)
+    cpca_bundle = _cpca_copy(bundle, order, clusters)
+    file = tmp_path / "cpca.prtb"
+    write_bundle(file, cpca_bundle)
+    lighting = sun_lighting(order + cosine_order - 1)
+    setup_view(renderer, file, lighting)
+    renderer.cosine_order = cosine_order
+    try:
+        renderer.set_lighting(lighting)
+        rows, columns = interior_pixels(renderer, count=1200)
+        evaluation = Evaluation(bundle, attributes_at(renderer, rows, columns))
+        reconstructed = cpca_bundle.representation_sets[0].pca.reconstruct()[0]
+        visibility = uv_lookup(reconstructed, evaluation.lightmap_uv, wrap=False)
+        # each visibility coefficient's lighting vector: M_L^T e_i
+        unit = prt.pca_lighting_vectors(lighting, np.eye(order * order, dtype=np.float32), visibility_order=order,
+                                        cosine_order=cosine_order).astype(np.float64)
+
+        def formula(e):
+            return e.albedo / np.pi * np.einsum("pi,ikc,pk->pc", visibility, unit, e.cosine_basis(cosine_order))
+
+        cpu = formula(evaluation)
+        bound = (ALBEDO_STEP * evaluation.textured[:, None] * np.abs(cpu / np.maximum(evaluation.albedo, 1e-12))
+                 + evaluation.tilt_spread(formula, NORMAL_TILT) + 1e-5 * np.abs(cpu) + 1e-6)
+        gpu = renderer.render_image("per_mesh")[rows, columns].astype(np.float64)
+        error = np.abs(gpu - cpu)
+        assert np.all(error <= bound), (float(error.max()), float((error / bound).max()))
+        # both paths ran: pixels whose 2 x 2 footprint spans two clusters, and pixels inside one
+        x = np.clip(evaluation.lightmap_uv[:, 0] * width - 0.5, 0, width - 1)
+        left, right = clusters[0, 0, np.floor(x).astype(int)], clusters[0, 0, np.ceil(x).astype(int)]
+        assert 10 < np.count_nonzero(left != right) < len(x) - 10
+    finally:
+        renderer.cosine_order = 3
+
+
+def test_cpca_with_one_cluster_draws_as_pca(renderer, scene, tmp_path):
+    """CPCA at K = 1 holding the bundle's own PCA (its mean, basis and weights, every texel
+    in cluster 0) draws the PCA image to float32 rounding: the one-cluster path is PCA's
+    shading with the cluster's vectors."""
+    order, path, bundle = scene
+    lighting = sun_lighting(order + 2)
+    setup_view(renderer, path, lighting)
+    pca = renderer.render_image("pca")
+    one = ClusteredPcaVisibility(bundle.pca.mean[None], bundle.pca.basis[None], bundle.pca.weights[None],
+                                 np.zeros((1,) + bundle.validity.shape, np.uint8))
+    submeshes = submesh_records([(*record.tolist()[:3], 0) for record in bundle.submeshes])
+    file = tmp_path / "one.prtb"
+    write_bundle(file, dataclasses.replace(
+        bundle, submeshes=submeshes, visibility=None, pca=None, validity=None, page=np.zeros(len(bundle.positions),
+                                                                                            np.uint16),
+        representation_sets=[RepresentationSet("cpca", order, bundle.validity[None], pca=one)]))
+    setup_view(renderer, file, lighting)
+    image = renderer.render_image("per_mesh")
+    np.testing.assert_allclose(image, pca, rtol=1e-5, atol=1e-6)
 
 
 SUN = np.array([0.45, 0.6, 0.66]) / np.linalg.norm([0.45, 0.6, 0.66])

@@ -17,7 +17,12 @@
 //   I_ind = albedo Σ_j L'_cj T_cj(uv1)      (T: the baked transfer, colour-major, 9 c + j)
 // or, PCA-compressed, I_ind = albedo (d_0 + Σ_m w_m(uv1) d_m) with d_m = L' . (mean, basis_m)
 // per_mesh is not a code here: the renderer draws each submesh with its representation
-// set's raw, PCA or unoccluded code and that set's textures (format 1.2).
+// set's raw, PCA, CPCA or unoccluded code and that set's textures (format 1.2).
+//   I = albedo / pi * bilinear over the four texels x_i of [c_k,0 . h(n) + Σ_m w_m(x_i) c_k,m . h(n)],
+//       k = cluster(x_i), c_k,m = M_L^T b_k,m                  CPCA set (format 1.4)
+// which is the bilinear filtering of the reconstructed visibility (shading is linear in it):
+// weights of different clusters are never blended. Where the four texels share a cluster
+// (almost everywhere) that is the filtered weights with that cluster's vectors, as PCA.
 // n is the normal-mapped normal (glTF tangent space, +Y green); h(n) the clamped cosine of
 // order N_H = cosine_order (3, 5 or 7; order 3 for unshadowed). Debug methods write
 // interpolated attributes for the CPU reference.
@@ -78,6 +83,12 @@ layout(std140, binding = 0) uniform PcaLighting {
 layout(std430, binding = 1) readonly buffer PcaLightingHigh {
   vec4 pca_vectors_high[];
 };
+// CPCA: c_k,m at ((k (M + 1) + m) N_H^2 + j), rgb, the sun's b_k,m . (w y(s)) in the fourth
+// lane of j = 0; the cluster of each texel, a layer a page.
+layout(std430, binding = 2) readonly buffer CpcaLighting {
+  vec4 cpca_vectors[];
+};
+layout(binding = 7) uniform usampler2DArray cpca_clusters;
 
 const float PI = 3.14159265358979323846;
 
@@ -195,6 +206,51 @@ vec2 lh_coordinates(vec3 d) {
   return (grid + 0.5) / size;  // texel centres at integers + 1/2
 }
 
+// c_k,m . h(n) of CPCA cluster k, with the sun's visibility term in .w.
+vec4 cpca_term(uint cluster, int m, float h[49], int terms) {
+  int first = (int(cluster) * (pca_components + 1) + m) * terms;
+  vec3 sum = vec3(0.0);
+  for (int k = 0; k < terms; ++k) sum += cpca_vectors[first + k].rgb * h[k];
+  return vec4(sum, cpca_vectors[first].w);
+}
+
+// One CPCA texel's shading (rgb) and sun visibility (w): its own cluster's mean and basis
+// with weights `w` fetched at `texel` (filtered = false) or filtered at lightmap_uv.
+vec4 cpca_shading(uint cluster, ivec2 texel, bool filtered, int pca_layer0, float h[49], int terms) {
+  vec4 total = cpca_term(cluster, 0, h, terms);
+  for (int g = 0; 4 * g < pca_components; ++g) {
+    vec4 w = filtered ? texture(pca_weights, vec3(lightmap_uv, float(pca_layer0 + g)))
+                      : texelFetch(pca_weights, ivec3(texel, pca_layer0 + g), 0);
+    for (int c = 0; c < 4 && 4 * g + c < pca_components; ++c) total += w[c] * cpca_term(cluster, 4 * g + c + 1, h, terms);
+  }
+  return total;
+}
+
+// The CPCA set's term: one cluster under the bilinear footprint (one gather tells) takes the
+// filtered weights; across a cluster boundary each of the four texels is shaded from its own
+// cluster and the results are blended with the bilinear weights that texture() would use
+// (texel centres at integers + 1/2, clamped to the edge).
+vec4 cpca_lookup(vec3 n, int pca_layer0) {
+  float h[49];
+  int terms = cosine_order * cosine_order;
+  cosine_basis_any(n, cosine_order, h);
+  uvec4 gathered = textureGather(cpca_clusters, vec3(lightmap_uv, float(lightmap_page)));
+  if (all(equal(gathered, gathered.xxxx))) return cpca_shading(gathered.x, ivec2(0), true, pca_layer0, h, terms);
+  ivec2 size = textureSize(cpca_clusters, 0).xy;
+  vec2 position = lightmap_uv * vec2(size) - 0.5;
+  ivec2 corner = ivec2(floor(position));
+  vec2 f = position - vec2(corner);
+  vec4 total = vec4(0.0);
+  for (int i = 0; i < 4; ++i) {
+    ivec2 offset = ivec2(i & 1, i >> 1);
+    ivec2 texel = clamp(corner + offset, ivec2(0), size - 1);
+    float weight = (offset.x == 1 ? f.x : 1.0 - f.x) * (offset.y == 1 ? f.y : 1.0 - f.y);
+    uint cluster = texelFetch(cpca_clusters, ivec3(texel, int(lightmap_page)), 0).r;
+    total += weight * cpca_shading(cluster, texel, false, pca_layer0, h, terms);
+  }
+  return total;
+}
+
 // Percentage-closer filtering of the sun's shadow map: 3 x 3 bilinear comparisons one texel
 // apart (a 4 x 4 texel footprint), at the point moved along its geometric normal.
 float sun_shadow(vec3 geometric) {
@@ -277,6 +333,9 @@ void main() {
       }
     }
     result += sun_term(n, normalize(world_normal), sun_visible, true);
+  } else if (method == METHOD_CPCA) {
+    vec4 shaded = cpca_lookup(n, pca_layer0);
+    result = shaded.rgb + sun_term(n, normalize(world_normal), shaded.w, true);
   } else if (method == METHOD_PCA) {
     float h[49];
     int terms = cosine_order * cosine_order;

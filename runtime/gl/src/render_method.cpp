@@ -27,7 +27,7 @@ std::string render_method_glsl_defines() {
   std::string defines;
   for (const RenderMethodName& entry : kRenderMethods)
     defines += std::string("#define ") + entry.define + " " + std::to_string(int(entry.method)) + "\n";
-  return defines;
+  return defines + "#define METHOD_CPCA " + std::to_string(kCpcaSetShaderCode) + "\n";
 }
 
 }  // namespace prt

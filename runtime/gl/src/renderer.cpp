@@ -111,7 +111,7 @@ void check_drawable(const BundleReader& bundle) {
   const std::uint64_t coefficients = order * order;
   if (bundle.has_representation_sets()) {
     for (std::uint32_t fourcc : {chunk::validity, chunk::vertex_pages, chunk::visibility_raw, chunk::pca_mean,
-                                 chunk::pca_basis, chunk::pca_weights})
+                                 chunk::pca_basis, chunk::pca_weights, chunk::cpca_clusters})
       if (bundle.has(fourcc)) require(bundle, fourcc);
     const std::vector<RepresentationSet>& sets = bundle.representation_sets();
     for (std::size_t i = 0; i < sets.size(); ++i) {
@@ -422,16 +422,36 @@ void Renderer::load_sets(const BundleReader& bundle) {
       make_layer_array(resources.texture, slice(chunk::visibility_raw, set.visibility_row),
                        require(bundle, chunk::visibility_raw).element_type, r.width, r.height,
                        resources.layers_per_page * int(r.pages));
-    } else if (resources.kind == RepresentationKind::pca) {
+    } else if (resources.kind == RepresentationKind::pca || resources.kind == RepresentationKind::cpca) {
       resources.layers_per_page = int(layer_count(r.components));
       make_layer_array(resources.texture, slice(chunk::pca_weights, set.pca_weights_row), ElementType::f16,
                        r.width, r.height, resources.layers_per_page * int(r.pages));
+      // PCA: the mean, then M basis rows; CPCA: that for each cluster in turn (PCAM holds the
+      // K means one after another, PCAB the K bases)
+      resources.clusters = resources.kind == RepresentationKind::cpca ? int(r.clusters) : 1;
       const float* mean = reinterpret_cast<const float*>(slice(chunk::pca_mean, set.pca_mean_row));
       const float* basis = reinterpret_cast<const float*>(slice(chunk::pca_basis, set.pca_basis_row));
-      resources.pca_vectors_input.assign(mean, mean + coefficients);
-      resources.pca_vectors_input.insert(resources.pca_vectors_input.end(), basis,
-                                         basis + std::size_t(r.components) * coefficients);
+      const std::size_t basis_values = std::size_t(r.components) * coefficients;
+      for (int k = 0; k < resources.clusters; ++k) {
+        resources.pca_vectors_input.insert(resources.pca_vectors_input.end(), mean + k * coefficients,
+                                           mean + (k + 1) * coefficients);
+        resources.pca_vectors_input.insert(resources.pca_vectors_input.end(), basis + k * basis_values,
+                                           basis + (k + 1) * basis_values);
+      }
       glCreateBuffers(1, &resources.pca_buffer);
+      if (resources.kind == RepresentationKind::cpca) {
+        glCreateTextures(GL_TEXTURE_2D_ARRAY, 1, &resources.cluster_texture);
+        glTextureStorage3D(resources.cluster_texture, 1, GL_R8UI, GLsizei(r.width), GLsizei(r.height), GLsizei(r.pages));
+        glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+        glTextureSubImage3D(resources.cluster_texture, 0, 0, 0, 0, GLsizei(r.width), GLsizei(r.height),
+                            GLsizei(r.pages), GL_RED_INTEGER, GL_UNSIGNED_BYTE,
+                            slice(chunk::cpca_clusters, set.cluster_row));
+        glPixelStorei(GL_UNPACK_ALIGNMENT, 4);
+        for (GLenum wrap : {GL_TEXTURE_WRAP_S, GL_TEXTURE_WRAP_T})
+          glTextureParameteri(resources.cluster_texture, wrap, GL_CLAMP_TO_EDGE);
+        glTextureParameteri(resources.cluster_texture, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+        glTextureParameteri(resources.cluster_texture, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+      }
     }
     sets_.push_back(std::move(resources));
   }
@@ -440,6 +460,7 @@ void Renderer::load_sets(const BundleReader& bundle) {
 void Renderer::release_sets() {
   for (SetResources& set : sets_) {
     if (set.texture) glDeleteTextures(1, &set.texture);
+    if (set.cluster_texture) glDeleteTextures(1, &set.cluster_texture);
     if (set.pca_buffer) glDeleteBuffers(1, &set.pca_buffer);
   }
   sets_.clear();
@@ -512,18 +533,21 @@ void Renderer::build_lh_table() {
                                         visibility_order_, cosine_order_);
   lh_rows_.assign(lh_table_->texel_count() * lh_table_->row_stride(), 0.0f);
   cosine_scales_ = cosine_scales(cosine_order_);
-  // N_H = 3: the shader's uniform block of (kMaxPcaComponents + 1) x 9 vec4; higher orders: a storage buffer
-  auto allocate = [&](unsigned buffer, int components) {
-    const GLsizeiptr bytes = cosine_order_ == 3 ? (kMaxPcaComponents + 1) * 9 * 16
-                                                : GLsizeiptr((components + 1) * cosine_order_ * cosine_order_ * 16);
+  // PCA with N_H = 3: the shader's uniform block of (kMaxPcaComponents + 1) x 9 vec4; higher
+  // orders, and CPCA at every order: a storage buffer of its vectors
+  auto allocate = [&](unsigned buffer, int vectors, bool uniform_block) {
+    const GLsizeiptr bytes = uniform_block ? (kMaxPcaComponents + 1) * 9 * 16
+                                           : GLsizeiptr(vectors) * cosine_order_ * cosine_order_ * 16;
     glNamedBufferData(buffer, bytes, nullptr, GL_DYNAMIC_DRAW);
   };
   if (pca_components_ > 0) {
     if (!pca_buffer_) glCreateBuffers(1, &pca_buffer_);
-    allocate(pca_buffer_, pca_components_);
+    allocate(pca_buffer_, pca_components_ + 1, cosine_order_ == 3);
   }
   for (const SetResources& set : sets_)
-    if (set.pca_buffer) allocate(set.pca_buffer, set.components);
+    if (set.pca_buffer)
+      allocate(set.pca_buffer, set.clusters * (set.components + 1),
+               cosine_order_ == 3 && set.kind == RepresentationKind::pca);
   if (previous.empty()) {
     lighting_.assign(std::size_t(lh_table_->lighting_order()) * lh_table_->lighting_order() * 3, 0.0f);
     set_lighting(lighting_.data(), lh_table_->lighting_order());
@@ -645,9 +669,11 @@ void Renderer::set_lighting(const float* coefficients, int order, bool update_ta
 }
 
 void Renderer::update_sun_buffers() {
-  if (pca_components_ > 0) update_pca_buffer(pca_buffer_, visibility_order_, pca_components_, pca_vectors_input_);
+  if (pca_components_ > 0) update_pca_buffer(pca_buffer_, visibility_order_, pca_components_ + 1, pca_vectors_input_);
   for (const SetResources& set : sets_)
-    if (set.pca_buffer) update_pca_buffer(set.pca_buffer, set.visibility_order, set.components, set.pca_vectors_input);
+    if (set.pca_buffer)
+      update_pca_buffer(set.pca_buffer, set.visibility_order, set.clusters * (set.components + 1),
+                        set.pca_vectors_input);
 }
 
 void Renderer::set_sun(const std::array<float, 3>& direction, const std::array<float, 3>& irradiance,
@@ -716,8 +742,9 @@ const float* Renderer::sun_visibility_sh(int visibility_order) const {
 // c_m = M_L^T b_m for the mean and every basis vector of order `visibility_order`: the
 // lighting's first (N + N_H - 1)^2 coefficients are the lighting of that order, so a set of
 // a lower order than the table's reads a prefix of the same lighting.
-void Renderer::update_pca_buffer(unsigned buffer, int visibility_order, int components, const std::vector<float>& input) {
-  const std::size_t count = std::size_t(components) + 1, terms = std::size_t(cosine_order_) * cosine_order_;
+// A CPCA set's K (M + 1) vectors are computed alike, cluster after cluster.
+void Renderer::update_pca_buffer(unsigned buffer, int visibility_order, int vector_count, const std::vector<float>& input) {
+  const std::size_t count = std::size_t(vector_count), terms = std::size_t(cosine_order_) * cosine_order_;
   std::vector<float> vectors(count * terms * 3);
   pca_lighting_vectors(lighting_.data(), visibility_order, cosine_order_, input.data(), count, vectors.data());
   std::vector<float> packed(count * terms * 4, 0.0f);
@@ -829,16 +856,20 @@ void Renderer::render(RenderMethod method) {
     if (method == RenderMethod::per_mesh) {
       // this submesh's set: its lightmap, its representation, its PCA lighting vectors
       const SetResources& set = sets_[s.representation_set];
-      const RenderMethod drawn = set.kind == RepresentationKind::raw   ? RenderMethod::raw
-                                 : set.kind == RepresentationKind::pca ? RenderMethod::pca
-                                                                       : RenderMethod::unoccluded;
-      glUniform1i(glGetUniformLocation(program_, "method"), int(drawn));
+      const int drawn = set.kind == RepresentationKind::raw    ? int(RenderMethod::raw)
+                        : set.kind == RepresentationKind::pca  ? int(RenderMethod::pca)
+                        : set.kind == RepresentationKind::cpca ? kCpcaSetShaderCode
+                                                               : int(RenderMethod::unoccluded);
+      glUniform1i(glGetUniformLocation(program_, "method"), drawn);
       glUniform1i(glGetUniformLocation(program_, "visibility_order"), set.visibility_order);
       glUniform1i(glGetUniformLocation(program_, "visibility_layers"), set.layers_per_page);
       glUniform1i(glGetUniformLocation(program_, "pca_components"), set.components);
       glUniform4fv(glGetUniformLocation(program_, "sun_visibility"), 16, sun_visibility_sh(set.visibility_order));
-      glBindTextureUnit(set.kind == RepresentationKind::pca ? 4 : 2, set.texture);
-      if (set.pca_buffer) {
+      glBindTextureUnit(set.kind == RepresentationKind::raw ? 2 : 4, set.texture);
+      if (set.kind == RepresentationKind::cpca) {
+        glBindTextureUnit(7, set.cluster_texture);
+        glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 2, set.pca_buffer);
+      } else if (set.pca_buffer) {
         if (cosine_order_ == 3) glBindBufferBase(GL_UNIFORM_BUFFER, 0, set.pca_buffer);
         else glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, set.pca_buffer);
       }

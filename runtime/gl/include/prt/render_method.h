@@ -29,6 +29,10 @@ enum class RenderMethod : int {
   face_normal = 18,
 };
 
+// Not a method of its own: per_mesh draws a CPCA set's submeshes with this shader code
+// (render_method_glsl_defines adds it as METHOD_CPCA).
+inline constexpr int kCpcaSetShaderCode = 7;
+
 struct RenderMethodName {
   RenderMethod method;
   const char* name;    // as the Python binding and prt-demo spell it

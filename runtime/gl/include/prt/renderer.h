@@ -153,15 +153,18 @@ class Renderer {
   struct SetResources {
     RepresentationKind kind = RepresentationKind::none;
     int visibility_order = 0, components = 0, layers_per_page = 0;
+    int clusters = 0;                      // CPCA: K
     unsigned texture = 0, pca_buffer = 0;
-    std::vector<float> pca_vectors_input;  // (M + 1) x N^2: mean, then the basis
+    unsigned cluster_texture = 0;          // CPCA: R8UI, a cluster number a texel, a layer a page
+    std::vector<float> pca_vectors_input;  // (M + 1) x N^2: mean, then the basis; CPCA: that per cluster
   };
   void upload_lh_table();
   void build_lh_table();
   void create_lh_texture();
   void load_sets(const BundleReader& bundle);
   void release_sets();
-  void update_pca_buffer(unsigned buffer, int visibility_order, int components, const std::vector<float>& input);
+  // `vector_count` = M + 1 for PCA, K (M + 1) for CPCA
+  void update_pca_buffer(unsigned buffer, int visibility_order, int vector_count, const std::vector<float>& input);
   void update_sun_buffers();
   const float* sun_visibility_sh(int visibility_order) const;
   void draw_submesh(const Submesh& submesh);
