@@ -481,6 +481,55 @@ def test_a_mesh_can_override_its_representation(tmp_path):
         cook(manifest, tmp_path / "bad.prtb")
 
 
+def test_a_mesh_can_be_stored_as_cpca(tmp_path, make_renderer):
+    """visibility = {order, pca_components, clusters} stores that mesh as clustered PCA: a
+    CPCA set of format 1.4 with at most K clusters of its own, read alike by both readers,
+    reconstructing the set's own raw bake within the float16 weights' and the fit's error,
+    and drawn per mesh."""
+    from bundle_samples import assert_same
+    from prt.bundle.native import read_bundle_native
+    from render_reference import sun_lighting
+
+    override = 'translation = [0.0, 3.0, -2.5]\nvisibility = { order = 4, pca_components = 4, clusters = 4 }'
+    text = WELL_AND_FIELD.replace('translation = [0.0, 3.0, -2.5]', override)
+    bundle = cooked(tmp_path, text)
+    assert bundle.metadata["format_version"] == "1.4"
+    records = bundle.metadata["representation_sets"]
+    number = next(n for n, record in enumerate(records) if any(m.startswith("1:") for m in record["meshes"]))
+    cpca = bundle.representation_sets[number]
+    assert cpca.kind == "cpca" and records[number]["representation"] == "CPCA 4 x 4 of order 4"
+    assert 1 <= cpca.clusters <= 4 and cpca.components == 4 and records[number]["clusters"] == cpca.clusters
+    assert_same(bundle, read_bundle_native(tmp_path / "scene.prtb"))
+    reconstructed = cpca.pca.reconstruct()[cpca.validity]
+    assert np.isfinite(reconstructed).all() and np.abs(reconstructed[:, 0]).max() <= 2 * np.sqrt(4 * np.pi)
+    renderer = make_renderer(96, 72)
+    renderer.load_bundle(str(tmp_path / "scene.prtb"))
+    renderer.set_camera(eye=(6.0, 9.0, 9.0), target=(0.0, 2.0, 0.0))
+    renderer.set_lighting(sun_lighting(10))
+    material = renderer.render_image("material", alpha=True)
+    drawn = (material[..., 3] > 0.5) & (np.round(material[..., 1]) == number)
+    image = renderer.render_image("per_mesh")
+    assert drawn.any() and np.isfinite(image).all() and image[drawn].mean() > 0.005
+
+
+def test_cpca_is_a_stored_choice_with_pca_components_cpca(tmp_path):
+    """pca_components = "cpca" lets each mesh store clustered PCA too: every mesh's stored
+    representation is the cheapest (bytes, then frame cost) of all its candidates within
+    the budget, CPCA among them; without representation = "per_mesh" it is refused."""
+    text = WELL_AND_FIELD.replace('representation = "per_mesh"\n',
+                                  'representation = "per_mesh"\npca_components = "cpca"\n')
+    bundle = cooked(tmp_path, text)
+    report = bundle.metadata["selection"]
+    for row in report["meshes"]:
+        within = [c for c in row["candidates"] if c["error"] <= report["budget"]]
+        if within:
+            assert row["stored"]["bytes_per_texel"] == min(c["bytes_per_texel"] for c in within), row["mesh"]
+    manifest = tmp_path / "bad.toml"
+    manifest.write_text(text.replace('representation = "per_mesh"\n', ""))
+    with pytest.raises(CookError, match='pca_components: "cpca" needs representation = "per_mesh"'):
+        cook(manifest, tmp_path / "bad.prtb")
+
+
 def test_frame_cost_model_breaks_ties_in_bytes(tmp_path):
     """Among candidates of equal bytes the one the frame-cost model draws faster comes first:
     raw order 3 before PCA 12 (24 B each) under the shipped llvmpipe model (PCA's layers

@@ -42,6 +42,7 @@ def summarize(path: str | os.PathLike) -> dict:
                      "valid_texels": valid, "invalid_fraction": float(1.0 - valid / max(texels, 1))},
         "representation_sets": None if sets is None else [
             {"kind": item.kind, "order": item.visibility_order, "components": item.components,
+             "clusters": item.clusters,
              "width": item.lightmap_size[0], "height": item.lightmap_size[1], "pages": item.pages,
              "submeshes": int((named == number).sum()),
              "triangles": int(bundle.submeshes["triangle_count"][named == number].sum())}
@@ -107,9 +108,10 @@ def _lightmap_line(summary: dict) -> str:
     if not sets:
         return (f"  lightmap   {lightmap['width']}x{lightmap['height']}"
                 + (f" x {lightmap['pages']} pages" if lightmap["pages"] > 1 else "") + f", {share}")
-    lines = [f"  lightmaps  {len(sets)} representation sets (format 1.2), {share}"]
+    lines = [f"  lightmaps  {len(sets)} representation sets, {share}"]
     for number, item in enumerate(sets):
         kind = {"raw": f"raw order {item['order']}", "pca": f"PCA {item['components']} of order {item['order']}",
+                "cpca": f"CPCA {item.get('clusters', 0)} x {item['components']} of order {item['order']}",
                 "none": "none (unoccluded)"}[item["kind"]]
         size = (f", {item['width']}x{item['height']}" + (f" x {item['pages']} pages" if item["pages"] > 1 else "")
                 if item["pages"] else "")

@@ -19,7 +19,8 @@ import numpy as np
 
 from .. import __version__
 from ..atomic import atomic_write_bytes, atomic_write_text
-from ..bundle import Bundle, PcaVisibility, RepresentationSet, encode_bundle, material_record, submesh_records
+from ..bundle import (Bundle, ClusteredPcaVisibility, PcaVisibility, RepresentationSet, encode_bundle, material_record,
+                      submesh_records)
 from ..bundle import format as fmt
 from ..bundle.model import BundleError
 from .cache import StageCache, arrays_digest, file_hash, from_json_array, json_array
@@ -28,7 +29,7 @@ from .files import absolute, kind_of, link_chain, resolved
 from .geometry import check_extent, compute_tangents, gltf_external_files, load_entry
 from .manifest import Manifest, Material, load_manifest
 from .materials import ScenePlan, plan_scene
-from .pca import visibility_pca
+from .pca import visibility_cpca, visibility_pca
 from .textures import build_texture, source_key, texture_bytes
 from . import atlas_process, unwrap
 
@@ -598,7 +599,7 @@ def _selection_stage(manifest: Manifest, cache: StageCache, unwrapped: Unwrapped
                                                   scales),
             order_auto=manifest.order_auto, pca_auto=manifest.pca_auto, fixed_order=manifest.visibility_order,
             budget=manifest.error_budget, storage_dtype=np.float16 if manifest.storage == "float16" else np.float32,
-            selection=manifest.selection, seed=manifest.seed)
+            selection=manifest.selection, seed=manifest.seed, cpca_auto=manifest.cpca_auto)
         report, order, components = choice.report, choice.order, choice.pca_components
         cache.store("selection", key, {"report": json_array(report), "order": np.array(order),
                                        "components": np.array(components)})
@@ -691,6 +692,8 @@ def _set_representation(cache: StageCache, plan, baked: BakedLightmap, width: in
     validity = baked.validity.reshape(-1, height, width).astype(bool)
     if plan.kind == "raw":
         return RepresentationSet("raw", plan.order, validity, visibility=coefficients.astype(dtype))
+    if plan.kind == "cpca":
+        return _set_cpca(cache, plan, baked, coefficients, validity)
     key = cache.key("set_pca", {"bake": baked.key, "components": plan.components})
     data = cache.load("set_pca", key)
     if data is None:
@@ -700,6 +703,21 @@ def _set_representation(cache: StageCache, plan, baked: BakedLightmap, width: in
     return RepresentationSet("pca", plan.order, validity, pca=PcaVisibility(
         data["mean"].astype(np.float32), data["basis"].astype(np.float32),
         data["weights"].astype(np.float16).reshape(validity.shape + (plan.components,))))
+
+
+def _set_cpca(cache: StageCache, plan, baked: BakedLightmap, coefficients: np.ndarray,
+              validity: np.ndarray) -> RepresentationSet:
+    """A CPCA set's bake clustered and compressed (pca.visibility_cpca, cached)."""
+    key = cache.key("set_cpca", {"bake": baked.key, "components": plan.components, "clusters": plan.clusters})
+    data = cache.load("set_cpca", key)
+    if data is None:
+        result = visibility_cpca(coefficients, validity, plan.clusters, plan.components, weights_dtype=np.float16)
+        data = {"means": result.means, "bases": result.bases, "weights": result.weights, "clusters": result.clusters}
+        cache.store("set_cpca", key, data)
+    return RepresentationSet("cpca", plan.order, validity, pca=ClusteredPcaVisibility(
+        data["means"].astype(np.float32), data["bases"].astype(np.float32),
+        data["weights"].astype(np.float16).reshape(validity.shape + (plan.components,)),
+        data["clusters"].astype(np.uint8).reshape(validity.shape)))
 
 
 def _with_occluders(cache: StageCache, unwrapped: UnwrappedMesh, imported: ImportedMesh,

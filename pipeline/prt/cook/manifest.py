@@ -91,6 +91,7 @@ class Manifest:
     # the cheapest representation within error_budget under the selection lightings
     order_auto: bool = False
     pca_auto: bool = False
+    cpca_auto: bool = False            # pca_components = "cpca": clustered PCA among a mesh's stored choices
     rays_auto: bool = False            # rays_per_texel = "auto": up to AUTO_MAX_RAYS, adaptive per texel
     error_budget: float = 0.05
     selection: dict[str, Any] = field(default_factory=dict)  # latitude, day_of_year, turbidity, hours, probes
@@ -121,6 +122,7 @@ class Manifest:
         } | ({"rays_auto": True, "noise_tolerance": self.noise_tolerance} if self.rays_auto else {}) | (
             {"order_auto": self.order_auto, "pca_auto": self.pca_auto, "error_budget": self.error_budget,
              **({"representation": "per_mesh"} if self.per_mesh else {}),
+             **({"cpca_auto": True} if self.cpca_auto else {}),
              **({"mesh_visibility": [entry.visibility for entry in self.meshes]}
                 if any(entry.visibility for entry in self.meshes) else {}),
               "selection": {key: [os.path.relpath(v, self.path.parent) for v in value] if key == "probes"
@@ -283,11 +285,14 @@ def load_manifest(path: str | Path) -> Manifest:
                          {"order", "pca_components", "rays_per_texel", "seed", "storage", "raw", "error_budget",
                           "representation"})
     order_auto = visibility.get("order") == "auto"
-    pca_auto = visibility.get("pca_components") == "auto"
+    cpca_auto = visibility.get("pca_components") == "cpca"
+    pca_auto = visibility.get("pca_components") == "auto" or cpca_auto
     rays_auto = visibility.get("rays_per_texel") == "auto"
     for key, kind in (("order", "an integer"), ("pca_components", "an integer"), ("rays_per_texel", "an integer")):
-        if isinstance(visibility.get(key), str) and visibility[key] != "auto":
-            r.fail(f"visibility.{key}", f'must be {kind} or "auto", not {_show(visibility[key])}')
+        if isinstance(visibility.get(key), str) and visibility[key] != "auto" and not (
+                key == "pca_components" and visibility[key] == "cpca"):
+            allowed = '"auto" or "cpca"' if key == "pca_components" else '"auto"'
+            r.fail(f"visibility.{key}", f'must be {kind} or {allowed}, not {_show(visibility[key])}')
     order = MAX_VISIBILITY_ORDER if order_auto else r.number(visibility, "order", "visibility", 4, int,
                                                               MIN_VISIBILITY_ORDER, MAX_VISIBILITY_ORDER)
     pca = 0 if pca_auto else r.number(visibility, "pca_components", "visibility", 0, int, 0,
@@ -311,6 +316,9 @@ def load_manifest(path: str | Path) -> Manifest:
     if per_mesh and not (order_auto or pca_auto):
         r.fail("visibility.representation", '"per_mesh" needs order or pca_components = "auto" (it stores each '
                "mesh's own choice)")
+    if cpca_auto and not per_mesh:
+        r.fail("visibility.pca_components", '"cpca" needs representation = "per_mesh" (clustered PCA is stored per '
+               "mesh, not for the whole scene)")
     if per_mesh and "raw" in visibility:
         r.fail("visibility.raw", 'applies to one representation for the scene, not to representation = "per_mesh"')
     selection = _selection(r, data.get("selection"), order_auto or pca_auto)
@@ -398,31 +406,38 @@ def load_manifest(path: str | Path) -> Manifest:
                     resolution=resolution, padding=padding, uv_source=uv_source, max_page_size=max_page_size,
                     packing=packing, visibility_order=order,
                     pca_components=pca, rays_per_texel=rays, seed=seed, storage=storage, store_raw=store_raw,
-                    baker=baker, camera=camera, order_auto=order_auto, pca_auto=pca_auto, rays_auto=rays_auto,
+                    baker=baker, camera=camera, order_auto=order_auto, pca_auto=pca_auto, cpca_auto=cpca_auto,
+                    rays_auto=rays_auto,
                     error_budget=budget,
                     selection=selection, per_mesh=per_mesh, indirect_bounces=bounces, indirect_rays=indirect_rays,
                     indirect_components=indirect_components)
 
 
-def _mesh_visibility(r, entry: dict, where: str, per_mesh: bool) -> tuple[str, int, int] | None:
-    """A mesh's own representation, overriding the selection's: "none", or a table
-    {order = N} (raw) or {order = N, pca_components = M} (PCA)."""
+def _mesh_visibility(r, entry: dict, where: str, per_mesh: bool) -> tuple[str, int, int, int] | None:
+    """A mesh's own representation, overriding the selection's, as (kind, order, components,
+    clusters): "none", or a table {order = N} (raw), {order = N, pca_components = M} (PCA)
+    or {order = N, pca_components = M, clusters = K} (CPCA)."""
     if "visibility" not in entry:
         return None
     if not per_mesh:
         r.fail(f"{where}.visibility", 'applies to [visibility] representation = "per_mesh"')
     value = entry["visibility"]
     if value == "none":
-        return "none", 0, 0
+        return "none", 0, 0, 0
     if not isinstance(value, dict):
-        r.fail(f"{where}.visibility", f'must be "none" or a table {{order = N[, pca_components = M]}}, '
+        r.fail(f"{where}.visibility", f'must be "none" or a table {{order = N[, pca_components = M[, clusters = K]]}}, '
                f"not {_show(value)}")
-    table = r.table(value, f"{where}.visibility", {"order", "pca_components"})
+    table = r.table(value, f"{where}.visibility", {"order", "pca_components", "clusters"})
     if "order" not in table:
         r.fail(f"{where}.visibility.order", "is required")
     order = r.number(table, "order", f"{where}.visibility", 4, int, MIN_VISIBILITY_ORDER, MAX_VISIBILITY_ORDER)
     components = r.number(table, "pca_components", f"{where}.visibility", 0, int, 0, min(order * order, 64))
-    return ("pca", order, components) if components else ("raw", order, 0)
+    clusters = r.number(table, "clusters", f"{where}.visibility", 0, int, 1, 256)
+    if clusters and not components:
+        r.fail(f"{where}.visibility.clusters", "needs pca_components (clustered PCA of M components)")
+    if clusters:
+        return "cpca", order, components, clusters
+    return ("pca", order, components, 0) if components else ("raw", order, 0, 0)
 
 
 SELECTION_HOURS = (7.0, 9.5, 12.0, 14.5, 17.0)

@@ -4,13 +4,13 @@ mesh stored as the selection chose it for itself, in a representation set of the
 
 The selection (selection.py) judges every candidate on every mesh against the Monte Carlo
 ground truth and names, per mesh, the cheapest storable one within the budget (raw order
-N, PCA M of order N, or none; CPCA is not storable). Meshes are grouped into sets:
+N, PCA M of order N, CPCA K x M of order N, or none). Meshes are grouped into sets:
 
 - every mesh stored as "none" in one set without texels (it draws unshadowed);
 - raw meshes of the same order in one set (raw has no basis, so grouping them changes
   nothing but the packing);
-- each PCA mesh in a set of its own, so that it keeps a basis fitted to its own texels, as
-  the selection judged it.
+- each PCA or CPCA mesh in a set of its own, so that it keeps a basis (CPCA: clusters and
+  their bases) fitted to its own texels, as the selection judged it.
 
 Each set with texels is then cooked as a lightmap of its own: its meshes' charts (cached by
 the unwrap, so only the packing runs again) packed into pages cropped to what they use, at
@@ -23,7 +23,11 @@ Seams: charts of one set are stitched by its bake like any lightmap's. Between s
 is nothing to stitch: each manifest mesh lies in one set, so a set boundary is a boundary
 between meshes, which are separate surfaces in the scene (the renderer draws the two sides
 from different lightmaps; a visible step there is the difference of the two
-representations, which the budget bounds on both sides)."""
+representations, which the budget bounds on both sides). Inside a CPCA set, between its
+clusters, there is no seam either: the renderer shades each texel from its own cluster and
+filters the results (docs/runtime.md), which is the filtering of the reconstructed
+visibility; the clusters are fitted after the bake's stitching and dilation, so stitched
+seam texels are reconstructed by whichever cluster fits them best."""
 
 from __future__ import annotations
 
@@ -34,20 +38,23 @@ import numpy as np
 
 @dataclass(frozen=True)
 class SetPlan:
-    kind: str                  # "raw", "pca" or "none"
+    kind: str                  # "raw", "pca", "cpca" or "none"
     order: int                 # N (0 for none)
-    components: int            # M for PCA, else 0
+    components: int            # M for PCA and CPCA, else 0
     entries: tuple[int, ...]   # manifest mesh numbers, ascending
+    clusters: int = 0          # K for CPCA, else 0
 
     def label(self) -> str:
         if self.kind == "none":
             return "none"
+        if self.kind == "cpca":
+            return f"CPCA {self.clusters} x {self.components} of order {self.order}"
         return f"raw order {self.order}" if self.kind == "raw" else f"PCA {self.components} of order {self.order}"
 
 
 def plan_sets(report: dict, entry_count: int, present: set[int], overrides: dict | None = None) -> list[SetPlan]:
     """The sets for the selection `report` (selection.py). A mesh with an override (the
-    manifest mesh's own `visibility`: (kind, order, components)) stores that; a mesh present
+    manifest mesh's own `visibility`: (kind, order, components, clusters)) stores that; a mesh present
     in the scene but without a row (its samples were all hidden, so it was not judged)
     stores the scene's choice. Sets are ordered by their first mesh."""
     stored = {row["number"]: row["stored"] for row in report["meshes"]}
@@ -58,30 +65,31 @@ def plan_sets(report: dict, entry_count: int, present: set[int], overrides: dict
         if number in overrides:
             choice[number] = tuple(overrides[number])
         elif number in stored:
-            choice[number] = (stored[number]["kind"], stored[number]["order"], stored[number]["components"])
+            choice[number] = (stored[number]["kind"], stored[number]["order"], stored[number]["components"],
+                              stored[number].get("clusters", 0))
         else:
             choice[number] = fallback
     groups: dict[tuple, list[int]] = {}
-    for number, (kind, order, components) in choice.items():
+    for number, (kind, order, components, clusters) in choice.items():
         if kind == "none":
-            key = ("none", 0, 0, -1)
+            key = ("none", 0, 0, 0, -1)
         elif kind == "raw":
-            key = ("raw", order, 0, -1)
+            key = ("raw", order, 0, 0, -1)
         else:
-            key = ("pca", order, components, number)
+            key = (kind, order, components, clusters, number)
         groups.setdefault(key, []).append(number)
-    plans = [SetPlan(kind, order, components, tuple(numbers))
-             for (kind, order, components, _), numbers in groups.items()]
+    plans = [SetPlan(kind, order, components, tuple(numbers), clusters)
+             for (kind, order, components, clusters, _), numbers in groups.items()]
     return sorted(plans, key=lambda plan: plan.entries[0])
 
 
-def _parse_label(label: str) -> tuple[str, int, int]:
-    """("raw", N, 0) or ("pca", N, M) from a candidate label (representation.Candidate.label)."""
+def _parse_label(label: str) -> tuple[str, int, int, int]:
+    """("raw", N, 0, 0) or ("pca", N, M, 0) from a candidate label (representation.Candidate.label)."""
     words = label.split()
     if words[0] == "raw":
-        return "raw", int(words[-1]), 0
+        return "raw", int(words[-1]), 0, 0
     if words[0] == "PCA":
-        return "pca", int(words[-1]), int(words[1])
+        return "pca", int(words[-1]), int(words[1]), 0
     raise ValueError(f"not a storable candidate: {label!r}")
 
 
@@ -133,7 +141,8 @@ def set_summary(plan: SetPlan, representation, entries: list, labels, value_byte
     width, height = representation.lightmap_size
     covered = int(representation.validity.sum()) if representation.validity is not None else 0
     return {"representation": plan.label(), "kind": plan.kind, "visibility_order": plan.order,
-            "components": plan.components, "meshes": [labels(entries[n], n) for n in plan.entries],
+            "components": plan.components, **({"clusters": representation.clusters} if plan.kind == "cpca" else {}),
+            "meshes": [labels(entries[n], n) for n in plan.entries],
             "lightmap": [width, height], "pages": representation.pages, "valid_texels": covered,
             "bytes_per_texel": representation.bytes_per_texel(value_bytes), "visibility_bytes":
                 representation.pages * width * height * representation.bytes_per_texel(value_bytes)}

@@ -8,6 +8,7 @@ by decreasing variance, each sign fixed so that its largest-magnitude entry is p
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -73,3 +74,111 @@ def visibility_pca(coefficients: np.ndarray, validity: np.ndarray, components: i
             block = flat[start:start + TEXELS_PER_BLOCK].astype(np.float64) - mean
             weights[start:start + TEXELS_PER_BLOCK] = block @ basis[:components].T
     return PcaResult(mean, basis[:components], weights.reshape(*texel_shape, components), captured, rmse)
+
+
+@dataclass
+class CpcaResult:
+    means: np.ndarray            # (K, N²) float64
+    bases: np.ndarray            # (K, M, N²) float64, rows orthonormal within a cluster
+    weights: np.ndarray          # (..., M) over coefficients' leading axes, weights_dtype
+    clusters: np.ndarray         # (...) uint8: each texel's cluster, < K
+    rmse: float                  # RMS error over valid texels and coefficients, with the stored weights
+    texels_per_cluster: list     # valid texels of each cluster
+
+
+CPCA_REFINEMENTS = 4       # rounds of refit-then-reassign after the k-means start
+CPCA_START_SAMPLES = 1 << 16  # valid texels, evenly strided, that the k-means start runs on
+
+
+def visibility_cpca(coefficients: np.ndarray, validity: np.ndarray, clusters: int, components: int,
+                    weights_dtype=np.float16, refinements: int = CPCA_REFINEMENTS) -> CpcaResult:
+    """Clustered PCA of `coefficients` (..., N²) (Sloan, Hall, Hart and Snyder, "Clustered
+    principal components for precomputed radiance transfer", SIGGRAPH 2003): each texel x
+    of cluster k reconstructs as mean_k + Σ_m w_m(x) basis_k,m.
+
+    The start is representation.sample_cpca (k-means from a deterministic farthest-point
+    seeding, then each cluster's PCA) on at most CPCA_START_SAMPLES valid texels taken at an
+    even stride. Then `refinements` rounds of: every texel to the cluster whose M-component
+    projection leaves the least residual, |x - mean_k|² - |B_k (x - mean_k)|²; each cluster
+    refitted (mean and covariance of its valid members, accumulated in float64 block by
+    block in a fixed order, BLAS on one thread: the same bytes on every machine). A last
+    assignment gives the clusters and the weights, stored as `weights_dtype`. Texels the bake
+    left invalid (dilated) take the cluster that reconstructs them best, as valid ones do.
+    Clusters that end empty are dropped, so K may come out below `clusters` (never 0)."""
+    from .representation import sample_cpca
+
+    *texel_shape, count = coefficients.shape
+    flat = coefficients.reshape(-1, count)
+    valid = np.asarray(validity).reshape(-1).astype(bool)
+    samples = int(valid.sum())
+    if samples == 0:
+        raise ValueError("CPCA needs at least one valid texel")
+    if not 1 <= clusters <= 256 or not 1 <= components <= count:
+        raise ValueError(f"CPCA of {clusters} clusters x {components} components of {count} coefficients")
+    blocks = range(0, len(flat), TEXELS_PER_BLOCK)
+    with threadpool_limits(limits=1):
+        valid_rows = np.flatnonzero(valid)
+        start = flat[valid_rows[::max(1, samples // CPCA_START_SAMPLES)]].astype(np.float64)
+        pairs = sample_cpca(start, int(round(math.sqrt(count))), clusters)
+        means = np.array([mean for mean, _ in pairs])
+        bases = np.array([_signed(rows[:components]) for _, rows in pairs])
+
+        def assign(block: np.ndarray) -> np.ndarray:
+            residual = np.empty((len(block), len(means)))
+            for k in range(len(means)):
+                centred = block - means[k]
+                projected = centred @ bases[k].T
+                residual[:, k] = (centred ** 2).sum(axis=1) - (projected ** 2).sum(axis=1)
+            return np.argmin(residual, axis=1)
+
+        for _ in range(refinements):
+            totals = np.zeros((len(means), count))
+            products = np.zeros((len(means), count, count))
+            members = np.zeros(len(means), np.int64)
+            for first in blocks:
+                block = flat[first:first + TEXELS_PER_BLOCK][valid[first:first + TEXELS_PER_BLOCK]].astype(np.float64)
+                member = assign(block)
+                for k in range(len(means)):
+                    mine = block[member == k]
+                    members[k] += len(mine)
+                    totals[k] += mine.sum(axis=0)
+                    products[k] += mine.T @ mine
+            kept = np.flatnonzero(members > 0)
+            means = totals[kept] / members[kept, None]
+            covariances = products[kept] / members[kept, None, None] - means[:, :, None] * means[:, None, :]
+            refitted = []
+            for covariance in covariances:
+                eigenvalues, eigenvectors = np.linalg.eigh(covariance)
+                refitted.append(_signed(eigenvectors[:, np.argsort(eigenvalues)[::-1]].T[:components]))
+            bases = np.array(refitted)
+        assigned = np.empty(len(flat), np.int64)
+        for first in blocks:
+            assigned[first:first + TEXELS_PER_BLOCK] = assign(flat[first:first + TEXELS_PER_BLOCK].astype(np.float64))
+        used = np.unique(assigned[valid])
+        if len(used) < len(means):  # a cluster no valid texel chose: drop it, renumber the rest
+            means, bases = means[used], bases[used]
+            for first in blocks:
+                assigned[first:first + TEXELS_PER_BLOCK] = assign(
+                    flat[first:first + TEXELS_PER_BLOCK].astype(np.float64))
+        weights = np.empty((len(flat), components), weights_dtype)
+        squared, per_cluster = 0.0, np.zeros(len(means), np.int64)
+        for first in blocks:
+            block = flat[first:first + TEXELS_PER_BLOCK].astype(np.float64)
+            member = assigned[first:first + TEXELS_PER_BLOCK]
+            centred = block - means[member]
+            stored = np.einsum("ti,tmi->tm", centred, bases[member]).astype(weights_dtype)
+            weights[first:first + TEXELS_PER_BLOCK] = stored
+            rebuilt = means[member] + np.einsum("tm,tmi->ti", stored.astype(np.float64), bases[member])
+            mask = valid[first:first + TEXELS_PER_BLOCK]
+            squared += float(((rebuilt - block)[mask] ** 2).sum())
+            per_cluster += np.bincount(member[mask], minlength=len(means))
+    return CpcaResult(means, bases, weights.reshape(*texel_shape, components),
+                      assigned.reshape(texel_shape).astype(np.uint8), math.sqrt(squared / (samples * count)),
+                      per_cluster.tolist())
+
+
+def _signed(rows: np.ndarray) -> np.ndarray:
+    """Basis rows with each one's largest-magnitude entry positive (eigh leaves the sign to
+    the LAPACK build)."""
+    largest = np.argmax(np.abs(rows), axis=1)
+    return rows * np.sign(rows[np.arange(len(rows)), largest])[:, None]

@@ -8,12 +8,13 @@ weighted mean of the meshes' squared errors, e_scene² = Σ_m share_m e_m² (sha
 mesh's fraction of the lightmap texels), so that a mesh counts by its texels, not by its
 brightness (a dark room's large relative error does not decide the whole level, and the
 worst mesh is reported beside it). Its PCA bases are fitted on the samples of all meshes,
-weighted the same way. Each mesh's own cheapest candidate (with "none" and clustered PCA among them, and PCA bases of
-its own) is reported beside it: what a bundle with a representation per mesh would store.
-Neither "none" nor CPCA can be stored for the whole scene, so neither is a candidate for it.
-With `[visibility] representation = "per_mesh"` each mesh stores its own cheapest
-candidate within the budget instead (CPCA left out: it is not storable), as a
-representation set of the bundle (mesh_sets.py, format 1.2)."""
+weighted the same way. Each mesh's own cheapest candidate (with "none" and clustered PCA
+among them, and PCA bases of its own) is reported beside it. Neither "none" nor CPCA can
+be stored for the whole scene, so neither is a candidate for it. With `[visibility]
+representation = "per_mesh"` each mesh stores its own cheapest candidate within the budget
+instead, as a representation set of the bundle (mesh_sets.py, format 1.2; CPCA sets 1.4):
+among raw and none always, PCA with `pca_components = "auto"`, and PCA and CPCA with
+`pca_components = "cpca"`."""
 
 from __future__ import annotations
 
@@ -95,7 +96,7 @@ def select(*, coefficients: np.ndarray, validity: np.ndarray, positions: np.ndar
            uv1: np.ndarray, page: np.ndarray, indices: np.ndarray, triangle_entry: np.ndarray, entries: list,
            texel_weights: list,
            order_auto: bool, pca_auto: bool, fixed_order: int, budget: float, storage_dtype, selection: dict,
-           seed: int) -> Choice:
+           seed: int, cpca_auto: bool = False) -> Choice:
     """`coefficients` (P, H, W, C) and `validity` (P, H, W): the reference bake (order 8
     when the order is chosen, else `fixed_order`); `triangle_entry` (T,): manifest mesh of each triangle;
     `texel_weights`: each mesh's share of the lightmap (area x (density x scale)²)."""
@@ -173,9 +174,9 @@ def select(*, coefficients: np.ndarray, validity: np.ndarray, positions: np.ndar
             own = rep.evaluate(mesh["samples"], mesh["references"], mesh_options, storage_dtype, own_basis,
                                frame_model)
             chosen = rep.cheapest(own, budget)
-            # what a bundle with representation sets stores for it (mesh_sets.py): CPCA is not
-            # storable, and PCA only where the manifest lets the selection choose it
-            stored = rep.cheapest([e for e in own if e["candidate"].kind != "cpca"
+            # what a bundle with representation sets stores for it (mesh_sets.py): PCA only where
+            # the manifest lets the selection choose it, CPCA only with pca_components = "cpca"
+            stored = rep.cheapest([e for e in own if (cpca_auto or e["candidate"].kind != "cpca")
                                    and (pca_auto or e["candidate"].kind != "pca")], budget)
             floor = min(e["total"] for e in own)
             share = texel_weights[mesh["number"]] / total_weight
@@ -193,7 +194,9 @@ def select(*, coefficients: np.ndarray, validity: np.ndarray, positions: np.ndar
                          "choice_error": chosen["error"], "choice_standard_error": chosen["standard_error"],
                          "choice_total": chosen["total"], "floor": floor,
                          "stored": {"kind": stored["candidate"].kind, "order": stored["candidate"].order,
-                                    "components": stored["candidate"].components if stored["candidate"].kind == "pca"
+                                    "components": stored["candidate"].components
+                                    if stored["candidate"].kind in ("pca", "cpca") else 0,
+                                    "clusters": stored["candidate"].clusters if stored["candidate"].kind == "cpca"
                                     else 0, "label": stored["label"], "bytes_per_texel": stored["bytes_per_texel"],
                                     "error": stored["error"], "standard_error": stored["standard_error"]},
                          "candidates": [{"label": e["label"], "bytes_per_texel": e["bytes_per_texel"],
