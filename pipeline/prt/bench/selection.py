@@ -11,9 +11,10 @@ selection stage runs again). Reported per scene: the scene's choice and each mes
 their bytes per lightmap texel against raw order 6 and against the manifest's own setting,
 the error they add (see pipeline/prt/cook/representation.py) on the selection lightings and
 on the held-out ones. Then the bundles as written are judged at the same --stored-points
-points against the ground truth (prt.bench.stored): the per-mesh bundle (representation =
-"per_mesh", format 1.2), the scene's choice, raw order 6, the manifest's own setting and raw
-order 8 (the floor), under both sets of lightings. Writes --json and a chart of error
+points against the ground truth (prt.bench.stored): the per-mesh bundles (representation =
+"per_mesh", format 1.2, and with pca_components = "cpca", clustered PCA among the choices,
+format 1.4), the scene's choice, raw order 6, the manifest's own setting and raw order 8
+(the floor), under both sets of lightings. Writes --json and a chart of error
 against bytes per scene (the candidates, their Pareto front, the choices marked)."""
 
 from __future__ import annotations
@@ -68,7 +69,8 @@ def added_error(report: dict, label: str, per_mesh: list[str] | None = None) -> 
 
 def stored_validation(scene: Path, directory: Path, args, held_out: dict) -> dict:
     """What the bundles store, judged against the ground truth at the same points
-    (prt.bench.stored): the per-mesh bundle (representation = "per_mesh"), the scene's
+    (prt.bench.stored): the per-mesh bundles (representation = "per_mesh", with
+    pca_components = "auto" and with "cpca", which adds clustered PCA), the scene's
     choice, raw order 6, the manifest's own setting, and raw order 8 as the floor, under the
     selection's lightings and the held-out ones."""
     from ..cook.manifest import SELECTION_HOURS
@@ -77,6 +79,8 @@ def stored_validation(scene: Path, directory: Path, args, held_out: dict) -> dic
 
     variants = {"per mesh": {"order": "auto", "pca_components": "auto", "error_budget": args.budget,
                              "representation": "per_mesh"},
+                "per mesh, CPCA": {"order": "auto", "pca_components": "cpca", "error_budget": args.budget,
+                                   "representation": "per_mesh"},
                 "scene's choice": {"order": "auto", "pca_components": "auto", "error_budget": args.budget},
                 "raw order 6": {"order": 6, "pca_components": 0}, "raw order 8": {"order": 8, "pca_components": 0},
                 "the manifest's": None}
@@ -124,7 +128,8 @@ def stored_validation(scene: Path, directory: Path, args, held_out: dict) -> dic
     for row in rows:  # per texel of the scene's lightmap, to set beside the candidates' bytes per texel
         row["bytes_per_scene_texel"] = row["visibility_bytes"] / texels
     return {"points": judged["selection"]["points"], "bundles": rows, "scene_lightmap_texels": texels,
-            "per_mesh_sets": bundles["per mesh"].metadata["representation_sets"]}
+            "per_mesh_sets": bundles["per mesh"].metadata["representation_sets"],
+            "per_mesh_cpca_sets": bundles["per mesh, CPCA"].metadata["representation_sets"]}
 
 
 def run_scene(scene: Path, directory: Path, args) -> dict:

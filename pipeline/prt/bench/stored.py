@@ -21,6 +21,7 @@ import math
 
 import numpy as np
 
+from ..bundle import ClusteredPcaVisibility
 from ..cook import representation as rep
 
 
@@ -92,6 +93,8 @@ def bundle_samples(bundle, keys: list[bytes], weights: np.ndarray, method: str =
             continue
         if raw is not None:
             values = rep.bilinear(_paged(raw), uv[mask], page[mask])
+        elif isinstance(pca, ClusteredPcaVisibility):  # filtered as drawn: each texel's own cluster, then blended
+            values = rep.bilinear(pca.reconstruct(), uv[mask], page[mask])
         else:
             values = pca.mean.astype(np.float64) + (
                 rep.bilinear(_paged(pca.weights), uv[mask], page[mask]) @ pca.basis.astype(np.float64))
