@@ -8,6 +8,7 @@
   lh           LH-table update per SIMD path vs FMA peak and NumPy (docs/runtime.md)
   layouts      the LH table's parameterisations: texels, bytes, lookup error, update time (docs/runtime.md)
   frame        frame cost of every method vs unshadowed (docs/runtime.md)
+  shader-cost  a GPU cost model from the shader's fetches and arithmetic, fitted on llvmpipe (docs/runtime.md)
   accuracy     error vs the Monte Carlo ground truth, frame cost, memory (docs/accuracy.md)
   selection    representation chosen against an error budget, checked on held-out lightings (docs/accuracy.md)
   cook         cook times and bundle sizes per visibility representation (docs/cooker.md)
@@ -23,7 +24,8 @@ from ..cli import quiet_broken_pipe
 
 # name -> module of prt.bench with a main(argv) -> int
 BENCHMARKS = {"sh": "sh", "bundle": "bundle", "bake": "bake", "bake-scenes": "bake_scenes", "seams": "seams",
-              "lh": "lh", "layouts": "layouts", "frame": "frame", "accuracy": "accuracy", "selection": "selection",
+              "lh": "lh", "layouts": "layouts", "frame": "frame", "shader-cost": "shader_cost", "accuracy": "accuracy",
+              "selection": "selection",
               "cook": "cook", "scaling": "scaling", "distributed": "distributed"}
 
 
