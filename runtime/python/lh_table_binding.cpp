@@ -93,7 +93,24 @@ void bind_lh_table(py::module_& m) {
         py::gil_scoped_release release;
         t.update(light, o, chosen, threads);
       }, py::arg("lighting"), py::arg("out"), py::kw_only(), py::arg("path") = "best", py::arg("threads") = 1,
-         "The update into padded rows, without allocation (what a renderer calls each frame).")
+         "The update into padded rows, without allocation.")
+      .def("update_layers_into", [](const LhTable& t, const Array<float>& lighting, py::array out, const std::string& path) {
+        const float* light = check_lighting(t, lighting);
+        const bool half = out.dtype().kind() == 'f' && out.itemsize() == 2;
+        const bool single = out.dtype().kind() == 'f' && out.itemsize() == 4;
+        const py::ssize_t planes = py::ssize_t(t.plane_count()), texels = py::ssize_t(t.texel_count());
+        if ((!half && !single) || !(out.flags() & py::array::c_style) || !out.writeable() || out.ndim() != 3 ||
+            out.shape(0) != planes || out.shape(1) != texels || out.shape(2) != 4)
+          throw py::value_error("out must be a writeable C-contiguous float32 or float16 array of shape (plane_count, "
+                                "texel_count, 4)");
+        const LhPath chosen = parse_path(path);
+        void* o = out.mutable_data();
+        py::gil_scoped_release release;
+        t.update_layers(light, o, half, chosen);
+      }, py::arg("lighting"), py::arg("out"), py::kw_only(), py::arg("path") = "best",
+         "The update written once in the texture's layout (what the renderer uploads each frame): planes\n"
+         "colour * L + g of RGBA texels, lane l = coefficient 4g + l; float16 `out` rounds to half.")
+      .def_property_readonly("plane_count", &LhTable::plane_count)
       .def("lookup_coordinates", [](const LhTable& t, const Array<float>& directions) {
         const py::ssize_t count = check_directions(directions, "lookup_coordinates");
         py::array_t<float> out(shape_with_last(directions, 2));

@@ -90,5 +90,41 @@ TEST(HalfFloat, MatchesTheHardwareConversion) {
   for (float v : values) ASSERT_EQ(float_to_half(v), hardware_half(v)) << v;
 }
 
+// update_layers writes the same values as update, only in the texture's planes
+// (colour * L + g, texel, lane) and, for a half table, rounded to half: bit for bit, per path.
+TEST(LhTable, LayersAreTheRowsInTheTexturesLayout) {
+  const bool f16c = __builtin_cpu_supports("f16c");
+  for (LhParameterization parameterization : kParameterizations)
+    for (int order : {2, 3, 5, 8})
+      for (int cosine_order : {3, 5}) {
+        const LhTable table(make_lh_layout(parameterization, 7), order, cosine_order);
+        std::mt19937 rng(order * 10 + cosine_order);
+        std::normal_distribution<float> normal;
+        std::vector<float> lighting(std::size_t(table.lighting_order()) * table.lighting_order() * 3);
+        for (float& v : lighting) v = normal(rng);
+        const std::size_t texels = table.texel_count(), layers = (std::size_t(order) * order + 3) / 4;
+        ASSERT_EQ(table.plane_count(), 3 * layers);
+        for (LhPath path : {LhPath::scalar, LhPath::sse, LhPath::avx2, LhPath::avx512}) {
+          if (!lh_path_available(path)) continue;
+          std::vector<float> rows(texels * table.row_stride());
+          table.update(lighting.data(), rows.data(), path);
+          std::vector<float> planes(3 * layers * texels * 4, -1.0f);
+          std::vector<std::uint16_t> halves(planes.size(), 0xFFFF);
+          table.update_layers(lighting.data(), planes.data(), false, path);
+          table.update_layers(lighting.data(), halves.data(), true, path);
+          for (std::size_t c = 0; c < 3; ++c)
+            for (std::size_t g = 0; g < layers; ++g)
+              for (std::size_t t = 0; t < texels; ++t)
+                for (std::size_t lane = 0; lane < 4; ++lane) {
+                  const std::size_t i = 4 * g + lane, at = ((c * layers + g) * texels + t) * 4 + lane;
+                  const float expected = i < std::size_t(order * order) ? rows[t * table.row_stride() + i * 3 + c] : 0.0f;
+                  ASSERT_EQ(planes[at], expected) << lh_path_name(path) << " order " << order << " texel " << t;
+                  if (f16c) ASSERT_EQ(halves[at], hardware_half(expected)) << lh_path_name(path);
+                  else ASSERT_EQ(halves[at], float_to_half(expected)) << lh_path_name(path);
+                }
+        }
+      }
+}
+
 }  // namespace
 }  // namespace prt

@@ -3,7 +3,9 @@ dual-paraboloid table of 2 x 32 x 32 texels, the median time of one full update 
 built from the lighting included) for every path, its GFLOP/s (useful multiply-adds:
 2 x texels x N_H² x 3N²) as a fraction of that path's roofline, and the speedup over
 NumPy's matmul of the same product (float32, one BLAS thread, M_L build not included) in
-the same run.
+the same run; and the best path's update written straight in the texture's layers, float32
+and half (LhTable.update_layers, what the renderer uploads), beside its rows; with
+--renderer, the renderer's whole update + upload (Renderer.set_lighting) per order.
 
 The roofline is min(peak, bandwidth x intensity): peak the single-thread throughput of the
 path's own instruction mix (SSE: a multiply then an add into the accumulator; AVX2 and
@@ -51,6 +53,66 @@ def day_cycle_blend_us(repeats: int) -> dict:
     return {order: median_seconds(lambda c=cycle: c.lighting(11.3), repeats) * 1e6 for order, cycle in cycles.items()}
 
 
+PLANE = """[lightmap]
+texels_per_metre = 2
+[visibility]
+order = {order}
+rays_per_texel = 16
+[[materials]]
+name = "m"
+[[meshes]]
+primitive = "plane"
+size = [4.0, 4.0]
+"""
+
+
+def renderer_upload_us(orders, repeats: int) -> dict:
+    """Renderer.set_lighting (the update written into the mapped buffer, then the texture
+    filled from it) per order, float32 and half table, median of `repeats` per round, the
+    better of two rounds; on a 64 x 36 renderer with a one-plane bundle of that order (the
+    scene does not enter the update). {} where no GL context can be made."""
+    import tempfile
+
+    from ..cook import cook
+    from ..render import Renderer
+
+    try:
+        renderer = Renderer(width=64, height=36)
+    except RuntimeError:
+        return {}
+    results = {}
+    rng = np.random.default_rng(1)
+    with tempfile.TemporaryDirectory() as folder:
+        for order in orders:
+            manifest = Path(folder) / f"plane{order}.toml"
+            manifest.write_text(PLANE.format(order=order))
+            cook(manifest, Path(folder) / f"plane{order}.prtb", quiet=True)
+            renderer.load_bundle(str(Path(folder) / f"plane{order}.prtb"))
+            lighting = rng.normal(size=((order + 2) ** 2, 3)).astype(np.float32)
+            lighting[0] += 3.0
+            figures = {}
+            for _ in range(2):
+                for precision in ("float32", "float16"):
+                    renderer.lh_precision = precision
+                    renderer.set_lighting(lighting)
+                    times = []
+                    for _ in range(repeats):
+                        renderer.set_lighting(lighting)
+                        times.append(renderer.timings["lh_update_us"])
+                    figures[precision] = min(figures.get(precision, np.inf), float(np.median(times)))
+            results[order] = figures
+    return results
+
+
+def aligned_array(shape: tuple, dtype, alignment: int = 64) -> np.ndarray:
+    """A zeroed array whose data starts on an `alignment`-byte boundary, as a mapped upload
+    buffer's does (the AVX-512 layer stores stream whole cache lines there)."""
+    size = int(np.prod(shape)) * np.dtype(dtype).itemsize
+    raw = np.zeros(size + alignment, np.uint8)
+    offset = (-raw.ctypes.data) % alignment
+    return raw[offset:offset + size].view(dtype).reshape(shape)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="prt-bench lh", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -60,6 +122,8 @@ def main(argv: list[str] | None = None) -> int:
                         help="probes of each path's peak before the timings (two more beside each timing; the best "
                              "of all is the peak)")
     parser.add_argument("--json", type=Path, default=None)
+    parser.add_argument("--renderer", action="store_true",
+                        help="also time the renderer's update + upload (Renderer.set_lighting), float32 and half")
     args = parser.parse_args(argv)
 
     paths = [p for p in PATHS if _runtime.lh_path_available(p)]
@@ -89,6 +153,14 @@ def main(argv: list[str] | None = None) -> int:
         # the best path on every core, a thread started per update (LhTable.update's threads)
         threads = os.cpu_count() or 1
         best = paths[-1]
+        # what the renderer uploads: the same update written once in the texture's layers
+        # (LhTable.update_layers), float32 and half, into 64-byte aligned planes as the
+        # renderer's mapped buffer is, against the rows above in the same run
+        row["layers"] = {"path": best}
+        for name, dtype in (("float32", np.float32), ("float16", np.float16)):
+            planes = aligned_array((table.plane_count, table.texel_count, 4), dtype)
+            row["layers"][name + "_us"] = median_seconds(
+                lambda planes=planes: table.update_layers_into(lighting, planes, path=best), args.repeats) * 1e6
         row["threads"] = {"path": best, "threads": threads, "us": median_seconds(
             lambda: table.update_into(lighting, out, path=best, threads=threads), args.repeats) * 1e6}
         rows.append(row)
@@ -123,6 +195,7 @@ def main(argv: list[str] | None = None) -> int:
             row["paths"][path]["speedup_vs_numpy"] = numpy_seconds * 1e6 / row["paths"][path]["us"]
 
     blends = day_cycle_blend_us(args.repeats)
+    upload = renderer_upload_us([row["order"] for row in rows], min(args.repeats, 60)) if args.renderer else {}
     print(f"LH update, dual paraboloid 2x{args.resolution}x{args.resolution}, N_H = 3, one thread, "
           f"median of {args.repeats}")
     if blends:
@@ -144,13 +217,20 @@ def main(argv: list[str] | None = None) -> int:
             share = f"{100 * figure['fraction_of_roofline']:.0f}%rf " if figure["fraction_of_roofline"] else ""
             cells.append(f"{figure['us']:7.1f}us {share}{figure['speedup_vs_numpy']:4.1f}x")
         print(f"  {row['order']:5d} " + "".join(f"{c:>22s}" for c in cells) + f"{row['numpy_us']:10.1f}us")
+    print("  written once in the texture's layers (update_layers, the renderer's upload), best path: " + ", ".join(
+        f"order {row['order']}: float32 {row['layers']['float32_us']:.1f} us, half {row['layers']['float16_us']:.1f} "
+        f"us (rows {row['paths'][row['layers']['path']]['us']:.1f} us)" for row in rows))
+    if upload:
+        print("  the renderer's update + upload (Renderer.set_lighting, median): " + ", ".join(
+            f"order {order}: float32 {f['float32']:.0f} us, half {f['float16']:.0f} us" for order, f in upload.items()))
     print("  the best path on every core (a thread started per update): " + ", ".join(
         f"order {row['order']}: {row['threads']['us']:.1f} us ({row['threads']['threads']} threads) against "
         f"{row['paths'][row['threads']['path']]['us']:.1f} us on one" for row in rows))
     if args.json:
         write_json(args.json, {"machine": {"platform": platform.platform(), "cpus": os.cpu_count()},
                                "resolution": args.resolution, "peaks_gflops": peaks, "peak_spread_gflops": spread,
-                               "blas": blas, "rows": rows, "day_cycle_blend_us": blends})
+                               "blas": blas, "rows": rows, "day_cycle_blend_us": blends,
+                               "renderer_upload_us": {str(order): f for order, f in upload.items()}})
     return 0
 
 

@@ -3,7 +3,6 @@
 #include <glad/gl.h>
 
 #include "prt/clamped_cosine.h"
-#include "prt/half_float.h"
 #include "prt/sh.h"
 #include "prt/sky.h"
 #include "prt/limits.h"
@@ -12,7 +11,6 @@
 #include <chrono>
 #include <cmath>
 #include <cstdint>
-#include <immintrin.h>
 #include <cstring>
 #include <limits>
 #include <stdexcept>
@@ -531,7 +529,6 @@ void Renderer::build_lh_table() {
   const int previous_order = lh_table_ ? lh_table_->lighting_order() : 0;
   lh_table_ = std::make_unique<LhTable>(make_lh_layout(lh_parameterization_, kLhResolution),
                                         visibility_order_, cosine_order_);
-  lh_rows_.assign(lh_table_->texel_count() * lh_table_->row_stride(), 0.0f);
   cosine_scales_ = cosine_scales(cosine_order_);
   // PCA with N_H = 3: the shader's uniform block of (kMaxPcaComponents + 1) x 9 vec4; higher
   // orders, and CPCA at every order: a storage buffer of its vectors
@@ -583,66 +580,21 @@ std::vector<float> Renderer::lh_texture_layers() const {
   return out;
 }
 
-namespace {
-
-// The half table's repack with F16C (four lanes a texel in one conversion), where the CPU has
-// it: the scalar to_half costs five times the update itself on this machine.
-__attribute__((target("f16c"))) void repack_half_f16c(const float* rows, std::size_t stride, std::size_t texels,
-                                                      int coefficients, std::size_t layers, std::uint16_t* out) {
-  for (std::size_t c = 0; c < 3; ++c)
-    for (std::size_t g = 0; g < layers; ++g) {
-      std::uint16_t* layer = out + (c * layers + g) * texels * 4;
-      for (std::size_t t = 0; t < texels; ++t) {
-        const float* row = rows + t * stride;
-        float lanes[4];
-        for (std::size_t lane = 0; lane < 4; ++lane) {
-          const std::size_t i = 4 * g + lane;
-          lanes[lane] = i < std::size_t(coefficients) ? row[i * 3 + c] : 0.0f;
-        }
-        const __m128i packed = _mm_cvtps_ph(_mm_loadu_ps(lanes), _MM_FROUND_TO_NEAREST_INT);
-        _mm_storel_epi64(reinterpret_cast<__m128i*>(layer + t * 4), packed);
-      }
-    }
-}
-
-}  // namespace
-
 void Renderer::upload_lh_table() {
-  // Rows (texel, coefficient * 3 + colour) -> layers (colour * L + g, texel, 4), written once,
-  // straight into this frame's region of the mapped upload buffer (converted to half for a
-  // half table); the region's last upload must be done with it first (its fence).
-  const std::size_t texels = lh_table_->texel_count(), stride = lh_table_->row_stride();
-  const int coefficients = visibility_order_ * visibility_order_;
-  const std::size_t layers = layer_count(coefficients);
+  // The update writes the table once, in the texture's layers (colour * L + g, texel, 4) and
+  // precision, straight into this frame's region of the mapped upload buffer
+  // (LhTable::update_layers); the region's last upload must be done with it first (its fence).
+  const std::size_t layers = lh_table_->plane_count();
   if (void*& fence = lh_fences_[lh_region_]) {
     glClientWaitSync(static_cast<GLsync>(fence), GL_SYNC_FLUSH_COMMANDS_BIT, GLuint64(1000000000));
     glDeleteSync(static_cast<GLsync>(fence));
     fence = nullptr;
   }
   unsigned char* region = static_cast<unsigned char*>(lh_upload_mapping_) + std::size_t(lh_region_) * lh_region_bytes_;
-  auto write = [&](auto* out, auto convert) {
-    for (std::size_t c = 0; c < 3; ++c)
-      for (std::size_t g = 0; g < layers; ++g) {
-        auto* layer = out + (c * layers + g) * texels * 4;
-        for (std::size_t t = 0; t < texels; ++t) {
-          const float* row = &lh_rows_[t * stride];
-          for (std::size_t lane = 0; lane < 4; ++lane) {
-            const std::size_t i = 4 * g + lane;
-            layer[t * 4 + lane] = convert(i < std::size_t(coefficients) ? row[i * 3 + c] : 0.0f);
-          }
-        }
-      }
-  };
-  static const bool f16c = __builtin_cpu_supports("f16c");
-  if (lh_half_ && f16c)
-    repack_half_f16c(lh_rows_.data(), stride, texels, coefficients, layers, reinterpret_cast<std::uint16_t*>(region));
-  else if (lh_half_)
-    write(reinterpret_cast<std::uint16_t*>(region), float_to_half);
-  else
-    write(reinterpret_cast<float*>(region), [](float v) { return v; });
+  lh_table_->update_layers(lighting_.data(), region, lh_half_, lh_path_);
   glBindBuffer(GL_PIXEL_UNPACK_BUFFER, lh_upload_buffer_);
   glTextureSubImage3D(lh_texture_, 0, 0, 0, 0, lh_table_->layout().width, lh_table_->layout().height,
-                      GLsizei(3 * layers), GL_RGBA, lh_half_ ? GL_HALF_FLOAT : GL_FLOAT,
+                      GLsizei(layers), GL_RGBA, lh_half_ ? GL_HALF_FLOAT : GL_FLOAT,
                       reinterpret_cast<const void*>(std::uintptr_t(lh_region_) * lh_region_bytes_));
   glBindBuffer(GL_PIXEL_UNPACK_BUFFER, 0);
   lh_fences_[lh_region_] = glFenceSync(GL_SYNC_GPU_COMMANDS_COMPLETE, 0);
@@ -660,7 +612,6 @@ void Renderer::set_lighting(const float* coefficients, int order, bool update_ta
   std::copy(lighting.begin(), lighting.begin() + std::min(9, needed) * 3, irradiance_);
   if (!update_tables) return;
   auto start = std::chrono::steady_clock::now();
-  lh_table_->update(lighting_.data(), lh_rows_.data(), lh_path_);
   upload_lh_table();
   timings_.lh_update_us = microseconds_since(start);
   start = std::chrono::steady_clock::now();

@@ -7,10 +7,24 @@
 
 namespace prt::lh_kernels {
 
+// The texture's planes as a kernel's output (LhTable::update_layers): outputs o..o+3 of
+// texel t go to plane o / 4, if below plane_count, at texel t: four floats, or four IEEE
+// halves when `half`. The matrix's columns are in that order (plane-major groups of four).
+struct LayerTarget {
+  void* planes;
+  std::size_t texels, plane_count;
+  bool half;
+};
+
 void scalar(const float* h, int K, const float* B, std::size_t stride, std::size_t begin, std::size_t end, float* out);
 void sse(const float* h, int K, const float* B, std::size_t stride, std::size_t begin, std::size_t end, float* out);
 void avx2(const float* h, int K, const float* B, std::size_t stride, std::size_t begin, std::size_t end, float* out);
 void avx512(const float* h, int K, const float* B, std::size_t stride, std::size_t begin, std::size_t end, float* out);
+// The same products stored straight into the planes (the half conversion in the store).
+void avx2_layers(const float* h, int K, const float* B, std::size_t stride, std::size_t begin, std::size_t end,
+                 const LayerTarget& target);
+void avx512_layers(const float* h, int K, const float* B, std::size_t stride, std::size_t begin, std::size_t end,
+                   const LayerTarget& target);
 
 // Seconds-independent peak probes: GFLOP/s of back-to-back independent FMAs (or
 // multiply + add for SSE) on one thread.

@@ -4,12 +4,18 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdint>
 
 #include "lh_kernels.h"
 
 namespace prt::lh_kernels {
 
-void avx2(const float* h, int K, const float* B, std::size_t stride, std::size_t begin, std::size_t end, float* out) {
+namespace {
+
+// The kernel, storing each finished 8-output vector through store(t, o, value).
+template <class Store>
+void avx2_kernel(const float* h, int K, const float* B, std::size_t stride, std::size_t begin, std::size_t end,
+                 Store store) {
   std::size_t t = begin;
   for (; t + 4 <= end; t += 4)
     for (std::size_t o = 0; o < stride; o += 16) {
@@ -33,28 +39,57 @@ void avx2(const float* h, int K, const float* B, std::size_t stride, std::size_t
         a30 = _mm256_fmadd_ps(w, b0, a30);
         a31 = _mm256_fmadd_ps(w, b1, a31);
       }
-      float* row = out + t * stride + o;
-      _mm256_storeu_ps(row, a00);
-      _mm256_storeu_ps(row + 8, a01);
-      _mm256_storeu_ps(row + stride, a10);
-      _mm256_storeu_ps(row + stride + 8, a11);
-      _mm256_storeu_ps(row + 2 * stride, a20);
-      _mm256_storeu_ps(row + 2 * stride + 8, a21);
-      _mm256_storeu_ps(row + 3 * stride, a30);
-      _mm256_storeu_ps(row + 3 * stride + 8, a31);
+      store(t, o, a00);
+      store(t, o + 8, a01);
+      store(t + 1, o, a10);
+      store(t + 1, o + 8, a11);
+      store(t + 2, o, a20);
+      store(t + 2, o + 8, a21);
+      store(t + 3, o, a30);
+      store(t + 3, o + 8, a31);
     }
   for (; t < end; ++t)
     for (std::size_t o = 0; o < stride; o += 8) {
       __m256 acc = _mm256_setzero_ps();
       for (int k = 0; k < K; ++k)
         acc = _mm256_fmadd_ps(_mm256_broadcast_ss(h + t * K + k), _mm256_loadu_ps(B + std::size_t(k) * stride + o), acc);
-      _mm256_storeu_ps(out + t * stride + o, acc);
+      store(t, o, acc);
     }
+}
+
+}  // namespace
+
+void avx2(const float* h, int K, const float* B, std::size_t stride, std::size_t begin, std::size_t end, float* out) {
+  avx2_kernel(h, K, B, stride, begin, end,
+              [&](std::size_t t, std::size_t o, __m256 value) { _mm256_storeu_ps(out + t * stride + o, value); });
+}
+
+// F16C comes with every AVX2 CPU (the file is compiled with -mf16c as well).
+void avx2_layers(const float* h, int K, const float* B, std::size_t stride, std::size_t begin, std::size_t end,
+                 const LayerTarget& target) {
+  const std::size_t texels = target.texels, planes = target.plane_count;
+  if (target.half) {
+    std::uint16_t* out = static_cast<std::uint16_t*>(target.planes);
+    avx2_kernel(h, K, B, stride, begin, end, [&](std::size_t t, std::size_t o, __m256 value) {
+      const __m128i halves = _mm256_cvtps_ph(value, _MM_FROUND_TO_NEAREST_INT);
+      const std::size_t p = o / 4;  // two planes, four halves each
+      if (p < planes) _mm_storel_epi64(reinterpret_cast<__m128i*>(out + (p * texels + t) * 4), halves);
+      if (p + 1 < planes) _mm_storel_epi64(reinterpret_cast<__m128i*>(out + ((p + 1) * texels + t) * 4),
+                                           _mm_srli_si128(halves, 8));
+    });
+    return;
+  }
+  float* out = static_cast<float*>(target.planes);
+  avx2_kernel(h, K, B, stride, begin, end, [&](std::size_t t, std::size_t o, __m256 value) {
+    const std::size_t p = o / 4;
+    if (p < planes) _mm_storeu_ps(out + (p * texels + t) * 4, _mm256_castps256_ps128(value));
+    if (p + 1 < planes) _mm_storeu_ps(out + ((p + 1) * texels + t) * 4, _mm256_extractf128_ps(value, 1));
+  });
 }
 
 double fma_peak_avx2() {
   __m256 a[10];
-  for (int i = 0; i < 10; ++i) a[i] = _mm256_set1_ps(1.0f + 1e-7f * i);
+  for (int i = 0; i < 10; ++i) a[i] = _mm256_set1_ps(1.0f + 1e-7f * float(i));
   volatile float multiplier = 0.9999999f, addend = 1e-7f;  // unknown to the compiler
   const __m256 m = _mm256_set1_ps(multiplier), c = _mm256_set1_ps(addend);
   // 20 bursts of about 0.5 ms, the fastest kept: a burst the OS interrupts (a busy, shared

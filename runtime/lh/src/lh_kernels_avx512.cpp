@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdint>
 
 #include "lh_kernels.h"
 
@@ -15,29 +16,18 @@ namespace prt::lh_kernels {
 
 namespace {
 
-// 8 texels from t, one output vector at o.
-void avx512_one_vector(const float* h, int K, const float* B, std::size_t stride, std::size_t t, std::size_t o,
-                       float* out) {
-  __m512 acc[8];
-  for (int r = 0; r < 8; ++r) acc[r] = _mm512_setzero_ps();
-  const float* h0 = h + t * K;
-  for (int k = 0; k < K; ++k) {
-    const __m512 b = _mm512_loadu_ps(B + std::size_t(k) * stride + o);
-    for (int r = 0; r < 8; ++r) acc[r] = _mm512_fmadd_ps(_mm512_set1_ps(h0[r * K + k]), b, acc[r]);
-  }
-  for (int r = 0; r < 8; ++r) _mm512_storeu_ps(out + (t + r) * stride + o, acc[r]);
-}
-
-}  // namespace
-
-void avx512(const float* h, int K, const float* B, std::size_t stride, std::size_t begin, std::size_t end, float* out) {
+// The kernel, storing each finished 16-output vector through store(t, o, value), and the
+// 8-texel blocks through store.block(t, o, acc) (texels t..t+7, outputs o..o+15).
+template <class Store>
+void avx512_kernel(const float* h, int K, const float* B, std::size_t stride, std::size_t begin, std::size_t end,
+                   Store store) {
   std::size_t t = begin;
   for (; t + 8 <= end; t += 8) {
     std::size_t o = 0;
+    const float* h0 = h + t * K;
     for (; o + 32 <= stride; o += 32) {
       __m512 acc0[8], acc1[8];
       for (int r = 0; r < 8; ++r) acc0[r] = acc1[r] = _mm512_setzero_ps();
-      const float* h0 = h + t * K;
       for (int k = 0; k < K; ++k) {
         const __m512 b0 = _mm512_loadu_ps(B + std::size_t(k) * stride + o);
         const __m512 b1 = _mm512_loadu_ps(B + std::size_t(k) * stride + o + 16);
@@ -47,25 +37,136 @@ void avx512(const float* h, int K, const float* B, std::size_t stride, std::size
           acc1[r] = _mm512_fmadd_ps(w, b1, acc1[r]);
         }
       }
-      for (int r = 0; r < 8; ++r) {
-        _mm512_storeu_ps(out + (t + r) * stride + o, acc0[r]);
-        _mm512_storeu_ps(out + (t + r) * stride + o + 16, acc1[r]);
-      }
+      store.block(t, o, acc0);
+      store.block(t, o + 16, acc1);
     }
-    if (o < stride) avx512_one_vector(h, K, B, stride, t, o, out);  // rows are whole vectors (a multiple of 16)
+    if (o < stride) {  // rows are whole vectors (a multiple of 16): one left, 8 texels x 1 vector
+      __m512 acc[8];
+      for (int r = 0; r < 8; ++r) acc[r] = _mm512_setzero_ps();
+      for (int k = 0; k < K; ++k) {
+        const __m512 b = _mm512_loadu_ps(B + std::size_t(k) * stride + o);
+        for (int r = 0; r < 8; ++r) acc[r] = _mm512_fmadd_ps(_mm512_set1_ps(h0[r * K + k]), b, acc[r]);
+      }
+      store.block(t, o, acc);
+    }
   }
   for (; t < end; ++t)
     for (std::size_t o = 0; o < stride; o += 16) {
       __m512 acc = _mm512_setzero_ps();
       for (int k = 0; k < K; ++k)
         acc = _mm512_fmadd_ps(_mm512_set1_ps(h[t * K + k]), _mm512_loadu_ps(B + std::size_t(k) * stride + o), acc);
-      _mm512_storeu_ps(out + t * stride + o, acc);
+      store(t, o, acc);
     }
+}
+
+struct RowStore {
+  float* out;
+  std::size_t stride;
+  void operator()(std::size_t t, std::size_t o, __m512 value) const { _mm512_storeu_ps(out + t * stride + o, value); }
+  void block(std::size_t t, std::size_t o, const __m512* acc) const {
+    for (int r = 0; r < 8; ++r) (*this)(t + std::size_t(r), o, acc[r]);
+  }
+};
+
+// Planes as float32: a vector holds planes o/4 .. o/4 + 3 of one texel. A block's four
+// texels at a time are transposed in 128-bit lanes (two shuffle stages), so that each
+// store writes one plane's four texels, 64 bytes, instead of four 16-byte pieces. Those
+// are whole cache lines where the planes are 64-byte aligned (an upload buffer is), and
+// are streamed (non-temporal): the table is written for the GPU's copy, not read back, so
+// the lines need not be read for ownership nor kept in cache. The stores of an aligned
+// table would otherwise cost as much as the arithmetic at orders 6 and 8, where the 27
+// to 48 planes, 32 KiB apart, contend for the same cache sets.
+// (GCC 12 reports the shuffle intrinsic's own _mm512_undefined_ps source as maybe
+// uninitialised; every lane of the result is defined.)
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+struct PlaneStore {
+  float* out;
+  std::size_t texels, planes;
+  void operator()(std::size_t t, std::size_t o, __m512 value) const {
+    const std::size_t p = o / 4;
+    if (p < planes) _mm_storeu_ps(out + (p * texels + t) * 4, _mm512_castps512_ps128(value));
+    if (p + 1 < planes) _mm_storeu_ps(out + ((p + 1) * texels + t) * 4, _mm512_extractf32x4_ps(value, 1));
+    if (p + 2 < planes) _mm_storeu_ps(out + ((p + 2) * texels + t) * 4, _mm512_extractf32x4_ps(value, 2));
+    if (p + 3 < planes) _mm_storeu_ps(out + ((p + 3) * texels + t) * 4, _mm512_extractf32x4_ps(value, 3));
+  }
+  void block(std::size_t t, std::size_t o, const __m512* acc) const {
+    const std::size_t p = o / 4;
+    for (int half = 0; half < 2; ++half) {
+      const __m512* a = acc + 4 * half;
+      const __m512 t0 = _mm512_shuffle_f32x4(a[0], a[1], 0x44), t1 = _mm512_shuffle_f32x4(a[0], a[1], 0xEE);
+      const __m512 t2 = _mm512_shuffle_f32x4(a[2], a[3], 0x44), t3 = _mm512_shuffle_f32x4(a[2], a[3], 0xEE);
+      const __m512 lanes[4] = {_mm512_shuffle_f32x4(t0, t2, 0x88), _mm512_shuffle_f32x4(t0, t2, 0xDD),
+                               _mm512_shuffle_f32x4(t1, t3, 0x88), _mm512_shuffle_f32x4(t1, t3, 0xDD)};
+      for (std::size_t q = 0; q < 4; ++q)
+        if (p + q < planes) {
+          float* at = out + ((p + q) * texels + t + 4 * std::size_t(half)) * 4;
+          if ((reinterpret_cast<std::uintptr_t>(at) & 63) == 0) _mm512_stream_ps(at, lanes[q]);
+          else _mm512_storeu_ps(at, lanes[q]);
+        }
+    }
+  }
+};
+
+#pragma GCC diagnostic pop
+
+// Planes as half: each vector converted to 16 halves (four planes' 64 bits), then four
+// texels transposed in 64-bit elements, so that each store writes one plane's four texels.
+struct HalfPlaneStore {
+  std::uint16_t* out;
+  std::size_t texels, planes;
+  static __m256i halves(__m512 value) {
+    return _mm512_maskz_cvtps_ph(__mmask16(0xFFFF), value, _MM_FROUND_TO_NEAREST_INT);
+  }
+  void operator()(std::size_t t, std::size_t o, __m512 value) const {
+    const __m256i h = halves(value);
+    const __m128i low = _mm256_castsi256_si128(h), high = _mm256_extracti128_si256(h, 1);
+    const std::size_t p = o / 4;
+    if (p < planes) _mm_storel_epi64(reinterpret_cast<__m128i*>(out + (p * texels + t) * 4), low);
+    if (p + 1 < planes)
+      _mm_storel_epi64(reinterpret_cast<__m128i*>(out + ((p + 1) * texels + t) * 4), _mm_srli_si128(low, 8));
+    if (p + 2 < planes) _mm_storel_epi64(reinterpret_cast<__m128i*>(out + ((p + 2) * texels + t) * 4), high);
+    if (p + 3 < planes)
+      _mm_storel_epi64(reinterpret_cast<__m128i*>(out + ((p + 3) * texels + t) * 4), _mm_srli_si128(high, 8));
+  }
+  void block(std::size_t t, std::size_t o, const __m512* acc) const {
+    const std::size_t p = o / 4;
+    for (int half = 0; half < 2; ++half) {
+      const __m512* a = acc + 4 * half;
+      const __m256i h0 = halves(a[0]), h1 = halves(a[1]), h2 = halves(a[2]), h3 = halves(a[3]);
+      const __m256i t0 = _mm256_unpacklo_epi64(h0, h1), t1 = _mm256_unpackhi_epi64(h0, h1);
+      const __m256i t2 = _mm256_unpacklo_epi64(h2, h3), t3 = _mm256_unpackhi_epi64(h2, h3);
+      const __m256i lanes[4] = {_mm256_permute2x128_si256(t0, t2, 0x20), _mm256_permute2x128_si256(t1, t3, 0x20),
+                                _mm256_permute2x128_si256(t0, t2, 0x31), _mm256_permute2x128_si256(t1, t3, 0x31)};
+      for (std::size_t q = 0; q < 4; ++q)
+        if (p + q < planes) {
+          __m256i* at = reinterpret_cast<__m256i*>(out + ((p + q) * texels + t + 4 * std::size_t(half)) * 4);
+          if ((reinterpret_cast<std::uintptr_t>(at) & 31) == 0) _mm256_stream_si256(at, lanes[q]);
+          else _mm256_storeu_si256(at, lanes[q]);
+        }
+    }
+  }
+};
+
+}  // namespace
+
+void avx512(const float* h, int K, const float* B, std::size_t stride, std::size_t begin, std::size_t end, float* out) {
+  avx512_kernel(h, K, B, stride, begin, end, RowStore{out, stride});
+}
+
+void avx512_layers(const float* h, int K, const float* B, std::size_t stride, std::size_t begin, std::size_t end,
+                   const LayerTarget& target) {
+  if (target.half)
+    avx512_kernel(h, K, B, stride, begin, end,
+                  HalfPlaneStore{static_cast<std::uint16_t*>(target.planes), target.texels, target.plane_count});
+  else
+    avx512_kernel(h, K, B, stride, begin, end,
+                  PlaneStore{static_cast<float*>(target.planes), target.texels, target.plane_count});
 }
 
 double fma_peak_avx512() {
   __m512 a[12];
-  for (int i = 0; i < 12; ++i) a[i] = _mm512_set1_ps(1.0f + 1e-7f * i);
+  for (int i = 0; i < 12; ++i) a[i] = _mm512_set1_ps(1.0f + 1e-7f * float(i));
   volatile float multiplier = 0.9999999f, addend = 1e-7f;  // unknown to the compiler
   const __m512 m = _mm512_set1_ps(multiplier), c = _mm512_set1_ps(addend);
   // 20 bursts of about 0.5 ms, the fastest kept: a burst the OS interrupts (a busy, shared
@@ -83,7 +184,9 @@ double fma_peak_avx512() {
   }
   __m512 total = a[0];
   for (int i = 1; i < 12; ++i) total = _mm512_add_ps(total, a[i]);
-  volatile float keep = _mm512_reduce_add_ps(total);
+  alignas(64) float lanes[16];
+  _mm512_store_ps(lanes, total);
+  volatile float keep = lanes[0];
   (void)keep;
   return double(iterations) * 12 * 16 * 2 / best / 1e9;
 }

@@ -6,7 +6,10 @@
 #include <stdexcept>
 #include <thread>
 
+#include <immintrin.h>
+
 #include "lh_kernels.h"
+#include "prt/half_float.h"
 #include "prt/clamped_cosine.h"
 #include "prt/gaunt.h"
 #include "prt/limits.h"
@@ -100,6 +103,8 @@ LhTable::LhTable(const LhLayout& layout, int visibility_order, int cosine_order)
     : layout_(layout), visibility_order_(visibility_order), cosine_order_(cosine_order) {
   check_orders(visibility_order, cosine_order);
   row_stride_ = (std::size_t(visibility_order) * visibility_order * 3 + 15) / 16 * 16;
+  layers_ = (std::size_t(visibility_order) * visibility_order + 3) / 4;
+  layer_row_stride_ = (12 * layers_ + 15) / 16 * 16;
   terms_ = product_matrix_terms(visibility_order, cosine_order);
   const std::vector<float> directions = lh_texel_directions(layout);
   const std::vector<double> zonal = clamped_cosine_zonal(cosine_order);
@@ -117,6 +122,89 @@ void LhTable::build_product_matrix(const float* lighting, float* matrix) const {
     row[0] += v * light[0];
     row[1] += v * light[1];
     row[2] += v * light[2];
+  }
+}
+
+// M_L with its columns in the texture's order: column (colour * L + i / 4) * 4 + i % 4.
+void LhTable::build_layer_matrix(const float* lighting, float* matrix) const {
+  const std::size_t rows = std::size_t(cosine_order_) * cosine_order_;
+  std::fill(matrix, matrix + rows * layer_row_stride_, 0.0f);
+  for (std::size_t t = 0; t < terms_.value.size(); ++t) {
+    const std::size_t i = terms_.i[t];
+    float* row = matrix + std::size_t(terms_.k[t]) * layer_row_stride_ + (i / 4) * 4 + i % 4;
+    const float* light = lighting + 3 * std::size_t(terms_.j[t]);
+    const float v = terms_.value[t];
+    for (std::size_t colour = 0; colour < 3; ++colour) row[colour * layers_ * 4] += v * light[colour];
+  }
+}
+
+namespace {
+
+// One block's rows (count x stride, groups of four floats in plane order) to planes of
+// `texels` RGBA texels, from texel `first`.
+void scatter_float(const float* block, std::size_t count, std::size_t stride, std::size_t planes,
+                   std::size_t texels, std::size_t first, float* out) {
+  for (std::size_t p = 0; p < planes; ++p) {
+    float* plane = out + (p * texels + first) * 4;
+    for (std::size_t r = 0; r < count; ++r) std::memcpy(plane + r * 4, block + r * stride + p * 4, 16);
+  }
+}
+
+void scatter_half_scalar(const float* block, std::size_t count, std::size_t stride, std::size_t planes,
+                         std::size_t texels, std::size_t first, std::uint16_t* out) {
+  for (std::size_t p = 0; p < planes; ++p) {
+    std::uint16_t* plane = out + (p * texels + first) * 4;
+    for (std::size_t r = 0; r < count; ++r)
+      for (std::size_t lane = 0; lane < 4; ++lane) plane[r * 4 + lane] = float_to_half(block[r * stride + p * 4 + lane]);
+  }
+}
+
+__attribute__((target("f16c"))) void scatter_half_f16c(const float* block, std::size_t count, std::size_t stride,
+                                                       std::size_t planes, std::size_t texels, std::size_t first,
+                                                       std::uint16_t* out) {
+  for (std::size_t p = 0; p < planes; ++p) {
+    std::uint16_t* plane = out + (p * texels + first) * 4;
+    for (std::size_t r = 0; r < count; ++r) {
+      const __m128i packed = _mm_cvtps_ph(_mm_loadu_ps(block + r * stride + p * 4), _MM_FROUND_TO_NEAREST_INT);
+      _mm_storel_epi64(reinterpret_cast<__m128i*>(plane + r * 4), packed);
+    }
+  }
+}
+
+// Texels a block: 32 rows of at most 192 floats (order 8) is 24 KiB, inside the L1 cache.
+constexpr std::size_t kLayerBlock = 32;
+
+}  // namespace
+
+void LhTable::update_layers(const float* lighting, void* planes, bool half, LhPath path) const {
+  const LhPath chosen = resolve(path);
+  const Kernel kernel = kernel_for(chosen);
+  const int K = cosine_order_ * cosine_order_;
+  thread_local std::vector<float> matrix, block;
+  matrix.resize(std::size_t(K) * layer_row_stride_);
+  build_layer_matrix(lighting, matrix.data());
+  const std::size_t texels = layout_.texel_count(), count_planes = plane_count();
+  // AVX2 and AVX-512 store each finished vector straight into its planes (converted there
+  // for a half table); the other paths go through a block of rows that stays in L1
+  if (chosen == LhPath::avx2 || chosen == LhPath::avx512) {
+    const lh_kernels::LayerTarget target{planes, texels, count_planes, half};
+    (chosen == LhPath::avx512 ? lh_kernels::avx512_layers : lh_kernels::avx2_layers)(
+        h_.data(), K, matrix.data(), layer_row_stride_, 0, texels, target);
+    return;
+  }
+  block.resize(kLayerBlock * layer_row_stride_);
+  static const bool f16c = __builtin_cpu_supports("f16c");
+  for (std::size_t first = 0; first < texels; first += kLayerBlock) {
+    const std::size_t count = std::min(kLayerBlock, texels - first);
+    kernel(h_.data() + first * std::size_t(K), K, matrix.data(), layer_row_stride_, 0, count, block.data());
+    if (!half)
+      scatter_float(block.data(), count, layer_row_stride_, count_planes, texels, first, static_cast<float*>(planes));
+    else if (f16c)
+      scatter_half_f16c(block.data(), count, layer_row_stride_, count_planes, texels, first,
+                        static_cast<std::uint16_t*>(planes));
+    else
+      scatter_half_scalar(block.data(), count, layer_row_stride_, count_planes, texels, first,
+                          static_cast<std::uint16_t*>(planes));
   }
 }
 

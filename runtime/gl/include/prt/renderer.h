@@ -192,7 +192,6 @@ class Renderer {
   bool has_raw_ = false, base_level_only_ = false;
   std::vector<float> pca_vectors_input_;  // (M + 1) x N^2: mean, then the basis
   std::unique_ptr<LhTable> lh_table_;
-  std::vector<float> lh_rows_;
   bool lh_half_ = false;
   unsigned lh_upload_buffer_ = 0;       // persistently mapped, two regions of region_bytes_
   void* lh_upload_mapping_ = nullptr;

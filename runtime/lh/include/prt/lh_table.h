@@ -61,11 +61,23 @@ class LhTable {
   // texels between threads does not change any value.
   void update(const float* lighting, float* out, LhPath path = LhPath::best, int threads = 1) const;
 
+  // The update written straight in the texture's layout, once: plane_count() planes
+  // p = colour * L + g (L = ceil(N²/4)) of texel_count RGBA texels, lane l holding
+  // coefficient 4g + l (zero past N²), as float32, or as IEEE half (F16C where the CPU has
+  // it) when `half`. Blocks of texels go through the kernel into a scratch row block that
+  // stays in the L1 cache and are scattered from there, so the full row table is never
+  // stored. Every value equals update()'s (the same kernel sums), rounded to half if asked.
+  void update_layers(const float* lighting, void* planes, bool half, LhPath path = LhPath::best) const;
+  std::size_t plane_count() const { return 3 * layers_; }
+
  private:
   LhLayout layout_;
   int visibility_order_, cosine_order_;
   std::size_t row_stride_;
+  std::size_t layers_;             // ceil(N² / 4)
+  std::size_t layer_row_stride_;   // 12 L rounded up to a multiple of 16: the layer-ordered rows
   ProductMatrixTerms terms_;
+  void build_layer_matrix(const float* lighting, float* matrix) const;
   std::vector<float> h_;
 };
 
