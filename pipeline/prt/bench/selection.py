@@ -202,12 +202,13 @@ def chart(path: Path, rows: list[dict], caption: str) -> None:
         axis.scatter([row["per_mesh_bytes_per_texel"]], [100 * row["per_mesh_error"]], s=120, marker="*",
                      color="tab:green", label="a choice per mesh (mean bytes)")
         written = {entry["bundle"]: entry for entry in row.get("stored", {}).get("bundles", [])}
-        for name, colour in (("per mesh", "tab:green"), ("scene's choice", "tab:red")):
+        for name, colour, marker in (("per mesh", "tab:green", "D"), ("per mesh, CPCA", "tab:purple", "P"),
+                                     ("scene's choice", "tab:red", "D")):
             if name in written and written[name]["added"] > 0:
                 entry = written[name]
                 axis.errorbar([entry["bytes_per_scene_texel"]], [100 * entry["added"]],
                               yerr=[[min(100 * entry["added_standard_error"], 0.9 * 100 * entry["added"])],
-                                    [100 * entry["added_standard_error"]]], fmt="D", mfc="none", color=colour,
+                                    [100 * entry["added_standard_error"]]], fmt=marker, mfc="none", color=colour,
                               ms=8, capsize=3, label=f"{name} as written (over raw order 8 as written)")
         axis.set_xscale("log", base=2)
         axis.set_yscale("log")
