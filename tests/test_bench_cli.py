@@ -56,7 +56,10 @@ def test_selection_writes_its_rows_as_json(tmp_path, capsys):
     # the written bundles judged at the same points: the floor adds nothing to itself, and the
     # per-mesh bundle stores less than raw order 6
     stored = {entry["bundle"]: entry for entry in row["stored"]["bundles"]}
-    assert set(stored) == {"per mesh", "scene's choice", "raw order 6", "raw order 8", "the manifest's"}
+    assert set(stored) == {"per mesh", "per mesh, CPCA", "scene's choice", "raw order 6", "raw order 8",
+                           "the manifest's"}
+    # CPCA among the candidates can only make each mesh cheaper (the same lightmaps, more choices)
+    assert stored["per mesh, CPCA"]["visibility_bytes"] <= stored["per mesh"]["visibility_bytes"]
     assert stored["raw order 8"]["added"] == 0 and stored["raw order 8"]["held_out_added"] == 0
     assert stored["per mesh"]["visibility_bytes"] < stored["raw order 6"]["visibility_bytes"]
     assert all(entry["error"] > 0 and entry["held_out_error"] > 0 for entry in stored.values())

@@ -100,6 +100,24 @@ def test_bench_table(bundle, tmp_path):
                for v in figures.values())
     # a CPU rasteriser's timer query covers part of the work only: the wall clock is trusted there
     assert document["trusted_clock"] == ("wall" if "llvmpipe" in document["context"] else "gl_timer")
+    # each frame's lighting (the sky's projection here) and LH update, timed in the same run
+    assert document["lighting"] == "sky"
+    assert all(v["lh_update_us"] > 0 and v["lighting_us"] > 0 for v in figures.values())
+    assert "| LH update (µs) | lighting (µs) |" in markdown.read_text()
+
+
+def test_bench_with_the_day_cycle(bundle, tmp_path):
+    """--bench --probes DIR lights each frame with the day cycle's blend of its probes and
+    times the blend beside the LH update; a folder without the day's probes is refused."""
+    report = tmp_path / "bench.json"
+    probes = Path(__file__).resolve().parents[1] / "assets" / "probes"
+    completed = run(DEMO, bundle, "--bench", "--frames", "2", "--size", "160x90", "--probes", probes, "--json", report)
+    assert completed.returncode == 0, completed.stderr
+    document = json.loads(report.read_text())
+    assert document["lighting"] == "day_cycle" and "the day cycle's probe blend" in completed.stdout
+    assert all(v["lighting_us"] > 0 and v["lh_update_us"] > 0 for v in document["methods"].values())
+    completed = run(DEMO, bundle, "--bench", "--probes", tmp_path)
+    assert completed.returncode == 2 and "needs the day's six probes" in completed.stderr
 
 
 def test_errors(bundle, tmp_path):

@@ -10,7 +10,7 @@
 //   prt-demo BUNDLE --headless --out frame.png [--size WxH] [--method auto|raw|pca|per_mesh|unshadowed]
 //   sky options everywhere: --hour H --turbidity T --latitude L --day D --sun analytic|sh
 //                           --shadow-map N --sun-window W
-//   prt-demo BUNDLE [BUNDLE...] --bench [--frames N] [--size WxH] [--json FILE] [--markdown FILE]
+//   prt-demo BUNDLE [BUNDLE...] --bench [--frames N] [--size WxH] [--json FILE] [--markdown FILE] [--probes DIR]
 //   (in the window, --frames N closes it after N frames and --out saves the last one)
 //
 // View: the bundle's camera hint, else the geometry framed (scene_view.h). Lighting: the
@@ -18,7 +18,8 @@
 // (per pixel, Renderer::set_sun, its shadow from a 2048^2 shadow map unless --shadow-map
 // says otherwise) or, with --sun sh, Hann-windowed in the SH; the window also offers the
 // probes. --bench moves the camera and the sun (09:00 to
-// 15:00) across its frames, with the SH lighting computed before each timed frame. Frame
+// 15:00) across its frames, with the SH lighting (the sky's, or with --probes the day
+// cycle's blend) computed and timed before each timed frame. Frame
 // time is CPU wall clock around the LH update + draw + glFinish (GL timer queries mean
 // nothing on llvmpipe).
 #include <glad/gl.h>  // before GLFW: glad replaces GL/gl.h
@@ -160,8 +161,8 @@ Options parse(int argc, char** argv) {
   }
   if (!o.more_bundles.empty() && !o.bench) usage("several bundles are for --bench only (the talk's table)");
   if (o.bundle.empty()) usage("no bundle given");
-  if (!o.probes.empty() && (o.headless || o.bench))
-    usage("--probes lights the window only (key P); --headless and --bench render the sky at --hour");
+  if (!o.probes.empty() && o.headless)
+    usage("--probes lights the window (key P) and --bench (the day cycle's blend); --headless renders the sky at --hour");
   try {
     double direction[3];
     prt::sun_direction(o.sky, direction);  // checks the sky settings
@@ -404,6 +405,11 @@ std::vector<std::pair<std::string, prt::RenderMethod>> bench_methods(const prt::
 }
 
 int bench(const Options& o) {
+  // the lighting of each frame: the day cycle's blend of its two probes when --probes holds
+  // all six of the day's, else the sky projected at the frame's hour
+  const bool day_cycle = !o.probes.empty();
+  if (day_cycle && !DemoLighting::load(o.probes, 2, o.sky).day_cycle)
+    usage(("--bench --probes needs the day's six probes in " + o.probes + " (day_cycle.h)").c_str());
   auto context = prt::create_egl_context();
   // which clock to trust: a CPU rasteriser's timer query covers only part of the work
   const std::string description = context->description();
@@ -413,11 +419,15 @@ int bench(const Options& o) {
   bundles.insert(bundles.end(), o.more_bundles.begin(), o.more_bundles.end());
   std::printf("prt-demo --bench: %zu bundle(s), %dx%d, %d frames per figure, %s\n", bundles.size(), o.width, o.height,
               o.frames, description.c_str());
-  std::printf("  %-24s %22s %22s %14s %8s   (trusted: %s)\n", "method", "with LH update", "without LH update",
-              "GL timer", "update", software ? "wall clock, a CPU rasteriser" : "GL timer query, a GPU");
+  const char* source = day_cycle ? "the day cycle's probe blend" : "the sky's SH projection";
+  std::printf("  lighting per frame: %s; LH update: Renderer::set_lighting (table written into the upload buffer, "
+              "PCA vectors)\n", source);
+  std::printf("  %-24s %22s %22s %14s %8s %10s %10s   (trusted: %s)\n", "method", "with LH update",
+              "without LH update", "GL timer", "update", "LH us", "light us",
+              software ? "wall clock, a CPU rasteriser" : "GL timer query, a GPU");
   std::string json = "{\"size\": [" + std::to_string(o.width) + ", " + std::to_string(o.height) + "], \"methods\": {";
   std::string markdown = "| method | with LH update (ms) | fps | without LH update (ms) | fps | GL timer (ms) | "
-                         "update share |\n|---|---:|---:|---:|---:|---:|---:|\n";
+                         "update share | LH update (µs) | lighting (µs) |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|\n";
   bool first = true;
   std::vector<std::string> used;  // a row name twice (two bundles of one kind) gets its file's name
   for (std::size_t b = 0; b < bundles.size(); ++b) {
@@ -427,46 +437,69 @@ int bench(const Options& o) {
     prt::Renderer& renderer = scene.renderer;
     const prt::OrbitView& view = scene.view;
     const int order = renderer.lighting_order();
+    const DemoLighting probes = day_cycle ? DemoLighting::load(o.probes, order, o.sky) : DemoLighting{};
     for (auto [name, method] : bench_methods(renderer, b == 0)) {
       if (std::find(used.begin(), used.end(), name) != used.end())
         name += " [" + bundles[b].substr(bundles[b].find_last_of('/') + 1) + "]";
       used.push_back(name);
       double results[2], gpu_ms = 0.0;
+      std::vector<double> lighting_us, update_us;  // per frame with the update: what the frame's lighting cost
       for (int update = 1; update >= 0; --update) {
         std::vector<double> frames, gpu_frames;
         for (int f = 0; f < o.frames + 2; ++f) {  // two warm-up frames (shader compilation)
           const float t = float(f) / float(o.frames);
           renderer.set_camera(prt::orbit_camera(view, view.yaw - 0.4f + 0.8f * t, view.pitch));
           const double hour = 9.0 + 6.0 * double(t);
-          const std::vector<float> lighting = daylight(order, o.sky, hour, o.analytic_sun);
+          const auto lit = std::chrono::steady_clock::now();
+          std::vector<float> lighting;
+          if (probes.day_cycle) {
+            const std::vector<double> blend = probes.day_cycle->lighting(hour);
+            lighting.assign(blend.begin(), blend.end());
+          } else {
+            lighting = daylight(order, o.sky, hour, o.analytic_sun);
+          }
+          const double lighting_time = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - lit).count();
           const auto start = std::chrono::steady_clock::now();
-          light_sky(renderer, lighting, o.sky, hour, o.analytic_sun, update == 1 || f == 0);
+          if (day_cycle) {  // all of the blend's light in its SH, as the window's day cycle
+            renderer.set_lighting(lighting.data(), order, update == 1 || f == 0);
+            renderer.clear_sun();
+          } else {
+            light_sky(renderer, lighting, o.sky, hour, o.analytic_sun, update == 1 || f == 0);
+          }
           renderer.render(method);
           if (f >= 2) {
             frames.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
             gpu_frames.push_back(renderer.timings().gpu_draw_us / 1000.0);
+            if (update == 1) {
+              lighting_us.push_back(lighting_time);
+              update_us.push_back(renderer.timings().lh_update_us + renderer.timings().pca_update_us);
+            }
           }
         }
         results[1 - update] = median(frames);
         if (update == 0) gpu_ms = median(gpu_frames);
       }
+      const double lh_us = median(update_us), light_us = median(lighting_us);
       // the update's share of the frame: what the frame loses without it (noise can make it < 0)
       const double update_share = 1.0 - results[1] / results[0];
-      std::printf("  %-24s %10.2f ms %6.1f fps %10.2f ms %6.1f fps %11.2f ms %7.0f%%\n", name.c_str(), results[0],
-                  1000.0 / results[0], results[1], 1000.0 / results[1], gpu_ms, 100.0 * update_share);
+      std::printf("  %-24s %10.2f ms %6.1f fps %10.2f ms %6.1f fps %11.2f ms %7.0f%% %10.0f %10.0f\n", name.c_str(),
+                  results[0], 1000.0 / results[0], results[1], 1000.0 / results[1], gpu_ms, 100.0 * update_share,
+                  lh_us, light_us);
       json += std::string(first ? "" : ", ") + "\"" + name + "\": {\"with_lh_update_ms\": " +
               std::to_string(results[0]) + ", \"without_lh_update_ms\": " + std::to_string(results[1]) +
               ", \"gl_timer_draw_ms\": " + std::to_string(gpu_ms) + ", \"update_share\": " +
-              std::to_string(update_share) + ", \"bundle\": \"" + bundles[b] + "\"}";
-      char line[256];
-      std::snprintf(line, sizeof(line), "| %s | %.2f | %.1f | %.2f | %.1f | %.2f | %.0f%% |\n", name.c_str(),
-                    results[0], 1000.0 / results[0], results[1], 1000.0 / results[1], gpu_ms, 100.0 * update_share);
+              std::to_string(update_share) + ", \"lh_update_us\": " + std::to_string(lh_us) +
+              ", \"lighting_us\": " + std::to_string(light_us) + ", \"bundle\": \"" + bundles[b] + "\"}";
+      char line[320];
+      std::snprintf(line, sizeof(line), "| %s | %.2f | %.1f | %.2f | %.1f | %.2f | %.0f%% | %.0f | %.0f |\n", name.c_str(),
+                    results[0], 1000.0 / results[0], results[1], 1000.0 / results[1], gpu_ms, 100.0 * update_share,
+                    lh_us, light_us);
       markdown += line;
       first = false;
     }
   }
-  json += std::string("}, \"trusted_clock\": \"") + (software ? "wall" : "gl_timer") + "\", \"context\": \"" +
-          description + "\"}\n";
+  json += std::string("}, \"trusted_clock\": \"") + (software ? "wall" : "gl_timer") + "\", \"lighting\": \"" +
+          (day_cycle ? "day_cycle" : "sky") + "\", \"context\": \"" + description + "\"}\n";
   markdown += "\n" + std::to_string(o.width) + " x " + std::to_string(o.height) + ", median of " +
               std::to_string(o.frames) + " frames, " + description + "; trusted clock: " +
               (software ? "wall (a CPU rasteriser)" : "the GL timer query (a GPU)") + ".\n";
