@@ -177,7 +177,7 @@ def test_demo_refuses_probes_with_headless(sample_bundle_path, tmp_path):
     assert DEMO.exists(), f"{DEMO} is missing: build with scripts/bootstrap.sh"
     completed = subprocess.run([str(DEMO), str(sample_bundle_path), "--headless", "--out", str(tmp_path / "x.png"),
                                 "--probes", str(tmp_path)], capture_output=True, text=True, timeout=60)
-    assert completed.returncode == 2 and "--probes lights the window only" in completed.stderr
+    assert completed.returncode == 2 and "--headless renders the sky at --hour" in completed.stderr
     assert not (tmp_path / "x.png").exists()
 
 
