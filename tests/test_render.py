@@ -317,12 +317,15 @@ np.save({str(tmp_path / "other.npy")!r}, r.render_image("raw"))
     assert np.abs(egl - other).max() <= 1e-5 * np.abs(egl).max()
 
 
-@pytest.mark.parametrize("layout", ["octahedral", "cube_map", "latitude_longitude"])
-def test_other_table_layouts_match_cpu_evaluation(renderer, scene, layout):
-    """The octahedral, cube-map and latitude-longitude LH tables (Renderer.lh_parameterization):
-    raw and classic PRT equal the CPU formula from an independent float64 table of the same
-    layout within the bounds of test_methods_match_cpu_evaluation; switching back gives the dual
-    paraboloid's image bit for bit, and the lighting is kept across the switch."""
+@pytest.mark.parametrize("layout, resolution", [("octahedral", 32), ("cube_map", 32), ("latitude_longitude", 32),
+                                                ("octahedral", 45), ("cube_map", 18), ("dual_paraboloid", 20)])
+def test_other_table_layouts_match_cpu_evaluation(renderer, scene, layout, resolution):
+    """The octahedral, cube-map and latitude-longitude LH tables (Renderer.lh_parameterization),
+    at R = 32 and at the equal-texel resolutions (Renderer.lh_resolution; the dual paraboloid
+    at 20 too): raw and classic PRT equal the CPU formula from an independent float64 table of
+    the same layout and resolution within the bounds of test_methods_match_cpu_evaluation;
+    switching back gives the dual paraboloid's image at R = 32 bit for bit, and the lighting
+    is kept across the switch."""
     order, path, bundle = scene
     lighting = sun_lighting(order + 2)
     setup_view(renderer, path, lighting)
@@ -330,9 +333,12 @@ def test_other_table_layouts_match_cpu_evaluation(renderer, scene, layout):
     rows, columns = interior_pixels(renderer)
     evaluation = Evaluation(bundle, attributes_at(renderer, rows, columns))
     renderer.lh_parameterization = layout
+    renderer.lh_resolution = resolution
     try:
-        assert renderer.lh_parameterization == layout
-        lh = IndependentLhTable(order, 3, lighting, parameterization=layout)
+        assert renderer.lh_parameterization == layout and renderer.lh_resolution == resolution
+        assert renderer.lh_texture().shape[1:3] == IndependentLhTable(order, 3, lighting, resolution=resolution,
+                                                                      parameterization=layout).values.shape[:2]
+        lh = IndependentLhTable(order, 3, lighting, resolution=resolution, parameterization=layout)
         for method, geometric in (("raw", False), ("classic_prt", True)):
             def formula(e, geometric=geometric):
                 values = e.lh_table(lh, normals=e.geometric if geometric else None)
@@ -346,8 +352,11 @@ def test_other_table_layouts_match_cpu_evaluation(renderer, scene, layout):
             assert np.all(error <= bound), (method, float(error.max()), float((error / bound).max()))
         with pytest.raises(ValueError, match="cube_map or latitude_longitude"):
             renderer.lh_parameterization = "cube"
+        with pytest.raises(ValueError, match="2..256 texels per tile side"):
+            renderer.lh_resolution = 1
     finally:
         renderer.lh_parameterization = "dual_paraboloid"
+        renderer.lh_resolution = 32
     np.testing.assert_array_equal(renderer.render_image("raw"), dual)
 
 

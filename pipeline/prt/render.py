@@ -69,6 +69,12 @@ def frame_ms(renderer: Renderer, methods: Sequence[str], frames: int, clock: str
     return {method: statistics.median(samples) for method, samples in timed.items()}
 
 
+# Tile sides R that give each LH table layout about 2,000 texels (the dual paraboloid's
+# 2 x 32 x 32 = 2,048): octahedral 45² = 2,025, cube map 6 x 18² = 1,944, latitude-longitude
+# 2 x 32 x 32 = 2,048, for comparisons at equal table size (Renderer.lh_resolution).
+EQUAL_TEXEL_RESOLUTION = {"dual_paraboloid": 32, "octahedral": 45, "cube_map": 18, "latitude_longitude": 32}
+
+
 def trusted_clock(renderer: Renderer) -> str:
     """"wall" on a CPU rasteriser (llvmpipe, softpipe: its timer query covers only part of
     the work, 2.7 ms of a 40 ms frame in one measurement here and 19.4 of 19.6 ms in
@@ -78,5 +84,5 @@ def trusted_clock(renderer: Renderer) -> str:
     return "wall" if "llvmpipe" in description or "softpipe" in description else "gpu"
 
 
-__all__ = ["RENDER_METHODS", "TONE_CURVES", "Camera", "OrbitView", "Renderer", "auto_exposure", "bundle_view",
-           "frame_ms", "orbit_camera", "tone_map", "trusted_clock"]
+__all__ = ["EQUAL_TEXEL_RESOLUTION", "RENDER_METHODS", "TONE_CURVES", "Camera", "OrbitView", "Renderer",
+           "auto_exposure", "bundle_view", "frame_ms", "orbit_camera", "tone_map", "trusted_clock"]

@@ -186,6 +186,16 @@ void bind_renderer(py::module_& m) {
                     },
                     "The LH table's parameterisation: dual_paraboloid (default), octahedral, cube_map or\n"
                     "latitude_longitude (runtime/lh/include/prt/lh_parameterization.h).")
+      .def_property("lh_resolution", [](PyRenderer& self) { return self.renderer->lh_resolution(); },
+                    [](PyRenderer& self, int resolution) {
+                      try {
+                        self.current().set_lh_resolution(resolution);
+                      } catch (const std::invalid_argument& error) {
+                        throw py::value_error(error.what());
+                      }
+                    },
+                    "Texels per tile side R of the LH table (2..256, default 32). Equal texel counts: dual_paraboloid\n"
+                    "and latitude_longitude 32, octahedral 45, cube_map 18 (prt.render.EQUAL_TEXEL_RESOLUTION).")
       .def_property("lh_precision",
                     [](PyRenderer& self) { return std::string(self.renderer->lh_half_precision() ? "float16" : "float32"); },
                     [](PyRenderer& self, const std::string& name) {

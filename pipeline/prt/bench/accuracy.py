@@ -51,7 +51,7 @@ from .. import ground_truth as gt
 from ..bundle import BundleReader
 from ..lighting import (LUMINANCE, SUN_SOLID_ANGLE, extract_sun, read_probe, sky_lighting, sun_direction,
                         sun_radiance)
-from ..render import Renderer, bundle_view, frame_ms
+from ..render import EQUAL_TEXEL_RESOLUTION, Renderer, bundle_view, frame_ms
 from ..sh import (clamped_cosine_zonal, latlong_directions, latlong_row_solid_angles, project_latlong,
                   zonal_rotate)
 from .common import REPOSITORY, write_json
@@ -79,9 +79,13 @@ SWEPT = {"rays": "rays_per_texel", "pca": "pca_components", "normals": "normal_s
 def settings_for(name: str, sweep: str) -> list[tuple[str, str, int, str]]:
     """(label, method, cosine order, sun window) drawn for a variant."""
     method = "pca" if name.startswith("PCA") else "raw"
-    if sweep == "lh":  # the LH table's parameterisations, in the renderer (the window field names it)
+    if sweep == "lh":  # the LH table's parameterisations, in the renderer (the window field names it), at
+        # R = 32 and at equal texel counts (prt.render.EQUAL_TEXEL_RESOLUTION)
         tables = ("dual_paraboloid", "octahedral", "cube_map", "latitude_longitude")
-        return [(f"{name}, {table}", method, 3, f"hann:{table}") for table in tables]
+        rows = [(f"{name}, {table}", method, 3, f"hann:{table}:32") for table in tables]
+        return rows + [(f"{name}, {table}, R = {EQUAL_TEXEL_RESOLUTION[table]} (equal texels)", method, 3,
+                        f"hann:{table}:{EQUAL_TEXEL_RESOLUTION[table]}")
+                       for table in tables if EQUAL_TEXEL_RESOLUTION[table] != 32]
     if sweep == "sun":  # the sun in the SH (Hann-windowed) against the analytic sun, at each cosine order
         rows = [(f"{name}, sun in the SH", method, 3, "hann")]
         rows += [(f"{name}, analytic sun, N_H {n}", method, n, "analytic") for n in (3, 5, 7)]
@@ -122,7 +126,9 @@ def set_sky(renderer, hour: float, cosine_order: int, window: str) -> None:
     "analytic" the dome alone in the SH and the sun through Renderer.set_sun ("shadow_map":
     with the sun's shadow map, SHADOW_MAP texels a side)."""
     window, _, table = window.partition(":")
+    table, _, resolution = table.partition(":")
     renderer.lh_parameterization = table or "dual_paraboloid"
+    renderer.lh_resolution = int(resolution or 32)
     renderer.cosine_order = cosine_order
     renderer.sun_shadow_map = SHADOW_MAP if window == "shadow_map" else 0
     analytic = window in ("analytic", "shadow_map")
@@ -390,7 +396,8 @@ def main(argv: list[str] | None = None) -> int:
                        "cosine_order": cosine_order, "sun_window": window,
                        "bytes_per_texel": 0.0 if method == "unshadowed" else bytes_per_texel,  # AO reads the visibility
                        "frame_ms": ms, "unshadowed_ms": unshadowed_ms, "frame_ratio": ms / unshadowed_ms,
-                       "lh_parameterization": timer.lh_parameterization, "lh_table_bytes": int(table.nbytes),
+                       "lh_parameterization": timer.lh_parameterization, "lh_resolution": timer.lh_resolution,
+                       "lh_table_bytes": int(table.nbytes),
                        "lh_update_us": float(np.median(update_us)), "indirect": bounced,
                        "indirect_bytes_per_texel": reader.array("INDT").nbytes / texels if bounced else 0.0,
                        "lightings": per_hour,

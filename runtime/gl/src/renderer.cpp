@@ -25,7 +25,6 @@ extern const char* const depth;
 
 namespace {
 
-constexpr int kLhResolution = 32;  // per hemisphere tile; enough for N_H = 3, 5, 7 (docs/runtime.md)
 
 // Per coefficient of the clamped cosine rotated to n, the factor that turns the shader's
 // unnormalised product P~_l^|m|(z) (C or S)_|m|(x, y) into h_lm(n): h_lm = z_l sqrt(4 pi /
@@ -472,7 +471,7 @@ RenderMethod Renderer::default_method() const {
 void Renderer::create_lh_texture() {
   if (lh_texture_) glDeleteTextures(1, &lh_texture_);
   glCreateTextures(GL_TEXTURE_2D_ARRAY, 1, &lh_texture_);
-  const LhLayout layout = make_lh_layout(lh_parameterization_, kLhResolution);
+  const LhLayout layout = make_lh_layout(lh_parameterization_, lh_resolution_);
   const std::uint64_t coefficients = std::uint64_t(visibility_order_) * visibility_order_;
   const GLsizei layers = GLsizei(3 * layer_count(coefficients));
   glTextureStorage3D(lh_texture_, 1, lh_half_ ? GL_RGBA16F : GL_RGBA32F, layout.width, layout.height, layers);
@@ -523,11 +522,23 @@ void Renderer::set_lh_parameterization(LhParameterization parameterization) {
   check_gl("the LH table's parameterisation");
 }
 
+void Renderer::set_lh_resolution(int resolution) {
+  if (resolution < 2 || resolution > 256)
+    throw std::invalid_argument("LH table resolution must be 2..256 texels per tile side, got " +
+                                std::to_string(resolution));
+  if (resolution == lh_resolution_) return;
+  lh_resolution_ = resolution;
+  if (!lh_table_) return;
+  create_lh_texture();
+  build_lh_table();  // the lighting is kept
+  check_gl("the LH table's resolution");
+}
+
 void Renderer::build_lh_table() {
   // Keep the lighting across a change of cosine order (it is re-cut to the new order).
   const std::vector<float> previous = lighting_;
   const int previous_order = lh_table_ ? lh_table_->lighting_order() : 0;
-  lh_table_ = std::make_unique<LhTable>(make_lh_layout(lh_parameterization_, kLhResolution),
+  lh_table_ = std::make_unique<LhTable>(make_lh_layout(lh_parameterization_, lh_resolution_),
                                         visibility_order_, cosine_order_);
   cosine_scales_ = cosine_scales(cosine_order_);
   // PCA with N_H = 3: the shader's uniform block of (kMaxPcaComponents + 1) x 9 vec4; higher

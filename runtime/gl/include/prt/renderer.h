@@ -118,6 +118,11 @@ class Renderer {
   // (2R x R); the table is rebuilt, the lighting kept.
   void set_lh_parameterization(LhParameterization parameterization);
   LhParameterization lh_parameterization() const { return lh_parameterization_; }
+  // Texels per tile side R of the LH table (2..256; default 32, the dual paraboloid's
+  // 2 x 32 x 32 = 2,048 texels). Equal texel counts across layouts: dual paraboloid and
+  // latitude-longitude 32, octahedral 45, cube map 18 (docs/runtime.md). The lighting is kept.
+  void set_lh_resolution(int resolution);
+  int lh_resolution() const { return lh_resolution_; }
   // Storage of the LH table: float32 (RGBA32F, the default) or half (RGBA16F: half the bytes
   // to write and fetch, entries rounded to float16, relative step 2^-11). Either way the
   // update's rows are repacked once, straight into a persistently mapped, double-buffered
@@ -204,6 +209,7 @@ class Renderer {
   float view_projection_[16] = {0};
   LhPath lh_path_ = LhPath::best;
   LhParameterization lh_parameterization_ = LhParameterization::dual_paraboloid;
+  int lh_resolution_ = 32;  // enough for N_H = 3, 5, 7 (docs/runtime.md)
   bool sun_enabled_ = false;
   std::array<float, 3> sun_direction_{0, 1, 0}, sun_irradiance_{0, 0, 0};
   ShWindowKind sun_window_ = ShWindowKind::none;
