@@ -217,9 +217,16 @@ def main(argv: list[str] | None = None) -> int:
             share = f"{100 * figure['fraction_of_roofline']:.0f}%rf " if figure["fraction_of_roofline"] else ""
             cells.append(f"{figure['us']:7.1f}us {share}{figure['speedup_vs_numpy']:4.1f}x")
         print(f"  {row['order']:5d} " + "".join(f"{c:>22s}" for c in cells) + f"{row['numpy_us']:10.1f}us")
+    for row in rows:  # the same useful flops against the same path's roofline
+        best_path = row["layers"]["path"]
+        roofline = row["paths"][best_path]["roofline_gflops"]
+        for name in ("float32", "float16"):
+            gflops = row["flops"] / (row["layers"][name + "_us"] / 1e6) / 1e9
+            row["layers"][name + "_fraction_of_roofline"] = gflops / roofline if roofline else None
     print("  written once in the texture's layers (update_layers, the renderer's upload), best path: " + ", ".join(
         f"order {row['order']}: float32 {row['layers']['float32_us']:.1f} us, half {row['layers']['float16_us']:.1f} "
-        f"us (rows {row['paths'][row['layers']['path']]['us']:.1f} us)" for row in rows))
+        f"us ({100 * (row['layers']['float16_fraction_of_roofline'] or 0):.0f}%rf; rows "
+        f"{row['paths'][row['layers']['path']]['us']:.1f} us)" for row in rows))
     if upload:
         print("  the renderer's update + upload (Renderer.set_lighting, median): " + ", ".join(
             f"order {order}: float32 {f['float32']:.0f} us, half {f['float16']:.0f} us" for order, f in upload.items()))

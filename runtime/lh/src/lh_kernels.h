@@ -25,6 +25,12 @@ void avx2_layers(const float* h, int K, const float* B, std::size_t stride, std:
                  const LayerTarget& target);
 void avx512_layers(const float* h, int K, const float* B, std::size_t stride, std::size_t begin, std::size_t end,
                    const LayerTarget& target);
+// The planes vectorised over texels instead of outputs, from the cosine basis transposed
+// (hT: K rows of target.texels floats): texels [0, 32 floor(texels / 32)), returns how many
+// it did (the caller finishes the rest with avx512_layers). The same FMA chain per output
+// as avx512_layers, so the same bits.
+std::size_t avx512_layers_by_texel(const float* hT, int K, const float* B, std::size_t stride,
+                                   const LayerTarget& target);
 
 // Seconds-independent peak probes: GFLOP/s of back-to-back independent FMAs (or
 // multiply + add for SSE) on one thread.

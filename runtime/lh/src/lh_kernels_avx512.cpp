@@ -164,6 +164,81 @@ void avx512_layers(const float* h, int K, const float* B, std::size_t stride, st
                   PlaneStore{static_cast<float*>(target.planes), target.texels, target.plane_count});
 }
 
+// (GCC 12 again reports the unpack and shuffle intrinsics' own undefined sources.)
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+
+namespace {
+
+// Four lanes' accumulators of 16 texels each -> the plane's texel-major RGBA: four vectors,
+// texels 4q..4q+3 in vector q. unpacklo/hi pair the lanes within each 128-bit block, then
+// two stages of 128-bit shuffles gather each four texels.
+void interleave_lanes(const __m512* a, __m512* out) {
+  const __m512 t0 = _mm512_unpacklo_ps(a[0], a[1]), t1 = _mm512_unpackhi_ps(a[0], a[1]);
+  const __m512 t2 = _mm512_unpacklo_ps(a[2], a[3]), t3 = _mm512_unpackhi_ps(a[2], a[3]);
+  const __m512 u0 = _mm512_castpd_ps(_mm512_unpacklo_pd(_mm512_castps_pd(t0), _mm512_castps_pd(t2)));
+  const __m512 u1 = _mm512_castpd_ps(_mm512_unpackhi_pd(_mm512_castps_pd(t0), _mm512_castps_pd(t2)));
+  const __m512 u2 = _mm512_castpd_ps(_mm512_unpacklo_pd(_mm512_castps_pd(t1), _mm512_castps_pd(t3)));
+  const __m512 u3 = _mm512_castpd_ps(_mm512_unpackhi_pd(_mm512_castps_pd(t1), _mm512_castps_pd(t3)));
+  const __m512 v0 = _mm512_shuffle_f32x4(u0, u1, 0x44), v1 = _mm512_shuffle_f32x4(u2, u3, 0x44);
+  const __m512 v2 = _mm512_shuffle_f32x4(u0, u1, 0xEE), v3 = _mm512_shuffle_f32x4(u2, u3, 0xEE);
+  out[0] = _mm512_shuffle_f32x4(v0, v1, 0x88);
+  out[1] = _mm512_shuffle_f32x4(v0, v1, 0xDD);
+  out[2] = _mm512_shuffle_f32x4(v2, v3, 0x88);
+  out[3] = _mm512_shuffle_f32x4(v2, v3, 0xDD);
+}
+
+}  // namespace
+
+// Per plane and 32 texels: 8 accumulators (4 lanes x 2 texel vectors); a k step loads the
+// two texel vectors of hT once and broadcasts the plane's four entries of M_L, 6 loads for
+// 8 FMAs (the per-output kernel needs 10 for 16 but stores each vector four ways). Measured
+// 1.7-2x the per-output layers kernel at order 6 (docs/runtime.md).
+std::size_t avx512_layers_by_texel(const float* hT, int K, const float* B, std::size_t stride,
+                                   const LayerTarget& target) {
+  const std::size_t texels = target.texels, done = texels / 32 * 32;
+  for (std::size_t t = 0; t < done; t += 32)
+    for (std::size_t p = 0; p < target.plane_count; ++p) {
+      __m512 a[2][4];
+      for (int v = 0; v < 2; ++v)
+        for (int l = 0; l < 4; ++l) a[v][l] = _mm512_setzero_ps();
+      for (int k = 0; k < K; ++k) {
+        const __m512 h0 = _mm512_loadu_ps(hT + std::size_t(k) * texels + t);
+        const __m512 h1 = _mm512_loadu_ps(hT + std::size_t(k) * texels + t + 16);
+        const float* b = B + std::size_t(k) * stride + 4 * p;
+        for (int l = 0; l < 4; ++l) {
+          const __m512 w = _mm512_set1_ps(b[l]);
+          a[0][l] = _mm512_fmadd_ps(w, h0, a[0][l]);
+          a[1][l] = _mm512_fmadd_ps(w, h1, a[1][l]);
+        }
+      }
+      for (int v = 0; v < 2; ++v) {
+        __m512 rgba[4];
+        interleave_lanes(a[v], rgba);
+        const std::size_t first = (p * texels + t + 16 * std::size_t(v)) * 4;  // this vector's 16 texels
+        if (target.half) {
+          std::uint16_t* out = static_cast<std::uint16_t*>(target.planes) + first;
+          for (int q = 0; q < 4; ++q) {
+            __m256i* at = reinterpret_cast<__m256i*>(out + 16 * q);
+            const __m256i halves = HalfPlaneStore::halves(rgba[q]);
+            if ((reinterpret_cast<std::uintptr_t>(at) & 31) == 0) _mm256_stream_si256(at, halves);
+            else _mm256_storeu_si256(at, halves);
+          }
+        } else {
+          float* out = static_cast<float*>(target.planes) + first;
+          for (int q = 0; q < 4; ++q) {
+            float* at = out + 16 * q;
+            if ((reinterpret_cast<std::uintptr_t>(at) & 63) == 0) _mm512_stream_ps(at, rgba[q]);
+            else _mm512_storeu_ps(at, rgba[q]);
+          }
+        }
+      }
+    }
+  return done;
+}
+
+#pragma GCC diagnostic pop
+
 double fma_peak_avx512() {
   __m512 a[12];
   for (int i = 0; i < 12; ++i) a[i] = _mm512_set1_ps(1.0f + 1e-7f * float(i));

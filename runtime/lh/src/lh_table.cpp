@@ -110,6 +110,10 @@ LhTable::LhTable(const LhLayout& layout, int visibility_order, int cosine_order)
   const std::vector<double> zonal = clamped_cosine_zonal(cosine_order);
   h_.resize(layout.texel_count() * std::size_t(cosine_order) * cosine_order);
   zonal_rotate_batch<float>(zonal.data(), cosine_order, directions.data(), layout.texel_count(), h_.data());
+  const std::size_t K = std::size_t(cosine_order) * cosine_order, texels = layout.texel_count();
+  h_transposed_.resize(h_.size());
+  for (std::size_t t = 0; t < texels; ++t)
+    for (std::size_t k = 0; k < K; ++k) h_transposed_[k * texels + t] = h_[t * K + k];
 }
 
 void LhTable::build_product_matrix(const float* lighting, float* matrix) const {
@@ -186,10 +190,16 @@ void LhTable::update_layers(const float* lighting, void* planes, bool half, LhPa
   const std::size_t texels = layout_.texel_count(), count_planes = plane_count();
   // AVX2 and AVX-512 store each finished vector straight into its planes (converted there
   // for a half table); the other paths go through a block of rows that stays in L1
-  if (chosen == LhPath::avx2 || chosen == LhPath::avx512) {
+  if (chosen == LhPath::avx512) {  // over texels, blocks of 32; the rest over outputs
     const lh_kernels::LayerTarget target{planes, texels, count_planes, half};
-    (chosen == LhPath::avx512 ? lh_kernels::avx512_layers : lh_kernels::avx2_layers)(
-        h_.data(), K, matrix.data(), layer_row_stride_, 0, texels, target);
+    const std::size_t done =
+        lh_kernels::avx512_layers_by_texel(h_transposed_.data(), K, matrix.data(), layer_row_stride_, target);
+    if (done < texels) lh_kernels::avx512_layers(h_.data(), K, matrix.data(), layer_row_stride_, done, texels, target);
+    return;
+  }
+  if (chosen == LhPath::avx2) {
+    const lh_kernels::LayerTarget target{planes, texels, count_planes, half};
+    lh_kernels::avx2_layers(h_.data(), K, matrix.data(), layer_row_stride_, 0, texels, target);
     return;
   }
   block.resize(kLayerBlock * layer_row_stride_);
