@@ -267,7 +267,8 @@ def test_baked_bounces_bring_the_methods_closer_to_the_reference_with_bounces(tm
     errors = {row["label"]: row["lightings"]["12h"]["relative_rmse"] for row in result["rows"]}
     noise = result["reference_relative_noise_max"]
     pairs = [(label, label + ", + indirect") for label in errors if not label.endswith(", + indirect")]
-    assert len(pairs) == 8 and all(second in errors for _, second in pairs)
+    # raw orders 4 and 6, four layouts at R = 32 and two at equal texels (octahedral 45, cube map 18)
+    assert len(pairs) == 12 and all(second in errors for _, second in pairs)
     assert all(errors[second] < errors[first] for first, second in pairs), errors
     assert np.mean([errors[first] - errors[second] for first, second in pairs]) > noise, (errors, noise)
     assert all(row["indirect_bytes_per_texel"] == 56 for row in result["rows"] if row["indirect"])
