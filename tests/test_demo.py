@@ -109,8 +109,13 @@ def test_bench_table(bundle, tmp_path):
 def test_bench_with_the_day_cycle(bundle, tmp_path):
     """--bench --probes DIR lights each frame with the day cycle's blend of its probes and
     times the blend beside the LH update; a folder without the day's probes is refused."""
-    report = tmp_path / "bench.json"
-    probes = Path(__file__).resolve().parents[1] / "assets" / "probes"
+    from test_probe import write_exr
+
+    report, probes = tmp_path / "bench.json", tmp_path / "probes"
+    probes.mkdir()
+    rng = np.random.default_rng(3)
+    for name in ("sunrise", "courtyard", "city", "forest", "sunset", "night"):  # the day's keys (day_cycle.h)
+        write_exr(probes / f"{name}.exr", (0.5 + rng.random((16, 32, 3))).astype(np.float32))
     completed = run(DEMO, bundle, "--bench", "--frames", "2", "--size", "160x90", "--probes", probes, "--json", report)
     assert completed.returncode == 0, completed.stderr
     document = json.loads(report.read_text())

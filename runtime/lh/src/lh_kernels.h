@@ -31,6 +31,8 @@ void avx512_layers(const float* h, int K, const float* B, std::size_t stride, st
 // as avx512_layers, so the same bits.
 std::size_t avx512_layers_by_texel(const float* hT, int K, const float* B, std::size_t stride,
                                    const LayerTarget& target);
+// The same with AVX2, texels [0, 16 floor(texels / 16)) (the caller finishes with avx2_layers).
+std::size_t avx2_layers_by_texel(const float* hT, int K, const float* B, std::size_t stride, const LayerTarget& target);
 
 // Seconds-independent peak probes: GFLOP/s of back-to-back independent FMAs (or
 // multiply + add for SSE) on one thread.

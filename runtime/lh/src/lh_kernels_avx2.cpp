@@ -87,6 +87,61 @@ void avx2_layers(const float* h, int K, const float* B, std::size_t stride, std:
   });
 }
 
+// Per plane and 16 texels: 8 accumulators (4 lanes x 2 texel vectors of 8); a k step loads
+// the two texel vectors of the transposed cosine basis and broadcasts the plane's four
+// entries of M_L (6 loads for 8 FMAs). The four lanes are then interleaved into texel-major
+// RGBA: unpacks pair and gather the lanes within each 128-bit half (texels t and t + 4),
+// then 128-bit permutes put two consecutive texels in each vector. Whole vectors are
+// streamed where aligned, as in the AVX-512 kernel. Each output is the same FMA chain over
+// k as avx2_layers', so the same bits.
+std::size_t avx2_layers_by_texel(const float* hT, int K, const float* B, std::size_t stride, const LayerTarget& target) {
+  const std::size_t texels = target.texels, done = texels / 16 * 16;
+  for (std::size_t t = 0; t < done; t += 16)
+    for (std::size_t p = 0; p < target.plane_count; ++p) {
+      __m256 a[2][4];
+      for (int v = 0; v < 2; ++v)
+        for (int l = 0; l < 4; ++l) a[v][l] = _mm256_setzero_ps();
+      for (int k = 0; k < K; ++k) {
+        const __m256 h0 = _mm256_loadu_ps(hT + std::size_t(k) * texels + t);
+        const __m256 h1 = _mm256_loadu_ps(hT + std::size_t(k) * texels + t + 8);
+        const float* b = B + std::size_t(k) * stride + 4 * p;
+        for (int l = 0; l < 4; ++l) {
+          const __m256 w = _mm256_broadcast_ss(b + l);
+          a[0][l] = _mm256_fmadd_ps(w, h0, a[0][l]);
+          a[1][l] = _mm256_fmadd_ps(w, h1, a[1][l]);
+        }
+      }
+      for (int v = 0; v < 2; ++v) {
+        const __m256 t0 = _mm256_unpacklo_ps(a[v][0], a[v][1]), t1 = _mm256_unpackhi_ps(a[v][0], a[v][1]);
+        const __m256 t2 = _mm256_unpacklo_ps(a[v][2], a[v][3]), t3 = _mm256_unpackhi_ps(a[v][2], a[v][3]);
+        const __m256 u0 = _mm256_castpd_ps(_mm256_unpacklo_pd(_mm256_castps_pd(t0), _mm256_castps_pd(t2)));
+        const __m256 u1 = _mm256_castpd_ps(_mm256_unpackhi_pd(_mm256_castps_pd(t0), _mm256_castps_pd(t2)));
+        const __m256 u2 = _mm256_castpd_ps(_mm256_unpacklo_pd(_mm256_castps_pd(t1), _mm256_castps_pd(t3)));
+        const __m256 u3 = _mm256_castpd_ps(_mm256_unpackhi_pd(_mm256_castps_pd(t1), _mm256_castps_pd(t3)));
+        const __m256 rgba[4] = {_mm256_permute2f128_ps(u0, u1, 0x20), _mm256_permute2f128_ps(u2, u3, 0x20),
+                                _mm256_permute2f128_ps(u0, u1, 0x31), _mm256_permute2f128_ps(u2, u3, 0x31)};
+        const std::size_t first = (p * texels + t + 8 * std::size_t(v)) * 4;  // this vector's 8 texels
+        if (target.half) {
+          std::uint16_t* out = static_cast<std::uint16_t*>(target.planes) + first;
+          for (int q = 0; q < 4; ++q) {
+            __m128i* at = reinterpret_cast<__m128i*>(out + 8 * q);
+            const __m128i halves = _mm256_cvtps_ph(rgba[q], _MM_FROUND_TO_NEAREST_INT);
+            if ((reinterpret_cast<std::uintptr_t>(at) & 15) == 0) _mm_stream_si128(at, halves);
+            else _mm_storeu_si128(at, halves);
+          }
+        } else {
+          float* out = static_cast<float*>(target.planes) + first;
+          for (int q = 0; q < 4; ++q) {
+            float* at = out + 8 * q;
+            if ((reinterpret_cast<std::uintptr_t>(at) & 31) == 0) _mm256_stream_ps(at, rgba[q]);
+            else _mm256_storeu_ps(at, rgba[q]);
+          }
+        }
+      }
+    }
+  return done;
+}
+
 double fma_peak_avx2() {
   __m256 a[10];
   for (int i = 0; i < 10; ++i) a[i] = _mm256_set1_ps(1.0f + 1e-7f * float(i));

@@ -199,7 +199,9 @@ void LhTable::update_layers(const float* lighting, void* planes, bool half, LhPa
   }
   if (chosen == LhPath::avx2) {
     const lh_kernels::LayerTarget target{planes, texels, count_planes, half};
-    lh_kernels::avx2_layers(h_.data(), K, matrix.data(), layer_row_stride_, 0, texels, target);
+    const std::size_t done =
+        lh_kernels::avx2_layers_by_texel(h_transposed_.data(), K, matrix.data(), layer_row_stride_, target);
+    if (done < texels) lh_kernels::avx2_layers(h_.data(), K, matrix.data(), layer_row_stride_, done, texels, target);
     return;
   }
   block.resize(kLayerBlock * layer_row_stride_);

@@ -77,7 +77,7 @@ class LhTable {
   std::size_t layers_;             // ceil(N² / 4)
   std::size_t layer_row_stride_;   // 12 L rounded up to a multiple of 16: the layer-ordered rows
   ProductMatrixTerms terms_;
-  std::vector<float> h_transposed_;  // N_H² x texels: the AVX-512 layers kernel runs over texels
+  std::vector<float> h_transposed_;  // N_H² x texels: the AVX2 and AVX-512 layers kernels run over texels
   void build_layer_matrix(const float* lighting, float* matrix) const;
   std::vector<float> h_;
 };
