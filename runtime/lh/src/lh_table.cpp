@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstring>
+#include <mutex>
 #include <stdexcept>
 #include <thread>
 
@@ -242,22 +243,46 @@ void LhTable::update(const float* lighting, float* out, LhPath path, int threads
   for (std::thread& worker : workers) worker.join();
 }
 
+namespace {
+
+// The terms of each (N, N_H), built once per process: pca_lighting_vectors runs every frame
+// for every PCA and CPCA set, and building the terms (a walk over the Gaunt tensor) cost
+// more than using them (51 sets of the per-mesh house: 4-7 ms a frame before).
+const ProductMatrixTerms& shared_product_matrix_terms(int visibility_order, int cosine_order) {
+  static std::once_flag built[kMaxVisibilityOrder + 1][8];
+  static ProductMatrixTerms terms[kMaxVisibilityOrder + 1][8];
+  std::call_once(built[visibility_order][cosine_order], [&] {
+    terms[visibility_order][cosine_order] = product_matrix_terms(visibility_order, cosine_order);
+  });
+  return terms[visibility_order][cosine_order];
+}
+
+}  // namespace
+
 void pca_lighting_vectors(const float* lighting, int visibility_order, int cosine_order, const float* vectors,
                           std::size_t count, float* out) {
   check_orders(visibility_order, cosine_order);
-  const ProductMatrixTerms terms = product_matrix_terms(visibility_order, cosine_order);
+  const ProductMatrixTerms& terms = shared_product_matrix_terms(visibility_order, cosine_order);
   const std::size_t in_count = std::size_t(cosine_order) * cosine_order;
   const std::size_t coefficients = std::size_t(visibility_order) * visibility_order;
-  std::fill(out, out + count * in_count * 3, 0.0f);
-  // c_m[k][colour] = Σ_i b_m[i] M_L[colour][i][k]
+  // M_L densely first, [i][k][colour], once per call; then c_m[k][colour] = Σ_i b_m[i]
+  // M_L[i][k][colour] per vector: N² N_H² 3 multiply-adds a vector instead of three per
+  // Gaunt term (a CPCA set has K (M + 1) vectors)
+  thread_local std::vector<float> matrix;
+  matrix.assign(coefficients * in_count * 3, 0.0f);
   for (std::size_t t = 0; t < terms.value.size(); ++t) {
     const float* light = lighting + 3 * std::size_t(terms.j[t]);
-    for (std::size_t m = 0; m < count; ++m) {
-      const float weight = terms.value[t] * vectors[m * coefficients + terms.i[t]];
-      float* c = out + (m * in_count + terms.k[t]) * 3;
-      c[0] += weight * light[0];
-      c[1] += weight * light[1];
-      c[2] += weight * light[2];
+    float* entry = matrix.data() + (std::size_t(terms.i[t]) * in_count + terms.k[t]) * 3;
+    for (int c = 0; c < 3; ++c) entry[c] += terms.value[t] * light[c];
+  }
+  const std::size_t row = in_count * 3;
+  std::fill(out, out + count * row, 0.0f);
+  for (std::size_t m = 0; m < count; ++m) {
+    float* c = out + m * row;
+    for (std::size_t i = 0; i < coefficients; ++i) {
+      const float b = vectors[m * coefficients + i];
+      const float* entry = matrix.data() + i * row;
+      for (std::size_t e = 0; e < row; ++e) c[e] += b * entry[e];
     }
   }
 }
