@@ -49,6 +49,15 @@ def assert_agree(data: bytes, what: str = "") -> bool:
     return not python_refused
 
 
+def assert_both_refuse(make, message: str) -> None:
+    """The bytes `make()` gives are refused by both readers, each with `message`."""
+    data = make()
+    with pytest.raises(BundleError, match=message):
+        parse_bundle(memoryview(data))
+    with pytest.raises(BundleError, match=message):
+        bundle_from_reader(prt.BundleReader.from_bytes(data))
+
+
 def table_of(data: bytes) -> np.ndarray:
     header = np.frombuffer(bytes(data[:64]), dtype=fmt.HEADER)[0]
     return np.frombuffer(bytes(data[64:64 + 48 * int(header["chunk_count"])]), dtype=fmt.CHUNK_ENTRY).copy()
@@ -290,11 +299,12 @@ SET_RULES = {
 }
 
 
-def with_chunks(bundle, extra: list) -> bytes:
-    """`bundle` encoded with the chunks `extra` added, past the writer's checks."""
+def with_chunks(bundle, extra: list, drop: tuple = ()) -> bytes:
+    """`bundle` encoded with its chunks named in `drop` left out and the chunks `extra`
+    added, past the writer's checks."""
     from prt.bundle import writer
 
-    chunks = writer.build_chunks(bundle) + extra
+    chunks = [c for c in writer.build_chunks(bundle) if c[0] not in drop] + extra
     original = writer.build_chunks, writer.validate
     writer.build_chunks, writer.validate = (lambda _: chunks), (lambda _: None)
     try:
@@ -305,16 +315,7 @@ def with_chunks(bundle, extra: list) -> bytes:
 
 def cpca_with_clusters(numbers: bytes) -> bytes:
     """The CPCA sample with chunk CLID replaced by `numbers`."""
-    from prt.bundle import writer
-
-    bundle = sets_bundle(kinds=CPCA_KINDS)
-    chunks = [c for c in writer.build_chunks(bundle) if c[0] != b"CLID"] + [(b"CLID", fmt.U8, 1, len(numbers), numbers)]
-    original = writer.build_chunks, writer.validate
-    writer.build_chunks, writer.validate = (lambda _: chunks), (lambda _: None)
-    try:
-        return encode_bundle(bundle)
-    finally:
-        writer.build_chunks, writer.validate = original
+    return with_chunks(sets_bundle(kinds=CPCA_KINDS), [(b"CLID", fmt.U8, 1, len(numbers), numbers)], drop=(b"CLID",))
 
 
 def with_indirect_chunk(bundle, height: int, width: int) -> bytes:
@@ -359,22 +360,12 @@ INDIRECT_RULES = {  # the sample's lightmap is 8 x 6
 
 @pytest.mark.parametrize("rule", INDIRECT_RULES)
 def test_both_readers_refuse_what_the_indirect_transfer_forbids(rule):
-    make, message = INDIRECT_RULES[rule]
-    data = make()
-    with pytest.raises(BundleError, match=message):
-        parse_bundle(memoryview(data))
-    with pytest.raises(BundleError, match=message):
-        bundle_from_reader(prt.BundleReader.from_bytes(data))
+    assert_both_refuse(*INDIRECT_RULES[rule])
 
 
 @pytest.mark.parametrize("rule", SET_RULES)
 def test_both_readers_refuse_what_representation_sets_forbid(rule):
-    make, message = SET_RULES[rule]
-    data = make()
-    with pytest.raises(BundleError, match=message):
-        parse_bundle(memoryview(data))
-    with pytest.raises(BundleError, match=message):
-        bundle_from_reader(prt.BundleReader.from_bytes(data))
+    assert_both_refuse(*SET_RULES[rule])
 
 
 def _entry_reserved() -> bytes:
@@ -401,12 +392,7 @@ def _trailing(count: int) -> bytes:
 
 @pytest.mark.parametrize("rule", RULES)
 def test_both_readers_refuse_what_the_format_forbids(rule):
-    make, message = RULES[rule]
-    data = make()
-    with pytest.raises(BundleError, match=message):
-        parse_bundle(memoryview(data))
-    with pytest.raises(BundleError, match=message):
-        bundle_from_reader(prt.BundleReader.from_bytes(data))
+    assert_both_refuse(*RULES[rule])
 
 
 def _unknown_chunk() -> bytes:

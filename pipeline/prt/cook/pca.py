@@ -62,9 +62,7 @@ def visibility_pca(coefficients: np.ndarray, validity: np.ndarray, components: i
         eigenvalues, eigenvectors = np.linalg.eigh(covariance)
         order = np.argsort(eigenvalues)[::-1]
         eigenvalues = np.maximum(eigenvalues[order], 0.0)
-        basis = eigenvectors[:, order].T
-        largest = np.argmax(np.abs(basis), axis=1)
-        basis *= np.sign(basis[np.arange(count), largest])[:, None]
+        basis = _signed(eigenvectors[:, order].T)
         total_variance = eigenvalues.sum()
         captured = (np.cumsum(eigenvalues) / total_variance).tolist() if total_variance > 0 else [1.0] * count
         discarded = np.concatenate([np.cumsum(eigenvalues[::-1])[::-1][1:], [0.0]])  # Σ_{k>m} λ_k, m = 1..N²

@@ -507,19 +507,13 @@ void Renderer::release_lh_upload() {
 void Renderer::set_lh_half_precision(bool half) {
   if (half == lh_half_) return;
   lh_half_ = half;
-  if (!lh_table_) return;
-  create_lh_texture();
-  build_lh_table();  // the lighting is kept
-  check_gl("the LH table's precision");
+  rebuild_lh_table("the LH table's precision");
 }
 
 void Renderer::set_lh_parameterization(LhParameterization parameterization) {
   if (parameterization == lh_parameterization_) return;
   lh_parameterization_ = parameterization;
-  if (!lh_table_) return;
-  create_lh_texture();
-  build_lh_table();  // the lighting is kept
-  check_gl("the LH table's parameterisation");
+  rebuild_lh_table("the LH table's parameterisation");
 }
 
 void Renderer::set_lh_resolution(int resolution) {
@@ -528,10 +522,16 @@ void Renderer::set_lh_resolution(int resolution) {
                                 std::to_string(resolution));
   if (resolution == lh_resolution_) return;
   lh_resolution_ = resolution;
+  rebuild_lh_table("the LH table's resolution");
+}
+
+// After a change of the table's layout, size or precision: its texture and table made
+// again for the loaded bundle (none yet: nothing to do), the lighting kept.
+void Renderer::rebuild_lh_table(const char* what) {
   if (!lh_table_) return;
   create_lh_texture();
-  build_lh_table();  // the lighting is kept
-  check_gl("the LH table's resolution");
+  build_lh_table();
+  check_gl(what);
 }
 
 void Renderer::build_lh_table() {

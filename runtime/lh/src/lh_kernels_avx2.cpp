@@ -87,6 +87,23 @@ void avx2_layers(const float* h, int K, const float* B, std::size_t stride, std:
   });
 }
 
+namespace {
+
+// Two texels of a plane: streamed (non-temporal) where aligned, as in the mapped upload
+// buffer, stored plainly where not.
+void store_texels(float* at, __m256 value) {
+  if ((reinterpret_cast<std::uintptr_t>(at) & 31) == 0) _mm256_stream_ps(at, value);
+  else _mm256_storeu_ps(at, value);
+}
+
+void store_texels(std::uint16_t* at, __m128i halves) {
+  __m128i* texels = reinterpret_cast<__m128i*>(at);
+  if ((reinterpret_cast<std::uintptr_t>(at) & 15) == 0) _mm_stream_si128(texels, halves);
+  else _mm_storeu_si128(texels, halves);
+}
+
+}  // namespace
+
 // Per plane and 16 texels: 8 accumulators (4 lanes x 2 texel vectors of 8); a k step loads
 // the two texel vectors of the transposed cosine basis and broadcasts the plane's four
 // entries of M_L (6 loads for 8 FMAs). The four lanes are then interleaved into texel-major
@@ -121,21 +138,12 @@ std::size_t avx2_layers_by_texel(const float* hT, int K, const float* B, std::si
         const __m256 rgba[4] = {_mm256_permute2f128_ps(u0, u1, 0x20), _mm256_permute2f128_ps(u2, u3, 0x20),
                                 _mm256_permute2f128_ps(u0, u1, 0x31), _mm256_permute2f128_ps(u2, u3, 0x31)};
         const std::size_t first = (p * texels + t + 8 * std::size_t(v)) * 4;  // this vector's 8 texels
-        if (target.half) {
-          std::uint16_t* out = static_cast<std::uint16_t*>(target.planes) + first;
-          for (int q = 0; q < 4; ++q) {
-            __m128i* at = reinterpret_cast<__m128i*>(out + 8 * q);
-            const __m128i halves = _mm256_cvtps_ph(rgba[q], _MM_FROUND_TO_NEAREST_INT);
-            if ((reinterpret_cast<std::uintptr_t>(at) & 15) == 0) _mm_stream_si128(at, halves);
-            else _mm_storeu_si128(at, halves);
-          }
-        } else {
-          float* out = static_cast<float*>(target.planes) + first;
-          for (int q = 0; q < 4; ++q) {
-            float* at = out + 8 * q;
-            if ((reinterpret_cast<std::uintptr_t>(at) & 31) == 0) _mm256_stream_ps(at, rgba[q]);
-            else _mm256_storeu_ps(at, rgba[q]);
-          }
+        for (int q = 0; q < 4; ++q) {
+          if (target.half)
+            store_texels(static_cast<std::uint16_t*>(target.planes) + first + 8 * q,
+                         _mm256_cvtps_ph(rgba[q], _MM_FROUND_TO_NEAREST_INT));
+          else
+            store_texels(static_cast<float*>(target.planes) + first + 8 * q, rgba[q]);
         }
       }
     }

@@ -16,6 +16,19 @@ namespace prt::lh_kernels {
 
 namespace {
 
+// A whole line of planes: streamed (non-temporal) where it is aligned, as in the mapped
+// upload buffer, stored plainly where it is not.
+void store_line(float* at, __m512 value) {
+  if ((reinterpret_cast<std::uintptr_t>(at) & 63) == 0) _mm512_stream_ps(at, value);
+  else _mm512_storeu_ps(at, value);
+}
+
+void store_line(std::uint16_t* at, __m256i halves) {
+  __m256i* line = reinterpret_cast<__m256i*>(at);
+  if ((reinterpret_cast<std::uintptr_t>(at) & 31) == 0) _mm256_stream_si256(line, halves);
+  else _mm256_storeu_si256(line, halves);
+}
+
 // The kernel, storing each finished 16-output vector through store(t, o, value), and the
 // 8-texel blocks through store.block(t, o, acc) (texels t..t+7, outputs o..o+15).
 template <class Store>
@@ -72,8 +85,8 @@ struct RowStore {
 // texels at a time are transposed in 128-bit lanes (two shuffle stages), so that each
 // store writes one plane's four texels, 64 bytes, instead of four 16-byte pieces. Those
 // are whole cache lines where the planes are 64-byte aligned (an upload buffer is), and
-// are streamed (non-temporal): the table is written for the GPU's copy, not read back, so
-// the lines need not be read for ownership nor kept in cache. The stores of an aligned
+// are streamed (store_line, non-temporal): the table is written for the GPU's copy, not
+// read back, so the lines need not be read for ownership nor kept in cache. The stores of an aligned
 // table would otherwise cost as much as the arithmetic at orders 6 and 8, where the 27
 // to 48 planes, 32 KiB apart, contend for the same cache sets.
 // (GCC 12 reports the shuffle intrinsic's own _mm512_undefined_ps source as maybe
@@ -99,11 +112,7 @@ struct PlaneStore {
       const __m512 lanes[4] = {_mm512_shuffle_f32x4(t0, t2, 0x88), _mm512_shuffle_f32x4(t0, t2, 0xDD),
                                _mm512_shuffle_f32x4(t1, t3, 0x88), _mm512_shuffle_f32x4(t1, t3, 0xDD)};
       for (std::size_t q = 0; q < 4; ++q)
-        if (p + q < planes) {
-          float* at = out + ((p + q) * texels + t + 4 * std::size_t(half)) * 4;
-          if ((reinterpret_cast<std::uintptr_t>(at) & 63) == 0) _mm512_stream_ps(at, lanes[q]);
-          else _mm512_storeu_ps(at, lanes[q]);
-        }
+        if (p + q < planes) store_line(out + ((p + q) * texels + t + 4 * std::size_t(half)) * 4, lanes[q]);
     }
   }
 };
@@ -139,11 +148,7 @@ struct HalfPlaneStore {
       const __m256i lanes[4] = {_mm256_permute2x128_si256(t0, t2, 0x20), _mm256_permute2x128_si256(t1, t3, 0x20),
                                 _mm256_permute2x128_si256(t0, t2, 0x31), _mm256_permute2x128_si256(t1, t3, 0x31)};
       for (std::size_t q = 0; q < 4; ++q)
-        if (p + q < planes) {
-          __m256i* at = reinterpret_cast<__m256i*>(out + ((p + q) * texels + t + 4 * std::size_t(half)) * 4);
-          if ((reinterpret_cast<std::uintptr_t>(at) & 31) == 0) _mm256_stream_si256(at, lanes[q]);
-          else _mm256_storeu_si256(at, lanes[q]);
-        }
+        if (p + q < planes) store_line(out + ((p + q) * texels + t + 4 * std::size_t(half)) * 4, lanes[q]);
     }
   }
 };
@@ -216,21 +221,11 @@ std::size_t avx512_layers_by_texel(const float* hT, int K, const float* B, std::
         __m512 rgba[4];
         interleave_lanes(a[v], rgba);
         const std::size_t first = (p * texels + t + 16 * std::size_t(v)) * 4;  // this vector's 16 texels
-        if (target.half) {
-          std::uint16_t* out = static_cast<std::uint16_t*>(target.planes) + first;
-          for (int q = 0; q < 4; ++q) {
-            __m256i* at = reinterpret_cast<__m256i*>(out + 16 * q);
-            const __m256i halves = HalfPlaneStore::halves(rgba[q]);
-            if ((reinterpret_cast<std::uintptr_t>(at) & 31) == 0) _mm256_stream_si256(at, halves);
-            else _mm256_storeu_si256(at, halves);
-          }
-        } else {
-          float* out = static_cast<float*>(target.planes) + first;
-          for (int q = 0; q < 4; ++q) {
-            float* at = out + 16 * q;
-            if ((reinterpret_cast<std::uintptr_t>(at) & 63) == 0) _mm512_stream_ps(at, rgba[q]);
-            else _mm512_storeu_ps(at, rgba[q]);
-          }
+        for (int q = 0; q < 4; ++q) {
+          if (target.half)
+            store_line(static_cast<std::uint16_t*>(target.planes) + first + 16 * q, HalfPlaneStore::halves(rgba[q]));
+          else
+            store_line(static_cast<float*>(target.planes) + first + 16 * q, rgba[q]);
         }
       }
     }

@@ -166,6 +166,7 @@ class Renderer {
   void upload_lh_table();
   void build_lh_table();
   void create_lh_texture();
+  void rebuild_lh_table(const char* what);
   void load_sets(const BundleReader& bundle);
   void release_sets();
   // `vector_count` = M + 1 for PCA, K (M + 1) for CPCA
