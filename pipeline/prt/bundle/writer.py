@@ -354,21 +354,19 @@ def _set_chunks(sets: list) -> list[tuple]:
     if raw:
         chunks.append(_raw_chunk(raw))
     # PCA and CPCA sets share the three PCA chunks: a CPCA set's K means, then its K bases
-    pca = [item.pca for item in sets if item.kind in ("pca", "cpca")]
-    if pca:
-        mean = np.concatenate([(p.means if _is_cpca(p) else p.mean).reshape(-1) for p in pca]).astype("<f4")
-        basis = np.concatenate([(p.bases if _is_cpca(p) else p.basis).reshape(-1) for p in pca]).astype("<f4")
+    compressed = [item for item in sets if item.kind in ("pca", "cpca")]
+    if compressed:
+        mean = np.concatenate([(item.pca.means if item.kind == "cpca" else item.pca.mean).reshape(-1)
+                               for item in compressed]).astype("<f4")
+        basis = np.concatenate([(item.pca.bases if item.kind == "cpca" else item.pca.basis).reshape(-1)
+                                for item in compressed]).astype("<f4")
         chunks += [(b"PCAM", fmt.F32, 1, len(mean), mean.tobytes()), (b"PCAB", fmt.F32, 1, len(basis), basis.tobytes()),
-                   _weights_chunk([p.weights for p in pca])]
+                   _weights_chunk([item.pca.weights for item in compressed])]
     clusters = [item.pca.clusters.reshape(-1) for item in sets if item.kind == "cpca"]
     if clusters:
         numbers = np.concatenate(clusters).astype(np.uint8)
         chunks.append((b"CLID", fmt.U8, 1, len(numbers), numbers.tobytes()))
     return chunks
-
-
-def _is_cpca(visibility) -> bool:
-    return isinstance(visibility, ClusteredPcaVisibility)
 
 
 def encode_bundle(bundle: Bundle) -> bytes:
