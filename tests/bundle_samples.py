@@ -80,7 +80,8 @@ def sample_bundle(order=3, lightmap=(8, 6), visibility_dtype=np.float16, pca_com
 def sets_bundle(seed=0, visibility_dtype=np.float16, kinds=("raw", "pca", "none")) -> Bundle:
     """Format 1.2: the sample grid's triangles in thirds, one representation set each (by
     default raw order 3 on a 4x4 page, PCA order 4 with 2 components on two 2x3 pages, none;
-    "cpca" (1.4): order 3, 3 clusters of 2 components on two 3x2 pages)."""
+    "cpca" (1.4): order 3, 3 clusters of 2 components on two 3x2 pages; "vertex" (1.5): order 3
+    a vertex over the range of vertices its triangles use)."""
     rng = np.random.default_rng(seed)
     bundle = sample_bundle(order=3, seed=seed)
     sets = []
@@ -97,12 +98,19 @@ def sets_bundle(seed=0, visibility_dtype=np.float16, kinds=("raw", "pca", "none"
                 means=rng.normal(size=(3, 9)).astype(np.float32), bases=rng.normal(size=(3, 2, 9)).astype(np.float32),
                 weights=rng.normal(size=(2, 2, 3, 2)).astype(np.float16),
                 clusters=rng.integers(0, 3, size=(2, 2, 3)).astype(np.uint8))))
+        elif kind == "vertex":
+            sets.append(RepresentationSet("vertex", 3))  # its range and values once its triangles are known
         else:
             sets.append(RepresentationSet("none"))
     triangles = len(bundle.indices)
     cuts = np.linspace(0, triangles, len(sets) + 1).astype(int)
     bundle.submeshes = submesh_records([(int(cuts[n]), int(cuts[n + 1] - cuts[n]), n % len(bundle.materials), n)
                                         for n in range(len(sets))])
+    for number, item in enumerate(sets):
+        if item.kind == "vertex":
+            used = bundle.indices[cuts[number]:cuts[number + 1]]
+            item.first_vertex = int(used.min())
+            item.visibility = rng.normal(size=(int(used.max()) - item.first_vertex + 1, 9)).astype(visibility_dtype)
     bundle.representation_sets = sets
     bundle.visibility = bundle.pca = bundle.validity = None
     bundle.visibility_order = max([item.visibility_order for item in sets], default=0)
@@ -114,7 +122,7 @@ def sets_bundle(seed=0, visibility_dtype=np.float16, kinds=("raw", "pca", "none"
 def write_fuzz_seeds(directory) -> list:
     """Seed bundles for prt_bundle_fuzz: raw float16 (with a camera hint) and float32, PCA
     only, both, no textures, a paged lightmap (format 1.1), representation sets (1.2), an
-    indirect-light transfer (1.3)."""
+    indirect-light transfer (1.3), CPCA sets (1.4), vertex sets (1.5)."""
     from pathlib import Path
 
     from prt.bundle import write_bundle
@@ -132,12 +140,14 @@ def write_fuzz_seeds(directory) -> list:
         "indirect_pca": dict(order=3, indirect_components=5),
         "sets": None,
         "sets_cpca": None,
+        "sets_vertex": None,
     }
     paths = []
     for name, settings in variants.items():
         path = directory / f"{name}.prtb"
         if settings is None:
-            kinds = ("raw", "cpca", "none", "pca") if name == "sets_cpca" else ("raw", "pca", "none")
+            kinds = {"sets_cpca": ("raw", "cpca", "none", "pca"),
+                     "sets_vertex": ("vertex", "raw", "vertex", "none")}.get(name, ("raw", "pca", "none"))
             bundle = sets_bundle(kinds=kinds)
         else:
             bundle = sample_bundle(**settings)
@@ -166,7 +176,8 @@ def assert_same(a, b):
         np.testing.assert_array_equal(getattr(a.indirect_pca, name), getattr(b.indirect_pca, name), err_msg=name)
     assert (a.representation_sets is None) == (b.representation_sets is None)
     for set_a, set_b in zip(a.representation_sets or [], b.representation_sets or []):
-        assert (set_a.kind, set_a.visibility_order, set_a.pages) == (set_b.kind, set_b.visibility_order, set_b.pages)
+        assert (set_a.kind, set_a.visibility_order, set_a.pages, set_a.first_vertex) == (
+            set_b.kind, set_b.visibility_order, set_b.pages, set_b.first_vertex)
         if set_a.validity is not None:
             np.testing.assert_array_equal(set_a.validity, set_b.validity)
         _assert_same_visibility(set_a, set_b)

@@ -71,6 +71,7 @@ def write_table(data: bytearray, table: np.ndarray) -> None:
 SAMPLES = {"raw16 + PCA": dict(), "raw32, order 6": dict(order=6, visibility_dtype=np.float32, pca_components=0),
            "PCA only": dict(raw=False, pca_components=3), "paged (1.1)": dict(pages=3),
            "representation sets (1.2)": None, "CPCA sets (1.4)": ("raw", "cpca", "none", "pca"),
+           "vertex sets (1.5)": ("vertex", "raw", "vertex", "none"),
            "indirect light (1.3)": dict(indirect=True),
            "indirect light PCA (1.3)": dict(indirect_components=5)}
 
@@ -112,7 +113,8 @@ def interesting(rng, old: int, bits: int) -> int:
     return int(choices[int(rng.integers(len(choices)))]) % (1 << bits)
 
 
-@pytest.mark.parametrize("sample", ["raw16 + PCA", "representation sets (1.2)", "CPCA sets (1.4)"])
+@pytest.mark.parametrize("sample", ["raw16 + PCA", "representation sets (1.2)", "CPCA sets (1.4)",
+                                    "vertex sets (1.5)"])
 @pytest.mark.parametrize("seed", range(25))
 def test_structural_mutations_get_the_same_verdict(sample, seed):
     """Header and chunk-table fields set to edge values with every CRC recomputed, so that the
@@ -250,7 +252,8 @@ SET_RULES = {
     "REPS without the flag": (lambda: bytes(rewrite_header(bytearray(encode_bundle(sets_bundle())), flags=0)),
                               "chunk REPS belongs to a bundle with representation sets only"),
     "unknown kind": (lambda: sets_patched(b"REPS", 0, u32(0)),
-                     r"representation set 0: kind 0 is not 1 \(raw\), 2 \(PCA\), 3 \(none\) or 4 \(CPCA\)"),
+                     r"representation set 0: kind 0 is not 1 \(raw\), 2 \(PCA\), 3 \(none\), 4 \(CPCA\) "
+                     r"or 5 \(vertex\)"),
     "set reserved": (lambda: sets_patched(b"REPS", 32 + 28, u32(1)),
                      "representation set 1: reserved fields are not zero"),
     "PCA with clusters": (lambda: sets_patched(b"REPS", 32 + 24, u32(1)),
@@ -296,7 +299,33 @@ SET_RULES = {
                                       "chunk CLID names cluster 3 of a set with 3"),
     "CLID of another size": (lambda: cpca_with_clusters(bytes(11)),
                              "chunk CLID does not match the representation sets"),
+    # vertex sets (1.5), the sample's sets: 0 and 2 vertex order 3 over the vertices their
+    # triangles use (the record's width and height: first vertex, count), 1 raw, 3 none
+    "vertex order 7": (lambda: sets_patched(b"REPS", 4, u32(7), VERTEX_KINDS),
+                       "representation set 0: visibility order 7 outside 2..6 for a vertex set"),
+    "vertex set with pages": (lambda: sets_patched(b"REPS", 20, u32(1), VERTEX_KINDS),
+                              "representation set 0: a vertex set has no components or pages"),
+    "vertex set of no vertices": (lambda: sets_patched(b"REPS", 16, u32(0), VERTEX_KINDS),
+                                  "representation set 0: a vertex set has at least one vertex"),
+    "vertices past the last": (lambda: vertex_range_patched(first=lambda bundle, item: len(bundle.positions) - 1),
+                               r"representation set 0: vertices \d+\.\.\d+ are not among the bundle's \d+"),
+    "no VTXV": (lambda: renamed(encode_bundle(sets_bundle(kinds=VERTEX_KINDS)), b"VTXV"),
+                "a vertex representation set needs chunk VTXV"),
+    "VTXV without a vertex set": (lambda: with_chunks(sets_bundle(), [(b"VTXV", fmt.F16, 4, 3, bytes(24))]),
+                                  "chunk VTXV without a vertex representation set"),
+    "VTXV of another size": (lambda: sets_patched(b"REPS", 4, u32(2), VERTEX_KINDS),
+                             "chunk VTXV does not match the representation sets"),
+    "a submesh outside its vertex set": (lambda: vertex_range_patched(first=lambda bundle, item: item.first_vertex + 1),
+                                         r"submesh 0 uses a vertex outside the vertices \d+\.\.\d+ of its vertex set"),
 }
+
+VERTEX_KINDS = ("vertex", "raw", "vertex", "none")
+
+
+def vertex_range_patched(first) -> bytes:
+    """The vertex-sets sample with set 0's first vertex set to first(bundle, set) (its count kept)."""
+    bundle = sets_bundle(kinds=VERTEX_KINDS)
+    return sets_patched(b"REPS", 12, u32(first(bundle, bundle.representation_sets[0])), VERTEX_KINDS)
 
 
 def with_chunks(bundle, extra: list, drop: tuple = ()) -> bytes:

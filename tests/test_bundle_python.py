@@ -8,9 +8,12 @@ import zlib
 import numpy as np
 import pytest
 
+import prt
+
 from prt.bundle import (BundleError, build_mip_chain, encode_bundle, parse_bundle, parse_layout, read_bundle,
                         write_bundle)
 from prt.bundle import format as fmt
+from prt.bundle.native import bundle_from_reader
 from prt.bundle.writer import to_layers
 from bundle_samples import assert_same, rewrite_header, sample_bundle, sets_bundle
 
@@ -140,6 +143,45 @@ def test_cpca_sets_round_trip_as_format_1_4(tmp_path, kinds):
 def test_writer_refuses_bad_cpca_sets(tmp_path, mutate, message):
     bundle = sets_bundle(kinds=("cpca", "none"))
     mutate(bundle.representation_sets[0])
+    with pytest.raises(BundleError, match=message):
+        write_bundle(tmp_path / "bad.prtb", bundle)
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("kinds", [("vertex",), ("vertex", "raw", "vertex", "none"), ("pca", "vertex", "cpca")])
+@pytest.mark.parametrize("dtype", [np.float16, np.float32])
+def test_vertex_sets_round_trip_as_format_1_5(tmp_path, kinds, dtype):
+    """A vertex set keeps its first vertex and its (C, N²) coefficients a vertex; its
+    coefficients are chunk VTXV in groups of four a vertex, vertex after vertex, set after
+    set, and the file is 1.5. Both readers read the same."""
+    bundle = sets_bundle(kinds=kinds, visibility_dtype=dtype)
+    path = tmp_path / "vertex.prtb"
+    write_bundle(path, bundle)
+    back = read_bundle(path)
+    assert_same(bundle, back)
+    assert_same(bundle, bundle_from_reader(prt.BundleReader(str(path))))
+    assert back.metadata["format_version"] == "1.5"
+    layout = parse_layout(memoryview(path.read_bytes()))
+    assert layout.minor == 5 and b"VTXV" in layout.chunks and (b"VMSK" in layout.chunks)
+    vertex = [item for item in bundle.representation_sets if item.kind == "vertex"]
+    assert layout.chunks[b"VTXV"].rows == sum(item.vertex_count * 3 for item in vertex)  # L(9) = 3 groups
+    rows = np.frombuffer(path.read_bytes(), np.dtype(dtype).newbyteorder("<"), count=layout.chunks[b"VTXV"].rows * 4,
+                         offset=layout.chunks[b"VTXV"].offset).reshape(-1, 12)
+    np.testing.assert_array_equal(rows[:vertex[0].vertex_count, :9], vertex[0].visibility)
+    assert not rows[:, 9:].any()  # the last group's padding
+
+
+@pytest.mark.parametrize("mutate,message", [
+    (lambda b, s: setattr(s, "visibility_order", 7), "visibility order 7 outside 2..6 for a vertex set"),
+    (lambda b, s: setattr(s, "visibility", s.visibility[:, :4]), "visibility"),
+    (lambda b, s: setattr(s, "first_vertex", s.first_vertex + 1), "uses a vertex outside the set's vertices"),
+    (lambda b, s: setattr(s, "visibility", s.visibility[1:]), "uses a vertex outside the set's vertices"),
+    (lambda b, s: setattr(s, "first_vertex", len(b.positions)), "are not among the bundle's"),
+    (lambda b, s: setattr(s, "validity", np.ones((1, 2, 2), bool)), "no texels or PCA"),
+])
+def test_writer_refuses_bad_vertex_sets(tmp_path, mutate, message):
+    bundle = sets_bundle(kinds=("vertex", "none"))
+    mutate(bundle, bundle.representation_sets[0])
     with pytest.raises(BundleError, match=message):
         write_bundle(tmp_path / "bad.prtb", bundle)
     assert list(tmp_path.iterdir()) == []

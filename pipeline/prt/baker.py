@@ -22,6 +22,15 @@ bake_visibility(positions, normals, lightmap_uvs, indices, *, lightmap_size=(W, 
     "sample_positions", "sample_normals" (H, W, 3) float32 and "stats" (counts, rays,
     seconds, seam mismatch before/after).
 
+bake_point_visibility(positions, normals, indices, *, sample_positions, sample_normals, order=4,
+                      rays_per_point=256, seed=0, bias_scale=1.0, noise_tolerance=0.0, threads=0,
+                      embree_config="", progress=None) -> dict
+    Visibility at points (S, 3) with normals (S, 3), against the triangles (positions, indices):
+    per point the same SH projection the lightmap bake makes at a texel sample, traced from the
+    point along its normal, with point p's own ray sequence; no placement, classification or
+    filters. For vertex representation sets (format 1.5). Returns "coefficients" (S, order^2)
+    float32, "occlusion_rays" and "seconds".
+
 bake_indirect(positions, normals, lightmap_uvs, indices, bake, albedo, *, rays_per_texel=128,
               bounces=1, seed=0, bias_scale=1.0, threads=0, embree_config="", progress=None) -> dict
     The order-3 world-SH transfer of diffusely bounced light at every valid texel of `bake`
@@ -34,11 +43,11 @@ bake_indirect(positions, normals, lightmap_uvs, indices, bake, albedo, *, rays_p
 
 from __future__ import annotations
 
-from ._baker import MAX_THREADS, bake_visibility, raw_occlusion_throughput
+from ._baker import MAX_THREADS, bake_point_visibility, bake_visibility, raw_occlusion_throughput
 from ._baker import bake_indirect as _bake_indirect
 from .albedo import SceneAlbedo
 
-__all__ = ["MAX_THREADS", "bake_indirect", "bake_visibility", "raw_occlusion_throughput"]
+__all__ = ["MAX_THREADS", "bake_indirect", "bake_point_visibility", "bake_visibility", "raw_occlusion_throughput"]
 
 
 def bake_indirect(positions, normals, lightmap_uvs, indices, bake: dict, albedo: SceneAlbedo, *,

@@ -32,6 +32,7 @@ const char* representation_kind_name(std::uint32_t kind) {
     case RepresentationKind::raw: return "raw";
     case RepresentationKind::pca: return "pca";
     case RepresentationKind::cpca: return "cpca";
+    case RepresentationKind::vertex: return "vertex";
     default: return "none";
   }
 }
@@ -137,11 +138,17 @@ void bind_bundle_reader(py::module_& m) {
           d["pca_basis_row"] = set.pca_basis_row;
           d["pca_weights_row"] = set.pca_weights_row;
           d["cluster_row"] = set.cluster_row;
+          d["vertex_row"] = set.vertex_row;
+          if (RepresentationKind(r.kind) == RepresentationKind::vertex) {  // 1.5: its record's vertex range
+            d["first_vertex"] = r.width;
+            d["vertex_count"] = r.height;
+          }
           out.append(d);
         }
         return out;
       }, "Representation sets (format 1.2) as a list of dicts, each with the rows where its data starts\n"
-         "in VMSK, VISR, PCAM, PCAB and PCAW; empty for a bundle without them.")
+         "in VMSK, VISR, PCAM, PCAB, PCAW, CLID and VTXV (a vertex set also names its first_vertex and\n"
+         "vertex_count); empty for a bundle without them.")
       .def("chunks", [](const PyBundleReader& self) {
         py::list out;
         for (const ChunkEntry& e : self.reader().chunks()) {

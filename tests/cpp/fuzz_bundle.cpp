@@ -223,8 +223,27 @@ std::uint64_t consume_sets(const prt::BundleReader& reader) {
     const prt::RepresentationSetRecord& r = set.record;
     const auto kind = prt::RepresentationKind(r.kind);
     if (kind == prt::RepresentationKind::none) continue;
-    const std::uint64_t texels = std::uint64_t(r.pages) * r.width * r.height;
     const std::uint64_t coefficients = std::uint64_t(r.visibility_order) * r.visibility_order;
+    if (kind == prt::RepresentationKind::vertex) {
+      // the renderer reads vertex v's groups at row (v - first) L: every index of the set's
+      // submeshes must fall inside its range, and the range inside VPOS
+      sum += slice_sum(reader, prt::chunk::vertex_visibility, set.vertex_row, prt::layer_count(coefficients) * r.height);
+      if (std::uint64_t(r.width) + r.height > reader.vertex_count()) std::abort();
+      prt::ChunkView submeshes, indices;
+      if (!reader.chunk(prt::chunk::submeshes, &submeshes) || !reader.chunk(prt::chunk::indices, &indices)) std::abort();
+      const std::uint64_t number = std::uint64_t(&set - reader.representation_sets().data());
+      for (std::uint64_t s = 0; s < submeshes.rows; ++s) {
+        const prt::SubmeshRecord& record = submeshes.as<prt::SubmeshRecord>()[s];
+        if (record.reserved != number) continue;
+        for (std::uint64_t i = 3 * std::uint64_t(record.first_triangle);
+             i < 3 * (std::uint64_t(record.first_triangle) + record.triangle_count); ++i) {
+          const std::uint32_t index = indices.as<std::uint32_t>()[i];
+          if (index < r.width || index >= std::uint64_t(r.width) + r.height) std::abort();
+        }
+      }
+      continue;
+    }
+    const std::uint64_t texels = std::uint64_t(r.pages) * r.width * r.height;
     sum += slice_sum(reader, prt::chunk::validity, set.mask_row, texels);
     if (kind == prt::RepresentationKind::raw) {
       sum += slice_sum(reader, prt::chunk::visibility_raw, set.visibility_row, prt::layer_count(coefficients) * texels);

@@ -334,9 +334,9 @@ TEST(BundleReaderSets, FlagsAndTheRepsChunk) {
 TEST(BundleReaderSets, EachRecordOnItsOwn) {
   expect_refused_at_open({
       {"kind 0", [](TestBundle& b) { b.set(0).kind = 0; }, BundleStatus::invalid_contents,
-       "representation set 0: kind 0 is not 1 (raw), 2 (PCA), 3 (none) or 4 (CPCA)"},
+       "representation set 0: kind 0 is not 1 (raw), 2 (PCA), 3 (none), 4 (CPCA) or 5 (vertex)"},
       {"kind 7", [](TestBundle& b) { b.set(1).kind = 7; }, BundleStatus::invalid_contents,
-       "representation set 1: kind 7 is not 1 (raw), 2 (PCA), 3 (none) or 4 (CPCA)"},
+       "representation set 1: kind 7 is not 1 (raw), 2 (PCA), 3 (none), 4 (CPCA) or 5 (vertex)"},
       {"reserved", [](TestBundle& b) { b.set(2).reserved = 1; }, BundleStatus::invalid_contents,
        "representation set 2: reserved fields are not zero"},
       {"PCA with clusters", [](TestBundle& b) { b.set(1).clusters = 2; }, BundleStatus::invalid_contents,

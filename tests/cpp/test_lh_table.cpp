@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <vector>
 #include <random>
 
@@ -88,6 +89,29 @@ TEST(HalfFloat, MatchesTheHardwareConversion) {
                                2.9802322e-08f, 1.0f + 1.0f / 2048.0f, 1.0f + 3.0f / 2048.0f};
   for (int i = 0; i < 200000; ++i) values.push_back((i % 2 ? -1.0f : 1.0f) * std::exp2(exponent(rng)));
   for (float v : values) ASSERT_EQ(float_to_half(v), hardware_half(v)) << v;
+}
+
+__attribute__((target("f16c"))) float hardware_widened(std::uint16_t half) { return _cvtsh_ss(half); }
+
+std::uint32_t float_bits(float value) {
+  std::uint32_t bits;
+  std::memcpy(&bits, &value, 4);
+  return bits;
+}
+
+// Widening is exact and the inverse of rounding: every finite half, both signs and the
+// subnormals included, comes back bit for bit, and agrees with F16C's widening where it exists.
+TEST(HalfFloat, WideningIsExactAndInvertsRounding) {
+  const bool f16c = __builtin_cpu_supports("f16c");
+  for (std::uint32_t bits = 0; bits < 0x10000u; ++bits) {
+    const std::uint16_t half = std::uint16_t(bits);
+    if ((half & 0x7C00u) == 0x7C00u && (half & 0x3FFu)) continue;  // NaN: no single value to round back to
+    const float value = half_to_float(half);
+    ASSERT_EQ(float_to_half(value), half) << bits;
+    if (f16c) {
+      ASSERT_EQ(float_bits(value), float_bits(hardware_widened(half))) << bits;
+    }
+  }
 }
 
 // update_layers writes the same values as update, only in the texture's planes

@@ -201,6 +201,40 @@ py::dict bake(Array<float> positions, Array<float> normals, Array<float> lightma
   return out;
 }
 
+py::dict point_bake(Array<float> positions, Array<float> normals, Array<std::uint32_t> indices,
+                    Array<float> sample_positions, Array<float> sample_normals, int order, int rays_per_point,
+                    std::uint32_t seed, float bias_scale, float noise_tolerance, int threads,
+                    const std::string& embree_config,
+                    std::function<void(std::uint64_t, std::uint64_t, const char*)> progress_callback) {
+  Array<float> no_uvs(std::vector<py::ssize_t>{positions.ndim() == 2 ? positions.shape(0) : 0, 2});
+  std::fill(no_uvs.mutable_data(), no_uvs.mutable_data() + no_uvs.size(), 0.0f);
+  const MeshArrays arrays = check_mesh(positions, normals, no_uvs, indices);
+  if (sample_positions.ndim() != 2 || sample_positions.shape(1) != 3)
+    throw py::value_error("point bake: sample_positions must have shape (S, 3)");
+  if (sample_normals.ndim() != 2 || sample_normals.shape(1) != 3 || sample_normals.shape(0) != sample_positions.shape(0))
+    throw py::value_error("point bake: sample_normals must have shape (S, 3) like sample_positions");
+  BakeSettings settings;
+  settings.visibility_order = order;
+  settings.rays_per_texel = rays_per_point;
+  settings.seed = seed;
+  settings.bias_scale = bias_scale;
+  settings.noise_tolerance = noise_tolerance;
+  settings.threads = threads;
+  settings.embree_config = embree_config;
+  const TriangleMesh mesh = arrays.mesh();
+  const std::size_t count = std::size_t(sample_positions.shape(0));
+  BakeProgress progress;
+  PointBakeResult result;
+  run_with_progress(progress, progress_callback, [&] {
+    result = bake_point_visibility(mesh, sample_positions.data(), sample_normals.data(), count, settings, &progress);
+  });
+  py::dict out;
+  out["coefficients"] = to_array(std::move(result.coefficients), {py::ssize_t(count), py::ssize_t(order * order)});
+  out["occlusion_rays"] = result.occlusion_rays;
+  out["seconds"] = result.seconds;
+  return out;
+}
+
 py::dict raw_throughput(Array<float> positions, Array<float> normals, Array<float> lightmap_uvs,
                         Array<std::uint32_t> indices, std::pair<int, int> lightmap_size, int rays_per_texel,
                         std::uint32_t seed, int threads, std::optional<Array<std::uint32_t>> triangle_pages,
@@ -279,6 +313,14 @@ PYBIND11_MODULE(_baker, m) {
         py::arg("triangle_pages") = py::none(), py::arg("page") = 0, py::arg("noise_tolerance") = 0.0f,
         py::arg("seam_direct_limit") = 8192,
         "Bake SH visibility per lightmap texel; returns a dict of arrays and stats (see prt.baker).");
+  m.def("bake_point_visibility", &point_bake, py::arg("positions"), py::arg("normals"), py::arg("indices"),
+        py::kw_only(), py::arg("sample_positions"), py::arg("sample_normals"), py::arg("order") = 4,
+        py::arg("rays_per_point") = 256, py::arg("seed") = 0, py::arg("bias_scale") = 1.0f,
+        py::arg("noise_tolerance") = 0.0f, py::arg("threads") = 0, py::arg("embree_config") = "",
+        py::arg("progress") = nullptr,
+        "Visibility at points (a vertex set's vertices): per point the SH projection of binary visibility,\n"
+        "traced from the point along its normal against the scene's triangles. Returns coefficients (S, N^2)\n"
+        "float32, occlusion_rays and seconds.");
   m.def("raw_occlusion_throughput", &raw_throughput, py::arg("positions"), py::arg("normals"), py::arg("lightmap_uvs"),
         py::arg("indices"), py::kw_only(), py::arg("lightmap_size"), py::arg("rays_per_texel") = 256,
         py::arg("seed") = 0, py::arg("threads") = 0, py::arg("triangle_pages") = py::none(), py::arg("page") = 0,

@@ -171,6 +171,47 @@ void trace_occlusion(const Tracer& tracer, const TexelSequence& sequence, const 
   }
 }
 
+// The occlusion rays of one texel or point projected onto SH: writes v_i = (2 pi / n)
+// Σ_k V(w_k) y_i(w_k) to `out` and returns n: K, or with noise_tolerance the first of 64, 128,
+// ... (<= K) at which the sample's cosine-weighted visibility E_n settled over two doublings
+// in a row.
+int project_occlusion(const Tracer& tracer, const TexelSequence& sequence, const TexelSamples& subs,
+                      const BakeSettings& settings, const ShEvaluator<float>& evaluate, float* out) {
+  const int count = settings.visibility_order * settings.visibility_order;
+  const bool adaptive = settings.noise_tolerance > 0.0f;
+  float accumulator[64] = {0};
+  float basis[64];
+  const Vec3 normal = subs.sample[0]->normal;
+  double cosine_sum = 0.0, settled_before = -1.0;
+  int settled = 0;
+  int traced = 0, end = adaptive ? std::min(kBatch, settings.rays_per_texel) : settings.rays_per_texel;
+  for (;;) {
+    trace_occlusion(tracer, sequence, subs, settings, traced, end,
+                    [&](const Vec3* directions, const std::uint8_t* blocked, int n) {
+      for (int j = 0; j < n; ++j) {
+        if (blocked[j]) continue;
+        evaluate(directions[j].x, directions[j].y, directions[j].z, basis);
+        for (int c = 0; c < count; ++c) accumulator[c] += basis[c];
+        if (adaptive) cosine_sum += std::max(0.0f, dot(directions[j], normal));
+      }
+    });
+    traced = end;
+    if (!adaptive || traced >= settings.rays_per_texel) break;
+    // E_n against E_{n/2}: nested prefixes of one low-discrepancy sequence, so their
+    // difference bounds the error left at n/2 and, converging, overestimates it at n.
+    const double estimate = kTwoPi * cosine_sum / traced;
+    const double scale = std::max(estimate, 0.1 * kPi);
+    settled = settled_before >= 0.0 && std::abs(estimate - settled_before) <= settings.noise_tolerance * scale
+                  ? settled + 1 : 0;
+    if (settled == 2) break;  // two doublings in a row: one by chance is not enough
+    settled_before = estimate;
+    end = std::min(2 * traced, settings.rays_per_texel);
+  }
+  const float weight = kTwoPi / float(traced);
+  for (int c = 0; c < count; ++c) out[c] = accumulator[c] * weight;
+  return traced;
+}
+
 void place_samples(const Tracer& tracer, const BakeSettings& settings, tbb::task_arena& arena, BakeProgress* progress,
                    RasterResult& raster, std::vector<std::uint8_t>& pushed) {
   const int ss = settings.supersamples;
@@ -255,49 +296,17 @@ BakeResult bake_visibility(const TriangleMesh& mesh, const BakeSettings& setting
   device.check("classification");
   stats.classification_seconds = seconds_since(phase_start);
 
-  // Occlusion rays projected onto SH: v_i = (2 pi / n) Σ_k V(w_k) y_i(w_k), n = K, or with
-  // noise_tolerance the first of 256, 512, ... (<= K) at which the texel's estimate settled
-  // over two doublings in a row.
+  // Occlusion rays projected onto SH (project_occlusion).
   if (progress) progress->phase = 3;
   phase_start = std::chrono::steady_clock::now();
   const ShEvaluator<float> evaluate = sh_evaluator<float>(order);
-  const bool adaptive = settings.noise_tolerance > 0.0f;
   std::atomic<std::uint64_t> occlusion_rays{0};
   arena.execute([&] {
     for_each_covered_texel(settings, progress, raster, [&](std::uint64_t texel, const TexelSamples& subs,
                                                            const TexelSequence& sequence) {
-      float accumulator[64] = {0};
-      float basis[64];
-      const Vec3 normal = subs.sample[0]->normal;
-      double cosine_sum = 0.0, settled_before = -1.0;
-      int settled = 0;
-      int traced = 0, end = adaptive ? std::min(kBatch, settings.rays_per_texel) : settings.rays_per_texel;
-      for (;;) {
-        trace_occlusion(tracer, sequence, subs, settings, traced, end,
-                        [&](const Vec3* directions, const std::uint8_t* blocked, int n) {
-          for (int j = 0; j < n; ++j) {
-            if (blocked[j]) continue;
-            evaluate(directions[j].x, directions[j].y, directions[j].z, basis);
-            for (int c = 0; c < count; ++c) accumulator[c] += basis[c];
-            if (adaptive) cosine_sum += std::max(0.0f, dot(directions[j], normal));
-          }
-        });
-        traced = end;
-        if (!adaptive || traced >= settings.rays_per_texel) break;
-        // E_n against E_{n/2}: nested prefixes of one low-discrepancy sequence, so their
-        // difference bounds the error left at n/2 and, converging, overestimates it at n.
-        const double estimate = kTwoPi * cosine_sum / traced;
-        const double scale = std::max(estimate, 0.1 * kPi);
-        settled = settled_before >= 0.0 && std::abs(estimate - settled_before) <= settings.noise_tolerance * scale
-                      ? settled + 1 : 0;
-        if (settled == 2) break;  // two doublings in a row: one by chance is not enough
-        settled_before = estimate;
-        end = std::min(2 * traced, settings.rays_per_texel);
-      }
+      const int traced = project_occlusion(tracer, sequence, subs, settings, evaluate,
+                                           &result.coefficients[texel * count]);
       occlusion_rays.fetch_add(std::uint64_t(traced), std::memory_order_relaxed);
-      const float weight = kTwoPi / float(traced);
-      float* out = &result.coefficients[texel * count];
-      for (int c = 0; c < count; ++c) out[c] = accumulator[c] * weight;
       result.coverage[texel] = 1;
       result.validity[texel] = valid[texel];
       result.charts[texel] = raster.triangle_chart[std::size_t(subs.sample[0]->triangle)];
@@ -328,6 +337,73 @@ BakeResult bake_visibility(const TriangleMesh& mesh, const BakeSettings& setting
   filter_lightmap(mesh, settings, result);
   stats.filter_seconds = seconds_since(phase_start);
   stats.total_seconds = seconds_since(start);
+  if (progress) progress->phase = 5;
+  return result;
+}
+
+PointBakeResult bake_point_visibility(const TriangleMesh& mesh, const float* positions, const float* normals,
+                                      std::size_t count, const BakeSettings& settings, BakeProgress* progress) {
+  auto require = [](bool ok, const std::string& message) {
+    if (!ok) throw std::invalid_argument("point bake: " + message);
+  };
+  require(mesh.positions && mesh.indices && mesh.vertex_count > 0 && mesh.triangle_count > 0,
+          "the scene has no vertices or no triangles");
+  for (std::size_t i = 0; i < mesh.triangle_count * 3; ++i)
+    require(mesh.indices[i] < mesh.vertex_count, "index " + std::to_string(mesh.indices[i]) + " out of range");
+  require(settings.visibility_order >= kMinVisibilityOrder && settings.visibility_order <= kMaxVisibilityOrder,
+          "visibility order must be " + std::to_string(kMinVisibilityOrder) + ".." + std::to_string(kMaxVisibilityOrder));
+  require(settings.rays_per_texel >= 1 && settings.rays_per_texel <= (1 << 20), "rays per point must be 1..2^20");
+  require(std::isfinite(settings.noise_tolerance) && settings.noise_tolerance >= 0.0f && settings.noise_tolerance <= 1.0f,
+          "noise tolerance must be in [0, 1]");
+  require(std::isfinite(settings.bias_scale) && settings.bias_scale > 0.0f, "bias scale must be a positive number");
+  require(settings.threads >= 0 && settings.threads <= kMaxThreads,
+          "threads must be 0 (every core) to " + std::to_string(kMaxThreads));
+  std::vector<TexelSample> points(count);
+  for (std::size_t p = 0; p < count; ++p) {
+    const Vec3 position{positions[3 * p], positions[3 * p + 1], positions[3 * p + 2]};
+    const Vec3 normal{normals[3 * p], normals[3 * p + 1], normals[3 * p + 2]};
+    const float length = std::sqrt(dot(normal, normal));
+    require(std::isfinite(position.x + position.y + position.z) && std::isfinite(length) && length > 0.0f,
+            "point " + std::to_string(p) + " has a non-finite position or a zero normal");
+    points[p].position = position;
+    points[p].normal = normal * (1.0f / length);
+    points[p].triangle = 0;
+  }
+  const auto start = std::chrono::steady_clock::now();
+  const int coefficients = settings.visibility_order * settings.visibility_order;
+  if (progress) {
+    progress->done = 0;
+    progress->total = count;
+    progress->phase = 3;
+  }
+  PointBakeResult result;
+  result.coefficient_count = coefficients;
+  result.coefficients.assign(count * std::size_t(coefficients), 0.0f);
+  const EmbreeDevice device(settings.embree_config);
+  const EmbreeScene scene(device, mesh);
+  const Tracer tracer{scene.get(), mesh};
+  tbb::task_arena arena(arena_concurrency(settings.threads));
+  const ShEvaluator<float> evaluate = sh_evaluator<float>(settings.visibility_order);
+  std::atomic<std::uint64_t> rays{0};
+  arena.execute([&] {
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, count, 64), [&](const tbb::blocked_range<std::size_t>& range) {
+      if (progress && progress->cancel.load(std::memory_order_relaxed)) return;
+      std::uint64_t traced = 0;
+      for (std::size_t p = range.begin(); p != range.end(); ++p) {
+        TexelSamples subs;
+        subs.sample[0] = &points[p];
+        subs.count = 1;
+        traced += std::uint64_t(project_occlusion(tracer, TexelSequence(p, settings.seed), subs, settings, evaluate,
+                                                  &result.coefficients[p * std::size_t(coefficients)]));
+      }
+      rays.fetch_add(traced, std::memory_order_relaxed);
+      if (progress) progress->done.fetch_add(range.size(), std::memory_order_relaxed);
+    });
+  });
+  if (progress && progress->cancel.load()) throw std::runtime_error("bake cancelled");
+  device.check("point occlusion");
+  result.occlusion_rays = rays.load();
+  result.seconds = seconds_since(start);
   if (progress) progress->phase = 5;
   return result;
 }

@@ -1,4 +1,4 @@
-"""Constants and record layouts of the .prtb bundle format, version 1.4.
+"""Constants and record layouts of the .prtb bundle format, version 1.5.
 
 docs/bundle-format.md is the specification; this module and
 runtime/bundle/include/prt/bundle_format.h are its two encodings and must agree (the round-trip
@@ -20,7 +20,7 @@ from .._runtime import BUNDLE_UNIT_TOLERANCE as UNIT_TOLERANCE  # noqa: F401
 
 MAGIC = b"PRTB\r\n\x1a\n"
 VERSION_MAJOR = 1
-VERSION_MINOR = 4
+VERSION_MINOR = 5
 HEADER_SIZE = 64
 CHUNK_ENTRY_SIZE = 48
 ALIGNMENT = 64
@@ -33,8 +33,11 @@ MAX_LIGHTMAP_PAGES = 2048
 MAX_REPRESENTATION_SETS = 4096
 MAX_SET_PCA_COMPONENTS = 64  # what the renderer draws (renderer.h kMaxPcaComponents)
 MAX_CPCA_CLUSTERS = 256      # a cluster number is one byte (chunk CLID)
-KIND_RAW, KIND_PCA, KIND_NONE, KIND_CPCA = 1, 2, 3, 4
-KIND_NAMES = {KIND_RAW: "raw", KIND_PCA: "pca", KIND_NONE: "none", KIND_CPCA: "cpca"}
+KIND_RAW, KIND_PCA, KIND_NONE, KIND_CPCA, KIND_VERTEX = 1, 2, 3, 4, 5
+KIND_NAMES = {KIND_RAW: "raw", KIND_PCA: "pca", KIND_NONE: "none", KIND_CPCA: "cpca", KIND_VERTEX: "vertex"}
+# A vertex set's coefficients reach the fragment shader as interpolated vertex outputs: order 6
+# is 36 of the 64 components OpenGL 4.5 guarantees, beside the 16 the other attributes use.
+MAX_VERTEX_VISIBILITY_ORDER = 6
 
 HEADER = np.dtype([
     ("magic", "S8"), ("major", "<u2"), ("minor", "<u2"), ("flags", "<u4"), ("header_size", "<u4"),
@@ -101,6 +104,7 @@ CHUNKS = {
     b"INDW": ((F16,), 4),
     b"REPS": ((RECORD,), REPRESENTATION_SET_RECORD.itemsize),
     b"CLID": ((U8,), 1),
+    b"VTXV": ((F16, F32), 4),
 }
 REQUIRED_CHUNKS = (b"META", b"LMAP", b"VPOS", b"VNRM", b"VTAN", b"VUV0", b"VUV1", b"INDX", b"SUBM", b"MATL",
                    b"VMSK")

@@ -72,13 +72,20 @@ class ClusteredPcaVisibility:
 @dataclass
 class RepresentationSet:
     """One lightmap of a bundle with representation sets (format 1.2): the submeshes that
-    name it draw with its representation. Kind "none" has no texels (unshadowed)."""
+    name it draw with its representation. Kind "none" has no texels (unshadowed); kind
+    "vertex" (format 1.5) has no texels either but a visibility vector per vertex of a range of
+    the bundle's vertices, interpolated across each triangle."""
 
-    kind: str                              # "raw", "pca", "cpca" or "none"
+    kind: str                              # "raw", "pca", "cpca", "none" or "vertex"
     visibility_order: int = 0              # N (0 for none)
-    validity: np.ndarray | None = None     # (P, H, W) bool; None for none
-    visibility: np.ndarray | None = None   # raw: (P, H, W, N²) float16 or float32
+    validity: np.ndarray | None = None     # (P, H, W) bool; None for none and vertex
+    visibility: np.ndarray | None = None   # raw: (P, H, W, N²), vertex: (C, N²); float16 or float32
     pca: PcaVisibility | ClusteredPcaVisibility | None = None  # pca, cpca: weights (P, H, W, M)
+    first_vertex: int = 0                  # vertex (format 1.5): its C vertices are first_vertex.. + C - 1
+
+    @property
+    def vertex_count(self) -> int:
+        return int(len(self.visibility)) if self.kind == "vertex" else 0
 
     @property
     def lightmap_size(self) -> tuple[int, int]:

@@ -77,6 +77,12 @@ def _sets_from_reader(reader) -> list[RepresentationSet]:
         if kind == "none":
             sets.append(RepresentationSet("none"))
             continue
+        if kind == "vertex":
+            count, layers = item["vertex_count"], fmt.layer_count(order * order)
+            groups = np.array(reader.array("VTXV"))[item["vertex_row"]:item["vertex_row"] + count * layers]
+            sets.append(RepresentationSet("vertex", order, visibility=np.ascontiguousarray(
+                groups.reshape(count, 4 * layers)[:, :order * order]), first_vertex=item["first_vertex"]))
+            continue
         pages, height, width = item["pages"], item["height"], item["width"]
         texels = pages * height * width
         validity = np.array(reader.array("VMSK")).reshape(-1)[item["mask_row"]:item["mask_row"] + texels]

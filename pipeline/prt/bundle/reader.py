@@ -338,7 +338,8 @@ def parse_bundle(data: bytes | memoryview) -> Bundle:
     sets, validity, visibility, pca = None, None, None, None
     indirect, indirect_pca = _read_indirect(contents, with_sets or paged, height, width)
     if with_sets:
-        sets = _read_sets(contents, set_records, mask)
+        sets = _read_sets(contents, set_records, mask, vertices)
+        _check_vertex_set_indices(sets, submeshes, indices)
     else:
         shape = (pages, height, width) if paged else (height, width)
         if mask.size != pages * width * height:
@@ -405,7 +406,7 @@ def _set_records(contents: _Contents, lightmap: tuple[int, int, int, int]) -> np
             "kind", "visibility_order", "components", "width", "height", "pages"))
         where = f"representation set {number}"
         if kind not in fmt.KIND_NAMES:
-            _fail(f"{where}: kind {kind} is not 1 (raw), 2 (PCA), 3 (none) or 4 (CPCA)")
+            _fail(f"{where}: kind {kind} is not 1 (raw), 2 (PCA), 3 (none), 4 (CPCA) or 5 (vertex)")
         if int(record["reserved"]):
             _fail(f"{where}: reserved fields are not zero")
         clusters = int(record["clusters"])
@@ -416,6 +417,15 @@ def _set_records(contents: _Contents, lightmap: tuple[int, int, int, int]) -> np
         if kind == fmt.KIND_NONE:
             if order or components or width or height or pages:
                 _fail(f"{where}: a set of kind none has no order, components or texels")
+            continue
+        if kind == fmt.KIND_VERTEX:  # width and height hold its first vertex and vertex count
+            if not fmt.MIN_VISIBILITY_ORDER <= order <= fmt.MAX_VERTEX_VISIBILITY_ORDER:
+                _fail(f"{where}: visibility order {order} outside 2..{fmt.MAX_VERTEX_VISIBILITY_ORDER} "
+                      "for a vertex set")
+            if components or pages:
+                _fail(f"{where}: a vertex set has no components or pages")
+            if height < 1:
+                _fail(f"{where}: a vertex set has at least one vertex")
             continue
         if not fmt.MIN_VISIBILITY_ORDER <= order <= fmt.MAX_VISIBILITY_ORDER:
             _fail(f"{where}: visibility order {order} outside 2..8")
@@ -433,13 +443,54 @@ def _set_records(contents: _Contents, lightmap: tuple[int, int, int, int]) -> np
     return records
 
 
-def _read_sets(contents: _Contents, records: np.ndarray, mask: np.ndarray) -> list[RepresentationSet]:
-    """Each set's slice of VMSK, VISR and the PCA chunks, in set order (docs/bundle-format.md)."""
+def _read_vertex_sets(contents: _Contents, records: np.ndarray, kinds: list[str], vertices: int) -> dict:
+    """Each vertex set's (C, N²) slice of VTXV by set number (format 1.5), its vertex range
+    checked against the bundle's vertices."""
+    wanted = [(number, r) for number, (r, kind) in enumerate(zip(records, kinds)) if kind == "vertex"]
+    if bool(wanted) != contents.has(b"VTXV"):
+        _fail("a vertex representation set needs chunk VTXV" if wanted
+              else "chunk VTXV without a vertex representation set")
+    if not wanted:
+        return {}
+    rows = sum(int(r["height"]) * fmt.layer_count(int(r["visibility_order"]) ** 2) for _, r in wanted)
+    groups = contents.array(b"VTXV")
+    if len(groups) != rows:
+        _fail("chunk VTXV does not match the representation sets")
+    values, at = {}, 0
+    for number, record in wanted:
+        first, count, order = (int(record[k]) for k in ("width", "height", "visibility_order"))
+        if first + count > vertices:
+            _fail(f"representation set {number}: vertices {first}..{first + count - 1} are not among the "
+                  f"bundle's {vertices}")
+        layers = fmt.layer_count(order * order)
+        values[number] = np.ascontiguousarray(
+            groups[at:at + count * layers].reshape(count, 4 * layers)[:, :order * order])
+        at += count * layers
+    return values
+
+
+def _check_vertex_set_indices(sets: list[RepresentationSet], submeshes: np.ndarray, indices: np.ndarray) -> None:
+    """A submesh of a vertex set uses only that set's vertices (its data is looked up by
+    vertex number, so an index outside the range would read another set's)."""
+    for number, submesh in enumerate(submeshes):
+        item = sets[int(submesh["representation_set"])]
+        if item.kind != "vertex" or not int(submesh["triangle_count"]):
+            continue
+        start = int(submesh["first_triangle"])
+        used = indices[start:start + int(submesh["triangle_count"])]
+        if int(used.min()) < item.first_vertex or int(used.max()) >= item.first_vertex + item.vertex_count:
+            _fail(f"submesh {number} uses a vertex outside the vertices {item.first_vertex}.."
+                  f"{item.first_vertex + item.vertex_count - 1} of its vertex set")
+
+
+def _read_sets(contents: _Contents, records: np.ndarray, mask: np.ndarray, vertices: int) -> list[RepresentationSet]:
+    """Each set's slice of VMSK, VISR, the PCA chunks and VTXV, in set order (docs/bundle-format.md)."""
     def shape(record):
         return tuple(int(record[k]) for k in ("pages", "height", "width"))
 
     kinds = [fmt.KIND_NAMES[int(r["kind"])] for r in records]
-    texels = sum(int(np.prod(shape(r))) for r, kind in zip(records, kinds) if kind != "none")
+    per_vertex = _read_vertex_sets(contents, records, kinds, vertices)
+    texels = sum(int(np.prod(shape(r))) for r, kind in zip(records, kinds) if kind not in ("none", "vertex"))
     if mask.size != texels:
         _fail("chunk VMSK does not match the lightmap size")
     raw_rows = sum(int(np.prod(shape(r))) * fmt.layer_count(int(r["visibility_order"]) ** 2)
@@ -487,9 +538,13 @@ def _read_sets(contents: _Contents, records: np.ndarray, mask: np.ndarray) -> li
         at[name] = start + count
         return source[start:start + count]
 
-    for record, kind in zip(records, kinds):
+    for number, (record, kind) in enumerate(zip(records, kinds)):
         if kind == "none":
             sets.append(RepresentationSet("none"))
+            continue
+        if kind == "vertex":
+            sets.append(RepresentationSet("vertex", int(record["visibility_order"]), visibility=per_vertex[number],
+                                          first_vertex=int(record["width"])))
             continue
         pages, height, width = shape(record)
         order = int(record["visibility_order"])

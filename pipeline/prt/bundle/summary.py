@@ -23,7 +23,8 @@ def summarize(path: str | os.PathLike) -> dict:
     sets = bundle.representation_sets
     texels = width * height * bundle.pages if sets is None else sum(
         item.lightmap_size[0] * item.lightmap_size[1] * item.pages for item in sets)
-    visibility_bytes = sum(layout.chunks[f].size for f in (b"VISR", b"PCAM", b"PCAB", b"PCAW") if f in layout.chunks)
+    visibility_bytes = sum(layout.chunks[f].size for f in (b"VISR", b"PCAM", b"PCAB", b"PCAW", b"VTXV")
+                           if f in layout.chunks)
     per_texel = sum(layout.chunks[f].size for f in (b"VISR", b"PCAW", b"VMSK") if f in layout.chunks) / max(texels, 1)
     named = bundle.submeshes["representation_set"]
     valid = int(bundle.validity.sum()) if sets is None else sum(
@@ -42,7 +43,7 @@ def summarize(path: str | os.PathLike) -> dict:
                      "valid_texels": valid, "invalid_fraction": float(1.0 - valid / max(texels, 1))},
         "representation_sets": None if sets is None else [
             {"kind": item.kind, "order": item.visibility_order, "components": item.components,
-             "clusters": item.clusters,
+             "clusters": item.clusters, **({"vertices": item.vertex_count} if item.kind == "vertex" else {}),
              "width": item.lightmap_size[0], "height": item.lightmap_size[1], "pages": item.pages,
              "submeshes": int((named == number).sum()),
              "triangles": int(bundle.submeshes["triangle_count"][named == number].sum())}
@@ -112,7 +113,8 @@ def _lightmap_line(summary: dict) -> str:
     for number, item in enumerate(sets):
         kind = {"raw": f"raw order {item['order']}", "pca": f"PCA {item['components']} of order {item['order']}",
                 "cpca": f"CPCA {item.get('clusters', 0)} x {item['components']} of order {item['order']}",
-                "none": "none (unoccluded)"}[item["kind"]]
+                "none": "none (unoccluded)",
+                "vertex": f"raw order {item['order']} a vertex, {item.get('vertices', 0):,} vertices"}[item["kind"]]
         size = (f", {item['width']}x{item['height']}" + (f" x {item['pages']} pages" if item["pages"] > 1 else "")
                 if item["pages"] else "")
         lines.append(f"             set {number}: {kind}{size}, {item['triangles']:,} triangles in "

@@ -30,6 +30,15 @@ def to_layers(values: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(padded.reshape(pages, height, width, layers, 4).transpose(0, 3, 1, 2, 4).reshape(-1, 4))
 
 
+def vertex_groups(values: np.ndarray) -> np.ndarray:
+    """(C, N²) -> (C * L(N²), 4): each vertex's coefficients in groups of four, zero padded,
+    vertex after vertex (chunk VTXV)."""
+    count = values.shape[1]
+    padded = np.zeros((len(values), 4 * fmt.layer_count(count)), values.dtype)
+    padded[:, :count] = values
+    return padded.reshape(-1, 4)
+
+
 def _little_endian_bytes(array: np.ndarray) -> np.ndarray:
     """The array's bytes, little-endian, as a flat uint8 view (no copy on this machine):
     what a chunk stores, without the copies tobytes() would make of a large array."""
@@ -123,6 +132,27 @@ def _validate_cpca(where: str, item, order: int, texels: tuple[int, int, int]) -
              f"{where}: a texel names a CPCA cluster that does not exist")
 
 
+def _validate_vertex_set(where: str, item, bundle: Bundle, number: int) -> None:
+    """A vertex set (format 1.5): (C, N²) coefficients for the vertices first_vertex..
+    first_vertex + C - 1, which are the only vertices its submeshes' triangles use."""
+    order = item.visibility_order
+    _require(isinstance(order, (int, np.integer)) and fmt.MIN_VISIBILITY_ORDER <= order
+             <= fmt.MAX_VERTEX_VISIBILITY_ORDER,
+             f"{where}: visibility order {order} outside 2..{fmt.MAX_VERTEX_VISIBILITY_ORDER} for a vertex set")
+    _require(item.validity is None and item.pca is None and isinstance(item.visibility, np.ndarray)
+             and item.visibility.dtype in (np.float16, np.float32),
+             f"{where}: a vertex set has float16 or float32 visibility a vertex and no texels or PCA")
+    _check_array(f"{where} visibility", item.visibility, item.visibility.dtype, (None, order * order))
+    first, count = int(item.first_vertex), item.vertex_count
+    _require(count >= 1 and first >= 0 and first + count <= len(bundle.positions),
+             f"{where}: vertices {first}..{first + count - 1} are not among the bundle's {len(bundle.positions)}")
+    for submesh in bundle.submeshes[bundle.submeshes["representation_set"] == number]:
+        start = int(submesh["first_triangle"])
+        used = bundle.indices[start:start + int(submesh["triangle_count"])]
+        _require(not used.size or (int(used.min()) >= first and int(used.max()) < first + count),
+                 f"{where}: a submesh uses a vertex outside the set's vertices {first}..{first + count - 1}")
+
+
 def _validate_sets(bundle: Bundle) -> None:
     """Format 1.2: every submesh names one of the sets; each set is a lightmap of its own."""
     sets = bundle.representation_sets
@@ -134,15 +164,19 @@ def _validate_sets(bundle: Bundle) -> None:
              "a submesh names a representation set that does not exist")
     _check_array("lightmap pages", bundle.page, np.uint16, (len(bundle.positions),))
     _require(int(bundle.page.max(initial=0)) < bundle.pages, "a vertex names a lightmap page that does not exist")
-    raw_types = {s.visibility.dtype for s in sets if s.kind == "raw" and s.visibility is not None}
-    _require(len(raw_types) <= 1, "every raw set stores the same precision (one VISR chunk)")
+    for kind, chunk in (("raw", "VISR"), ("vertex", "VTXV")):
+        types = {s.visibility.dtype for s in sets if s.kind == kind and isinstance(s.visibility, np.ndarray)}
+        _require(len(types) <= 1, f"every {kind} set stores the same precision (one {chunk} chunk)")
     for number, item in enumerate(sets):
         where = f"representation set {number}"
-        _require(item.kind in ("raw", "pca", "cpca", "none"),
-                 f"{where}: kind {item.kind!r} is not raw, pca, cpca or none")
+        _require(item.kind in ("raw", "pca", "cpca", "none", "vertex"),
+                 f"{where}: kind {item.kind!r} is not raw, pca, cpca, none or vertex")
         if item.kind == "none":
             _require(item.validity is None and item.visibility is None and item.pca is None
                      and item.visibility_order == 0, f"{where}: a set of kind none has no order, components or texels")
+            continue
+        if item.kind == "vertex":
+            _validate_vertex_set(where, item, bundle, number)
             continue
         order = item.visibility_order
         _require(isinstance(order, (int, np.integer)) and fmt.MIN_VISIBILITY_ORDER <= order
@@ -238,11 +272,15 @@ def validate(bundle: Bundle) -> None:
 
 
 def format_minor(bundle: Bundle) -> int:
-    """The lowest minor that holds the bundle: 1.4 for a CPCA representation set, 1.3 for
+    """The lowest minor that holds the bundle: 1.5 for a vertex representation set, 1.4 for a
+    CPCA one, 1.3 for
     indirect-light transfer, 1.2 for representation sets, 1.1 for a paged lightmap, else 1.0,
     so every older 1.x reader reads what it can draw (an older reader skips INDT and draws
     without the bounced light; one before 1.4 refuses the CPCA kind by name)."""
-    if bundle.representation_sets is not None and any(s.kind == "cpca" for s in bundle.representation_sets):
+    kinds = {s.kind for s in bundle.representation_sets or []}
+    if "vertex" in kinds:
+        return 5
+    if "cpca" in kinds:
         return 4
     if bundle.indirect is not None or bundle.indirect_pca is not None:
         return 3
@@ -344,10 +382,12 @@ def _set_chunks(sets: list) -> list[tuple]:
     for record, item in zip(records, sets):
         record["kind"] = {name: code for code, name in fmt.KIND_NAMES.items()}[item.kind]
         record["visibility_order"], record["components"] = item.visibility_order, item.components
-        record["width"], record["height"] = item.lightmap_size
+        # a vertex set's record names its vertex range where the others have their lightmap size
+        record["width"], record["height"] = ((item.first_vertex, item.vertex_count) if item.kind == "vertex"
+                                             else item.lightmap_size)
         record["pages"], record["clusters"] = item.pages, item.clusters
     chunks = [(b"REPS", fmt.RECORD, fmt.REPRESENTATION_SET_RECORD.itemsize, len(records), records.tobytes())]
-    textured = [item for item in sets if item.kind != "none"]
+    textured = [item for item in sets if item.validity is not None]
     mask = np.concatenate([item.validity.reshape(-1) for item in textured] or [np.zeros(0, bool)]).astype(np.uint8)
     chunks.append((b"VMSK", fmt.U8, 1, len(mask), _little_endian_bytes(mask)))
     raw = [item.visibility for item in sets if item.kind == "raw"]
@@ -366,6 +406,11 @@ def _set_chunks(sets: list) -> list[tuple]:
     if clusters:
         numbers = np.concatenate(clusters).astype(np.uint8)
         chunks.append((b"CLID", fmt.U8, 1, len(numbers), numbers.tobytes()))
+    vertex = [item.visibility for item in sets if item.kind == "vertex"]
+    if vertex:  # each vertex's coefficients in groups of four, vertex after vertex
+        groups = np.concatenate([vertex_groups(values) for values in vertex])
+        element = fmt.F16 if groups.dtype == np.float16 else fmt.F32
+        chunks.append((b"VTXV", element, 4, len(groups), _little_endian_bytes(groups)))
     return chunks
 
 

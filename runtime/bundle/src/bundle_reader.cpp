@@ -64,6 +64,7 @@ const KnownChunk kKnownChunks[] = {
     // Required exactly when the representation-sets flag is set (validate_layout).
     {chunk::representation_sets, {t(ElementType::record), 0}, sizeof(RepresentationSetRecord), false},
     {chunk::cpca_clusters, {t(ElementType::u8), 0}, 1, false},
+    {chunk::vertex_visibility, {t(ElementType::f16), t(ElementType::f32)}, 4, false},
     {chunk::indirect_transfer, {t(ElementType::f16), 0}, 4, false},
     {chunk::indirect_mean, {t(ElementType::f32), 0}, 27, false},
     {chunk::indirect_basis, {t(ElementType::f32), 0}, 27, false},
@@ -471,9 +472,9 @@ namespace {
 // A REPS record on its own (docs/bundle-format.md, "Representation set record").
 BundleResult check_set_record(std::size_t index, const RepresentationSetRecord& r) {
   const std::string which = "representation set " + std::to_string(index) + ": ";
-  if (r.kind < std::uint32_t(RepresentationKind::raw) || r.kind > std::uint32_t(RepresentationKind::cpca))
-    return fail(BundleStatus::invalid_contents,
-                which + "kind " + std::to_string(r.kind) + " is not 1 (raw), 2 (PCA), 3 (none) or 4 (CPCA)");
+  if (r.kind < std::uint32_t(RepresentationKind::raw) || r.kind > std::uint32_t(RepresentationKind::vertex))
+    return fail(BundleStatus::invalid_contents, which + "kind " + std::to_string(r.kind) +
+                                                    " is not 1 (raw), 2 (PCA), 3 (none), 4 (CPCA) or 5 (vertex)");
   if (r.reserved != 0) return fail(BundleStatus::invalid_contents, which + "reserved fields are not zero");
   const RepresentationKind kind = RepresentationKind(r.kind);
   if (kind == RepresentationKind::cpca && (r.clusters < 1 || r.clusters > kMaxCpcaClusters))
@@ -484,6 +485,16 @@ BundleResult check_set_record(std::size_t index, const RepresentationSetRecord& 
   if (kind == RepresentationKind::none) {
     if (r.visibility_order | r.components | r.width | r.height | r.pages)
       return fail(BundleStatus::invalid_contents, which + "a set of kind none has no order, components or texels");
+    return BundleResult{};
+  }
+  if (kind == RepresentationKind::vertex) {  // width and height hold its first vertex and vertex count
+    if (r.visibility_order < std::uint32_t(kMinVisibilityOrder) || r.visibility_order > kMaxVertexVisibilityOrder)
+      return fail(BundleStatus::invalid_contents, which + "visibility order " + std::to_string(r.visibility_order) +
+                                                      " outside 2.." + std::to_string(kMaxVertexVisibilityOrder) +
+                                                      " for a vertex set");
+    if (r.components != 0 || r.pages != 0)
+      return fail(BundleStatus::invalid_contents, which + "a vertex set has no components or pages");
+    if (r.height < 1) return fail(BundleStatus::invalid_contents, which + "a vertex set has at least one vertex");
     return BundleResult{};
   }
   if (r.visibility_order < std::uint32_t(kMinVisibilityOrder) || r.visibility_order > std::uint32_t(kMaxVisibilityOrder))
@@ -507,11 +518,11 @@ BundleResult check_set_record(std::size_t index, const RepresentationSetRecord& 
 // 2048 pages x 16384^2 texels x 16 layers = 2^43 rows, and 4096 sets 2^55: no overflow.
 // (A CPCA set of 256 clusters adds 256 x 64 x 64 basis rows: still far below 2^64.)
 struct SetRows {
-  std::uint64_t mask = 0, visibility = 0, mean = 0, basis = 0, weights = 0, clusters = 0;
+  std::uint64_t mask = 0, visibility = 0, mean = 0, basis = 0, weights = 0, clusters = 0, vertex = 0;
 
   SetRows& operator+=(const SetRows& o) {
     mask += o.mask, visibility += o.visibility, mean += o.mean, basis += o.basis, weights += o.weights;
-    clusters += o.clusters;
+    clusters += o.clusters, vertex += o.vertex;
     return *this;
   }
 };
@@ -519,6 +530,10 @@ struct SetRows {
 SetRows set_rows(const RepresentationSetRecord& r) {
   SetRows rows;
   if (RepresentationKind(r.kind) == RepresentationKind::none) return rows;
+  if (RepresentationKind(r.kind) == RepresentationKind::vertex) {  // no texels: L(N^2) rows a vertex
+    rows.vertex = layer_count(std::uint64_t(r.visibility_order) * r.visibility_order) * r.height;
+    return rows;
+  }
   const std::uint64_t texels = std::uint64_t(r.pages) * r.width * r.height;
   const std::uint64_t coefficients = std::uint64_t(r.visibility_order) * r.visibility_order;
   rows.mask = texels;
@@ -557,6 +572,7 @@ BundleResult BundleReader::read_representation_sets() {
     set.pca_basis_row = before.basis;
     set.pca_weights_row = before.weights;
     set.cluster_row = before.clusters;
+    set.vertex_row = before.vertex;
     before += set_rows(set.record);
     largest_order = std::max(largest_order, set.record.visibility_order);
     most_pages = std::max(most_pages, set.record.pages);
@@ -566,6 +582,30 @@ BundleResult BundleReader::read_representation_sets() {
                                                 "and pages 0 and the sets' largest order");
   sets_ = std::move(sets);
   set_pages_ = most_pages;
+  return BundleResult{};
+}
+
+// VTXV (1.5): present exactly with a vertex set, its rows the vertex sets' rows; each vertex
+// set's range among the bundle's vertices. (That its submeshes use only its vertices is a
+// content rule of SUBM, checked with INDX.)
+BundleResult BundleReader::validate_vertex_sets(std::uint64_t rows) const {
+  bool vertex = false;
+  for (std::size_t i = 0; i < sets_.size(); ++i) {
+    const RepresentationSetRecord& r = sets_[i].record;
+    if (RepresentationKind(r.kind) != RepresentationKind::vertex) continue;
+    vertex = true;
+    if (std::uint64_t(r.width) + r.height > vertex_count_)
+      return fail(BundleStatus::invalid_contents, "representation set " + std::to_string(i) + ": vertices " +
+                                                      std::to_string(r.width) + ".." +
+                                                      std::to_string(std::uint64_t(r.width) + r.height - 1) +
+                                                      " are not among the bundle's " + std::to_string(vertex_count_));
+  }
+  if (vertex && !has(chunk::vertex_visibility))
+    return fail(BundleStatus::missing_chunk, "a vertex representation set needs chunk VTXV");
+  if (!vertex && has(chunk::vertex_visibility))
+    return fail(BundleStatus::bad_chunk, "chunk VTXV without a vertex representation set");
+  if (vertex && entries_[find(chunk::vertex_visibility)].rows != rows)
+    return fail(BundleStatus::bad_chunk, "chunk VTXV does not match the representation sets");
   return BundleResult{};
 }
 
@@ -586,6 +626,7 @@ BundleResult BundleReader::validate_set_chunks() {
   }
   if (entries_[find(chunk::validity)].rows != total.mask)
     return fail(BundleStatus::bad_chunk, "chunk VMSK does not match the lightmap size");
+  if (BundleResult r = validate_vertex_sets(total.vertex); !r) return r;
 
   const bool has_raw = has(chunk::visibility_raw);
   if (has(chunk::indirect_transfer) || has(chunk::indirect_mean) || has(chunk::indirect_basis) ||
@@ -717,6 +758,7 @@ BundleResult BundleReader::check_contents(std::size_t index) const {
             return fail(BundleStatus::invalid_contents, "submesh " + std::to_string(i) + " names representation set " +
                                                             std::to_string(s.reserved) + ", but there are " +
                                                             std::to_string(sets_.size()));
+          if (BundleResult r = check_vertex_set_indices(i, s); !r) return r;
         } else if (s.reserved != 0) {
           return fail(BundleStatus::invalid_contents, "submesh " + std::to_string(i) + " reserved field is not zero");
         }
@@ -785,6 +827,7 @@ BundleResult BundleReader::check_contents(std::size_t index) const {
     case chunk::indirect_mean:
     case chunk::indirect_basis:
     case chunk::indirect_weights:
+    case chunk::vertex_visibility:
       if (!all_finite(data, e.size, e.element_type)) return fail(BundleStatus::invalid_contents, name + " has non-finite values");
       break;
     case chunk::cpca_clusters:
@@ -814,6 +857,25 @@ BundleResult BundleReader::check_contents(std::size_t index) const {
       break;
     default:
       break;
+  }
+  return BundleResult{};
+}
+
+// A submesh of a vertex set uses that set's vertices only: the renderer looks each vertex's
+// coefficients up by its number, so an index outside the range would read past the set's rows.
+BundleResult BundleReader::check_vertex_set_indices(std::uint64_t submesh, const SubmeshRecord& s) const {
+  const RepresentationSetRecord& set = sets_[s.reserved].record;
+  if (RepresentationKind(set.kind) != RepresentationKind::vertex || s.triangle_count == 0) return BundleResult{};
+  ChunkView indices;
+  if (BundleResult r = chunk(chunk::indices, &indices); !r) return r;
+  const std::uint64_t first = set.width, end = first + set.height;
+  for (std::uint64_t i = 3 * std::uint64_t(s.first_triangle); i < 3 * (std::uint64_t(s.first_triangle) + s.triangle_count); ++i) {
+    std::uint32_t value;
+    std::memcpy(&value, indices.data + 4 * i, 4);
+    if (value < first || value >= end)
+      return fail(BundleStatus::invalid_contents, "submesh " + std::to_string(submesh) +
+                                                      " uses a vertex outside the vertices " + std::to_string(first) +
+                                                      ".." + std::to_string(end - 1) + " of its vertex set");
   }
   return BundleResult{};
 }

@@ -23,6 +23,9 @@
 // which is the bilinear filtering of the reconstructed visibility (shading is linear in it):
 // weights of different clusters are never blended. Where the four texels share a cluster
 // (almost everywhere) that is the filtered weights with that cluster's vectors, as PCA.
+//   I = albedo / pi * Σ_i v_i LH_i(n),  v = Σ_corners b_c v_i(c)  vertex set (format 1.5): raw
+// visibility a vertex, interpolated across the triangle (perspective-correct barycentrics b),
+// drawn by the VERTEX_VISIBILITY variant of these shaders with the raw code.
 // n is the normal-mapped normal (glTF tangent space, +Y green); h(n) the clamped cosine of
 // order N_H = cosine_order (3, 5 or 7; order 3 for unshadowed). Debug methods write
 // interpolated attributes for the CPU reference.
@@ -32,6 +35,9 @@ in vec4 world_tangent;
 in vec2 material_uv;
 in vec2 lightmap_uv;
 flat in uint lightmap_page;  // of the triangle's provoking (last) vertex
+#ifdef VERTEX_VISIBILITY
+in vec4 vertex_visibility[VERTEX_VISIBILITY_LAYERS];
+#endif
 
 layout(location = 0) out vec4 radiance;
 
@@ -251,6 +257,16 @@ vec4 cpca_lookup(vec3 n, int pca_layer0) {
   return total;
 }
 
+// Coefficients 4g..4g+3 of the raw visibility: from the lightmap page's layers, or, in the
+// vertex-set variant, interpolated from the triangle's vertices.
+vec4 raw_visibility(int g, int visibility_layer0) {
+#ifdef VERTEX_VISIBILITY
+  return vertex_visibility[g];
+#else
+  return texture(visibility, vec3(lightmap_uv, float(visibility_layer0 + g)));
+#endif
+}
+
 // Percentage-closer filtering of the sun's shadow map: 3 x 3 bilinear comparisons one texel
 // apart (a 4 x 4 texel footprint), at the point moved along its geometric normal.
 float sun_shadow(vec3 geometric) {
@@ -305,7 +321,7 @@ void main() {
     vec2 lh_uv = lh_coordinates(lookup_normal);
     float sun_visible = 0.0;
     for (int g = 0; g < visibility_layers; ++g) {
-      vec4 v = texture(visibility, vec3(lightmap_uv, float(visibility_layer0 + g)));
+      vec4 v = raw_visibility(g, visibility_layer0);
       result.r += dot(v, texture(lh_table, vec3(lh_uv, float(g))));
       result.g += dot(v, texture(lh_table, vec3(lh_uv, float(lh_layers + g))));
       result.b += dot(v, texture(lh_table, vec3(lh_uv, float(2 * lh_layers + g))));

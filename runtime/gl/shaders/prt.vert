@@ -9,6 +9,18 @@ layout(location = 5) in uint page;  // lightmap page (VPAG; 0 for a one-page bun
 
 uniform mat4 view_projection;
 
+#ifdef VERTEX_VISIBILITY
+// A vertex representation set (format 1.5; the renderer compiles this variant for it): each
+// vertex's raw visibility, L = ceil(N^2 / 4) groups of four from vertex `vertex_first` on,
+// handed to the fragment stage to be interpolated across the triangle like any attribute.
+layout(std430, binding = 3) readonly buffer VertexVisibility {
+  vec4 vertex_visibility_data[];
+};
+uniform int vertex_first;
+uniform int visibility_layers;  // L of the set
+out vec4 vertex_visibility[VERTEX_VISIBILITY_LAYERS];
+#endif
+
 out vec3 world_position;
 out vec3 world_normal;
 out vec4 world_tangent;
@@ -23,5 +35,10 @@ void main() {
   material_uv = uv0;
   lightmap_uv = uv1;
   lightmap_page = page;
+#ifdef VERTEX_VISIBILITY
+  int first = (gl_VertexID - vertex_first) * visibility_layers;
+  for (int g = 0; g < VERTEX_VISIBILITY_LAYERS; ++g)
+    vertex_visibility[g] = g < visibility_layers ? vertex_visibility_data[first + g] : vec4(0.0);
+#endif
   gl_Position = view_projection * vec4(position, 1.0);
 }

@@ -3,6 +3,7 @@
 #include <glad/gl.h>
 
 #include "prt/clamped_cosine.h"
+#include "prt/half_float.h"
 #include "prt/sh.h"
 #include "prt/sky.h"
 #include "prt/limits.h"
@@ -67,6 +68,51 @@ unsigned compile(GLenum stage, const char* source, const std::string& defines = 
   return shader;
 }
 
+// The scene program: prt.vert and prt.frag with `defines` after their #version lines.
+unsigned link_scene_program(const std::string& defines) {
+  const unsigned vs = compile(GL_VERTEX_SHADER, shaders::vertex, defines);
+  const unsigned fs = compile(GL_FRAGMENT_SHADER, shaders::fragment, defines);
+  const unsigned program = glCreateProgram();
+  glAttachShader(program, vs);
+  glAttachShader(program, fs);
+  glLinkProgram(program);
+  glDeleteShader(vs);
+  glDeleteShader(fs);
+  GLint linked = 0;
+  glGetProgramiv(program, GL_LINK_STATUS, &linked);
+  if (!linked) {
+    char log[4096];
+    glGetProgramInfoLog(program, sizeof(log), nullptr, log);
+    glDeleteProgram(program);
+    throw std::runtime_error(std::string("shader link failed: ") + log);
+  }
+  return program;
+}
+
+// Uniforms of one program by name, set without binding it (GL 4.1 program uniforms), so
+// that a frame's values go to the scene program and its vertex-set variant alike.
+struct ProgramUniforms {
+  unsigned program;
+  GLint at(const char* name) const { return glGetUniformLocation(program, name); }
+  void integer(const char* name, int value) const { glProgramUniform1i(program, at(name), value); }
+  void real(const char* name, float value) const { glProgramUniform1f(program, at(name), value); }
+  void reals(const char* name, int count, const float* values) const {
+    glProgramUniform1fv(program, at(name), count, values);
+  }
+  void vec2s(const char* name, int count, const float* values) const {
+    glProgramUniform2fv(program, at(name), count, values);
+  }
+  void vec3s(const char* name, int count, const float* values) const {
+    glProgramUniform3fv(program, at(name), count, values);
+  }
+  void vec4s(const char* name, int count, const float* values) const {
+    glProgramUniform4fv(program, at(name), count, values);
+  }
+  void matrix(const char* name, const float* values) const {
+    glProgramUniformMatrix4fv(program, at(name), 1, GL_FALSE, values);
+  }
+};
+
 void check_gl(const char* during) {
   const GLenum error = glGetError();
   if (error != GL_NO_ERROR) throw std::runtime_error(std::string("OpenGL error 0x") + std::to_string(error) + " during " + during);
@@ -108,12 +154,22 @@ void check_drawable(const BundleReader& bundle) {
   const std::uint64_t coefficients = order * order;
   if (bundle.has_representation_sets()) {
     for (std::uint32_t fourcc : {chunk::validity, chunk::vertex_pages, chunk::visibility_raw, chunk::pca_mean,
-                                 chunk::pca_basis, chunk::pca_weights, chunk::cpca_clusters})
+                                 chunk::pca_basis, chunk::pca_weights, chunk::cpca_clusters, chunk::vertex_visibility})
       if (bundle.has(fourcc)) require(bundle, fourcc);
+    GLint max_block = 0;
+    glGetIntegerv(GL_MAX_SHADER_STORAGE_BLOCK_SIZE, &max_block);
     const std::vector<RepresentationSet>& sets = bundle.representation_sets();
     for (std::size_t i = 0; i < sets.size(); ++i) {
       const RepresentationSetRecord& r = sets[i].record;
       if (r.kind == std::uint32_t(RepresentationKind::none)) continue;
+      if (r.kind == std::uint32_t(RepresentationKind::vertex)) {  // float32 groups of four in a storage buffer
+        const std::uint64_t bytes = layer_count(std::uint64_t(r.visibility_order) * r.visibility_order) * r.height * 16;
+        if (bytes > std::uint64_t(std::uint32_t(max_block)))
+          throw std::invalid_argument("representation set " + std::to_string(i) + " has " + std::to_string(bytes) +
+                                      " bytes of vertex visibility, beyond this GL's storage-block limit of " +
+                                      std::to_string(max_block));
+        continue;
+      }
       const std::uint64_t values = r.kind == std::uint32_t(RepresentationKind::raw)
                                        ? std::uint64_t(r.visibility_order) * r.visibility_order
                                        : r.components;
@@ -213,23 +269,7 @@ Renderer::Renderer(int width, int height) : width_(width), height_(height) {
     throw std::invalid_argument("renderer size must be 1..8192 per side");
   if (!GLAD_GL_VERSION_4_5) throw std::runtime_error("the renderer needs an OpenGL 4.5 core context made current first");
   // The fragment shader's constants come from the C++ definitions (render_method.h, renderer.h).
-  const std::string fragment_defines =
-      render_method_glsl_defines() + "#define MAX_PCA_COMPONENTS " + std::to_string(kMaxPcaComponents) + "\n";
-  const unsigned vs = compile(GL_VERTEX_SHADER, shaders::vertex);
-  const unsigned fs = compile(GL_FRAGMENT_SHADER, shaders::fragment, fragment_defines);
-  program_ = glCreateProgram();
-  glAttachShader(program_, vs);
-  glAttachShader(program_, fs);
-  glLinkProgram(program_);
-  glDeleteShader(vs);
-  glDeleteShader(fs);
-  GLint linked = 0;
-  glGetProgramiv(program_, GL_LINK_STATUS, &linked);
-  if (!linked) {
-    char log[4096];
-    glGetProgramInfoLog(program_, sizeof(log), nullptr, log);
-    throw std::runtime_error(std::string("shader link failed: ") + log);
-  }
+  program_ = link_scene_program(scene_defines());
   {
     const unsigned depth_vs = compile(GL_VERTEX_SHADER, shaders::vertex);
     const unsigned depth_fs = compile(GL_FRAGMENT_SHADER, shaders::depth);
@@ -258,8 +298,21 @@ Renderer::Renderer(int width, int height) : width_(width), height_(height) {
   check_gl("renderer creation");
 }
 
+std::string Renderer::scene_defines() {
+  return render_method_glsl_defines() + "#define MAX_PCA_COMPONENTS " + std::to_string(kMaxPcaComponents) + "\n";
+}
+
+// The variant for vertex sets, made the first time a bundle has one (most bundles never need it).
+void Renderer::ensure_vertex_program() {
+  if (vertex_program_) return;
+  vertex_program_ = link_scene_program(scene_defines() + "#define VERTEX_VISIBILITY 1\n#define VERTEX_VISIBILITY_LAYERS " +
+                                       std::to_string(layer_count(std::uint64_t(kMaxVertexVisibilityOrder) *
+                                                                  kMaxVertexVisibilityOrder)) + "\n");
+}
+
 Renderer::~Renderer() {
   release_sets();
+  if (vertex_program_) glDeleteProgram(vertex_program_);
   release_lh_upload();
   sun_shadow_.reset();
   glDeleteProgram(depth_program_);
@@ -414,7 +467,27 @@ void Renderer::load_sets(const BundleReader& bundle) {
     resources.visibility_order = int(r.visibility_order);
     resources.components = int(r.components);
     const int coefficients = resources.visibility_order * resources.visibility_order;
-    if (resources.kind == RepresentationKind::raw) {
+    if (resources.kind == RepresentationKind::vertex) {
+      // float32 in the storage buffer whatever VTXV stores (float16 is widened here, once)
+      resources.layers_per_page = int(layer_count(std::uint64_t(coefficients)));
+      resources.first_vertex = int(r.width);
+      const ChunkView values = require(bundle, chunk::vertex_visibility);
+      const std::size_t count = std::size_t(r.height) * std::size_t(resources.layers_per_page) * 4;
+      std::vector<float> widened(count);
+      const std::uint8_t* start = slice(chunk::vertex_visibility, set.vertex_row);
+      if (values.element_type == ElementType::f16) {
+        for (std::size_t i = 0; i < count; ++i) {
+          std::uint16_t bits;
+          std::memcpy(&bits, start + 2 * i, 2);
+          widened[i] = half_to_float(bits);
+        }
+      } else {
+        std::memcpy(widened.data(), start, count * sizeof(float));
+      }
+      glCreateBuffers(1, &resources.vertex_buffer);
+      glNamedBufferStorage(resources.vertex_buffer, GLsizeiptr(count * sizeof(float)), widened.data(), 0);
+      ensure_vertex_program();
+    } else if (resources.kind == RepresentationKind::raw) {
       resources.layers_per_page = int(layer_count(std::uint64_t(coefficients)));
       make_layer_array(resources.texture, slice(chunk::visibility_raw, set.visibility_row),
                        require(bundle, chunk::visibility_raw).element_type, r.width, r.height,
@@ -459,6 +532,7 @@ void Renderer::release_sets() {
     if (set.texture) glDeleteTextures(1, &set.texture);
     if (set.cluster_texture) glDeleteTextures(1, &set.cluster_texture);
     if (set.pca_buffer) glDeleteBuffers(1, &set.pca_buffer);
+    if (set.vertex_buffer) glDeleteBuffers(1, &set.vertex_buffer);
   }
   sets_.clear();
 }
@@ -726,6 +800,61 @@ void Renderer::update_pca_buffer(unsigned buffer, int visibility_order, int vect
   glNamedBufferSubData(buffer, 0, GLsizeiptr(packed.size() * sizeof(float)), packed.data());
 }
 
+// The frame's uniforms of `program` (the scene program, or its vertex-set variant): the same
+// values for both, so that a per-mesh frame draws every set under one lighting and camera.
+void Renderer::set_frame_uniforms(unsigned program, RenderMethod method, bool shadow_mapped, bool bounced) {
+  const ProgramUniforms u{program};
+  u.integer("method", int(method));
+  u.matrix("view_projection", view_projection_);
+  u.integer("visibility_order", visibility_order_);
+  u.integer("pca_components", pca_components_);
+  u.integer("lh_resolution", lh_table_->layout().resolution);
+  u.integer("lh_layout", int(lh_parameterization_));  // the shader's numbering
+  const int lh_layers = int(layer_count(std::uint64_t(visibility_order_) * visibility_order_));
+  u.integer("lh_layers", lh_layers);
+  u.integer("visibility_layers", lh_layers);
+  u.integer("representation_set", 0);
+  u.integer("sun_enabled", sun_enabled_ ? 1 : 0);
+  u.vec3s("sun_direction", 1, sun_direction_.data());
+  u.vec3s("sun_irradiance", 1, sun_irradiance_.data());
+  u.vec4s("sun_visibility", 16, sun_visibility_sh(visibility_order_));
+  u.integer("sun_shadow_mapped", shadow_mapped ? 1 : 0);
+  if (shadow_mapped) {
+    u.matrix("sun_light_matrix", sun_shadow_->light_matrix());
+    u.real("sun_shadow_normal_offset", sun_shadow_->normal_offset());
+  }
+  u.integer("base_level_only", base_level_only_ ? 1 : 0);
+  u.vec3s("irradiance_light", 9, irradiance_);
+  u.integer("indirect_enabled", bounced ? 1 : 0);
+  if (bounced) {
+    // the bounced light sees the whole lighting: the SH and, when it is separate, the sun
+    float light[27];
+    std::copy(irradiance_, irradiance_ + 27, light);
+    if (sun_enabled_) {
+      double y[9];
+      sh_evaluate<double>(3, sun_direction_[0], sun_direction_[1], sun_direction_[2], y);
+      for (int j = 0; j < 9; ++j)
+        for (int c = 0; c < 3; ++c) light[3 * j + c] += float(sun_irradiance_[std::size_t(c)] * y[j]);
+    }
+    u.vec3s("indirect_light", 9, light);
+    u.integer("indirect_components", indirect_components_);
+    if (indirect_components_ > 0) {
+      // d_m,c = Σ_j L'_cj v_m,(9c + j) for the mean (m = 0) and each basis row
+      std::vector<float> vectors(std::size_t(indirect_components_ + 1) * 3, 0.0f);
+      for (int m = 0; m <= indirect_components_; ++m)
+        for (int c = 0; c < 3; ++c) {
+          double sum = 0.0;
+          for (int j = 0; j < 9; ++j)
+            sum += double(light[3 * j + c]) * indirect_mean_basis_[std::size_t(m) * 27 + std::size_t(9 * c + j)];
+          vectors[std::size_t(m) * 3 + std::size_t(c)] = float(sum);
+        }
+      u.vec3s("indirect_vectors", indirect_components_ + 1, vectors.data());
+    }
+  }
+  u.integer("cosine_order", cosine_order_);
+  u.reals("cosine_scale", int(cosine_scales_.size()), cosine_scales_.data());
+}
+
 void Renderer::render(RenderMethod method) {
   if (!lh_table_) throw std::runtime_error("render: load a bundle first");
   const bool needs_raw =
@@ -752,61 +881,14 @@ void Renderer::render(RenderMethod method) {
   const float clear[4] = {0, 0, 0, 0};
   glClearBufferfv(GL_COLOR, 0, clear);
   glClear(GL_DEPTH_BUFFER_BIT);
-  glUseProgram(program_);
-  glBindVertexArray(vertex_array_);
-  glUniform1i(glGetUniformLocation(program_, "method"), int(method));
-  glUniformMatrix4fv(glGetUniformLocation(program_, "view_projection"), 1, GL_FALSE, view_projection_);
-  glUniform1i(glGetUniformLocation(program_, "visibility_order"), visibility_order_);
-  glUniform1i(glGetUniformLocation(program_, "pca_components"), pca_components_);
-  glUniform1i(glGetUniformLocation(program_, "lh_resolution"), lh_table_->layout().resolution);
-  glUniform1i(glGetUniformLocation(program_, "lh_layout"), int(lh_parameterization_));  // the shader's numbering
-  const int lh_layers = int(layer_count(std::uint64_t(visibility_order_) * visibility_order_));
-  glUniform1i(glGetUniformLocation(program_, "lh_layers"), lh_layers);
-  glUniform1i(glGetUniformLocation(program_, "visibility_layers"), lh_layers);
-  glUniform1i(glGetUniformLocation(program_, "representation_set"), 0);
-  glUniform1i(glGetUniformLocation(program_, "sun_enabled"), sun_enabled_ ? 1 : 0);
-  glUniform3fv(glGetUniformLocation(program_, "sun_direction"), 1, sun_direction_.data());
-  glUniform3fv(glGetUniformLocation(program_, "sun_irradiance"), 1, sun_irradiance_.data());
-  glUniform4fv(glGetUniformLocation(program_, "sun_visibility"), 16, sun_visibility_sh(visibility_order_));
-  glUniform1i(glGetUniformLocation(program_, "sun_shadow_mapped"), shadow_mapped ? 1 : 0);
-  if (shadow_mapped) {
-    glUniformMatrix4fv(glGetUniformLocation(program_, "sun_light_matrix"), 1, GL_FALSE, sun_shadow_->light_matrix());
-    glUniform1f(glGetUniformLocation(program_, "sun_shadow_normal_offset"), sun_shadow_->normal_offset());
-    glBindTextureUnit(5, sun_shadow_->texture());
-  }
-  glUniform1i(glGetUniformLocation(program_, "base_level_only"), base_level_only_ ? 1 : 0);
-  glUniform3fv(glGetUniformLocation(program_, "irradiance_light"), 9, irradiance_);
   const bool bounced = indirect() && (method == RenderMethod::raw || method == RenderMethod::pca ||
                                       method == RenderMethod::classic_prt || method == RenderMethod::unoccluded);
-  glUniform1i(glGetUniformLocation(program_, "indirect_enabled"), bounced ? 1 : 0);
-  if (bounced) {
-    // the bounced light sees the whole lighting: the SH and, when it is separate, the sun
-    float light[27];
-    std::copy(irradiance_, irradiance_ + 27, light);
-    if (sun_enabled_) {
-      double y[9];
-      sh_evaluate<double>(3, sun_direction_[0], sun_direction_[1], sun_direction_[2], y);
-      for (int j = 0; j < 9; ++j)
-        for (int c = 0; c < 3; ++c) light[3 * j + c] += float(sun_irradiance_[std::size_t(c)] * y[j]);
-    }
-    glUniform3fv(glGetUniformLocation(program_, "indirect_light"), 9, light);
-    glUniform1i(glGetUniformLocation(program_, "indirect_components"), indirect_components_);
-    if (indirect_components_ > 0) {
-      // d_m,c = Σ_j L'_cj v_m,(9c + j) for the mean (m = 0) and each basis row
-      std::vector<float> vectors(std::size_t(indirect_components_ + 1) * 3, 0.0f);
-      for (int m = 0; m <= indirect_components_; ++m)
-        for (int c = 0; c < 3; ++c) {
-          double sum = 0.0;
-          for (int j = 0; j < 9; ++j)
-            sum += double(light[3 * j + c]) * indirect_mean_basis_[std::size_t(m) * 27 + std::size_t(9 * c + j)];
-          vectors[std::size_t(m) * 3 + std::size_t(c)] = float(sum);
-        }
-      glUniform3fv(glGetUniformLocation(program_, "indirect_vectors"), indirect_components_ + 1, vectors.data());
-    }
-    glBindTextureUnit(6, indirect_texture_);
-  }
-  glUniform1i(glGetUniformLocation(program_, "cosine_order"), cosine_order_);
-  glUniform1fv(glGetUniformLocation(program_, "cosine_scale"), GLsizei(cosine_scales_.size()), cosine_scales_.data());
+  set_frame_uniforms(program_, method, shadow_mapped, bounced);
+  if (vertex_program_ && method == RenderMethod::per_mesh) set_frame_uniforms(vertex_program_, method, shadow_mapped, false);
+  if (shadow_mapped) glBindTextureUnit(5, sun_shadow_->texture());
+  if (bounced) glBindTextureUnit(6, indirect_texture_);
+  glUseProgram(program_);
+  glBindVertexArray(vertex_array_);
   glBindTextureUnit(2, visibility_texture_);
   glBindTextureUnit(3, lh_texture_);
   glBindTextureUnit(4, pca_texture_);
@@ -814,20 +896,30 @@ void Renderer::render(RenderMethod method) {
     if (cosine_order_ == 3) glBindBufferBase(GL_UNIFORM_BUFFER, 0, pca_buffer_);
     else glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, pca_buffer_);
   }
+  unsigned current = program_;
   for (const Submesh& s : submeshes_) {
     if (method == RenderMethod::per_mesh) {
-      // this submesh's set: its lightmap, its representation, its PCA lighting vectors
+      // this submesh's set: its lightmap (or vertices), its representation, its PCA lighting vectors
       const SetResources& set = sets_[s.representation_set];
-      const int drawn = set.kind == RepresentationKind::raw    ? int(RenderMethod::raw)
+      const unsigned program = set.kind == RepresentationKind::vertex ? vertex_program_ : program_;
+      if (program != current) glUseProgram(current = program);
+      const ProgramUniforms uniforms{program};
+      const int drawn = set.kind == RepresentationKind::raw || set.kind == RepresentationKind::vertex
+                            ? int(RenderMethod::raw)
                         : set.kind == RepresentationKind::pca  ? int(RenderMethod::pca)
                         : set.kind == RepresentationKind::cpca ? kCpcaSetShaderCode
                                                                : int(RenderMethod::unoccluded);
-      glUniform1i(glGetUniformLocation(program_, "method"), drawn);
-      glUniform1i(glGetUniformLocation(program_, "visibility_order"), set.visibility_order);
-      glUniform1i(glGetUniformLocation(program_, "visibility_layers"), set.layers_per_page);
-      glUniform1i(glGetUniformLocation(program_, "pca_components"), set.components);
-      glUniform4fv(glGetUniformLocation(program_, "sun_visibility"), 16, sun_visibility_sh(set.visibility_order));
-      glBindTextureUnit(set.kind == RepresentationKind::raw ? 2 : 4, set.texture);
+      uniforms.integer("method", drawn);
+      uniforms.integer("visibility_order", set.visibility_order);
+      uniforms.integer("visibility_layers", set.layers_per_page);
+      uniforms.integer("pca_components", set.components);
+      uniforms.vec4s("sun_visibility", 16, sun_visibility_sh(set.visibility_order));
+      if (set.kind == RepresentationKind::vertex) {
+        uniforms.integer("vertex_first", set.first_vertex);
+        glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 3, set.vertex_buffer);
+      } else {
+        glBindTextureUnit(set.kind == RepresentationKind::raw ? 2 : 4, set.texture);
+      }
       if (set.kind == RepresentationKind::cpca) {
         glBindTextureUnit(7, set.cluster_texture);
         glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 2, set.pca_buffer);
@@ -836,8 +928,8 @@ void Renderer::render(RenderMethod method) {
         else glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, set.pca_buffer);
       }
     }
-    glUniform1i(glGetUniformLocation(program_, "representation_set"), int(s.representation_set));
-    draw_submesh(s);
+    ProgramUniforms{current}.integer("representation_set", int(s.representation_set));
+    draw_submesh(s, current);
   }
   if (environment_ && int(method) < int(RenderMethod::uv0)) {  // the shading methods, not the debug outputs
     float inverse[16];
@@ -856,15 +948,16 @@ void Renderer::render(RenderMethod method) {
   check_gl("render");
 }
 
-void Renderer::draw_submesh(const Submesh& s) {
+void Renderer::draw_submesh(const Submesh& s, unsigned program) {
   const MaterialRecord& m = materials_[s.material];
-  glUniform1i(glGetUniformLocation(program_, "material_index"), int(s.material));
-  glUniform4fv(glGetUniformLocation(program_, "albedo_colour"), 1, m.albedo);
-  glUniform2fv(glGetUniformLocation(program_, "uv_scale"), 1, m.uv_scale);
-  glUniform2fv(glGetUniformLocation(program_, "uv_offset"), 1, m.uv_offset);
-  glUniform1i(glGetUniformLocation(program_, "has_albedo_map"), m.albedo_texture >= 0);
-  glUniform1i(glGetUniformLocation(program_, "has_normal_map"), m.normal_texture >= 0);
-  glUniform1f(glGetUniformLocation(program_, "normal_strength"), m.normal_strength);
+  const ProgramUniforms u{program};
+  u.integer("material_index", int(s.material));
+  u.vec4s("albedo_colour", 1, m.albedo);
+  u.vec2s("uv_scale", 1, m.uv_scale);
+  u.vec2s("uv_offset", 1, m.uv_offset);
+  u.integer("has_albedo_map", m.albedo_texture >= 0);
+  u.integer("has_normal_map", m.normal_texture >= 0);
+  u.real("normal_strength", m.normal_strength);
   glBindTextureUnit(0, m.albedo_texture >= 0 ? textures_[std::size_t(m.albedo_texture)] : 0);
   glBindTextureUnit(1, m.normal_texture >= 0 ? textures_[std::size_t(m.normal_texture)] : 0);
   glDrawElements(GL_TRIANGLES, GLsizei(s.index_count), GL_UNSIGNED_INT,

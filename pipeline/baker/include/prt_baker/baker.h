@@ -108,6 +108,24 @@ struct BakeProgress {
 // Throws std::invalid_argument for bad input, std::runtime_error for Embree errors.
 BakeResult bake_visibility(const TriangleMesh& mesh, const BakeSettings& settings, BakeProgress* progress = nullptr);
 
+// Visibility at given points, for a vertex representation set (format 1.5: raw visibility a
+// vertex, interpolated across each triangle): at point p with normal n, the SH projection of
+// binary visibility the lightmap bake computes at a texel sample, v_i = (2 pi / n) Σ_k V(w_k)
+// y_i(w_k), from p offset along n, with the point's own ray sequence (point number p, `seed`)
+// and adaptive counts under noise_tolerance. Of `settings` it reads visibility_order,
+// rays_per_texel (rays per point), seed, noise_tolerance, bias_scale, threads and
+// embree_config. No placement or classification: a point has no texel footprint to push out
+// of geometry and no neighbours to dilate from. The mesh needs no lightmap UVs. Progress:
+// points done (phase 3), then phase 5. Same inputs give the same bits for any thread count.
+struct PointBakeResult {
+  int coefficient_count = 0;
+  std::vector<float> coefficients;  // count x N^2
+  std::uint64_t occlusion_rays = 0;
+  double seconds = 0;
+};
+PointBakeResult bake_point_visibility(const TriangleMesh& mesh, const float* positions, const float* normals,
+                                      std::size_t count, const BakeSettings& settings, BakeProgress* progress = nullptr);
+
 // Raw throughput reference for the benchmark: the same rays as the occlusion pass
 // (same samples, directions, offsets and tiles, in the same 16-wide rtcOccluded16
 // packets), traced and counted, nothing else. Returns rays per second; `rays` receives the count.

@@ -1,4 +1,4 @@
-// The .prtb bundle format, version 1.2: constants and record layouts.
+// The .prtb bundle format, version 1.5: constants and record layouts.
 //
 // docs/bundle-format.md is the specification; this header and
 // pipeline/prt/bundle/format.py are its two encodings. All fields are little-endian and
@@ -16,7 +16,7 @@ static_assert(__BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__, "the bundle reader maps
 
 inline constexpr unsigned char kBundleMagic[8] = {'P', 'R', 'T', 'B', '\r', '\n', 0x1a, '\n'};
 inline constexpr std::uint16_t kBundleVersionMajor = 1;
-inline constexpr std::uint16_t kBundleVersionMinor = 2;
+inline constexpr std::uint16_t kBundleVersionMinor = 5;
 inline constexpr std::size_t kBundleHeaderSize = 64;
 inline constexpr std::size_t kChunkEntrySize = 48;
 inline constexpr std::uint64_t kChunkAlignment = 64;
@@ -79,6 +79,7 @@ inline constexpr std::uint32_t pca_weights = make_fourcc("PCAW");
 inline constexpr std::uint32_t vertex_pages = make_fourcc("VPAG");
 inline constexpr std::uint32_t representation_sets = make_fourcc("REPS");
 inline constexpr std::uint32_t cpca_clusters = make_fourcc("CLID");  // 1.4: a CPCA set's cluster a texel
+inline constexpr std::uint32_t vertex_visibility = make_fourcc("VTXV");  // 1.5: a vertex set's coefficients a vertex
 inline constexpr std::uint32_t indirect_transfer = make_fourcc("INDT");  // 1.3: bounced light, 27 float16 a texel
 inline constexpr std::uint32_t indirect_mean = make_fourcc("INDM");      // 1.3: or PCA-compressed: mean,
 inline constexpr std::uint32_t indirect_basis = make_fourcc("INDB");     // basis (M x 27)
@@ -120,19 +121,22 @@ struct SubmeshRecord {
   std::uint32_t reserved;  // 1.2 with representation sets: the submesh's set index
 };
 
-enum class RepresentationKind : std::uint32_t { raw = 1, pca = 2, none = 3, cpca = 4 };
+enum class RepresentationKind : std::uint32_t { raw = 1, pca = 2, none = 3, cpca = 4, vertex = 5 };
 
 // A CPCA cluster number is one byte a texel (chunk CLID).
 inline constexpr std::uint32_t kMaxCpcaClusters = 256;
+// A vertex set's coefficients reach the fragment shader as interpolated vertex outputs: order 6
+// is 36 of the 64 components OpenGL 4.5 guarantees, beside the 16 the other attributes use.
+inline constexpr std::uint32_t kMaxVertexVisibilityOrder = 6;
 
 // One record of REPS (1.2): a lightmap of its own with raw, PCA, clustered PCA (1.4) or no
-// visibility.
+// visibility, or raw visibility a vertex of a range of the bundle's vertices (1.5).
 struct RepresentationSetRecord {
   std::uint32_t kind;              // RepresentationKind
-  std::uint32_t visibility_order;  // 2..8 for raw, PCA and CPCA, 0 for none
+  std::uint32_t visibility_order;  // 2..8 for raw, PCA and CPCA, 2..6 for vertex, 0 for none
   std::uint32_t components;        // 1..64 for PCA and CPCA, 0 otherwise
-  std::uint32_t width, height;     // 1..16384 for raw, PCA and CPCA, 0 for none
-  std::uint32_t pages;             // 1..2048 for raw, PCA and CPCA, 0 for none
+  std::uint32_t width, height;     // 1..16384 for raw, PCA and CPCA, 0 for none; vertex: first vertex, vertex count
+  std::uint32_t pages;             // 1..2048 for raw, PCA and CPCA, 0 for none and vertex
   std::uint32_t clusters;          // 1..256 for CPCA (1.4; reserved zero before), 0 otherwise
   std::uint32_t reserved;
 };

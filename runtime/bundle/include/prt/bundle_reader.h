@@ -7,7 +7,7 @@
 // element type and columns, and every shape relation (vertex counts agree, lightmap
 // size against the mask and visibility rows, PCA shapes). The small LMAP record is read
 // then, and with representation sets (1.2) the REPS records, whose kinds and sizes place
-// every set's rows in VMSK, VISR and the PCA chunks. Each chunk's CRC and contents (index
+// every set's rows in VMSK, VISR, the PCA chunks and VTXV. Each chunk's CRC and contents (index
 // ranges, submesh ranges and sets, texture records and references, mask values, UTF-8
 // metadata) are verified on first access, once, so opening a large bundle costs
 // microseconds and nothing is copied.
@@ -73,6 +73,7 @@ struct RepresentationSet {
   std::uint64_t pca_basis_row = 0;    // PCAB: M * N^2 per PCA set, K * M * N^2 per CPCA set
   std::uint64_t pca_weights_row = 0;  // PCAW: P * L(M) * H * W per PCA or CPCA set
   std::uint64_t cluster_row = 0;      // CLID: P * H * W per CPCA set
+  std::uint64_t vertex_row = 0;       // VTXV: C * L(N^2) per vertex set (1.5)
 };
 
 // The four-cc as printable text ("VPOS", or hex for unprintable bytes).
@@ -125,6 +126,8 @@ class BundleReader {
   BundleResult validate_indirect(bool paged, std::uint64_t texels) const;
   BundleResult read_representation_sets();
   BundleResult validate_set_chunks();
+  BundleResult validate_vertex_sets(std::uint64_t rows) const;
+  BundleResult check_vertex_set_indices(std::uint64_t submesh, const SubmeshRecord& record) const;
   BundleResult check_contents(std::size_t index) const;
   int find(std::uint32_t fourcc) const;
   ChunkView view_of(std::size_t index) const;

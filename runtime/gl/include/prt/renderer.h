@@ -161,6 +161,8 @@ class Renderer {
     int clusters = 0;                      // CPCA: K
     unsigned texture = 0, pca_buffer = 0;
     unsigned cluster_texture = 0;          // CPCA: R8UI, a cluster number a texel, a layer a page
+    unsigned vertex_buffer = 0;            // vertex set: float32 groups of four a vertex (storage buffer 3)
+    int first_vertex = 0;                  // vertex set: the vertex its buffer starts at
     std::vector<float> pca_vectors_input;  // (M + 1) x N^2: mean, then the basis; CPCA: that per cluster
   };
   void upload_lh_table();
@@ -173,7 +175,10 @@ class Renderer {
   void update_pca_buffer(unsigned buffer, int visibility_order, int vector_count, const std::vector<float>& input);
   void update_sun_buffers();
   const float* sun_visibility_sh(int visibility_order) const;
-  void draw_submesh(const Submesh& submesh);
+  void draw_submesh(const Submesh& submesh, unsigned program);
+  void set_frame_uniforms(unsigned program, RenderMethod method, bool shadow_mapped, bool bounced);
+  static std::string scene_defines();
+  void ensure_vertex_program();
   void draw_sun_shadow_map();
 
   int width_, height_;
@@ -183,6 +188,7 @@ class Renderer {
   std::array<float, 3> eye_{0, 1.5f, 4};
   std::array<float, 3> bounds_centre_{0, 0, 0};
   float bounds_radius_ = 1.0f;  // the bounding sphere the sun's shadow map is fitted to
+  unsigned vertex_program_ = 0;  // the scene program's variant for vertex sets (VERTEX_VISIBILITY), made when needed
   unsigned program_ = 0, framebuffer_ = 0, colour_ = 0, depth_ = 0, vertex_array_ = 0;
   unsigned buffers_[7] = {0, 0, 0, 0, 0, 0, 0};  // five attributes, indices, lightmap pages
   unsigned visibility_texture_ = 0, lh_texture_ = 0, pca_texture_ = 0, pca_buffer_ = 0, indirect_texture_ = 0;
