@@ -9,7 +9,7 @@ precision plus the measured table error; a constant white environment on an unoc
 flat plane renders as its albedo; SH-rotated lighting renders like lighting projected from
 the rotated source; corrupt or newer bundles raise BundleError with the reason; a paged
 lightmap draws each triangle from its own page; a bundle of mixed representations (format
-1.2) draws each submesh in its own set's."""
+1.2) draws each submesh in its own set's, visibility a vertex (1.5) included."""
 
 from __future__ import annotations
 
@@ -449,6 +449,72 @@ def test_per_mesh_draws_each_set_in_its_representation(renderer, scene, tmp_path
     np.testing.assert_array_equal(image[drawn & (set_of_pixel == 1)], whole["pca"][drawn & (set_of_pixel == 1)])
     np.testing.assert_array_equal(image[drawn & (set_of_pixel == 2)],
                                   whole["unoccluded"][drawn & (set_of_pixel == 2)])
+
+
+def _vertex_copy(bundle, order, coefficients_of):
+    """`bundle` as format 1.5 with two sets: the floor (submesh 0) a vertex set of order
+    `order` over the vertices its triangles use, coefficients_of(positions) at each (float32),
+    every other submesh the bundle's raw lightmap."""
+    first, count = (int(v) for v in bundle.submeshes[0].tolist()[:2])
+    used = bundle.indices[first:first + count]
+    low, high = int(used.min()), int(used.max())
+    values = coefficients_of(bundle.positions[low:high + 1].astype(np.float64)).astype(np.float32)
+    submeshes = submesh_records([(*record.tolist()[:3], int(number > 0))
+                                 for number, record in enumerate(bundle.submeshes)])
+    sets = [RepresentationSet("vertex", order, visibility=values, first_vertex=low),
+            RepresentationSet("raw", order, bundle.validity[None],
+                              visibility=np.ascontiguousarray(bundle.visibility[None]))]
+    return dataclasses.replace(bundle, submeshes=submeshes, visibility=None, pca=None, validity=None,
+                               visibility_order=order, page=np.zeros(len(bundle.positions), np.uint16),
+                               representation_sets=sets)
+
+
+def test_vertex_set_interpolates_visibility_across_triangles(renderer, scene, tmp_path):
+    """A vertex set (format 1.5) draws ρ/π Σ_i v_i(x) LH_i(n) with v the perspective-correct
+    interpolation of its vertices' coefficients. The coefficients are an affine function of
+    position, v(p) = a + B p, so the interpolation at any pixel is exactly v at the pixel's
+    interpolated position (the renderer's own "position" output): a vertex read from the
+    wrong row, a group out of place or a wrong first vertex breaks that (rolling the rows by
+    one vertex fails it). The raw set beside it (a second program in the same frame) still
+    equals its formula; both within the bounds of test_methods_match_cpu_evaluation, plus
+    float32 interpolation (1e-5 of |a| + |B p|)."""
+    order, path, bundle = scene
+    rng = np.random.default_rng(order)
+    count = order * order
+    offset = rng.uniform(-0.6, 0.6, count)
+    offset[0] = 2.5
+    slope = rng.uniform(-0.5, 0.5, (count, 3))
+    file = tmp_path / "vertex.prtb"
+    write_bundle(file, _vertex_copy(bundle, order, lambda p: offset + p @ slope.T))
+    assert read_bundle(file).metadata["format_version"] == "1.5"
+    lighting = sun_lighting(order + 2)
+    setup_view(renderer, file, lighting)
+    assert renderer.default_method == "per_mesh"
+    rows, columns = interior_pixels(renderer)
+    attributes = attributes_at(renderer, rows, columns)
+    which = np.round(attributes["material"][:, 1]).astype(int)
+    assert set(which) == {0, 1}
+    position = renderer.render_image("position")[rows, columns, :3].astype(np.float64)
+    evaluation = Evaluation(bundle, attributes)
+    full = IndependentLhTable(order, 3, lighting)
+    magnitude = np.abs(offset) + np.abs(position) @ np.abs(slope).T
+    visibility = {0: offset + position @ slope.T,
+                  1: uv_lookup(bundle.visibility.astype(np.float64), evaluation.lightmap_uv, wrap=False)}
+    table_bound = full.lookup(evaluation.shading, full.bound)
+    lh = np.abs(evaluation.lh_table(full))
+    gpu = renderer.render_image("per_mesh")[rows, columns].astype(np.float64)
+    for number, values in visibility.items():
+        def formula(e, values=values):
+            return e.albedo / np.pi * np.einsum("pi,pic->pc", values, e.lh_table(full))
+        cpu = formula(evaluation)
+        interpolation = 1e-5 * magnitude if number == 0 else np.zeros_like(values)
+        bound = (ALBEDO_STEP * evaluation.textured[:, None] * np.abs(cpu / np.maximum(evaluation.albedo, 1e-12))
+                 + evaluation.tilt_spread(formula, NORMAL_TILT)
+                 + evaluation.albedo / np.pi * np.einsum("pi,pic->pc", np.abs(values), table_bound)
+                 + evaluation.albedo / np.pi * np.einsum("pi,pic->pc", interpolation, lh)
+                 + 1e-5 * np.abs(cpu) + 1e-6)
+        error = np.abs(gpu - cpu)[which == number]
+        assert np.all(error <= bound[which == number]), (number, float(error.max()))
 
 
 CPCA_CLUSTERS, CPCA_COMPONENTS = 3, 4
