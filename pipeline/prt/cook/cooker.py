@@ -57,7 +57,7 @@ class CookSummary:
     selection: dict | None = None  # the representation chosen against the budget (selection.py), if asked
     adaptive_rays: tuple | None = None  # rays_per_texel = "auto": (occlusion rays traced, covered texels x the most)
     representation_sets: list | None = None  # representation = "per_mesh": each set's META record (mesh_sets.py)
-    set_rays: int = 0  # rays the sets' own bakes traced (included in rays_traced)
+    set_rays: int = 0  # rays the sets' own bakes (and a vertex set's) traced (included in rays_traced)
     raw_order_6_bytes: int = 0  # the reference lightmap's visibility at raw order 6, to compare the sets with
 
     @property
@@ -92,7 +92,9 @@ class CookSummary:
                                    f"{'es' if len(item['meshes']) > 1 else ''}"
                                    + (f", {item['lightmap'][0]}x{item['lightmap'][1]}"
                                       f"{' x ' + str(item['pages']) if item['pages'] > 1 else ''}"
-                                      if item["pages"] else "") for item in self.representation_sets)
+                                      if item.get("pages") else "")
+                                   + (f", {item['vertices']:,} vertices" if item["kind"] == "vertex" else "")
+                                   for item in self.representation_sets)
                        + f"), {stored:,} bytes of visibility (raw order 6 in the scene's lightmap: "
                        f"{self.raw_order_6_bytes:,}); the sets' bakes traced {self.set_rays:,} rays")
         if self.adaptive_rays is not None:
@@ -685,6 +687,37 @@ def _sets_stage(manifest: Manifest, cache: StageCache, imported: ImportedMesh, s
     return CookedSets(sets, summaries, geometry, submeshes, bakes, rays)
 
 
+def _vertex_sets_stage(manifest: Manifest, cache: StageCache, imported: ImportedMesh, unwrapped: UnwrappedMesh,
+                       baked: BakedLightmap, vertex_triangles: np.ndarray, jobs: int, quiet: bool,
+                       cancel) -> CookedSets:
+    """The lightmap (raw or PCA, as the manifest stores it) and the vertex set of the meshes
+    stored at their vertices (vertex_sets.py): two representation sets, lightmap first."""
+    from . import mesh_sets, vertex_sets
+    from .selection import mesh_label
+
+    dtype = np.float16 if manifest.storage == "float16" else np.float32
+    lightmap_entries = tuple(sorted(set(int(n) for n in np.unique(unwrapped.triangle_entry))))
+    vertex_entries = tuple(sorted(set(int(n) for n in np.unique(imported.entry[vertex_triangles]))))
+    kind = "pca" if manifest.pca_components else "raw"
+    plans = [mesh_sets.SetPlan(kind, manifest.visibility_order, manifest.pca_components, lightmap_entries),
+             mesh_sets.SetPlan("vertex", vertex_sets.vertex_order(manifest), 0, vertex_entries)]
+    width, height = unwrapped.resolution
+    pieces = [mesh_sets.SetGeometry(
+        positions=unwrapped.positions, normals=unwrapped.normals, tangents=unwrapped.tangents, uv0=unwrapped.uv0,
+        uv1=unwrapped.uv1, page=unwrapped.page, indices=unwrapped.indices,
+        triangle_material=unwrapped.triangle_material), mesh_sets.unlit_geometry(imported, vertex_triangles)]
+    lightmap = _set_representation(cache, plans[0], baked, width, height, dtype)
+    vertices, vertex_stats = vertex_sets.bake_vertices(manifest, cache, imported, vertex_triangles, jobs, quiet,
+                                                       cancel)
+    vertices.first_vertex = len(pieces[0].positions)  # the vertex set's vertices follow the lightmap's
+    sets = [lightmap, vertices]
+    summaries = [mesh_sets.set_summary(plan, item, manifest.meshes, mesh_label, np.dtype(dtype).itemsize)
+                 for plan, item in zip(plans, sets)]
+    geometry, submeshes = mesh_sets.merged_geometry(pieces)
+    return CookedSets(sets, summaries, geometry, submeshes, [baked.stats, vertex_stats],
+                      vertex_stats["occlusion_rays"])
+
+
 def _set_representation(cache: StageCache, plan, baked: BakedLightmap, width: int, height: int,
                         dtype) -> RepresentationSet:
     """A set's bake as stored: raw in the storage precision, or its own PCA (cached)."""
@@ -1066,11 +1099,28 @@ def cook(manifest_path, output, *, jobs: int = 0, force: bool = False, quiet: bo
     if manifest.uv_source != "texcoord1":
         atlas_process.shared().prewarm()  # the xatlas child imports while the meshes load
     imported = timed("import", _import_stage, manifest, cache, hashes, external, plan)
-    unwrapped = timed("unwrap", _unwrap_stage, manifest, cache, imported, quiet, texture_memory)
-    baked = timed("bake", _bake_stage, manifest, cache, unwrapped, jobs, quiet, texture_memory, check, scheduler)
+    from . import vertex_sets
+
+    at_vertices = vertex_sets.entries_at_vertices(manifest, imported)
+    if at_vertices:  # the lightmap holds the other meshes; the vertex meshes occlude its bake
+        vertex_triangles = np.flatnonzero(np.isin(imported.entry, at_vertices))
+        lightmap_triangles = np.flatnonzero(~np.isin(imported.entry, at_vertices))
+        lightmapped = vertex_sets.lightmap_subset(imported, lightmap_triangles, cache.key(
+            "subset", {"import": imported.key, "entries": [n for n in range(len(manifest.meshes))
+                                                           if n not in at_vertices]}))
+        unwrapped = timed("unwrap", _unwrap_stage, manifest, cache, lightmapped, quiet, texture_memory)
+        baked = timed("bake", _bake_stage, manifest, cache,
+                      _with_occluders(cache, unwrapped, imported, lightmap_triangles), jobs, quiet, texture_memory,
+                      check, scheduler, unwrapped.pages)
+    else:
+        unwrapped = timed("unwrap", _unwrap_stage, manifest, cache, imported, quiet, texture_memory)
+        baked = timed("bake", _bake_stage, manifest, cache, unwrapped, jobs, quiet, texture_memory, check, scheduler)
     manifest, baked, selected = timed("selection", _selection_stage, manifest, cache, unwrapped, baked, hashes)
     cooked_sets = compressed = None
-    if manifest.per_mesh:
+    if at_vertices:
+        cooked_sets = timed("vertices", _vertex_sets_stage, manifest, cache, imported, unwrapped, baked,
+                            vertex_triangles, jobs, quiet, check)
+    elif manifest.per_mesh:
         cooked_sets = timed("sets", _sets_stage, manifest, cache, imported, unwrapped, baked, selected, jobs, quiet,
                             texture_memory, check, scheduler)
     else:

@@ -63,6 +63,10 @@ class MeshEntry:
     lightmap_scale: float = 1.0  # multiplies lightmap.texels_per_metre for this mesh
     # representation = "per_mesh": ("raw", N, 0), ("pca", N, M) or ("none", 0, 0) instead of the selection's
     visibility: tuple[str, int, int] | None = None
+    # where the visibility is stored: "texels" (the lightmap), "vertices" (a vertex set, format
+    # 1.5: no charts, for sub-texel geometry such as foliage) or "auto" (vertices where the
+    # mesh's pieces average under a texel of surface; vertex_sets.py)
+    visibility_at: str = "texels"
     link: Path | None = field(default=None, compare=False)  # file as given, symlinks kept (for the depfile)
 
 
@@ -116,6 +120,8 @@ class Manifest:
             "texels_per_metre": self.texels_per_metre, "resolution": self.resolution, "padding": self.padding,
             "uv_source": self.uv_source, "max_page_size": self.max_page_size, "packing": self.packing,
             "lightmap_scales": [entry.lightmap_scale for entry in self.meshes],
+            **({"visibility_at": [entry.visibility_at for entry in self.meshes]}
+               if any(entry.visibility_at != "texels" for entry in self.meshes) else {}),
             "visibility_order": self.visibility_order,
             "pca_components": self.pca_components, "rays_per_texel": self.rays_per_texel, "seed": self.seed,
             "storage": self.storage, "store_raw": self.store_raw, "baker": dict(sorted(self.baker.items())),
@@ -359,7 +365,7 @@ def load_manifest(path: str | Path) -> Manifest:
     for number, entry in enumerate(mesh_list):
         where = f"meshes[{number}]"
         entry = r.table(entry, where, {"file", "primitive", "size", "material", "translation", "rotation", "scale",
-                                       "lightmap_scale", "visibility"})
+                                       "lightmap_scale", "visibility", "visibility_at"})
         if ("file" in entry) == ("primitive" in entry):
             r.fail(where, "needs exactly one of file or primitive")
         gltf = isinstance(entry.get("file"), str) and Path(entry["file"]).suffix.lower() in GLTF_SUFFIXES
@@ -385,7 +391,9 @@ def load_manifest(path: str | Path) -> Manifest:
             rotation=r.vector(entry, "rotation", where, (0.0, 0.0, 0.0), 3),
             scale=r.vector(entry, "scale", where, (1.0, 1.0, 1.0), 3, low=1e-6),
             lightmap_scale=r.number(entry, "lightmap_scale", where, 1.0, float, 0.01, 100.0),
-            visibility=_mesh_visibility(r, entry, where, per_mesh), link=link))
+            visibility=_mesh_visibility(r, entry, where, per_mesh),
+            visibility_at=r.choice(entry, "visibility_at", where, "texels", {"texels", "vertices", "auto"}),
+            link=link))
 
     camera = None
     if "camera" in data:
@@ -401,6 +409,18 @@ def load_manifest(path: str | Path) -> Manifest:
     indirect_components = r.number(indirect, "pca_components", "indirect", 0, int, 0, 27)
     if bounces and per_mesh:
         r.fail("indirect", 'needs one lightmap for the scene: not with visibility.representation = "per_mesh"')
+    at_vertices = [number for number, entry in enumerate(meshes) if entry.visibility_at != "texels"]
+    if at_vertices:
+        where = f"meshes[{at_vertices[0]}].visibility_at"
+        if per_mesh or order_auto or pca_auto:
+            r.fail(where, 'stores a vertex set beside one chosen representation: not with visibility.order, '
+                          'pca_components = "auto" or representation = "per_mesh" yet')
+        if bounces:
+            r.fail(where, "does not combine with [indirect] (the bounced light needs one lightmap for the scene)")
+        if pca and store_raw:
+            r.fail(where, "needs one representation for the lightmap: raw = false (PCA) or pca_components = 0 (raw)")
+        if len(at_vertices) == len(meshes) and all(entry.visibility_at == "vertices" for entry in meshes):
+            r.fail(where, 'leaves no mesh in the lightmap: keep at least one at "texels" (or "auto")')
 
     return Manifest(path=path, name=name, materials=materials, meshes=meshes, texels_per_metre=density,
                     resolution=resolution, padding=padding, uv_source=uv_source, max_page_size=max_page_size,

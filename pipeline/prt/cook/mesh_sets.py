@@ -38,7 +38,7 @@ import numpy as np
 
 @dataclass(frozen=True)
 class SetPlan:
-    kind: str                  # "raw", "pca", "cpca" or "none"
+    kind: str                  # "raw", "pca", "cpca", "none" or "vertex" (vertex_sets.py)
     order: int                 # N (0 for none)
     components: int            # M for PCA and CPCA, else 0
     entries: tuple[int, ...]   # manifest mesh numbers, ascending
@@ -47,6 +47,8 @@ class SetPlan:
     def label(self) -> str:
         if self.kind == "none":
             return "none"
+        if self.kind == "vertex":
+            return f"raw order {self.order} a vertex"
         if self.kind == "cpca":
             return f"CPCA {self.clusters} x {self.components} of order {self.order}"
         return f"raw order {self.order}" if self.kind == "raw" else f"PCA {self.components} of order {self.order}"
@@ -138,6 +140,11 @@ def merged_geometry(pieces: list[SetGeometry]) -> tuple[SetGeometry, list[tuple[
 
 def set_summary(plan: SetPlan, representation, entries: list, labels, value_bytes: int = 2) -> dict:
     """The bundle's META record of one set (and `prt-cook info`'s)."""
+    if plan.kind == "vertex":
+        count = representation.vertex_count
+        return {"representation": plan.label(), "kind": "vertex", "visibility_order": plan.order, "components": 0,
+                "meshes": [labels(entries[n], n) for n in plan.entries], "vertices": count,
+                "visibility_bytes": count * 4 * ((plan.order ** 2 + 3) // 4) * value_bytes}
     width, height = representation.lightmap_size
     covered = int(representation.validity.sum()) if representation.validity is not None else 0
     return {"representation": plan.label(), "kind": plan.kind, "visibility_order": plan.order,
