@@ -8,7 +8,9 @@ charted and cached on its own) and per-mesh texel densities:
   triangles, as a modelled facade has), a quarter of the triangles;
 - vegetation: thin, curved blades (two-sided ribbons of quads, eight segments each)
   in clumps, a quarter of the triangles, at a quarter of the texel density (as a level
-  artist sets foliage).
+  artist sets foliage) and by default with its visibility a vertex (`visibility_at =
+  "vertices"`, prt/cook/vertex_sets.py: a blade is a tenth of a texel wide); `foliage_at =
+  "texels"` puts it in the lightmap instead.
 
 The same (triangles, seed) always gives the same files."""
 
@@ -108,7 +110,7 @@ def vegetation(triangles: int, rng: np.random.Generator) -> tuple[np.ndarray, np
 
 
 def write_level(folder: Path, triangles: int, texels: float, *, seed: int = 0, order: int = 4,
-                rays_per_texel: int = 128, max_page_size: int = 2048) -> Path:
+                rays_per_texel: int = 128, max_page_size: int = 2048, foliage_at: str = "vertices") -> Path:
     """The level's glTF files and manifest in `folder`; the texel density is set so that
     the level's surface area gives about `texels` lightmap texels (before packing
     overhead). Returns the manifest's path."""
@@ -125,6 +127,7 @@ def write_level(folder: Path, triangles: int, texels: float, *, seed: int = 0, o
         mesh.export(folder / f"{name}.glb")
     density = math.sqrt(texels / weighted_area)
     entries = "".join(f'\n[[meshes]]\nfile = "{name}.glb"\nlightmap_scale = {scale}\n'
+                      + (f'visibility_at = "{foliage_at}"\n' if name == "vegetation" else "")
                       for name, (_, scale) in pieces.items())
     manifest = folder / "level.toml"
     manifest.write_text(

@@ -22,7 +22,7 @@ import numpy as np
 from .common import write_json
 from .level import write_level
 
-STAGES = ("import", "unwrap", "bake", "pca", "textures", "bundle")
+STAGES = ("import", "unwrap", "bake", "vertices", "pca", "textures", "bundle")
 
 
 def cook_one(manifest: str, output: str) -> int:
@@ -38,8 +38,10 @@ def cook_one(manifest: str, output: str) -> int:
     return 0
 
 
-def measure(folder: Path, triangles: int, texels: float, rays: int, max_page_size: int) -> dict:
-    manifest = write_level(folder, triangles, texels, rays_per_texel=rays, max_page_size=max_page_size)
+def measure(folder: Path, triangles: int, texels: float, rays: int, max_page_size: int,
+            foliage_at: str = "vertices") -> dict:
+    manifest = write_level(folder, triangles, texels, rays_per_texel=rays, max_page_size=max_page_size,
+                           foliage_at=foliage_at)
     output = folder / "level.prtb"
     start = time.perf_counter()
     with open(folder / "stdout", "w") as stdout, open(folder / "stderr", "w") as stderr:
@@ -64,14 +66,22 @@ def measure(folder: Path, triangles: int, texels: float, rays: int, max_page_siz
 
 def _raw_embree(bundle_path: Path, rays: int) -> float:
     from ..baker import raw_occlusion_throughput
+    from ..bundle import format as fmt
     from ..bundle import read_bundle
 
     bundle = read_bundle(bundle_path)
-    paging = {}
+    paging, size = {}, bundle.lightmap_size
     if bundle.page is not None:  # the first page's texels, every triangle occluding, as its bake traced
-        paging = {"triangle_pages": bundle.page[bundle.indices[:, 0]].astype(np.uint32), "page": 0}
+        pages = bundle.page[bundle.indices[:, 0]].astype(np.uint32)
+        if bundle.representation_sets is not None:  # the lightmap set's; a vertex set's triangles only occlude
+            size = bundle.representation_sets[0].lightmap_size
+            in_lightmap = np.zeros(len(bundle.indices), bool)
+            for record in bundle.submeshes[bundle.submeshes["representation_set"] == 0]:
+                in_lightmap[record["first_triangle"]:record["first_triangle"] + record["triangle_count"]] = True
+            pages = np.where(in_lightmap, pages, np.uint32(fmt.MAX_LIGHTMAP_PAGES))
+        paging = {"triangle_pages": pages, "page": 0}
     result = raw_occlusion_throughput(bundle.positions, bundle.normals, bundle.uv1, bundle.indices,
-                                      lightmap_size=bundle.lightmap_size, rays_per_texel=rays, **paging)
+                                      lightmap_size=size, rays_per_texel=rays, **paging)
     return float(result["rays_per_second"])
 
 
@@ -142,6 +152,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--fixed-triangles", type=int, default=100_000, help="triangles of the texel sweep")
     parser.add_argument("--rays", type=int, default=128, help="rays per texel")
     parser.add_argument("--max-page-size", type=int, default=2048, help="lightmap.max_page_size of the level")
+    parser.add_argument("--foliage-at", choices=("vertices", "texels"), default="vertices",
+                        help="where the level's vegetation stores its visibility (default: vertices)")
     parser.add_argument("--json", type=Path, default=None)
     parser.add_argument("--chart", type=Path, default=None, help="write the log-log chart (PNG; needs matplotlib)")
     parser.add_argument("--replot", type=Path, default=None, metavar="JSON",
@@ -166,7 +178,8 @@ def main(argv: list[str] | None = None) -> int:
             if (triangles, texels) not in runs:
                 folder = Path(scratch) / f"level-{triangles}-{texels}"
                 print(f"cooking a {triangles:,}-triangle level at {texels:,} texels ...", flush=True)
-                runs[(triangles, texels)] = measure(folder, triangles, texels, args.rays, args.max_page_size)
+                runs[(triangles, texels)] = measure(folder, triangles, texels, args.rays, args.max_page_size,
+                                                    args.foliage_at)
                 _table([runs[(triangles, texels)]], "  done:")
             return runs[(triangles, texels)]
 
@@ -184,7 +197,8 @@ def main(argv: list[str] | None = None) -> int:
                f"prt-bench scaling: generated level (terrain, buildings, vegetation), order 4, K = {args.rays}; "
                f"{machine}")
     if args.json:
-        write_json(args.json, {"machine": machine, "rays_per_texel": args.rays, "by_triangles": by_triangles,
+        write_json(args.json, {"machine": machine, "rays_per_texel": args.rays, "foliage_at": args.foliage_at,
+                               "by_triangles": by_triangles,
                                "by_texels": by_texels, "slopes": slopes})
     return 0
 
