@@ -21,7 +21,7 @@ from prt.baker import bake_point_visibility
 from prt.bundle import read_bundle
 from prt.bundle.native import bundle_from_reader
 from prt.cook import CookError, cook, load_manifest
-from prt.cook.vertex_sets import mean_piece_texels
+from prt.cook.vertex_sets import pieces_at_vertices
 
 SCENE = """
 [lightmap]
@@ -112,23 +112,55 @@ def test_the_vertex_mesh_occludes_the_lightmap_and_takes_none_of_it(tmp_path):
     assert lightmap.validity.sum() <= 1.05 * open_floor.validity.sum() < with_wall_charts.validity.sum()
 
 
-def test_auto_picks_vertices_for_sub_texel_pieces():
-    rng = np.random.default_rng(0)
-    blades = []
-    for number in range(200):  # 200 blades of 2 cm x 0.5 m: 0.01 m², 0.16 texel² at 4 texels/m
+def blades(count: int, seed: int = 0):
+    """`count` separate blades of 2 cm x 0.5 m (two triangles, four vertices each)."""
+    rng = np.random.default_rng(seed)
+    pieces = []
+    for number in range(count):
         x, z = rng.uniform(-5, 5, 2)
-        base = np.array([[x, 0, z], [x + 0.02, 0, z], [x + 0.02, 0.5, z], [x, 0.5, z]])
-        blades.append((base, np.array([[0, 1, 2], [0, 2, 3]]) + 4 * number))
-    positions = np.concatenate([p for p, _ in blades])
-    indices = np.concatenate([f for _, f in blades])
-    assert mean_piece_texels(positions, indices, 4.0) == pytest.approx(0.16)
+        corners = np.array([[x, 0, z], [x + 0.02, 0, z], [x + 0.02, 0.5, z], [x, 0.5, z]])
+        pieces.append((corners, np.array([[0, 1, 2], [0, 2, 3]]) + 4 * number))
+    return np.concatenate([p for p, _ in pieces]), np.concatenate([f for _, f in pieces])
+
+
+def test_auto_picks_vertices_piece_by_piece():
+    """A blade of 0.01 m² is 0.16 texel² at 4 texels/m against its 4 vertices: vertices. A
+    12 m plane of 4 vertices is 2,304 texels: texels. In one mesh each piece is judged on its
+    own; at 40 texels/m a blade has 16 texels, and 4 vertices no longer outnumber them."""
+    positions, indices = blades(200)
     plane = np.array([[-6, 0, -6], [6, 0, -6], [6, 0, 6], [-6, 0, 6]], float)
-    assert mean_piece_texels(plane, np.array([[0, 2, 1], [0, 3, 2]]), 4.0) == pytest.approx(144 * 16)
+    mixed_positions = np.concatenate([positions, plane])
+    mixed = np.concatenate([indices, np.array([[0, 2, 1], [0, 3, 2]]) + len(positions)])
+    chosen = pieces_at_vertices(mixed_positions, mixed, 4.0)
+    assert chosen[:len(indices)].all() and not chosen[len(indices):].any()
+    assert not pieces_at_vertices(positions, indices, 40.0).any()
 
 
 def test_auto_stores_a_large_wall_in_the_lightmap(tmp_path):
     cook(write(tmp_path, "auto"), tmp_path / "auto.prtb")
     assert read_bundle(tmp_path / "auto.prtb").representation_sets is None  # one lightmap: nothing sub-texel
+
+
+def test_auto_splits_one_mesh_between_the_lightmap_and_its_vertices(tmp_path):
+    """A glTF mesh of a 6 m plate and 200 blades, with visibility_at = "auto": the plate's
+    triangles go to the lightmap, the blades' to the vertex set, and both sets name the mesh."""
+    import trimesh
+
+    positions, indices = blades(200)
+    plate = np.array([[-3, 0.01, -3], [3, 0.01, -3], [3, 0.01, 3], [-3, 0.01, 3]], float)
+    mesh = trimesh.Trimesh(np.concatenate([positions, plate]),
+                           np.concatenate([indices, np.array([[0, 2, 1], [0, 3, 2]]) + len(positions)]), process=False)
+    mesh.export(tmp_path / "mixed.glb")
+    manifest = tmp_path / "mixed.toml"
+    manifest.write_text(SCENE.format(density=4.0, wall='[[meshes]]\nfile = "mixed.glb"\nvisibility_at = "auto"\n'))
+    cook(manifest, tmp_path / "mixed.prtb")
+    bundle = read_bundle(tmp_path / "mixed.prtb")
+    lightmap, vertices = bundle.representation_sets
+    assert vertices.vertex_count == 800
+    named = bundle.submeshes["representation_set"]
+    assert bundle.submeshes["triangle_count"][named == 1].sum() == 400
+    sets = bundle.metadata["representation_sets"]
+    assert any("mixed" in label for label in sets[0]["meshes"]) and any("mixed" in label for label in sets[1]["meshes"])
 
 
 @pytest.mark.parametrize("extra,message", [

@@ -690,8 +690,9 @@ def _sets_stage(manifest: Manifest, cache: StageCache, imported: ImportedMesh, s
 def _vertex_sets_stage(manifest: Manifest, cache: StageCache, imported: ImportedMesh, unwrapped: UnwrappedMesh,
                        baked: BakedLightmap, vertex_triangles: np.ndarray, jobs: int, quiet: bool,
                        cancel) -> CookedSets:
-    """The lightmap (raw or PCA, as the manifest stores it) and the vertex set of the meshes
-    stored at their vertices (vertex_sets.py): two representation sets, lightmap first."""
+    """The lightmap (raw or PCA, as the manifest stores it) and the vertex set of the
+    triangles stored at their vertices (vertex_sets.py): two representation sets, lightmap
+    first; a mesh split between them is named by both."""
     from . import mesh_sets, vertex_sets
     from .selection import mesh_label
 
@@ -1101,13 +1102,12 @@ def cook(manifest_path, output, *, jobs: int = 0, force: bool = False, quiet: bo
     imported = timed("import", _import_stage, manifest, cache, hashes, external, plan)
     from . import vertex_sets
 
-    at_vertices = vertex_sets.entries_at_vertices(manifest, imported)
-    if at_vertices:  # the lightmap holds the other meshes; the vertex meshes occlude its bake
-        vertex_triangles = np.flatnonzero(np.isin(imported.entry, at_vertices))
-        lightmap_triangles = np.flatnonzero(~np.isin(imported.entry, at_vertices))
+    at_vertices = vertex_sets.triangles_at_vertices(manifest, imported)
+    if at_vertices.any():  # the lightmap holds the other triangles; the vertex triangles occlude its bake
+        vertex_triangles, lightmap_triangles = np.flatnonzero(at_vertices), np.flatnonzero(~at_vertices)
         lightmapped = vertex_sets.lightmap_subset(imported, lightmap_triangles, cache.key(
-            "subset", {"import": imported.key, "entries": [n for n in range(len(manifest.meshes))
-                                                           if n not in at_vertices]}))
+            "subset", {"import": imported.key,
+                       "at_vertices": hashlib.sha256(np.packbits(at_vertices).tobytes()).hexdigest()}))
         unwrapped = timed("unwrap", _unwrap_stage, manifest, cache, lightmapped, quiet, texture_memory)
         baked = timed("bake", _bake_stage, manifest, cache,
                       _with_occluders(cache, unwrapped, imported, lightmap_triangles), jobs, quiet, texture_memory,
@@ -1117,7 +1117,7 @@ def cook(manifest_path, output, *, jobs: int = 0, force: bool = False, quiet: bo
         baked = timed("bake", _bake_stage, manifest, cache, unwrapped, jobs, quiet, texture_memory, check, scheduler)
     manifest, baked, selected = timed("selection", _selection_stage, manifest, cache, unwrapped, baked, hashes)
     cooked_sets = compressed = None
-    if at_vertices:
+    if at_vertices.any():
         cooked_sets = timed("vertices", _vertex_sets_stage, manifest, cache, imported, unwrapped, baked,
                             vertex_triangles, jobs, quiet, check)
     elif manifest.per_mesh:

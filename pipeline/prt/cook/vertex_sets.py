@@ -10,18 +10,18 @@ projection as at a texel sample, traced from the vertex along its normal against
 scene), which the renderer interpolates across each triangle (the classic per-vertex PRT of
 Sloan et al. 2002, here beside the normal-mapped lightmap of the rest of the scene).
 
-A mesh is stored at vertices when its entry says `visibility_at = "vertices"`, or with
-`"auto"` when its connected pieces average less than one texel of surface at its density
-(texels_per_metre x lightmap_scale): then every chart would be mostly gutter, and its
-vertices sample it more densely than its texels would. The cook then has two sets: the
-lightmap of every other mesh (raw or PCA, as [visibility] says; unwrapped and baked with the
-vertex meshes occluding) and one vertex set of raw visibility at the scene's order, capped
-at format.MAX_VERTEX_VISIBILITY_ORDER (6)."""
+A mesh is stored at vertices when its entry says `visibility_at = "vertices"`; with
+`"auto"`, each of its connected pieces is, when it has at least as many vertices as texels
+of surface at the mesh's density (texels_per_metre x lightmap_scale): its vertices then
+sample it as densely as its texels would, and its chart would be mostly gutter (the bolts
+and small parts of a mechanical model, the blades of a grass mesh). The cook then has two
+sets: the lightmap of every other triangle (raw or PCA, as [visibility] says; unwrapped and
+baked with the vertex triangles occluding) and one vertex set of raw visibility at the
+scene's order, capped at format.MAX_VERTEX_VISIBILITY_ORDER (6)."""
 
 from __future__ import annotations
 
 import dataclasses
-import math
 
 import numpy as np
 
@@ -30,44 +30,49 @@ from ..bundle import format as fmt
 from . import unwrap
 from .errors import CookError
 
-AUTO_TEXELS_PER_PIECE = 1.0  # "auto": vertices below this mean surface a connected piece, in texels
-
-
-def mean_piece_texels(positions: np.ndarray, indices: np.ndarray, texels_per_metre: float) -> float:
-    """The surface of a mesh's connected pieces (triangles that share vertices), on average,
-    in texels at `texels_per_metre`."""
+def pieces_at_vertices(positions: np.ndarray, indices: np.ndarray, texels_per_metre: float) -> np.ndarray:
+    """(T,) bool: the triangles of the connected pieces (triangles that share vertices) that
+    have at least as many vertices as texels of surface at `texels_per_metre`: there the
+    vertices sample the piece as densely as its texels would, and its chart would be mostly
+    gutter (a 2-texel padding around a piece of A texels leaves it A / (sqrt(A) + 4)² of its cell)."""
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components
 
     if not len(indices):
-        return math.inf
+        return np.zeros(0, bool)
     used, local = np.unique(indices, return_inverse=True)
     local = local.reshape(-1, 3)
     edges = np.concatenate([local[:, :2], local[:, 1:]])
     graph = coo_matrix((np.ones(len(edges), np.int8), (edges[:, 0], edges[:, 1])), shape=(len(used), len(used)))
-    pieces, _ = connected_components(graph, directed=False)
-    return unwrap.surface_area(positions, indices) * texels_per_metre ** 2 / pieces
+    count, vertex_piece = connected_components(graph, directed=False)
+    triangle_piece = vertex_piece[local[:, 0]]
+    corners = positions[indices].astype(np.float64)
+    area = 0.5 * np.linalg.norm(np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0]), axis=1)
+    texels = np.bincount(triangle_piece, weights=area, minlength=count) * texels_per_metre ** 2
+    vertices = np.bincount(vertex_piece, minlength=count)
+    return (vertices >= texels)[triangle_piece]
 
 
-def entries_at_vertices(manifest, imported) -> list[int]:
-    """The manifest meshes whose visibility is stored at their vertices."""
-    numbers = [number for number, entry in enumerate(manifest.meshes) if entry.visibility_at == "vertices"]
-    automatic = [number for number, entry in enumerate(manifest.meshes) if entry.visibility_at == "auto"]
-    if automatic:
-        density = manifest.texels_per_metre
-        if density is None:  # an explicit resolution: the density it gives the whole scene
-            density = unwrap.density_for_resolution(imported.positions, imported.indices, manifest.resolution,
-                                                    imported.entry, [e.lightmap_scale for e in manifest.meshes])
-        for number in automatic:
-            triangles = imported.indices[imported.entry == number]
-            texels = density * manifest.meshes[number].lightmap_scale
-            if len(triangles) and mean_piece_texels(imported.positions, triangles, texels) < AUTO_TEXELS_PER_PIECE:
-                numbers.append(number)
-    numbers = sorted(set(numbers) & set(int(n) for n in np.unique(imported.entry)))
-    if numbers and np.isin(imported.entry, numbers).all():
-        raise CookError(f"{manifest.path}: every mesh would be stored at its vertices, leaving no lightmap; "
+def triangles_at_vertices(manifest, imported) -> np.ndarray:
+    """(T,) bool: the triangles whose visibility is stored at their vertices: every triangle
+    of a mesh with visibility_at = "vertices"; with "auto", those of its pieces_at_vertices at
+    the mesh's density (texels_per_metre x lightmap_scale)."""
+    chosen = np.zeros(len(imported.indices), bool)
+    density = manifest.texels_per_metre
+    for number, entry in enumerate(manifest.meshes):
+        triangles = np.flatnonzero(imported.entry == number)
+        if entry.visibility_at == "vertices":
+            chosen[triangles] = True
+        elif entry.visibility_at == "auto" and len(triangles):
+            if density is None:  # an explicit resolution: the density it gives the whole scene
+                density = unwrap.density_for_resolution(imported.positions, imported.indices, manifest.resolution,
+                                                        imported.entry, [e.lightmap_scale for e in manifest.meshes])
+            chosen[triangles] = pieces_at_vertices(imported.positions, imported.indices[triangles],
+                                                   density * entry.lightmap_scale)
+    if chosen.all():
+        raise CookError(f"{manifest.path}: every triangle would be stored at its vertices, leaving no lightmap; "
                         'set visibility_at = "texels" on at least one mesh')
-    return numbers
+    return chosen
 
 
 def vertex_order(manifest) -> int:
