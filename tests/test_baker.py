@@ -401,7 +401,7 @@ def test_progress_is_reported():
     positions, normals, uvs, indices = builder.mesh((64, 64))
     bake_visibility(positions, normals, uvs, indices, lightmap_size=(64, 64), order=3, rays_per_texel=512,
                     progress=lambda done, total, phase: calls.append((done, total, phase)))
-    assert calls and calls[-1][2] == "finished" and calls[-1][0] == calls[-1][1] == 3 * 64 * 64
+    assert calls and calls[-1][2] == "finished" and calls[-1][0] == calls[-1][1] == 2 * 64 * 64
     assert all(a[0] <= b[0] for a, b in zip(calls, calls[1:]))
 
 

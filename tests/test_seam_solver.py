@@ -51,18 +51,24 @@ def test_unknown_solver_is_refused():
 
 @pytest.mark.parametrize("order", [2, 4])
 def test_large_components_by_preconditioned_cg_equal_the_direct_solve(order):
-    """seam_direct_limit = 0 sends every component to incomplete-Cholesky CG (what a
-    component above the limit gets: cuts through dense geometry joined 91,697 unknowns into
-    one component of the 2CylinderEngine, whose LDL^T ran for over 10 minutes). Its stopping
+    """seam_direct_limit = seam_direct_work = 0 sends every component to incomplete-Cholesky
+    CG (what a large component whose factor would cost too much gets: cuts through dense
+    geometry joined 91,697 unknowns into one component of the 2CylinderEngine, whose LDL^T ran
+    for over 10 minutes). Its stopping
     error, a 1e-8 relative residual times the condition number (<= (λ + 4) / λ ≈ 4,000),
     bounds the difference from the direct solve by 4e-5 of the largest coefficient, plus
     float32 rounding; and it does not depend on the thread count."""
     positions, normals, uvs, indices = split_block()
     settings = dict(lightmap_size=(96, 96), order=order, rays_per_texel=64, seed=3)
     direct = bake_visibility(positions, normals, uvs, indices, **settings)
-    iterative = bake_visibility(positions, normals, uvs, indices, seam_direct_limit=0, threads=2, **settings)
-    single = bake_visibility(positions, normals, uvs, indices, seam_direct_limit=0, threads=1, **settings)
+    iterative = bake_visibility(positions, normals, uvs, indices, seam_direct_limit=0, seam_direct_work=0, threads=2,
+                                **settings)
+    single = bake_visibility(positions, normals, uvs, indices, seam_direct_limit=0, seam_direct_work=0, threads=1,
+                             **settings)
+    assert np.array_equal(bake_visibility(positions, normals, uvs, indices, seam_direct_limit=0,
+                                          **settings)["coefficients"], direct["coefficients"])  # cheap: by the work rule
     scale = float(np.abs(direct["coefficients"]).max())
     assert np.abs(direct["coefficients"] - iterative["coefficients"]).max() <= 4e-5 * scale + 5e-7 * scale
     assert np.array_equal(iterative["coefficients"], single["coefficients"])
+    assert not np.array_equal(iterative["coefficients"], direct["coefficients"])  # it did take the other path
     assert iterative["stats"]["seam_mismatch_after"] < 0.01 * iterative["stats"]["seam_mismatch_before"]

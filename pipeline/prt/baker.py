@@ -8,16 +8,17 @@ bake_visibility(positions, normals, lightmap_uvs, indices, *, lightmap_size=(W, 
                 push_out=True, classification_rays=64, invalid_threshold=0.5, gutter=2,
                 stitch_seams=True, seam_regularization=1e-3, threads=0, embree_config="",
                 progress=None, seam_solver="direct", triangle_pages=None, page=0,
-                noise_tolerance=0.0, seam_direct_limit=8192) -> dict
+                noise_tolerance=0.0, seam_direct_limit=8192, seam_direct_work=2e9) -> dict
     positions, normals: (V, 3) float32; lightmap_uvs: (V, 2) float32; indices: (T, 3)
     uint32 with counter-clockwise front faces. progress(done, total, phase) is called
     from the calling thread about every 50 ms. triangle_pages ((T,) uint32) with page:
     only that page's triangles are rasterised and stitched; all occlude. noise_tolerance > 0:
     each texel stops tracing at the first of 256, 512, ... rays (<= rays_per_texel) where its
     cosine-weighted visibility moved by at most that fraction (of itself, or of 0.1 pi) over
-    each of the last two doublings (baker.h); stats "occlusion_rays" counts the rays traced. seam_direct_limit:
-    seam components with more unknowns are solved by preconditioned conjugate gradients
-    instead of sparse LDL^T. Returns "coefficients" (H, W, order^2)
+    each of the last two doublings (baker.h); stats "occlusion_rays" counts the rays traced. seam_direct_limit,
+    seam_direct_work: a seam component with more unknowns is solved by preconditioned conjugate
+    gradients instead of sparse LDL^T unless the symbolic analysis predicts at most that many
+    multiply-adds for its factor. Returns "coefficients" (H, W, order^2)
     float32 in world space, "validity", "coverage" (H, W) bool, "charts" (H, W) int32,
     "sample_positions", "sample_normals" (H, W, 3) float32 and "stats" (counts, rays,
     seconds, seam mismatch before/after).

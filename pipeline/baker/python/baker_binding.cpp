@@ -52,11 +52,14 @@ BakeSettings make_settings(std::pair<int, int> lightmap_size, int order, int ray
                            float bias_scale, bool push_out, int classification_rays, float invalid_threshold,
                            int gutter, bool stitch_seams, float seam_regularization, int threads,
                            const std::string& embree_config, const std::string& seam_solver = "direct",
-                           float noise_tolerance = 0.0f, int seam_direct_limit = 8192) {
+                           float noise_tolerance = 0.0f, int seam_direct_limit = 8192,
+                           double seam_direct_work = 2e9) {
   BakeSettings s;
   s.noise_tolerance = noise_tolerance;
   if (seam_direct_limit < 0) throw py::value_error("bake: seam_direct_limit must be >= 0");
   s.seam_direct_limit = seam_direct_limit;
+  if (!(seam_direct_work >= 0.0)) throw py::value_error("bake: seam_direct_work must be >= 0");
+  s.seam_direct_work = seam_direct_work;
   s.lightmap_width = lightmap_size.first;
   s.lightmap_height = lightmap_size.second;
   s.visibility_order = order;
@@ -152,12 +155,12 @@ py::dict bake(Array<float> positions, Array<float> normals, Array<float> lightma
               bool stitch_seams, float seam_regularization, int threads, const std::string& embree_config,
               std::function<void(std::uint64_t, std::uint64_t, const char*)> progress_callback,
               const std::string& seam_solver, std::optional<Array<std::uint32_t>> triangle_pages,
-              std::uint32_t page, float noise_tolerance, int seam_direct_limit) {
+              std::uint32_t page, float noise_tolerance, int seam_direct_limit, double seam_direct_work) {
   const MeshArrays arrays = check_mesh(positions, normals, lightmap_uvs, indices);
   BakeSettings settings =
       make_settings(lightmap_size, order, rays_per_texel, seed, supersamples, bias_scale, push_out,
                     classification_rays, invalid_threshold, gutter, stitch_seams, seam_regularization, threads,
-                    embree_config, seam_solver, noise_tolerance, seam_direct_limit);
+                    embree_config, seam_solver, noise_tolerance, seam_direct_limit, seam_direct_work);
   set_pages(settings, triangle_pages, page, indices);
   const TriangleMesh mesh = arrays.mesh();
   BakeProgress progress;
@@ -311,7 +314,7 @@ PYBIND11_MODULE(_baker, m) {
         py::arg("stitch_seams") = true, py::arg("seam_regularization") = 1e-3f, py::arg("threads") = 0,
         py::arg("embree_config") = "", py::arg("progress") = nullptr, py::arg("seam_solver") = "direct",
         py::arg("triangle_pages") = py::none(), py::arg("page") = 0, py::arg("noise_tolerance") = 0.0f,
-        py::arg("seam_direct_limit") = 8192,
+        py::arg("seam_direct_limit") = 8192, py::arg("seam_direct_work") = 2e9,
         "Bake SH visibility per lightmap texel; returns a dict of arrays and stats (see prt.baker).");
   m.def("bake_point_visibility", &point_bake, py::arg("positions"), py::arg("normals"), py::arg("indices"),
         py::kw_only(), py::arg("sample_positions"), py::arg("sample_normals"), py::arg("order") = 4,

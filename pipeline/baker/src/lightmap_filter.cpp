@@ -226,13 +226,29 @@ std::vector<double> solve_seams_cg(const std::vector<Constraint>& constraints, c
   return x;
 }
 
+// Sparse LDL^T whose symbolic analysis tells the numeric factorisation's cost first.
+class SeamFactor : public Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> {
+ public:
+  // Σ_j c_j² over the columns of L (c_j its entries below the diagonal, after the AMD
+  // ordering): the multiply-adds of the numeric factorisation, up to a constant.
+  double factor_work() const {
+    double work = 0.0;
+    for (Eigen::Index j = 0; j < m_nonZerosPerCol.size(); ++j) work += double(m_nonZerosPerCol[j]) * m_nonZerosPerCol[j];
+    return work;
+  }
+};
+
 // Direct: the constraint graph falls into connected components (one per seam, mostly a few
 // dozen texels); each component's normal matrix is factorised once by sparse LDL^T (Eigen,
-// AMD ordering) and solved for all channels, components in parallel; a component above
-// seam_direct_limit unknowns goes to preconditioned conjugate gradients instead. Components touch
-// disjoint texels, so the result does not depend on the thread count.
+// AMD ordering) and solved for all channels, components in parallel. A component above
+// seam_direct_limit unknowns is factorised too when its symbolic analysis predicts at most
+// seam_direct_work multiply-adds (the seam network of a terrain cut into parts: 77,804
+// unknowns, 6e6, a second; the cuts through a dense mechanical model: 91,726 unknowns,
+// 3.4e11, past ten minutes), else solved by preconditioned conjugate gradients. Components
+// touch disjoint texels, so the result does not depend on the thread count.
 std::vector<double> solve_seams_direct(const std::vector<Constraint>& constraints, const std::vector<float>& baked,
-                                       std::size_t n, int channels, double lambda, int threads, int direct_limit) {
+                                       std::size_t n, int channels, double lambda, int threads, int direct_limit,
+                                       double direct_work) {
   std::vector<std::int32_t> parent(n);
   for (std::size_t i = 0; i < n; ++i) parent[i] = std::int32_t(i);
   auto root = [&](std::int32_t i) {
@@ -286,8 +302,14 @@ std::vector<double> solve_seams_direct(const std::vector<Constraint>& constraint
         for (int ch = 0; ch < channels; ++ch)
           rhs(i, ch) = lambda * double(baked[std::size_t(unknowns[std::size_t(i)]) * std::size_t(channels) + std::size_t(ch)]);
       Eigen::MatrixXd solution;
-      if (m <= Eigen::Index(direct_limit)) {
-        Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> factor(normal);
+      SeamFactor factor;
+      bool direct = m <= Eigen::Index(direct_limit);
+      if (!direct && direct_work > 0.0) {
+        factor.analyzePattern(normal);
+        direct = factor.factor_work() <= direct_work;
+      }
+      if (direct) {
+        factor.compute(normal);
         if (factor.info() != Eigen::Success) {
           failed = true;
           return;
@@ -375,7 +397,8 @@ void stitch_seams(const TriangleMesh& mesh, const BakeSettings& settings, Lightm
   const std::vector<double> x = settings.seam_solver == SeamSolver::conjugate_gradient
                                      ? solve_seams_cg(constraints, baked, n, channels, settings.seam_regularization)
                                      : solve_seams_direct(constraints, baked, n, channels, settings.seam_regularization,
-                                                          settings.threads, settings.seam_direct_limit);
+                                                          settings.threads, settings.seam_direct_limit,
+                                                          settings.seam_direct_work);
   std::vector<float> stitched(x.begin(), x.end());
   stats.seam_mismatch_after = mismatch_rms(constraints, stitched, channels);
   for (std::size_t i = 0; i < n; ++i) std::copy(&stitched[i * channels], &stitched[(i + 1) * channels], map.at(texels[i]));

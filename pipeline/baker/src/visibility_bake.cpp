@@ -171,29 +171,65 @@ void trace_occlusion(const Tracer& tracer, const TexelSequence& sequence, const 
   }
 }
 
+// Whether the nearest surface along a ray is seen from behind (the classification's test).
+bool back_face(const Tracer& tracer, Vec3 origin, Vec3 direction) {
+  Vec3 face;
+  const float hit = tracer.intersect(origin, direction, std::numeric_limits<float>::infinity(), &face);
+  return std::isfinite(hit) && dot(direction, face) > 0.0f;
+}
+
+struct OcclusionResult {
+  int traced = 0;           // occlusion rays n
+  int back_faces = 0;       // of the first `classify` rays, those whose nearest hit is a back face
+  int intersect_rays = 0;   // closest-hit rays that took
+};
+
 // The occlusion rays of one texel or point projected onto SH: writes v_i = (2 pi / n)
-// Σ_k V(w_k) y_i(w_k) to `out` and returns n: K, or with noise_tolerance the first of 64, 128,
-// ... (<= K) at which the sample's cosine-weighted visibility E_n settled over two doublings
-// in a row.
-int project_occlusion(const Tracer& tracer, const TexelSequence& sequence, const TexelSamples& subs,
-                      const BakeSettings& settings, const ShEvaluator<float>& evaluate, float* out) {
+// Σ_k V(w_k) y_i(w_k) to `out`; n is K, or with noise_tolerance the first of 64, 128, ...
+// (<= K) at which the sample's cosine-weighted visibility E_n settled over two doublings in
+// a row. It also classifies the sample by its first `classify` rays (k < classify), with no
+// pass of its own: classification ray k is occlusion ray k (the same sub-sample, origin and
+// direction of the texel's sequence), so a ray the occlusion test found open hits nothing,
+// and only the blocked ones are traced again for their nearest hit (in 16-wide packets).
+OcclusionResult project_occlusion(const Tracer& tracer, const TexelSequence& sequence, const TexelSamples& subs,
+                                  const BakeSettings& settings, const ShEvaluator<float>& evaluate, int classify,
+                                  float* out) {
   const int count = settings.visibility_order * settings.visibility_order;
   const bool adaptive = settings.noise_tolerance > 0.0f;
   float accumulator[64] = {0};
   float basis[64];
   const Vec3 normal = subs.sample[0]->normal;
+  auto origin_of = [&](int k) {
+    const TexelSample& s = *subs.sample[k % subs.count];
+    return offset_ray_origin(s.position, s.normal, settings.bias_scale);
+  };
+  OcclusionResult result;
   double cosine_sum = 0.0, settled_before = -1.0;
   int settled = 0;
   int traced = 0, end = adaptive ? std::min(kBatch, settings.rays_per_texel) : settings.rays_per_texel;
   for (;;) {
+    int ray = traced;  // the number of the batch's first ray
     trace_occlusion(tracer, sequence, subs, settings, traced, end,
                     [&](const Vec3* directions, const std::uint8_t* blocked, int n) {
+      Vec3 origins[kBatch], again[kBatch];
+      int retrace = 0;
       for (int j = 0; j < n; ++j) {
-        if (blocked[j]) continue;
+        if (blocked[j]) {
+          if (ray + j < classify) origins[retrace] = origin_of(ray + j), again[retrace++] = directions[j];
+          continue;
+        }
         evaluate(directions[j].x, directions[j].y, directions[j].z, basis);
         for (int c = 0; c < count; ++c) accumulator[c] += basis[c];
         if (adaptive) cosine_sum += std::max(0.0f, dot(directions[j], normal));
       }
+      if (retrace) {
+        Tracer::Hit hits[kBatch];
+        std::uint8_t found[kBatch];
+        tracer.closest_hit_batch(origins, again, retrace, hits, found);
+        for (int j = 0; j < retrace; ++j) result.back_faces += found[j] && dot(again[j], hits[j].face_normal) > 0.0f;
+        result.intersect_rays += retrace;
+      }
+      ray += n;
     });
     traced = end;
     if (!adaptive || traced >= settings.rays_per_texel) break;
@@ -209,7 +245,16 @@ int project_occlusion(const Tracer& tracer, const TexelSequence& sequence, const
   }
   const float weight = kTwoPi / float(traced);
   for (int c = 0; c < count; ++c) out[c] = accumulator[c] * weight;
-  return traced;
+  // classification rays past those the occlusion test traced (adaptive counts stop at 256 at the least)
+  for (int k = traced; k < classify; ++k) {
+    const TexelSample& s = *subs.sample[k % subs.count];
+    Vec3 t, b;
+    tangent_frame(s.normal, &t, &b);
+    result.back_faces += back_face(tracer, origin_of(k), hemisphere_direction(sequence, std::uint32_t(k), s.normal, t, b));
+    ++result.intersect_rays;
+  }
+  result.traced = traced;
+  return result;
 }
 
 void place_samples(const Tracer& tracer, const BakeSettings& settings, tbb::task_arena& arena, BakeProgress* progress,
@@ -237,7 +282,7 @@ BakeResult bake_visibility(const TriangleMesh& mesh, const BakeSettings& setting
   const std::uint64_t texels = std::uint64_t(width) * height;
   if (progress) {
     progress->done = 0;
-    progress->total = 3 * texels;
+    progress->total = 2 * texels;  // placement, then occlusion with the classification
     progress->phase = 0;
   }
   BakeResult result;
@@ -272,43 +317,25 @@ BakeResult bake_visibility(const TriangleMesh& mesh, const BakeSettings& setting
   device.check("sample placement");
   stats.placement_seconds = seconds_since(phase_start);
 
-  // Classification: intersect rays, back-face fraction.
-  if (progress) progress->phase = 2;
-  phase_start = std::chrono::steady_clock::now();
-  std::vector<std::uint8_t> valid(texels, 0);
-  arena.execute([&] {
-    for_each_covered_texel(settings, progress, raster, [&](std::uint64_t texel, const TexelSamples& subs,
-                                                           const TexelSequence& sequence) {
-      int back_faces = 0;
-      for (int k = 0; k < settings.classification_rays; ++k) {
-        const TexelSample& s = *subs.sample[k % subs.count];
-        Vec3 t, b, face;
-        tangent_frame(s.normal, &t, &b);
-        const Vec3 direction = hemisphere_direction(sequence, std::uint32_t(k), s.normal, t, b);
-        const float hit = tracer.intersect(offset_ray_origin(s.position, s.normal, settings.bias_scale), direction,
-                                           std::numeric_limits<float>::infinity(), &face);
-        back_faces += std::isfinite(hit) && dot(direction, face) > 0.0f;
-      }
-      const float fraction = settings.classification_rays ? float(back_faces) / settings.classification_rays : 0.0f;
-      valid[texel] = fraction <= settings.invalid_threshold;
-    });
-  });
-  device.check("classification");
-  stats.classification_seconds = seconds_since(phase_start);
-
-  // Occlusion rays projected onto SH (project_occlusion).
+  // Occlusion rays projected onto SH, and the classification with them (project_occlusion):
+  // a texel whose first classification rays mostly hit back faces is invalid.
   if (progress) progress->phase = 3;
   phase_start = std::chrono::steady_clock::now();
   const ShEvaluator<float> evaluate = sh_evaluator<float>(order);
-  std::atomic<std::uint64_t> occlusion_rays{0};
+  std::atomic<std::uint64_t> occlusion_rays{0}, intersect_rays{0};
   arena.execute([&] {
     for_each_covered_texel(settings, progress, raster, [&](std::uint64_t texel, const TexelSamples& subs,
                                                            const TexelSequence& sequence) {
-      const int traced = project_occlusion(tracer, sequence, subs, settings, evaluate,
-                                           &result.coefficients[texel * count]);
-      occlusion_rays.fetch_add(std::uint64_t(traced), std::memory_order_relaxed);
+      const OcclusionResult traced = project_occlusion(tracer, sequence, subs, settings, evaluate,
+                                                       settings.classification_rays,
+                                                       &result.coefficients[texel * count]);
+      occlusion_rays.fetch_add(std::uint64_t(traced.traced), std::memory_order_relaxed);
+      intersect_rays.fetch_add(std::uint64_t(traced.intersect_rays), std::memory_order_relaxed);
+      const float fraction =
+          settings.classification_rays ? float(traced.back_faces) / settings.classification_rays : 0.0f;
+      const bool valid = fraction <= settings.invalid_threshold;
       result.coverage[texel] = 1;
-      result.validity[texel] = valid[texel];
+      result.validity[texel] = valid;
       result.charts[texel] = raster.triangle_chart[std::size_t(subs.sample[0]->triangle)];
       for (int a = 0; a < 3; ++a) {
         result.sample_positions[texel * 3 + a] = (&subs.sample[0]->position.x)[a];
@@ -329,7 +356,7 @@ BakeResult bake_visibility(const TriangleMesh& mesh, const BakeSettings& setting
     stats.pushed_samples += pushed[i];
   }
   stats.placement_rays = settings.push_out ? 8 * stats.samples : 0;
-  stats.classification_rays = stats.covered_texels * std::uint64_t(settings.classification_rays);
+  stats.classification_rays = intersect_rays.load();  // the blocked ones, traced again for their nearest hit
   stats.occlusion_rays = occlusion_rays.load();
 
   if (progress) progress->phase = 4;
@@ -393,8 +420,8 @@ PointBakeResult bake_point_visibility(const TriangleMesh& mesh, const float* pos
         TexelSamples subs;
         subs.sample[0] = &points[p];
         subs.count = 1;
-        traced += std::uint64_t(project_occlusion(tracer, TexelSequence(p, settings.seed), subs, settings, evaluate,
-                                                  &result.coefficients[p * std::size_t(coefficients)]));
+        traced += std::uint64_t(project_occlusion(tracer, TexelSequence(p, settings.seed), subs, settings, evaluate, 0,
+                                                  &result.coefficients[p * std::size_t(coefficients)]).traced);
       }
       rays.fetch_add(traced, std::memory_order_relaxed);
       if (progress) progress->done.fetch_add(range.size(), std::memory_order_relaxed);

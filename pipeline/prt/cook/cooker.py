@@ -526,10 +526,10 @@ def _bake_stage(manifest: Manifest, cache: StageCache, unwrapped: UnwrappedMesh,
             gathered.add(page, result)
         return _stored_bake(cache, key, gathered.merged())
     gathered = _PageResults(pages)
-    with tqdm(total=3 * width * height * pages, unit="texel", unit_scale=True, desc="bake", disable=quiet,
+    with tqdm(total=2 * width * height * pages, unit="texel", unit_scale=True, desc="bake", disable=quiet,
               leave=False) as bar:
         for page in range(pages):
-            def progress(done, total, phase, first=3 * width * height * page):
+            def progress(done, total, phase, first=2 * width * height * page):
                 if cancel is not None:
                     cancel()  # raising here cancels the bake (prt.baker)
                 bar.set_postfix_str(phase if pages == 1 else f"page {page + 1}/{pages}: {phase}", refresh=False)

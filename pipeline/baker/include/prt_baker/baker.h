@@ -7,9 +7,10 @@
 //                     the triangle that covers most of it (optionally s x s sub-samples)
 //   visibility_bake   sample placement (place_samples: short tangent-plane rays over the
 //                     texel footprint push samples out of geometry; a back-face hit moves
-//                     the sample in front of it), classification (intersect rays: texels
-//                     whose rays mostly hit back faces are invalid) and occlusion rays in
-//                     16-wide packets projected onto SH
+//                     the sample in front of it), occlusion rays in 16-wide packets projected
+//                     onto SH, and with them the classification (texels whose first rays
+//                     mostly hit back faces are invalid: only the blocked ones are traced
+//                     again for their nearest hit); visibility at points (vertex sets)
 //   lightmap_filter   charts, dilation of invalid texels and gutters, seam stitching
 //
 // Conventions: lightmap texel (x, y) is row-major with y = 0 first and covers
@@ -60,6 +61,11 @@ struct BakeSettings {
   // preconditioned with an incomplete Cholesky factor instead of LDL^T, whose fill-in grows
   // past minutes on large components (lightmap_filter.cpp)
   int seam_direct_limit = 8192;
+  // ... and a larger component still is, when the symbolic analysis predicts at most this many
+  // multiply-adds for its factor (Σ_j c_j², c_j the entries of column j of L): the seam network
+  // of a terrain cut into parts is one long, thin component that factorises in a fraction of a
+  // second, where conjugate gradients take minutes; 0: never by this rule
+  double seam_direct_work = 2e9;
   int threads = 0;                    // 0: all cores
   std::string embree_config;          // passed to rtcNewDevice
   // Lightmap pages: when triangle_pages is given (one entry per triangle), only the
@@ -101,7 +107,7 @@ struct BakeResult {
 // then throws std::runtime_error("bake cancelled")).
 struct BakeProgress {
   std::atomic<std::uint64_t> done{0}, total{0};
-  std::atomic<int> phase{0};  // 0 raster, 1 placement, 2 classification, 3 occlusion, 4 filters, 5 finished
+  std::atomic<int> phase{0};  // 0 raster, 1 placement, 3 occlusion (with the classification), 4 filters, 5 finished
   std::atomic<bool> cancel{false};
 };
 
