@@ -41,6 +41,8 @@ def test_xatlas_unwrap_is_deterministic():
 
 # ---- charts per mesh, packed together (prt.cook.unwrap) -----------------------------------
 
+import warnings  # noqa: E402
+
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
@@ -112,6 +114,39 @@ def test_each_mesh_gets_its_texel_density(scale):
         assert ratio == pytest.approx((density * factor) ** 2, rel=0.15)
     assert overlapping_fraction(result.uv1, result.indices, result.resolution) == 0.0
     assert result.charts >= len(faces[entries == 0]) // 200  # the big mesh was charted in parts
+
+
+def scattered_quads(count: int, seed: int = 0):
+    """`count` separate 0.3 m quads far apart: one chart each, so the padding dominates."""
+    rng = np.random.default_rng(seed)
+    corners = np.array([[0, 0, 0], [0.3, 0, 0], [0.3, 0, 0.3], [0, 0, 0.3]])
+    positions = np.concatenate([corners + [x, 0, z] for x, z in rng.uniform(-50, 50, (count, 2))])
+    faces = np.concatenate([np.array([[0, 2, 1], [0, 3, 2]]) + 4 * k for k in range(count)])
+    return positions, np.tile([0.0, 1.0, 0.0], (len(positions), 1)), faces
+
+
+def test_an_explicit_resolution_keeps_the_gutters():
+    """Many small charts at an explicit resolution: the first density (the surface at 0.75
+    fill) overflows it, because every chart's 2-texel padding does not shrink with it. The
+    same charts are packed again at lower densities until they fit, so the atlas is not
+    scaled down (which would shrink the gutters below the padding): no two charts' texel
+    footprints (their covered texels, grown by the bilinear filter's one texel) touch."""
+    positions, normals, faces = scattered_quads(300)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        result = unwrap.lightmap_uvs(positions, normals, faces, None, uv_source="unwrap", density=None,
+                                     resolution=(128, 128), padding=2, where="test")
+    assert result.resolution == (128, 128) and result.gutter_scale == 1.0
+    texels = result.uv1[result.indices] * 128  # (T, 3, 2)
+    low = np.floor(texels.min(axis=1) - 0.5).astype(int) - 1  # bilinear footprint, grown by a texel
+    high = np.ceil(texels.max(axis=1) - 0.5).astype(int) + 1
+    owner = np.full((130, 130), -1)
+    for quad in range(300):
+        x0, y0 = low[2 * quad:2 * quad + 2].min(axis=0) + 1
+        x1, y1 = high[2 * quad:2 * quad + 2].max(axis=0) + 1
+        region = owner[y0:y1 + 1, x0:x1 + 1]
+        assert np.all(region == -1), f"quad {quad} touches quad {region.max()}"
+        region[:] = quad
 
 
 def test_charts_beyond_the_page_size_go_to_more_pages():

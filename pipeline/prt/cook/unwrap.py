@@ -50,6 +50,8 @@ class Unwrapped:
     charts: int = 0
     page: np.ndarray | None = None  # (V',) lightmap page of each vertex (None: one page)
     utilisation: list = field(default_factory=list)  # per page: chart texels / page texels (xatlas)
+    # < 1: an atlas that overflowed a fixed resolution, scaled down to fit: its gutters shrank by this
+    gutter_scale: float = 1.0
 
     @property
     def pages(self) -> int:
@@ -284,13 +286,18 @@ def pack_charts(meshes: list[Charts], density: float, padding: int, *, tight: bo
     return results, (crop[0], crop[1], utilisation)
 
 
+FIT_ATTEMPTS = 8  # packings tried at lower densities before an atlas is scaled into a fixed resolution
+
+
 def xatlas_unwrap(positions, normals, indices, density: float, padding: int, *, entries=None, scales=None,
                   tight: bool = True, max_page_size: int = 0, part_triangles: int | None = None,
-                  chart_cache=None) -> Unwrapped:
+                  chart_cache=None, fit: tuple[int, int] | None = None) -> Unwrapped:
     """Charts per mesh (`entries`: (T,) mesh number of each triangle, default one mesh;
     `scales`: each mesh's texel-density factor), packed together. `chart_cache(vertices,
     indices, texels_per_unit, compute)` may return a mesh's cached Charts instead of computing
-    them (the cooker's per-mesh cache)."""
+    them (the cooker's per-mesh cache). `fit`: a resolution the atlas must fit in; while it
+    does not, the same charts are packed again at a density lowered by the overflow, so that
+    the gutters keep their `padding` texels (scaling the atlas down would shrink them too)."""
     entries = np.zeros(len(indices), np.int64) if entries is None else np.asarray(entries)
     count = int(entries.max()) + 1 if len(entries) else 0
     scales = [1.0] * count if scales is None else list(scales)
@@ -313,6 +320,15 @@ def xatlas_unwrap(positions, normals, indices, density: float, padding: int, *, 
         triangle_sets.append(triangles)
     packed, (width, height, utilisation) = pack_charts(meshes, density, padding, tight=tight,
                                                       max_page_size=max_page_size)
+    for _ in range(FIT_ATTEMPTS if fit is not None else 0):
+        overflow = min(fit[0] / width, fit[1] / height)
+        if overflow >= 1.0:
+            break
+        # padding is in texels, so the charts' share of the atlas grows as the density falls:
+        # shrink by a little more than the overflow and try again
+        density *= overflow * 0.98
+        packed, (width, height, utilisation) = pack_charts(meshes, density, padding, tight=tight,
+                                                          max_page_size=max_page_size)
     vertex_maps, uv_parts, page_parts = [], [], []
     new_indices = np.empty((len(indices), 3), np.int64)
     offset = 0
@@ -375,13 +391,19 @@ def lightmap_uvs(positions, normals, indices, uv1, *, uv_source: str, density: f
         density = density_for_resolution(positions, indices, resolution, entries, scales)
         max_page_size = 0
     unwrapped = xatlas_unwrap(positions, normals, indices, density, padding, entries=entries, scales=scales,
-                              tight=tight, max_page_size=max_page_size, chart_cache=chart_cache)
+                              tight=tight, max_page_size=max_page_size, chart_cache=chart_cache, fit=resolution)
     if resolution is not None and unwrapped.resolution != resolution:
-        # Keep the manifest's size: charts are placed in its top-left, scaled to fit.
+        # Keep the manifest's size: charts are placed in its top-left (scaled down only when
+        # FIT_ATTEMPTS packings at lower densities all overflowed: then the gutters shrink too)
         w, h = unwrapped.resolution
         scale = min(resolution[0] / w, resolution[1] / h, 1.0)
         unwrapped.uv1 = unwrapped.uv1 * np.array([w * scale / resolution[0], h * scale / resolution[1]])
         unwrapped.utilisation = [u * w * h / (resolution[0] * resolution[1]) * scale * scale
                                  for u in unwrapped.utilisation]
         unwrapped.resolution = resolution
+        unwrapped.gutter_scale = scale
+        if scale < 1.0:
+            warnings.warn(f"{where}: the charts did not fit {resolution[0]}x{resolution[1]} at any density tried; "
+                          f"scaled down to fit, their gutters are {padding * scale:.1f} texels, not {padding}: raise "
+                          "lightmap.resolution or use texels_per_metre", stacklevel=2)
     return unwrapped
