@@ -286,7 +286,51 @@ def pack_charts(meshes: list[Charts], density: float, padding: int, *, tight: bo
     return results, (crop[0], crop[1], utilisation)
 
 
-FIT_ATTEMPTS = 8  # packings tried at lower densities before an atlas is scaled into a fixed resolution
+FIT_ATTEMPTS = 8  # packings tried to fit a fixed resolution before an atlas is scaled into it
+
+
+def _fit_density(meshes: list[Charts], density: float, padding: int, tight: bool, fit: tuple[int, int]):
+    """The packing at the highest density (to within 2%) at which every chart, with its full
+    padding, fits one page of `fit` texels; None when none of FIT_ATTEMPTS densities does.
+    Padding is in texels, so the charts' share of the page changes with the density, and the
+    search has to pack. It starts where the atlas packed without a page size, scaled by area,
+    would fill the page (xatlas grows that one as a strip, which overflows one side of the
+    page long before it fills it), steps by 1.25 until one density fits and one does not,
+    then bisects, with xatlas' fast placement (a page that does not fit costs the brute force
+    seconds); with `tight`, it searches on from there with the brute force in steps of 1.1.
+    (The 110k-triangle 2CylinderEngine at 512²: fast 0.066 texels a unit, tight 0.086.)"""
+    _, (width, height, _) = pack_charts(meshes, density, padding, tight=False)
+    density *= math.sqrt(fit[0] * fit[1] / (width * height))
+
+    def fits(at: float, tightly: bool):
+        packed, (w, h, utilisation) = pack_charts(meshes, at, padding, tight=tightly, max_page_size=max(fit))
+        pages = max((int(page.max(initial=0)) for *_, page in packed), default=0) + 1
+        return (packed, (w, h, utilisation)) if pages == 1 and w <= fit[0] and h <= fit[1] else None
+
+    def search(density: float, step: float, tightly: bool, attempts: int):
+        """(highest density found to fit, its packing), bracketing by `step`, then bisecting."""
+        low, high, best = None, None, None
+        for _ in range(attempts):
+            packing = fits(density, tightly)
+            if packing is not None:
+                low, best = density, packing
+            else:
+                high = density
+            if low is None:
+                density /= step
+            elif high is None:
+                density *= step
+            elif high / low < 1.02:
+                break
+            else:
+                density = math.sqrt(low * high)
+        return low, best
+
+    low, best = search(density, 1.25, False, FIT_ATTEMPTS)
+    if low is not None and tight:  # brute force fits some 30% more: from there, in small steps
+        _, tighter = search(low, 1.1, True, FIT_ATTEMPTS)
+        best = tighter or best
+    return best
 
 
 def xatlas_unwrap(positions, normals, indices, density: float, padding: int, *, entries=None, scales=None,
@@ -295,9 +339,9 @@ def xatlas_unwrap(positions, normals, indices, density: float, padding: int, *, 
     """Charts per mesh (`entries`: (T,) mesh number of each triangle, default one mesh;
     `scales`: each mesh's texel-density factor), packed together. `chart_cache(vertices,
     indices, texels_per_unit, compute)` may return a mesh's cached Charts instead of computing
-    them (the cooker's per-mesh cache). `fit`: a resolution the atlas must fit in; while it
-    does not, the same charts are packed again at a density lowered by the overflow, so that
-    the gutters keep their `padding` texels (scaling the atlas down would shrink them too)."""
+    them (the cooker's per-mesh cache). `fit`: a resolution the atlas must fit in: the same
+    charts are packed at the highest density that fits it (_fit_density), so that the gutters
+    keep their `padding` texels (scaling the atlas down would shrink them too)."""
     entries = np.zeros(len(indices), np.int64) if entries is None else np.asarray(entries)
     count = int(entries.max()) + 1 if len(entries) else 0
     scales = [1.0] * count if scales is None else list(scales)
@@ -318,15 +362,10 @@ def xatlas_unwrap(positions, normals, indices, density: float, padding: int, *, 
         meshes.append(Charts(charts.vertex_map, charts.indices, charts.layout * scales[number], charts.charts))
         vertex_sets.append(used)
         triangle_sets.append(triangles)
-    packed, (width, height, utilisation) = pack_charts(meshes, density, padding, tight=tight,
-                                                      max_page_size=max_page_size)
-    for _ in range(FIT_ATTEMPTS if fit is not None else 0):
-        overflow = min(fit[0] / width, fit[1] / height)
-        if overflow >= 1.0:
-            break
-        # padding is in texels, so the charts' share of the atlas grows as the density falls:
-        # shrink by a little more than the overflow and try again
-        density *= overflow * 0.98
+    fitted = _fit_density(meshes, density, padding, tight, fit) if fit is not None else None
+    if fitted is not None:
+        packed, (width, height, utilisation) = fitted
+    else:  # no fixed resolution, or none of the densities tried fits it: the atlas as large as it needs
         packed, (width, height, utilisation) = pack_charts(meshes, density, padding, tight=tight,
                                                           max_page_size=max_page_size)
     vertex_maps, uv_parts, page_parts = [], [], []
