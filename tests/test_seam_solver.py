@@ -65,8 +65,9 @@ def test_large_components_by_preconditioned_cg_equal_the_direct_solve(order):
                                 **settings)
     single = bake_visibility(positions, normals, uvs, indices, seam_direct_limit=0, seam_direct_work=0, threads=1,
                              **settings)
-    assert np.array_equal(bake_visibility(positions, normals, uvs, indices, seam_direct_limit=0,
-                                          **settings)["coefficients"], direct["coefficients"])  # cheap: by the work rule
+    # with the work rule on, a component this cheap is factorised whatever its size
+    by_work = bake_visibility(positions, normals, uvs, indices, seam_direct_limit=0, **settings)
+    assert np.array_equal(by_work["coefficients"], direct["coefficients"])
     scale = float(np.abs(direct["coefficients"]).max())
     assert np.abs(direct["coefficients"] - iterative["coefficients"]).max() <= 4e-5 * scale + 5e-7 * scale
     assert np.array_equal(iterative["coefficients"], single["coefficients"])

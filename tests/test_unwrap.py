@@ -182,6 +182,59 @@ def test_editing_one_mesh_recharts_only_that_mesh(tmp_path):
     assert second.cache_hits.count("charts") == 1 and second.cache_misses.count("charts") == 1
 
 
+def test_a_heightfield_part_is_one_planar_chart():
+    """A gently sloped heightfield projects onto the plane across its mean normal: one chart
+    of its own vertices, every triangle keeping its orientation, its area within cos 25°."""
+    positions, _, faces = heightfield(12, size=6.0)
+    layout = unwrap.planar_layout(positions, faces)
+    assert layout is not None and layout.shape == (len(positions), 2)
+    q = layout[faces]
+    signed = 0.5 * ((q[:, 1, 0] - q[:, 0, 0]) * (q[:, 2, 1] - q[:, 0, 1])
+                    - (q[:, 2, 0] - q[:, 0, 0]) * (q[:, 1, 1] - q[:, 0, 1]))
+    assert np.all(np.sign(signed) == np.sign(signed[0]))  # one orientation: no fold
+    area = surface_area(positions, faces)
+    assert np.abs(signed).sum() == pytest.approx(area, rel=1 - unwrap.PLANAR_COSINE)
+
+
+def folded_sheet():
+    """A strip folded back over itself (a 'Z' seen from the side): all normals near +Y, but
+    its projection overlaps."""
+    xs = np.array([0.0, 1.0, 2.0])
+    rows = []
+    for x, y in ((0.0, 0.0), (2.0, 0.05), (0.2, 0.1)):  # there, back, and over again
+        rows.append(np.stack([np.full(3, x), np.full(3, y), xs], axis=1))
+    positions = np.concatenate(rows)
+    faces = []
+    for row in range(2):
+        for k in range(2):
+            a, b = 3 * row + k, 3 * (row + 1) + k
+            faces += [[a, b, a + 1], [a + 1, b, b + 1]]
+    faces = np.array(faces)
+    # orient every triangle towards +Y (the fold's return strip is upside down, as a folded sheet's is)
+    corners = positions[faces]
+    up = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])[:, 1] > 0
+    faces[~up] = faces[~up][:, ::-1]
+    return positions, faces
+
+
+@pytest.mark.parametrize("shape", ["fold", "cylinder", "steep"])
+def test_parts_that_do_not_project_go_to_xatlas(shape):
+    """A fold overlaps itself in projection, a cylinder's normals span 360°, a steep
+    heightfield leans past 25°: none is taken as a planar chart."""
+    if shape == "fold":
+        positions, faces = folded_sheet()
+    elif shape == "cylinder":
+        angles = np.linspace(0, 2 * np.pi, 17)[:-1]
+        ring = np.stack([np.cos(angles), np.zeros(16), np.sin(angles)], 1)
+        positions = np.concatenate([ring, ring + [0, 1, 0]])
+        faces = np.array([[k, (k + 1) % 16, 16 + k] for k in range(16)]
+                         + [[(k + 1) % 16, 16 + (k + 1) % 16, 16 + k] for k in range(16)])
+    else:
+        positions, _, faces = heightfield(12, size=6.0)
+        positions = positions * [1.0, 3.0, 1.0]  # slopes up to atan(3 / 3 x ...) past 25°
+    assert unwrap.planar_layout(positions, faces) is None
+
+
 def test_part_size_bounds_the_unwrap_of_a_connected_mesh():
     """A connected 20,000-triangle heightfield is charted in parts of PART_TRIANGLES, so it has
     at least that many charts (one xatlas part would make it a single chart)."""

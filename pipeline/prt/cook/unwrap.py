@@ -191,6 +191,76 @@ def _pack_options(texels_per_unit: float, padding: int, *, tight: bool = False, 
     return pack
 
 
+PLANAR_COSINE = math.cos(math.radians(25.0))  # a part within 25° of one direction projects as one chart
+
+
+def planar_layout(positions: np.ndarray, indices: np.ndarray) -> np.ndarray | None:
+    """(V, 2) metres: the part projected onto the plane across its area-weighted mean normal
+    a, when that projection is one chart without overlaps; else None (xatlas charts it).
+
+    It is, when (1) every triangle's normal is within 25° of a, so each keeps its orientation
+    and its area shrinks by at most cos 25° (0.91) in the projection, (2) the part is a
+    topological disk (one boundary loop and V − E + F = 1) and (3) that loop projects to a
+    simple polygon: an orientation-preserving piecewise-linear map of a disk that is
+    one-to-one on its boundary is one-to-one everywhere. A terrain cut into parts passes
+    (each part is then one chart, as xatlas would make it, without its charting cost); a
+    fold, a spiral ramp or a cylinder does not."""
+    p = positions.astype(np.float64)
+    corners = p[indices]
+    cross = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
+    area = np.linalg.norm(cross, axis=1)
+    if len(indices) == 0 or area.min() <= 0.0:
+        return None
+    axis = cross.sum(axis=0)
+    if np.linalg.norm(axis) <= 0.0:
+        return None
+    axis /= np.linalg.norm(axis)
+    if (cross @ axis / area).min() < PLANAR_COSINE:
+        return None
+    # the boundary: edges used by one triangle; a disk has one loop of them
+    edges = np.concatenate([indices[:, [0, 1]], indices[:, [1, 2]], indices[:, [2, 0]]])
+    keys = np.sort(edges, axis=1)
+    unique, counts = np.unique(keys, axis=0, return_counts=True)
+    if counts.max() > 2:
+        return None
+    boundary = unique[counts == 1]
+    vertices = len(np.unique(indices))
+    if vertices - len(unique) + len(indices) != 1 or len(boundary) < 3:
+        return None
+    degree = np.bincount(boundary.reshape(-1), minlength=int(indices.max()) + 1)
+    if degree[boundary.reshape(-1)].max() != 2:  # a vertex where the boundary touches itself
+        return None
+    helper = np.array([1.0, 0.0, 0.0]) if abs(axis[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    u = np.cross(axis, helper)
+    u /= np.linalg.norm(u)
+    v = np.cross(axis, u)
+    layout = np.stack([p @ u, p @ v], axis=1)
+    # every pair of boundary segments that share no vertex must not meet (one loop: its
+    # segments are the boundary edges, in any order)
+    a, b = layout[boundary[:, 0]], layout[boundary[:, 1]]
+    shared = (boundary[:, None, 0] == boundary[None, :, 0]) | (boundary[:, None, 0] == boundary[None, :, 1]) | (
+        boundary[:, None, 1] == boundary[None, :, 0]) | (boundary[:, None, 1] == boundary[None, :, 1])
+
+    def side(p0, p1, q):  # twice the signed area of (p0, p1, q)
+        return ((p1[..., 0] - p0[..., 0]) * (q[..., 1] - p0[..., 1])
+                - (p1[..., 1] - p0[..., 1]) * (q[..., 0] - p0[..., 0]))
+
+    def on(p0, p1, q, d):  # q on the segment p0 p1, given that it lies on its line (d == 0)
+        inside = np.ones(d.shape, bool)
+        for k in range(2):
+            low, high = np.minimum(p0[..., k], p1[..., k]), np.maximum(p0[..., k], p1[..., k])
+            inside &= (low <= q[..., k]) & (q[..., k] <= high)
+        return (d == 0) & inside
+
+    a1, b1, a2, b2 = a[:, None], b[:, None], a[None, :], b[None, :]
+    d1, d2, d3, d4 = side(a1, b1, a2), side(a1, b1, b2), side(a2, b2, a1), side(a2, b2, b1)
+    meet = (((d1 > 0) & (d2 < 0)) | ((d1 < 0) & (d2 > 0))) & (((d3 > 0) & (d4 < 0)) | ((d3 < 0) & (d4 > 0)))
+    meet |= on(a1, b1, a2, d1) | on(a1, b1, b2, d2) | on(a2, b2, a1, d3) | on(a2, b2, b1, d4)
+    if (meet & ~shared).any():
+        return None
+    return layout
+
+
 def chart_mesh(positions, normals, indices, texels_per_unit: float, padding: int,
                part_triangles: int | None = None) -> Charts:
     """xatlas charts of one mesh, cut into parts of at most `part_triangles` (default
@@ -200,22 +270,33 @@ def chart_mesh(positions, normals, indices, texels_per_unit: float, padding: int
     100 m terrain at 10 texels/m in 512-texel pages.)"""
     limit = PART_TRIANGLES if part_triangles is None else part_triangles
     parts = partition(positions, indices, limit)
-    used_vertices, arrays = [], []
+    used_vertices, locals_, planar, arrays = [], [], [], []
     for members in parts:
         used, local = np.unique(indices[members], return_inverse=True)
         used_vertices.append(used)
-        arrays.append((positions[used].astype(np.float32), local.reshape(-1, 3).astype(np.uint32),
-                       normals[used].astype(np.float32)))
-    width, height, chart_count, charted = atlas_process.run(
-        "prt.cook.unwrap:_chart_job", arrays=arrays, texels_per_unit=texels_per_unit, padding=padding)
-    size = np.array([width, height], np.float64)
+        locals_.append(local.reshape(-1, 3))
+        planar.append(planar_layout(positions[used], locals_[-1]))
+        if planar[-1] is None:
+            arrays.append((positions[used].astype(np.float32), locals_[-1].astype(np.uint32),
+                           normals[used].astype(np.float32)))
+    chart_count, charted = sum(layout is not None for layout in planar), iter(())
+    if arrays:
+        width, height, xatlas_charts, results = atlas_process.run(
+            "prt.cook.unwrap:_chart_job", arrays=arrays, texels_per_unit=texels_per_unit, padding=padding)
+        size = np.array([width, height], np.float64)
+        chart_count += xatlas_charts
+        charted = ((vertex_map.astype(np.int64), part_indices.astype(np.int64).reshape(-1, 3),
+                    uvs.astype(np.float64) * size / texels_per_unit) for vertex_map, part_indices, uvs in results)
     vertex_maps, layouts = [], []
     new_indices = np.empty((len(indices), 3), np.int64)
     offset = 0
-    for members, used, (vertex_map, part_indices, uvs) in zip(parts, used_vertices, charted):
-        vertex_maps.append(used[vertex_map.astype(np.int64)])
-        layouts.append(uvs.astype(np.float64) * size / texels_per_unit)
-        new_indices[members] = part_indices.astype(np.int64).reshape(-1, 3) + offset
+    for members, used, local, layout in zip(parts, used_vertices, locals_, planar):
+        # a planar part keeps its vertices (no chart cut); the others take xatlas' charts
+        vertex_map, part_indices, layout = ((np.arange(len(used)), local, layout) if layout is not None
+                                            else next(charted))
+        vertex_maps.append(used[vertex_map])
+        layouts.append(layout)
+        new_indices[members] = part_indices + offset
         offset += len(vertex_map)
     return Charts(np.concatenate(vertex_maps), new_indices, np.concatenate(layouts), int(chart_count))
 
@@ -287,6 +368,7 @@ def pack_charts(meshes: list[Charts], density: float, padding: int, *, tight: bo
 
 
 FIT_ATTEMPTS = 8  # packings tried to fit a fixed resolution before an atlas is scaled into it
+TIGHT_STEPS = 3   # then brute-force packings at densities 1.1, 1.21, 1.33 times the fast one
 
 
 def _fit_density(meshes: list[Charts], density: float, padding: int, tight: bool, fit: tuple[int, int]):
@@ -297,8 +379,9 @@ def _fit_density(meshes: list[Charts], density: float, padding: int, tight: bool
     would fill the page (xatlas grows that one as a strip, which overflows one side of the
     page long before it fills it), steps by 1.25 until one density fits and one does not,
     then bisects, with xatlas' fast placement (a page that does not fit costs the brute force
-    seconds); with `tight`, it searches on from there with the brute force in steps of 1.1.
-    (The 110k-triangle 2CylinderEngine at 512²: fast 0.066 texels a unit, tight 0.086.)"""
+    seconds); with `tight`, it steps on from there with the brute force by 1.1, up to
+    TIGHT_STEPS times. (The 110k-triangle 2CylinderEngine at 512²: fast 0.066 texels a unit,
+    brute force 0.080; a full brute-force bisection reached 0.085 in twice the time.)"""
     _, (width, height, _) = pack_charts(meshes, density, padding, tight=False)
     density *= math.sqrt(fit[0] * fit[1] / (width * height))
 
@@ -307,29 +390,30 @@ def _fit_density(meshes: list[Charts], density: float, padding: int, tight: bool
         pages = max((int(page.max(initial=0)) for *_, page in packed), default=0) + 1
         return (packed, (w, h, utilisation)) if pages == 1 and w <= fit[0] and h <= fit[1] else None
 
-    def search(density: float, step: float, tightly: bool, attempts: int):
-        """(highest density found to fit, its packing), bracketing by `step`, then bisecting."""
-        low, high, best = None, None, None
-        for _ in range(attempts):
-            packing = fits(density, tightly)
-            if packing is not None:
-                low, best = density, packing
-            else:
-                high = density
-            if low is None:
-                density /= step
-            elif high is None:
-                density *= step
-            elif high / low < 1.02:
+    low, high, best = None, None, None
+    for _ in range(FIT_ATTEMPTS):  # fast placement: bracket by 1.25, then bisect
+        packing = fits(density, False)
+        if packing is not None:
+            low, best = density, packing
+        else:
+            high = density
+        if low is None:
+            density /= 1.25
+        elif high is None:
+            density *= 1.25
+        elif high / low < 1.02:
+            break
+        else:
+            density = math.sqrt(low * high)
+    if low is not None and tight:
+        # the brute force fits some 30% more, but a page it cannot fill costs it seconds to
+        # minutes at 2048²: up from the fast density in steps of 1.1, at most TIGHT_STEPS packings
+        best = fits(low, True) or best
+        for step in range(1, TIGHT_STEPS + 1):
+            packing = fits(low * 1.1 ** step, True)
+            if packing is None:
                 break
-            else:
-                density = math.sqrt(low * high)
-        return low, best
-
-    low, best = search(density, 1.25, False, FIT_ATTEMPTS)
-    if low is not None and tight:  # brute force fits some 30% more: from there, in small steps
-        _, tighter = search(low, 1.1, True, FIT_ATTEMPTS)
-        best = tighter or best
+            best = packing
     return best
 
 
