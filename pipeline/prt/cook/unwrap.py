@@ -382,6 +382,8 @@ def _fit_density(meshes: list[Charts], density: float, padding: int, tight: bool
     seconds); with `tight`, it steps on from there with the brute force by 1.1, up to
     TIGHT_STEPS times. (The 110k-triangle 2CylinderEngine at 512²: fast 0.066 texels a unit,
     brute force 0.080; a full brute-force bisection reached 0.085 in twice the time.)"""
+    if sum(mesh.charts for mesh in meshes) * (1 + padding) ** 2 > fit[0] * fit[1]:
+        return None  # however low the density, every chart takes a texel and its padding
     _, (width, height, _) = pack_charts(meshes, density, padding, tight=False)
     density *= math.sqrt(fit[0] * fit[1] / (width * height))
 
