@@ -41,8 +41,13 @@ def fetches(text: str) -> int:
 def test_per_layer_fetches_are_the_shaders():
     source = SHADER.read_text()
     raw = branch(source, "if (method == METHOD_RAW || method == METHOD_CLASSIC_PRT)")
-    assert fetches(loop_body(raw, "for (int g = 0; g < visibility_layers; ++g)")) == \
-        shader_cost.RAW_PER_LAYER["fetches"]
+    # a layer's visibility comes from raw_visibility: one lightmap fetch (a vertex set's variant
+    # reads its interpolated outputs instead)
+    helper = source[source.index("vec4 raw_visibility("):source.index("// Percentage-closer")]
+    lightmap_path = helper[helper.index("#else"):helper.index("#endif")]
+    assert fetches(lightmap_path) == 1
+    body = loop_body(raw, "for (int g = 0; g < visibility_layers; ++g)")
+    assert fetches(body) + body.count("raw_visibility(") == shader_cost.RAW_PER_LAYER["fetches"]
     pca = branch(source, "} else if (method == METHOD_PCA && cosine_order == 3)")
     assert fetches(loop_body(pca, "for (int g = 0; 4 * g < pca_components; ++g)")) == 1
     unoccluded = branch(source, "} else if (method == METHOD_UNOCCLUDED)")
