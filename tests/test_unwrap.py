@@ -186,14 +186,44 @@ def test_a_heightfield_part_is_one_planar_chart():
     """A gently sloped heightfield projects onto the plane across its mean normal: one chart
     of its own vertices, every triangle keeping its orientation, its area within cos 25°."""
     positions, _, faces = heightfield(12, size=6.0)
-    layout = unwrap.planar_layout(positions, faces)
-    assert layout is not None and layout.shape == (len(positions), 2)
+    chart = unwrap.planar_layout(positions, faces)
+    assert chart is not None
+    vertex_map, indices, layout = chart
+    np.testing.assert_array_equal(vertex_map, np.arange(len(positions)))  # no pinch: its own vertices
+    np.testing.assert_array_equal(indices, faces)
     q = layout[faces]
     signed = 0.5 * ((q[:, 1, 0] - q[:, 0, 0]) * (q[:, 2, 1] - q[:, 0, 1])
                     - (q[:, 2, 0] - q[:, 0, 0]) * (q[:, 1, 1] - q[:, 0, 1]))
     assert np.all(np.sign(signed) == np.sign(signed[0]))  # one orientation: no fold
     area = surface_area(positions, faces)
     assert np.abs(signed).sum() == pytest.approx(area, rel=1 - unwrap.PLANAR_COSINE)
+
+
+def test_a_terrain_cut_into_parts_is_one_chart_a_part():
+    """A heightfield cut by the k-d split: every part is taken as a planar chart (the cut
+    leaves parts whose triangles touch at a corner only: those pinches are allowed, and the
+    pinch vertex is given once to each fan, else the packing, which cuts charts at such a
+    vertex, moved one fan and stretched the other's triangles across the atlas), the packed
+    atlas has no overlaps, and xatlas charts nothing."""
+    from prt.bench.level import terrain
+
+    positions, faces = terrain(20_000)  # the generated level's: its diagonals make the k-d cut pinch
+    positions = positions * [1.0, 0.3, 1.0]  # its 2 m cells at a third of the relief: slopes within 25°
+    normals = np.tile([0.0, 1.0, 0.0], (len(positions), 1))
+    parts = partition(positions, faces, 300)
+    pinched = 0
+    for members in parts:
+        used, local = np.unique(faces[members], return_inverse=True)
+        local = local.reshape(-1, 3)
+        chart = unwrap.planar_layout(positions[used], local)
+        assert chart is not None
+        vertex_map, indices, _ = chart
+        np.testing.assert_array_equal(vertex_map[indices], local)  # the same triangles
+        pinched += len(vertex_map) > len(used)
+    assert pinched > 0  # the case the pinch rule is for does occur
+    result = xatlas_unwrap(positions, normals, faces, 1.0, 2, part_triangles=300)
+    assert result.charts == len(parts)
+    assert overlapping_fraction(result.uv1, result.indices, result.resolution) == 0.0
 
 
 def folded_sheet():

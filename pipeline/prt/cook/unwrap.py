@@ -194,17 +194,75 @@ def _pack_options(texels_per_unit: float, padding: int, *, tight: bool = False, 
 PLANAR_COSINE = math.cos(math.radians(25.0))  # a part within 25° of one direction projects as one chart
 
 
-def planar_layout(positions: np.ndarray, indices: np.ndarray) -> np.ndarray | None:
-    """(V, 2) metres: the part projected onto the plane across its area-weighted mean normal
-    a, when that projection is one chart without overlaps; else None (xatlas charts it).
+def _split_pinches(indices: np.ndarray) -> np.ndarray:
+    """The part's triangles with every vertex that joins separate fans of triangles (a pinch,
+    where a k-d cut leaves two triangles touching at a corner only) split into one copy a
+    fan: copies get numbers past the part's vertices. Returns (T, 3) indices."""
+    count = int(indices.max()) + 1
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    edges = np.concatenate([indices[:, [0, 1]], indices[:, [1, 2]], indices[:, [2, 0]]])
+    owner = np.concatenate([np.arange(len(indices))] * 3)
+    key = np.sort(edges, axis=1)
+    order = np.lexsort((key[:, 1], key[:, 0]))
+    same = np.all(key[order][1:] == key[order][:-1], axis=1)
+    first, second = owner[order][:-1][same], owner[order][1:][same]  # triangles across each inner edge
+    shared_vertices = key[order][:-1][same]
+    rows, cols = [], []
+    for column in (0, 1):  # at each end of a shared edge, the two triangles' corners are one fan
+        vertex = shared_vertices[:, column, None]
+        rows.append(np.argmax(indices[first] == vertex, axis=1) + 3 * first)
+        cols.append(np.argmax(indices[second] == vertex, axis=1) + 3 * second)
+    rows, cols = np.concatenate(rows), np.concatenate(cols)
+    graph = coo_matrix((np.ones(len(rows), np.int8), (rows, cols)), shape=(3 * len(indices), 3 * len(indices)))
+    _, fan = connected_components(graph, directed=False)  # of each corner (3 t + k)
+    # one number a (vertex, fan); the first fan of each vertex keeps the vertex's own number
+    pairs = np.stack([indices.reshape(-1), fan], axis=1)
+    unique, inverse = np.unique(pairs, axis=0, return_inverse=True)
+    keeps = np.r_[True, unique[1:, 0] != unique[:-1, 0]]
+    number = np.where(keeps, unique[:, 0], count + np.cumsum(~keeps) - 1)
+    return number[inverse.reshape(-1)].reshape(-1, 3)
+
+
+def _fans_overlap(layout: np.ndarray, indices: np.ndarray, split: np.ndarray) -> bool:
+    """Whether, at some pinch vertex, two of its fans overlap in the projection: each
+    triangle's corner there is a wedge of under 180° (the projection keeps every triangle
+    counter-clockwise), and wedges of different fans must not meet. (The boundary test
+    leaves segments that share a vertex out, so it cannot see this.)"""
+    copies = split.reshape(-1) != indices.reshape(-1)
+    for vertex in np.unique(indices.reshape(-1)[copies]):
+        rows, corner = np.nonzero(indices == vertex)
+        centre = layout[vertex]
+        after, before = indices[rows, (corner + 1) % 3], indices[rows, (corner + 2) % 3]
+        start = np.arctan2(*(layout[after] - centre)[:, ::-1].T)
+        width = np.mod(np.arctan2(*(layout[before] - centre)[:, ::-1].T) - start, 2 * np.pi)
+        fan = split[rows, corner]
+        offset = np.mod(start[None, :] - start[:, None], 2 * np.pi)  # wedge j's start, seen from i's
+        inside = (offset < width[:, None]) & (offset > 0) | (offset == 0)
+        if (inside & (fan[:, None] != fan[None, :])).any():
+            return True
+    return False
+
+
+def planar_layout(positions: np.ndarray, indices: np.ndarray):
+    """(vertex map, indices, layout): the part projected onto the plane across its
+    area-weighted mean normal a, as a chart of its vertices (a pinch vertex once for each of
+    its fans, so that no chart shares a vertex with another), the layout (V', 2) in metres;
+    None when that projection is not a chart without overlaps (xatlas charts the part).
 
     It is, when (1) every triangle's normal is within 25° of a, so each keeps its orientation
-    and its area shrinks by at most cos 25° (0.91) in the projection, (2) the part is a
-    topological disk (one boundary loop and V − E + F = 1) and (3) that loop projects to a
-    simple polygon: an orientation-preserving piecewise-linear map of a disk that is
-    one-to-one on its boundary is one-to-one everywhere. A terrain cut into parts passes
-    (each part is then one chart, as xatlas would make it, without its charting cost); a
-    fold, a spiral ramp or a cylinder does not."""
+    and its area shrinks by at most cos 25° (0.91) in the projection, (2) with its pinch
+    vertices split (where a k-d cut leaves triangles touching at a corner only), the part is
+    disks, each with one boundary loop (V − E + F = 1 each), (3) the loops project to simple
+    polygons that meet nowhere but at the pinches (an orientation-preserving piecewise-linear
+    map of a disk that is one-to-one on its boundary is one-to-one on it) and (4) no disk lies
+    inside another's loop. A terrain cut into parts passes (each part is then one chart, as
+    xatlas would make it, without its charting cost); a fold, a spiral ramp or a cylinder
+    does not."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
     p = positions.astype(np.float64)
     corners = p[indices]
     cross = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
@@ -217,29 +275,35 @@ def planar_layout(positions: np.ndarray, indices: np.ndarray) -> np.ndarray | No
     axis /= np.linalg.norm(axis)
     if (cross @ axis / area).min() < PLANAR_COSINE:
         return None
-    # the boundary: edges used by one triangle; a disk has one loop of them
-    edges = np.concatenate([indices[:, [0, 1]], indices[:, [1, 2]], indices[:, [2, 0]]])
-    keys = np.sort(edges, axis=1)
-    unique, counts = np.unique(keys, axis=0, return_counts=True)
+    split = _split_pinches(indices)
+    original = np.zeros(int(split.max()) + 1, np.int64)
+    original[split.reshape(-1)] = indices.reshape(-1)
+    edges = np.concatenate([split[:, [0, 1]], split[:, [1, 2]], split[:, [2, 0]]])
+    unique, counts = np.unique(np.sort(edges, axis=1), axis=0, return_counts=True)
     if counts.max() > 2:
         return None
-    boundary = unique[counts == 1]
-    vertices = len(np.unique(indices))
-    if vertices - len(unique) + len(indices) != 1 or len(boundary) < 3:
+    graph = coo_matrix((np.ones(len(unique), np.int8), (unique[:, 0], unique[:, 1])),
+                       shape=(len(original), len(original)))
+    pieces, piece_of = connected_components(graph, directed=False)
+    used = np.unique(split)
+    piece_vertices = np.bincount(piece_of[used], minlength=pieces)
+    piece_edges = np.bincount(piece_of[unique[:, 0]], minlength=pieces)
+    piece_triangles = np.bincount(piece_of[split[:, 0]], minlength=pieces)
+    if np.any((piece_vertices - piece_edges + piece_triangles)[np.unique(piece_of[used])] != 1):
         return None
-    degree = np.bincount(boundary.reshape(-1), minlength=int(indices.max()) + 1)
-    if degree[boundary.reshape(-1)].max() != 2:  # a vertex where the boundary touches itself
+    boundary = unique[counts == 1]
+    degree = np.bincount(boundary.reshape(-1), minlength=len(original))
+    if len(boundary) < 3 or degree[boundary.reshape(-1)].max() != 2:
         return None
     helper = np.array([1.0, 0.0, 0.0]) if abs(axis[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
     u = np.cross(axis, helper)
     u /= np.linalg.norm(u)
     v = np.cross(axis, u)
     layout = np.stack([p @ u, p @ v], axis=1)
-    # every pair of boundary segments that share no vertex must not meet (one loop: its
-    # segments are the boundary edges, in any order)
-    a, b = layout[boundary[:, 0]], layout[boundary[:, 1]]
-    shared = (boundary[:, None, 0] == boundary[None, :, 0]) | (boundary[:, None, 0] == boundary[None, :, 1]) | (
-        boundary[:, None, 1] == boundary[None, :, 0]) | (boundary[:, None, 1] == boundary[None, :, 1])
+    ends = original[boundary]  # the segments' ends as the part's own vertices (pinches joined)
+    a, b = layout[ends[:, 0]], layout[ends[:, 1]]
+    shared = (ends[:, None, 0] == ends[None, :, 0]) | (ends[:, None, 0] == ends[None, :, 1]) | (
+        ends[:, None, 1] == ends[None, :, 0]) | (ends[:, None, 1] == ends[None, :, 1])
 
     def side(p0, p1, q):  # twice the signed area of (p0, p1, q)
         return ((p1[..., 0] - p0[..., 0]) * (q[..., 1] - p0[..., 1])
@@ -258,7 +322,20 @@ def planar_layout(positions: np.ndarray, indices: np.ndarray) -> np.ndarray | No
     meet |= on(a1, b1, a2, d1) | on(a1, b1, b2, d2) | on(a2, b2, a1, d3) | on(a2, b2, b1, d4)
     if (meet & ~shared).any():
         return None
-    return layout
+    if _fans_overlap(layout, indices, split):
+        return None
+    if pieces > 1:  # no disk inside another's loop: a triangle centroid of each, by crossings
+        loop_of = piece_of[boundary[:, 0]]
+        for piece in np.unique(piece_of[split[:, 0]]):
+            centre = layout[indices[piece_of[split[:, 0]] == piece][0]].mean(axis=0)
+            others = loop_of != piece
+            y0, y1 = a[others, 1], b[others, 1]
+            straddle = (y0 > centre[1]) != (y1 > centre[1])
+            x = a[others, 0] + (centre[1] - y0) / np.where(straddle, y1 - y0, 1.0) * (b[others, 0] - a[others, 0])
+            if np.count_nonzero(straddle & (x > centre[0])) % 2:
+                return None
+    kept = np.unique(split)  # the split numbering has no gaps: the part's vertices, then the copies
+    return original[kept], split, layout[original[kept]]
 
 
 def chart_mesh(positions, normals, indices, texels_per_unit: float, padding: int,
@@ -270,14 +347,14 @@ def chart_mesh(positions, normals, indices, texels_per_unit: float, padding: int
     100 m terrain at 10 texels/m in 512-texel pages.)"""
     limit = PART_TRIANGLES if part_triangles is None else part_triangles
     parts = partition(positions, indices, limit)
-    used_vertices, locals_, planar, arrays = [], [], [], []
+    used_vertices, planar, arrays = [], [], []
     for members in parts:
         used, local = np.unique(indices[members], return_inverse=True)
+        local = local.reshape(-1, 3)
         used_vertices.append(used)
-        locals_.append(local.reshape(-1, 3))
-        planar.append(planar_layout(positions[used], locals_[-1]))
+        planar.append(planar_layout(positions[used], local))
         if planar[-1] is None:
-            arrays.append((positions[used].astype(np.float32), locals_[-1].astype(np.uint32),
+            arrays.append((positions[used].astype(np.float32), local.astype(np.uint32),
                            normals[used].astype(np.float32)))
     chart_count, charted = sum(layout is not None for layout in planar), iter(())
     if arrays:
@@ -290,10 +367,18 @@ def chart_mesh(positions, normals, indices, texels_per_unit: float, padding: int
     vertex_maps, layouts = [], []
     new_indices = np.empty((len(indices), 3), np.int64)
     offset = 0
-    for members, used, local, layout in zip(parts, used_vertices, locals_, planar):
-        # a planar part keeps its vertices (no chart cut); the others take xatlas' charts
-        vertex_map, part_indices, layout = ((np.arange(len(used)), local, layout) if layout is not None
-                                            else next(charted))
+    # planar charts go side by side right of xatlas' atlas: charts must not overlap in the
+    # layout, where the packing finds them by their UVs (two parts projected in place share
+    # boundary positions, and one chart's triangles came out across the atlas)
+    free = (width / texels_per_unit if arrays else 0.0) + 1.0
+    for members, used, layout in zip(parts, used_vertices, planar):
+        # a planar part keeps its vertices (pinches split); the others take xatlas' charts
+        if layout is not None:
+            vertex_map, part_indices, layout = layout
+            layout = layout - layout.min(axis=0) + [free, 0.0]
+            free = float(layout[:, 0].max()) + 1.0
+        else:
+            vertex_map, part_indices, layout = next(charted)
         vertex_maps.append(used[vertex_map])
         layouts.append(layout)
         new_indices[members] = part_indices + offset
