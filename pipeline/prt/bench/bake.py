@@ -3,8 +3,9 @@ order 6, K = 256 rays per texel, 2 threads. Figures, next to their baselines:
 
 - raw Embree: the occlusion pass's own rays (same samples, directions, origin offsets and
   tiles) traced by a minimal rtcOccluded1 loop that only counts hits;
-- the baker's occlusion pass (rays plus SH projection and bookkeeping), its
-  classification pass (intersect rays) and sample placement, timed separately;
+- the baker's occlusion pass (rays plus SH projection and bookkeeping, and the
+  classification riding on it: the blocked ones among a texel's first rays traced again for
+  their nearest hit) and sample placement, timed separately;
 - trimesh's intersects_any with its embreex backend (what a Python user gets): the same
   origins and the same number of rays per texel over each texel's hemisphere (uniform
   random directions: the Sobol scramble is internal to the baker), on a subset of texels.
@@ -102,7 +103,8 @@ def main(argv: list[str] | None = None) -> int:
     raw = {"rays": raw["rays"], "rays_per_second": float(np.median(raw_rates))}
     python = trimesh_throughput(positions, indices, result, args.trimesh_texels, args.rays, seed=2)
     baker_rate = stats["occlusion_rays_per_second"]
-    classification_rate = stats["classification_rays"] / stats["classification_seconds"]
+    # every ray the pass traced: the occlusion rays and the classification's closest-hit retraces
+    pass_rate = (stats["occlusion_rays"] + stats["classification_rays"]) / stats["occlusion_seconds"]
     figures = {
         "machine": {"platform": platform.platform(), "cpus": os.cpu_count()},
         "scene": {"triangles": int(len(indices)), "lightmap": list(size), "texels": int(stats["covered_texels"]),
@@ -113,8 +115,8 @@ def main(argv: list[str] | None = None) -> int:
         "baker_occlusion_rays_per_second_runs": [r["stats"]["occlusion_rays_per_second"] for r in bake_runs],
         "baker_occlusion_rays_per_second": baker_rate,
         "baker_occlusion_seconds": stats["occlusion_seconds"],
-        "classification_rays_per_second": classification_rate,
-        "classification_seconds": stats["classification_seconds"],
+        "occlusion_pass_all_rays_per_second": pass_rate,
+        "classification_retraced_rays": int(stats["classification_rays"]),
         "placement_seconds": stats["placement_seconds"],
         "raster_seconds": stats["raster_seconds"],
         "filter_seconds": stats["filter_seconds"],
@@ -130,8 +132,8 @@ def main(argv: list[str] | None = None) -> int:
     print(f"  raw Embree occlusion loop      {raw['rays_per_second'] / 1e6:7.2f} M rays/s  ({raw['rays']:,} rays)")
     print(f"  baker occlusion pass           {baker_rate / 1e6:7.2f} M rays/s  ({stats['occlusion_seconds']:.2f} s; "
           f"{100 * figures['baker_over_raw']:.0f}% of raw, target >= 80%)")
-    print(f"  baker classification pass      {classification_rate / 1e6:7.2f} M rays/s  "
-          f"({stats['classification_seconds']:.2f} s, {stats['classification_rays']:,} intersect rays)")
+    print(f"  counting its classification    {pass_rate / 1e6:7.2f} M rays/s  "
+          f"({stats['classification_rays']:,} blocked rays traced again for their nearest hit)")
     print(f"  sample placement               {stats['placement_seconds']:7.2f} s; "
           f"raster {stats['raster_seconds']:.2f} s; "
           f"filters {stats['filter_seconds']:.2f} s; bake total {stats['total_seconds']:.2f} s")
