@@ -205,8 +205,9 @@ def _split_pinches(indices: np.ndarray) -> np.ndarray:
     edges = np.concatenate([indices[:, [0, 1]], indices[:, [1, 2]], indices[:, [2, 0]]])
     owner = np.concatenate([np.arange(len(indices))] * 3)
     key = np.sort(edges, axis=1)
-    order = np.lexsort((key[:, 1], key[:, 0]))
-    same = np.all(key[order][1:] == key[order][:-1], axis=1)
+    code = key[:, 0].astype(np.int64) * count + key[:, 1]  # one integer an edge: 1-D sorts are fast
+    order = np.argsort(code, kind="stable")
+    same = code[order][1:] == code[order][:-1]
     first, second = owner[order][:-1][same], owner[order][1:][same]  # triangles across each inner edge
     shared_vertices = key[order][:-1][same]
     rows, cols = [], []
@@ -218,10 +219,10 @@ def _split_pinches(indices: np.ndarray) -> np.ndarray:
     graph = coo_matrix((np.ones(len(rows), np.int8), (rows, cols)), shape=(3 * len(indices), 3 * len(indices)))
     _, fan = connected_components(graph, directed=False)  # of each corner (3 t + k)
     # one number a (vertex, fan); the first fan of each vertex keeps the vertex's own number
-    pairs = np.stack([indices.reshape(-1), fan], axis=1)
-    unique, inverse = np.unique(pairs, axis=0, return_inverse=True)
-    keeps = np.r_[True, unique[1:, 0] != unique[:-1, 0]]
-    number = np.where(keeps, unique[:, 0], count + np.cumsum(~keeps) - 1)
+    pairs, inverse = np.unique(indices.reshape(-1).astype(np.int64) * (3 * len(indices)) + fan, return_inverse=True)
+    vertex = pairs // (3 * len(indices))
+    keeps = np.r_[True, vertex[1:] != vertex[:-1]]
+    number = np.where(keeps, vertex, count + np.cumsum(~keeps) - 1)
     return number[inverse.reshape(-1)].reshape(-1, 3)
 
 
@@ -278,8 +279,9 @@ def planar_layout(positions: np.ndarray, indices: np.ndarray):
     split = _split_pinches(indices)
     original = np.zeros(int(split.max()) + 1, np.int64)
     original[split.reshape(-1)] = indices.reshape(-1)
-    edges = np.concatenate([split[:, [0, 1]], split[:, [1, 2]], split[:, [2, 0]]])
-    unique, counts = np.unique(np.sort(edges, axis=1), axis=0, return_counts=True)
+    edges = np.sort(np.concatenate([split[:, [0, 1]], split[:, [1, 2]], split[:, [2, 0]]]), axis=1)
+    codes, counts = np.unique(edges[:, 0].astype(np.int64) * len(original) + edges[:, 1], return_counts=True)
+    unique = np.stack([codes // len(original), codes % len(original)], axis=1)
     if counts.max() > 2:
         return None
     graph = coo_matrix((np.ones(len(unique), np.int8), (unique[:, 0], unique[:, 1])),
