@@ -186,3 +186,23 @@ def test_every_mesh_at_vertices_is_refused(tmp_path):
         'size = [12.0, 12.0]\n', 'size = [12.0, 12.0]\nvisibility_at = "vertices"\n'))
     with pytest.raises(CookError, match="leaves no mesh in the lightmap"):
         load_manifest(manifest)
+
+
+def test_the_stored_judge_interpolates_a_vertex_set(tmp_path):
+    """prt.bench.stored judges a bundle as drawn: at a point of a vertex-set triangle, the
+    visibility is its corners' rows weighted by the point's barycentrics; lightmap points
+    still read the lightmap."""
+    from prt.bench import stored
+
+    cook(write(tmp_path, "vertices"), tmp_path / "wall.prtb")
+    bundle = read_bundle(tmp_path / "wall.prtb")
+    keys = {triangle: key for key, triangle in stored._triangle_keys(bundle).items()}
+    owner = stored._set_of_triangle(bundle)
+    triangles = np.concatenate([np.flatnonzero(owner == 1)[:6], np.flatnonzero(owner == 0)[:4]])
+    weights = np.random.default_rng(1).dirichlet(np.ones(3), len(triangles))
+    _, _, visibility, unshadowed, valid = stored.bundle_samples(bundle, [keys[t] for t in triangles], weights)
+    vertex_set = bundle.representation_sets[1]
+    rows = bundle.indices[triangles[:6]].astype(int) - vertex_set.first_vertex
+    corners = vertex_set.visibility.astype(np.float64)[rows]
+    np.testing.assert_allclose(visibility[:6, :16], np.einsum("sk,skc->sc", weights[:6], corners))
+    assert not unshadowed.any() and valid[:6].all() and np.abs(visibility[6:, :16]).sum() > 0

@@ -83,8 +83,17 @@ def bundle_samples(bundle, keys: list[bytes], weights: np.ndarray, method: str =
             parts = [(parts[0][0], None, bundle.pca, bundle.validity)]
     else:
         owner = _set_of_triangle(bundle)[triangles]
-        parts = [(owner == number, item.visibility, item.pca, item.validity) if item.kind != "none"
-                 else (owner == number, None, None, None) for number, item in enumerate(bundle.representation_sets)]
+        parts = []
+        for number, item in enumerate(bundle.representation_sets):
+            mask = owner == number
+            if item.kind == "vertex":  # interpolated from the triangle's vertices, as drawn
+                if mask.any():
+                    corners = item.visibility.astype(np.float64)[vertices[mask] - item.first_vertex]
+                    values = np.einsum("sk,skc->sc", weights[mask], corners)
+                    visibility[mask, :values.shape[1]] = values
+                continue
+            parts.append((mask, item.visibility, item.pca, item.validity) if item.kind != "none"
+                         else (mask, None, None, None))
     for mask, raw, pca, validity in parts:
         if not mask.any():
             continue
