@@ -206,3 +206,20 @@ def test_the_stored_judge_interpolates_a_vertex_set(tmp_path):
     corners = vertex_set.visibility.astype(np.float64)[rows]
     np.testing.assert_allclose(visibility[:6, :16], np.einsum("sk,skc->sc", weights[:6], corners))
     assert not unshadowed.any() and valid[:6].all() and np.abs(visibility[6:, :16]).sum() > 0
+
+
+def test_moving_vertices_to_another_mesh_of_the_same_size_bakes_again(tmp_path):
+    """The vertex bake's cache entry names the triangles it baked, not only how many: two
+    walls of one size, first one then the other at vertices, with one cache, give the same
+    vertex set as a cook without a cache."""
+    text = SCENE.format(density=4.0, wall=WALL.format(at="{first}") + WALL.replace(
+        "translation = [0.0, 2.0, 0.0]", "translation = [3.0, 2.0, 0.0]").format(at="{second}"))
+    cache = tmp_path / "cache"
+    for first, second in (("vertices", "texels"), ("texels", "vertices")):
+        manifest = tmp_path / f"walls-{first}.toml"
+        manifest.write_text(text.replace("{first}", first).replace("{second}", second))
+        cook(manifest, tmp_path / f"walls-{first}.prtb", cache_dir=cache)
+    cook(manifest, tmp_path / "fresh.prtb", cache_dir=tmp_path / "fresh-cache")
+    cached, fresh = (read_bundle(tmp_path / name).representation_sets[1]
+                     for name in ("walls-texels.prtb", "fresh.prtb"))
+    np.testing.assert_array_equal(cached.visibility, fresh.visibility)

@@ -22,6 +22,7 @@ scene's order, capped at format.MAX_VERTEX_VISIBILITY_ORDER (6)."""
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 
 import numpy as np
 
@@ -30,21 +31,17 @@ from ..bundle import format as fmt
 from . import unwrap
 from .errors import CookError
 
+
 def pieces_at_vertices(positions: np.ndarray, indices: np.ndarray, texels_per_metre: float) -> np.ndarray:
     """(T,) bool: the triangles of the connected pieces (triangles that share vertices) that
     have at least as many vertices as texels of surface at `texels_per_metre`: there the
     vertices sample the piece as densely as its texels would, and its chart would be mostly
     gutter (a 2-texel padding around a piece of A texels leaves it A / (sqrt(A) + 4)² of its cell)."""
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
-
     if not len(indices):
         return np.zeros(0, bool)
     used, local = np.unique(indices, return_inverse=True)
     local = local.reshape(-1, 3)
-    edges = np.concatenate([local[:, :2], local[:, 1:]])
-    graph = coo_matrix((np.ones(len(edges), np.int8), (edges[:, 0], edges[:, 1])), shape=(len(used), len(used)))
-    count, vertex_piece = connected_components(graph, directed=False)
+    count, vertex_piece = unwrap.connected(np.concatenate([local[:, :2], local[:, 1:]]), len(used))
     triangle_piece = vertex_piece[local[:, 0]]
     corners = positions[indices].astype(np.float64)
     area = 0.5 * np.linalg.norm(np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0]), axis=1)
@@ -95,8 +92,9 @@ def bake_vertices(manifest, cache, imported, triangles: np.ndarray, jobs: int, q
 
     order = vertex_order(manifest)
     used = np.unique(imported.indices[triangles])
-    key = cache.key("vertex_bake", {"import": imported.key, "vertices": int(len(used)),
-                                    "triangles": int(len(triangles)), "order": order,
+    # which triangles, not only how many: another mesh of the same size moved to vertices is another bake
+    chosen = hashlib.sha256(np.ascontiguousarray(triangles, np.int64).tobytes()).hexdigest()
+    key = cache.key("vertex_bake", {"import": imported.key, "triangles": chosen, "order": order,
                                     "rays": manifest.rays_per_texel, "seed": manifest.seed,
                                     "bias_scale": manifest.baker.get("bias_scale", 1.0),
                                     "noise_tolerance": manifest.noise_tolerance})
