@@ -31,7 +31,7 @@ from .manifest import Manifest, Material, load_manifest
 from .materials import ScenePlan, plan_scene
 from .pca import visibility_cpca, visibility_pca
 from .textures import build_texture, source_key, texture_bytes
-from . import atlas_process, unwrap
+from . import atlas_process, unwrap, vertex_sets
 
 
 @dataclass
@@ -693,7 +693,7 @@ def _vertex_sets_stage(manifest: Manifest, cache: StageCache, imported: Imported
     """The lightmap (raw or PCA, as the manifest stores it) and the vertex set of the
     triangles stored at their vertices (vertex_sets.py): two representation sets, lightmap
     first; a mesh split between them is named by both."""
-    from . import mesh_sets, vertex_sets
+    from . import mesh_sets
     from .selection import mesh_label
 
     dtype = np.float16 if manifest.storage == "float16" else np.float32
@@ -1100,8 +1100,6 @@ def cook(manifest_path, output, *, jobs: int = 0, force: bool = False, quiet: bo
     if manifest.uv_source != "texcoord1":
         atlas_process.shared().prewarm()  # the xatlas child imports while the meshes load
     imported = timed("import", _import_stage, manifest, cache, hashes, external, plan)
-    from . import vertex_sets
-
     at_vertices = vertex_sets.triangles_at_vertices(manifest, imported)
     if at_vertices.any():  # the lightmap holds the other triangles; the vertex triangles occlude its bake
         vertex_triangles, lightmap_triangles = np.flatnonzero(at_vertices), np.flatnonzero(~at_vertices)

@@ -125,6 +125,16 @@ def texcoord1_problem(uv1, indices, resolution) -> str | None:
     return None
 
 
+def connected(pairs: np.ndarray, count: int) -> tuple[int, np.ndarray]:
+    """Connected components of `count` nodes joined by the (E, 2) node `pairs`: (how many,
+    each node's component)."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    graph = coo_matrix((np.ones(len(pairs), np.int8), (pairs[:, 0], pairs[:, 1])), shape=(count, count))
+    return connected_components(graph, directed=False)
+
+
 def partition(positions, indices, limit: int) -> list[np.ndarray]:
     """Triangle numbers in parts of at most `limit`. Connected components (triangles that
     share vertices) are kept whole where they fit, several small ones to a part, in the
@@ -132,13 +142,8 @@ def partition(positions, indices, limit: int) -> list[np.ndarray]:
     baker's stitching. A component larger than `limit` is split at the median of the
     longest side of its centroids' bounding box, recursively (a k-d tree; stable sorts, so
     the same mesh always splits the same way). Each part lists its triangles in mesh order."""
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
-
     count = int(indices.max()) + 1 if len(indices) else 0
-    edges = np.concatenate([indices[:, :2], indices[:, 1:]])
-    graph = coo_matrix((np.ones(len(edges), np.int8), (edges[:, 0], edges[:, 1])), shape=(count, count))
-    _, vertex_component = connected_components(graph, directed=False)
+    _, vertex_component = connected(np.concatenate([indices[:, :2], indices[:, 1:]]), count)
     component = vertex_component[indices[:, 0]]
     order = np.argsort(component, kind="stable")  # each component's triangles together, in mesh order
     starts = np.flatnonzero(np.r_[True, component[order][1:] != component[order][:-1]])
@@ -199,9 +204,6 @@ def _split_pinches(indices: np.ndarray) -> np.ndarray:
     where a k-d cut leaves two triangles touching at a corner only) split into one copy a
     fan: copies get numbers past the part's vertices. Returns (T, 3) indices."""
     count = int(indices.max()) + 1
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
-
     edges = np.concatenate([indices[:, [0, 1]], indices[:, [1, 2]], indices[:, [2, 0]]])
     owner = np.concatenate([np.arange(len(indices))] * 3)
     key = np.sort(edges, axis=1)
@@ -215,9 +217,8 @@ def _split_pinches(indices: np.ndarray) -> np.ndarray:
         vertex = shared_vertices[:, column, None]
         rows.append(np.argmax(indices[first] == vertex, axis=1) + 3 * first)
         cols.append(np.argmax(indices[second] == vertex, axis=1) + 3 * second)
-    rows, cols = np.concatenate(rows), np.concatenate(cols)
-    graph = coo_matrix((np.ones(len(rows), np.int8), (rows, cols)), shape=(3 * len(indices), 3 * len(indices)))
-    _, fan = connected_components(graph, directed=False)  # of each corner (3 t + k)
+    # the fan of each corner (3 t + k)
+    _, fan = connected(np.stack([np.concatenate(rows), np.concatenate(cols)], axis=1), 3 * len(indices))
     # one number a (vertex, fan); the first fan of each vertex keeps the vertex's own number
     pairs, inverse = np.unique(indices.reshape(-1).astype(np.int64) * (3 * len(indices)) + fan, return_inverse=True)
     vertex = pairs // (3 * len(indices))
@@ -261,9 +262,6 @@ def planar_layout(positions: np.ndarray, indices: np.ndarray):
     inside another's loop. A terrain cut into parts passes (each part is then one chart, as
     xatlas would make it, without its charting cost); a fold, a spiral ramp or a cylinder
     does not."""
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
-
     p = positions.astype(np.float64)
     corners = p[indices]
     cross = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
@@ -284,9 +282,7 @@ def planar_layout(positions: np.ndarray, indices: np.ndarray):
     unique = np.stack([codes // len(original), codes % len(original)], axis=1)
     if counts.max() > 2:
         return None
-    graph = coo_matrix((np.ones(len(unique), np.int8), (unique[:, 0], unique[:, 1])),
-                       shape=(len(original), len(original)))
-    pieces, piece_of = connected_components(graph, directed=False)
+    pieces, piece_of = connected(unique, len(original))
     used = np.unique(split)
     piece_vertices = np.bincount(piece_of[used], minlength=pieces)
     piece_edges = np.bincount(piece_of[unique[:, 0]], minlength=pieces)
