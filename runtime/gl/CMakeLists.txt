@@ -26,6 +26,7 @@ set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS shaders/prt.vert 
 add_library(prt_gl STATIC
   src/environment.cpp
   src/gl_context.cpp
+  src/gl_program.cpp
   src/render_method.cpp
   src/renderer.cpp
   src/scene_view.cpp

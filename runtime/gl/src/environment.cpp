@@ -2,6 +2,8 @@
 
 #include <glad/gl.h>
 
+#include "gl_program.h"
+
 #include <stdexcept>
 #include <string>
 
@@ -42,21 +44,6 @@ void main() {
 }
 )glsl";
 
-unsigned compile(GLenum stage, const char* source) {
-  const unsigned shader = glCreateShader(stage);
-  glShaderSource(shader, 1, &source, nullptr);
-  glCompileShader(shader);
-  GLint ok = 0;
-  glGetShaderiv(shader, GL_COMPILE_STATUS, &ok);
-  if (!ok) {
-    char log[2048];
-    glGetShaderInfoLog(shader, sizeof(log), nullptr, log);
-    glDeleteShader(shader);
-    throw std::runtime_error(std::string("environment shader: ") + log);
-  }
-  return shader;
-}
-
 }  // namespace
 
 EnvironmentBackground::EnvironmentBackground(const float* rgb, int width, int height) {
@@ -71,16 +58,7 @@ EnvironmentBackground::EnvironmentBackground(const float* rgb, int width, int he
   glTextureParameteri(texture_, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
   glTextureParameteri(texture_, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
   glTextureParameteri(texture_, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
-  const unsigned vs = compile(GL_VERTEX_SHADER, kVertex), fs = compile(GL_FRAGMENT_SHADER, kFragment);
-  program_ = glCreateProgram();
-  glAttachShader(program_, vs);
-  glAttachShader(program_, fs);
-  glLinkProgram(program_);
-  glDeleteShader(vs);
-  glDeleteShader(fs);
-  GLint linked = 0;
-  glGetProgramiv(program_, GL_LINK_STATUS, &linked);
-  if (!linked) throw std::runtime_error("the environment shader did not link");
+  program_ = link_program(kVertex, kFragment, "", "the environment background");
   glCreateVertexArrays(1, &vertex_array_);
 }
 

@@ -4,6 +4,7 @@
 
 #include "prt/clamped_cosine.h"
 #include "prt/half_float.h"
+#include "gl_program.h"
 #include "prt/sh.h"
 #include "prt/sky.h"
 #include "prt/limits.h"
@@ -46,47 +47,6 @@ std::vector<float> cosine_scales(int cosine_order) {
 
 double microseconds_since(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - start).count();
-}
-
-// `source` starts with its #version line; `defines` go right after it.
-unsigned compile(GLenum stage, const char* source, const std::string& defines = "") {
-  const char* body = std::strchr(source, '\n');
-  body = body ? body + 1 : source + std::strlen(source);
-  const std::string version(source, std::size_t(body - source));
-  const char* parts[] = {version.c_str(), defines.c_str(), body};
-  const unsigned shader = glCreateShader(stage);
-  glShaderSource(shader, 3, parts, nullptr);
-  glCompileShader(shader);
-  GLint ok = 0;
-  glGetShaderiv(shader, GL_COMPILE_STATUS, &ok);
-  if (!ok) {
-    char log[4096];
-    glGetShaderInfoLog(shader, sizeof(log), nullptr, log);
-    glDeleteShader(shader);
-    throw std::runtime_error(std::string("shader compilation failed: ") + log);
-  }
-  return shader;
-}
-
-// The scene program: prt.vert and prt.frag with `defines` after their #version lines.
-unsigned link_scene_program(const std::string& defines) {
-  const unsigned vs = compile(GL_VERTEX_SHADER, shaders::vertex, defines);
-  const unsigned fs = compile(GL_FRAGMENT_SHADER, shaders::fragment, defines);
-  const unsigned program = glCreateProgram();
-  glAttachShader(program, vs);
-  glAttachShader(program, fs);
-  glLinkProgram(program);
-  glDeleteShader(vs);
-  glDeleteShader(fs);
-  GLint linked = 0;
-  glGetProgramiv(program, GL_LINK_STATUS, &linked);
-  if (!linked) {
-    char log[4096];
-    glGetProgramInfoLog(program, sizeof(log), nullptr, log);
-    glDeleteProgram(program);
-    throw std::runtime_error(std::string("shader link failed: ") + log);
-  }
-  return program;
 }
 
 // Uniforms of one program by name, set without binding it (GL 4.1 program uniforms), so
@@ -269,20 +229,8 @@ Renderer::Renderer(int width, int height) : width_(width), height_(height) {
     throw std::invalid_argument("renderer size must be 1..8192 per side");
   if (!GLAD_GL_VERSION_4_5) throw std::runtime_error("the renderer needs an OpenGL 4.5 core context made current first");
   // The fragment shader's constants come from the C++ definitions (render_method.h, renderer.h).
-  program_ = link_scene_program(scene_defines());
-  {
-    const unsigned depth_vs = compile(GL_VERTEX_SHADER, shaders::vertex);
-    const unsigned depth_fs = compile(GL_FRAGMENT_SHADER, shaders::depth);
-    depth_program_ = glCreateProgram();
-    glAttachShader(depth_program_, depth_vs);
-    glAttachShader(depth_program_, depth_fs);
-    glLinkProgram(depth_program_);
-    glDeleteShader(depth_vs);
-    glDeleteShader(depth_fs);
-    GLint depth_linked = 0;
-    glGetProgramiv(depth_program_, GL_LINK_STATUS, &depth_linked);
-    if (!depth_linked) throw std::runtime_error("the shadow-map shader did not link");
-  }
+  program_ = link_program(shaders::vertex, shaders::fragment, scene_defines(), "the scene program");
+  depth_program_ = link_program(shaders::vertex, shaders::depth, "", "the shadow-map program");
   glCreateTextures(GL_TEXTURE_2D, 1, &colour_);
   glTextureStorage2D(colour_, 1, GL_RGBA32F, width, height);
   glCreateRenderbuffers(1, &depth_);
@@ -305,9 +253,11 @@ std::string Renderer::scene_defines() {
 // The variant for vertex sets, made the first time a bundle has one (most bundles never need it).
 void Renderer::ensure_vertex_program() {
   if (vertex_program_) return;
-  vertex_program_ = link_scene_program(scene_defines() + "#define VERTEX_VISIBILITY 1\n#define VERTEX_VISIBILITY_LAYERS " +
-                                       std::to_string(layer_count(std::uint64_t(kMaxVertexVisibilityOrder) *
-                                                                  kMaxVertexVisibilityOrder)) + "\n");
+  vertex_program_ = link_program(shaders::vertex, shaders::fragment,
+                                 scene_defines() + "#define VERTEX_VISIBILITY 1\n#define VERTEX_VISIBILITY_LAYERS " +
+                                     std::to_string(layer_count(std::uint64_t(kMaxVertexVisibilityOrder) *
+                                                                kMaxVertexVisibilityOrder)) + "\n",
+                                 "the vertex-set program");
 }
 
 Renderer::~Renderer() {
