@@ -348,6 +348,75 @@ def test_authored_obj_normals_are_kept(tmp_path):
         np.testing.assert_allclose(normal, expected, atol=1e-6)
 
 
+@pytest.mark.parametrize("decimals", [1, 3, 7])
+def test_unique_vertex_normals_is_numpys_unique_of_the_rows(decimals):
+    """unique_vertex_normals (two integer sort keys) gives exactly what np.unique(axis=0)
+    gives for the float rows [vertex, round(normal, 6)]: the same first rows in the same order
+    and the same inverse, with repeated pairs, signed zeros and components of +-1."""
+    from prt.cook.geometry import unique_vertex_normals
+
+    rng = np.random.default_rng(decimals)
+    count = 20000
+    normals = rng.standard_normal((count, 3))
+    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+    normals = np.round(normals, decimals)  # coarse rounding: many repeated normals
+    normals[rng.random(count) < 0.05] = [0.0, -0.0, 1.0]
+    normals[rng.random(count) < 0.05] = [-0.0, 0.0, -1.0]
+    vertex = rng.integers(0, 3000, count)
+    rows = np.concatenate([vertex[:, None].astype(float), np.round(normals, 6)], axis=1)
+    _, expected_first, expected_inverse = np.unique(rows, axis=0, return_index=True, return_inverse=True)
+    first, inverse = unique_vertex_normals(vertex, normals)
+    np.testing.assert_array_equal(first, expected_first)
+    np.testing.assert_array_equal(inverse, expected_inverse.reshape(-1))
+
+
+@pytest.mark.parametrize("shape", ["noisy sphere", "box", "cylinder", "folded strip"])
+def test_crease_normals_match_a_corner_by_corner_sum(shape):
+    """Each corner's normal is the area-weighted sum of the faces at its vertex within the
+    crease angle of its own face: what a plain loop over corners and faces gives, to the 1e-6
+    by which corners that agree are merged into one vertex, whether the vertex takes the
+    smooth shortcut or the pair test."""
+    from prt.cook import geometry
+
+    rng = np.random.default_rng(7)
+    if shape == "noisy sphere":
+        mesh = trimesh.creation.icosphere(subdivisions=2)
+        positions = mesh.vertices * (1 + 0.15 * rng.standard_normal((len(mesh.vertices), 1)))
+    elif shape == "box":
+        mesh = trimesh.creation.box()
+        positions = mesh.vertices
+    elif shape == "cylinder":
+        mesh = trimesh.creation.cylinder(radius=1.0, height=2.0, sections=24)
+        positions = mesh.vertices
+    else:  # a strip folded at 20-60 degrees per row: creases near the threshold
+        rows, columns = 8, 6
+        angles = np.cumsum(np.r_[0.0, np.radians(rng.uniform(20.0, 60.0, rows - 1))])
+        heights = np.r_[0.0, np.cumsum(np.sin(angles[:-1]))]
+        depth = np.r_[0.0, np.cumsum(np.cos(angles[:-1]))]
+        positions = np.array([[x, depth[r], heights[r]] for r in range(rows) for x in range(columns)], float)
+        faces = []
+        for r in range(rows - 1):
+            for c in range(columns - 1):
+                a, b = r * columns + c, r * columns + c + 1
+                faces += [[a, b, a + columns], [b, b + columns, a + columns]]
+        mesh = trimesh.Trimesh(positions, np.array(faces), process=False)
+    faces = np.asarray(mesh.faces)
+    normals, indices, source = geometry.crease_normals(positions, faces)
+    weighted = np.cross(positions[faces[:, 1]] - positions[faces[:, 0]], positions[faces[:, 2]] - positions[faces[:, 0]])
+    unit = weighted / np.linalg.norm(weighted, axis=1, keepdims=True)
+    threshold = np.cos(np.radians(geometry.CREASE_DEGREES))
+    for face in range(len(faces)):
+        for k in range(3):
+            total = np.zeros(3)
+            for other in range(len(faces)):  # faces in corner order: the order of the sum
+                for j in range(3):
+                    if faces[other, j] == faces[face, k] and unit[face] @ unit[other] >= threshold:
+                        total = total + weighted[other]
+            expected = total / np.linalg.norm(total)
+            assert source[indices[face, k]] == faces[face, k]
+            np.testing.assert_allclose(normals[indices[face, k]], expected, rtol=0, atol=1e-6)
+
+
 def test_crease_normals_in_blocks_equal_one_pass(monkeypatch):
     """crease_normals bounds its memory by working through the corner pairs in blocks of
     whole corners: any block size gives the same bytes as one block holding every pair."""

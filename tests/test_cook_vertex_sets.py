@@ -223,3 +223,33 @@ def test_moving_vertices_to_another_mesh_of_the_same_size_bakes_again(tmp_path):
     cached, fresh = (read_bundle(tmp_path / name).representation_sets[1]
                      for name in ("walls-texels.prtb", "fresh.prtb"))
     np.testing.assert_array_equal(cached.visibility, fresh.visibility)
+
+
+def test_the_background_vertex_bake_stops_with_the_cook(tmp_path, monkeypatch):
+    """The vertex bake runs on its own thread beside the unwrap: a cook cancelled during the
+    unwrap raises, writes nothing, and leaves no bake thread running."""
+    import threading
+
+    from prt.cook import cooker
+
+    def cancelled_unwrap(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(cooker, "_unwrap_stage", cancelled_unwrap)
+    with pytest.raises(KeyboardInterrupt):
+        cook(write(tmp_path, "vertices"), tmp_path / "wall.prtb")
+    assert not (tmp_path / "wall.prtb").exists()
+    assert not [thread for thread in threading.enumerate() if thread.name.startswith("vertex-bake")]
+
+
+def test_a_failed_vertex_bake_fails_the_cook(tmp_path, monkeypatch):
+    """An error in the background bake reaches the cook's caller, and no bundle is written."""
+    from prt.cook import vertex_sets
+
+    def failing(*args, **kwargs):
+        raise vertex_sets.CookError("vertex bake failed")
+
+    monkeypatch.setattr(vertex_sets, "bake_vertices", failing)
+    with pytest.raises(CookError, match="vertex bake failed"):
+        cook(write(tmp_path, "vertices"), tmp_path / "wall.prtb")
+    assert not (tmp_path / "wall.prtb").exists()

@@ -688,11 +688,12 @@ def _sets_stage(manifest: Manifest, cache: StageCache, imported: ImportedMesh, s
 
 
 def _vertex_sets_stage(manifest: Manifest, cache: StageCache, imported: ImportedMesh, unwrapped: UnwrappedMesh,
-                       baked: BakedLightmap, vertex_triangles: np.ndarray, jobs: int, quiet: bool,
-                       cancel) -> CookedSets:
+                       baked: BakedLightmap, vertex_triangles: np.ndarray, vertex_bake) -> CookedSets:
     """The lightmap (raw or PCA, as the manifest stores it) and the vertex set of the
     triangles stored at their vertices (vertex_sets.py): two representation sets, lightmap
-    first; a mesh split between them is named by both."""
+    first; a mesh split between them is named by both. `vertex_bake()` gives the vertex
+    bake (vertex_sets.bake_vertices' result, baked in the background since the import), so
+    this stage's time is what that bake adds to the cook, not its own."""
     from . import mesh_sets
     from .selection import mesh_label
 
@@ -708,8 +709,7 @@ def _vertex_sets_stage(manifest: Manifest, cache: StageCache, imported: Imported
         uv1=unwrapped.uv1, page=unwrapped.page, indices=unwrapped.indices,
         triangle_material=unwrapped.triangle_material), mesh_sets.unlit_geometry(imported, vertex_triangles)]
     lightmap = _set_representation(cache, plans[0], baked, width, height, dtype)
-    vertices, vertex_stats = vertex_sets.bake_vertices(manifest, cache, imported, vertex_triangles, jobs, quiet,
-                                                       cancel)
+    vertices, vertex_stats = vertex_bake()
     vertices.first_vertex = len(pieces[0].positions)  # the vertex set's vertices follow the lightmap's
     sets = [lightmap, vertices]
     summaries = [mesh_sets.set_summary(plan, item, manifest.meshes, mesh_label, np.dtype(dtype).itemsize)
@@ -758,7 +758,9 @@ def _with_occluders(cache: StageCache, unwrapped: UnwrappedMesh, imported: Impor
                     triangles: np.ndarray) -> UnwrappedMesh:
     """A set's unwrapped triangles plus every other triangle of the scene on page P (the
     set's pages are 0..P-1), which the bake never rasterises but traces against."""
-    others = np.setdiff1d(np.arange(len(imported.indices)), triangles)
+    others = np.ones(len(imported.indices), bool)
+    others[triangles] = False
+    others = np.flatnonzero(others)
     count = len(unwrapped.positions)
     occluder_page = np.full(len(imported.positions), unwrapped.pages, np.int64)
     return dataclasses.replace(
@@ -1106,23 +1108,28 @@ def cook(manifest_path, output, *, jobs: int = 0, force: bool = False, quiet: bo
         lightmapped = vertex_sets.lightmap_subset(imported, lightmap_triangles, cache.key(
             "subset", {"import": imported.key,
                        "at_vertices": hashlib.sha256(np.packbits(at_vertices).tobytes()).hexdigest()}))
-        unwrapped = timed("unwrap", _unwrap_stage, manifest, cache, lightmapped, quiet, texture_memory)
-        baked = timed("bake", _bake_stage, manifest, cache,
-                      _with_occluders(cache, unwrapped, imported, lightmap_triangles), jobs, quiet, texture_memory,
-                      check, scheduler, unwrapped.pages)
+        # the vertex bake needs only the imported scene: it runs beside the unwrap
+        with vertex_sets.BackgroundVertexBake(manifest, cache, imported, vertex_triangles, jobs, quiet,
+                                              check) as vertex_bake:
+            unwrapped = timed("unwrap", _unwrap_stage, manifest, cache, lightmapped, quiet, texture_memory)
+            baked = timed("bake", _bake_stage, manifest, cache,
+                          _with_occluders(cache, unwrapped, imported, lightmap_triangles), jobs, quiet,
+                          texture_memory, check, scheduler, unwrapped.pages)
+            manifest, baked, selected = timed("selection", _selection_stage, manifest, cache, unwrapped, baked,
+                                              hashes)
+            cooked_sets = timed("vertices", _vertex_sets_stage, manifest, cache, imported, unwrapped, baked,
+                                vertex_triangles, vertex_bake.result)
+        compressed = None
     else:
         unwrapped = timed("unwrap", _unwrap_stage, manifest, cache, imported, quiet, texture_memory)
         baked = timed("bake", _bake_stage, manifest, cache, unwrapped, jobs, quiet, texture_memory, check, scheduler)
-    manifest, baked, selected = timed("selection", _selection_stage, manifest, cache, unwrapped, baked, hashes)
-    cooked_sets = compressed = None
-    if at_vertices.any():
-        cooked_sets = timed("vertices", _vertex_sets_stage, manifest, cache, imported, unwrapped, baked,
-                            vertex_triangles, jobs, quiet, check)
-    elif manifest.per_mesh:
-        cooked_sets = timed("sets", _sets_stage, manifest, cache, imported, unwrapped, baked, selected, jobs, quiet,
-                            texture_memory, check, scheduler)
-    else:
-        compressed = timed("pca", _pca_stage, manifest, cache, baked)
+        manifest, baked, selected = timed("selection", _selection_stage, manifest, cache, unwrapped, baked, hashes)
+        cooked_sets = compressed = None
+        if manifest.per_mesh:
+            cooked_sets = timed("sets", _sets_stage, manifest, cache, imported, unwrapped, baked, selected, jobs,
+                                quiet, texture_memory, check, scheduler)
+        else:
+            compressed = timed("pca", _pca_stage, manifest, cache, baked)
     textures, slots = timed("textures", _textures_stage, plan, cache, check)
     begin = time.perf_counter()
     provenance = {"inputs": {_relative(Path(p), root): h for p, h in hashes.items()},

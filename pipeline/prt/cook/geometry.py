@@ -173,31 +173,74 @@ def crease_normals(positions: np.ndarray, indices: np.ndarray, crease_degrees: f
     degree = np.diff(starts)[corners[order]]  # corners sharing each sorted corner's vertex
     threshold = math.cos(math.radians(crease_degrees))
     corner_normals = np.zeros((len(corners), 3))
-    # The pairs, Σ degree² (36 per vertex of a regular grid), in blocks of whole corners, so a
-    # large mesh never holds them all (a 500,000-triangle terrain: 9 M pairs, 0.9 GB at once);
-    # each corner's sum is made within one block, in the same order as in one pass.
-    pair_end = np.cumsum(degree)
+    # A smooth vertex first: when every face around it lies within (crease / 2) of one
+    # direction (their mean unit normal), every pair of them lies within the crease angle
+    # (triangle inequality on the sphere), so each of its corners sums all of its faces, the
+    # vertex's own sum. A margin of 1e-9 rad keeps the pair test's rounding out of it. The
+    # sums add the same faces in the same order (corners sorted by vertex) as the pair loop
+    # below would, so the result is the same bits; the loop is left the creases (a terrain:
+    # almost no vertex; a box: its corners).
+    vertex_sorted = corners[order]
+    face_sorted = corner_face[order]
+    centre = np.stack([np.bincount(vertex_sorted, weights=unit[face_sorted, axis], minlength=len(positions))
+                       for axis in range(3)], axis=1)
+    centre /= np.maximum(np.linalg.norm(centre, axis=1, keepdims=True), 1e-300)
+    near_centre = np.einsum("cd,cd->c", unit[face_sorted], centre[vertex_sorted]) >= math.cos(
+        math.radians(crease_degrees) / 2 - 1e-9)
+    smooth = (np.bincount(vertex_sorted[~near_centre], minlength=len(positions)) == 0)[vertex_sorted]
+    vertex_sums = np.stack([np.bincount(vertex_sorted, weights=weighted[face_sorted, axis],
+                                        minlength=len(positions)) for axis in range(3)], axis=1)
+    corner_normals[order[smooth]] = vertex_sums[vertex_sorted[smooth]]
+    # The other corners by pairs, Σ degree² (36 per vertex of a regular grid), in blocks of
+    # whole corners, so a large mesh never holds them all (a 500,000-triangle cylinder: 9 M
+    # pairs, 0.9 GB at once); each corner's sum is made within one block, in the same order as
+    # in one pass.
+    rough = np.flatnonzero(~smooth)  # positions among the sorted corners
+    rough_degree = degree[rough]
+    pair_end = np.cumsum(rough_degree)
     begin = 0
-    while begin < len(order):
-        end = max(int(np.searchsorted(pair_end, pair_end[begin] - degree[begin] + PAIRS_PER_BLOCK, "right")),
-                  begin + 1)
-        block = degree[begin:end]
+    while begin < len(rough):
+        end = max(int(np.searchsorted(pair_end, pair_end[begin] - rough_degree[begin] + PAIRS_PER_BLOCK,
+                                      "right")), begin + 1)
+        block, at = rough_degree[begin:end], order[rough[begin:end]]
         pairs = int(block.sum())
-        first = np.repeat(np.arange(begin, end), block)
+        first = np.repeat(np.arange(end - begin), block)
         within = np.arange(pairs) - np.repeat(np.cumsum(block) - block, block)
-        second = np.repeat(starts[corners[order[begin:end]]], block) + within
-        face_a, face_b = corner_face[order[first]], corner_face[order[second]]
+        second = np.repeat(starts[corners[at]], block) + within
+        face_a, face_b = corner_face[at][first], corner_face[order[second]]
         similar = np.einsum("pd,pd->p", unit[face_a], unit[face_b]) >= threshold
         for axis in range(3):  # Σ over the similar faces around the vertex, area-weighted
-            corner_normals[order[begin:end], axis] = np.bincount(
-                first[similar] - begin, weights=weighted[face_b[similar], axis], minlength=end - begin)
+            corner_normals[at, axis] = np.bincount(first[similar], weights=weighted[face_b[similar], axis],
+                                                   minlength=end - begin)
         begin = end
     length = np.linalg.norm(corner_normals, axis=1, keepdims=True)
     corner_normals = np.where(length > 0, corner_normals / np.maximum(length, 1e-300), unit[corner_face])
     # one vertex per (original vertex, normal): corners that agree share it
-    key = np.concatenate([corners[:, None].astype(float), np.round(corner_normals, 6)], axis=1)
-    unique, first, new_index = np.unique(key, axis=0, return_index=True, return_inverse=True)
+    first, new_index = unique_vertex_normals(corners, corner_normals)
     return corner_normals[first], new_index.reshape(-1, 3), corners[first]
+
+
+def unique_vertex_normals(vertex: np.ndarray, normals: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The distinct (vertex, unit normal to 6 decimals) pairs, as np.unique(axis=0,
+    return_index=True, return_inverse=True) gives them for the rows [vertex, round(normal, 6)]
+    (same order, same first rows), from two integer keys instead of sorting float rows
+    (5x faster on 3 M corners). A component rounded to 6 decimals is k / 10^6 with an integer
+    |k| <= 10^6, and k orders as the float does (-0 and +0 both 0), so the three k + 10^6 packed
+    21 bits apiece into one int64 sort as the row's last three columns do."""
+    if len(vertex) == 0:
+        return np.zeros(0, np.int64), np.zeros(0, np.int64)
+    steps = np.rint(np.round(normals, 6) * 1e6).astype(np.int64) + 1_000_000
+    if steps.min() < 0 or steps.max() >= 1 << 21:
+        raise ValueError("unique_vertex_normals needs unit normals")
+    packed = (steps[:, 0] << 42) | (steps[:, 1] << 21) | steps[:, 2]
+    vertex = np.asarray(vertex, np.int64)
+    order = np.lexsort((packed, vertex))  # stable: each group's first row is its lowest index
+    sorted_vertex, sorted_packed = vertex[order], packed[order]
+    starts = np.ones(len(order), bool)
+    starts[1:] = (sorted_vertex[1:] != sorted_vertex[:-1]) | (sorted_packed[1:] != sorted_packed[:-1])
+    inverse = np.empty(len(order), np.int64)
+    inverse[order] = np.cumsum(starts) - 1
+    return order[starts], inverse
 
 
 def transformed(mesh: MeshData, matrix: np.ndarray, where: str) -> MeshData:
@@ -236,9 +279,8 @@ def transformed(mesh: MeshData, matrix: np.ndarray, where: str) -> MeshData:
             authored = mesh.normals[source] @ np.linalg.inv(linear)
             authored /= np.maximum(np.linalg.norm(authored, axis=1, keepdims=True), 1e-300)
             normals = np.where(zero[source][:, None], normals, authored)
-            key = np.concatenate([source[:, None].astype(float), np.round(normals, 6)], axis=1)
-            _, first, inverse = np.unique(key, axis=0, return_index=True, return_inverse=True)
-            normals, indices, source = normals[first], inverse.reshape(-1)[indices], source[first]
+            first, inverse = unique_vertex_normals(source, normals)
+            normals, indices, source = normals[first], inverse[indices], source[first]
         positions = positions[source]
         uv0 = None if uv0 is None else uv0[source]
         uv1 = None if uv1 is None else uv1[source]
