@@ -97,10 +97,12 @@ def test_partition_keeps_connected_components_whole_where_they_fit():
 
 
 @pytest.mark.parametrize("scale", [1.0, 2.0, 0.5])
-def test_each_mesh_gets_its_texel_density(scale):
+def test_each_mesh_gets_its_texel_density(scale, monkeypatch):
     """Per mesh, lightmap texel area / surface area = (density x lightmap_scale)^2, within
     the packing's per-chart rounding (charts gain up to a texel at each border: 15% here);
-    the geometry is the input's, triangle for triangle; no two triangles share a texel."""
+    the geometry is the input's, triangle for triangle; no two triangles share a texel.
+    (Planar parts no larger than the xatlas parts, so that the big mesh is charted in parts.)"""
+    monkeypatch.setattr(unwrap, "PLANAR_PART_TRIANGLES", 0)
     positions, normals, faces, entries = two_meshes()
     density = 4.0
     result = xatlas_unwrap(positions, normals, faces, density, 2, entries=entries, scales=[1.0, scale],
@@ -199,14 +201,16 @@ def test_a_heightfield_part_is_one_planar_chart():
     assert np.abs(signed).sum() == pytest.approx(area, rel=1 - unwrap.PLANAR_COSINE)
 
 
-def test_a_terrain_cut_into_parts_is_one_chart_a_part():
+def test_a_terrain_cut_into_parts_is_one_chart_a_part(monkeypatch):
     """A heightfield cut by the k-d split: every part is taken as a planar chart (the cut
     leaves parts whose triangles touch at a corner only: those pinches are allowed, and the
     pinch vertex is given once to each fan, else the packing, which cuts charts at such a
     vertex, moved one fan and stretched the other's triangles across the atlas), the packed
-    atlas has no overlaps, and xatlas charts nothing."""
+    atlas has no overlaps, and xatlas charts nothing. (Planar parts held to the xatlas part
+    size, so that the cut makes the pinches this is about.)"""
     from prt.bench.level import terrain
 
+    monkeypatch.setattr(unwrap, "PLANAR_PART_TRIANGLES", 0)
     positions, faces = terrain(20_000)  # the generated level's: its diagonals make the k-d cut pinch
     positions = positions * [1.0, 0.3, 1.0]  # its 2 m cells at a third of the relief: slopes within 25°
     normals = np.tile([0.0, 1.0, 0.0], (len(positions), 1))
@@ -265,12 +269,44 @@ def test_parts_that_do_not_project_go_to_xatlas(shape):
     assert unwrap.planar_layout(positions, faces) is None
 
 
-def test_part_size_bounds_the_unwrap_of_a_connected_mesh():
+def test_part_size_bounds_the_unwrap_of_a_connected_mesh(monkeypatch):
     """A connected 20,000-triangle heightfield is charted in parts of PART_TRIANGLES, so it has
     at least that many charts (one xatlas part would make it a single chart)."""
+    monkeypatch.setattr(unwrap, "PLANAR_PART_TRIANGLES", 0)
     positions, normals, faces = heightfield(100, size=100.0)
     result = xatlas_unwrap(positions, normals, faces, 2.0, 2)
     assert result.charts >= len(faces) // unwrap.PART_TRIANGLES
+
+
+@pytest.mark.parametrize("max_page_size", [0, 256])
+def test_planar_parts_grow_to_their_bounds(max_page_size):
+    """A gentle terrain is charted by projection in parts larger than xatlas' (fewer
+    charts, so fewer seams and gutters): each planar chart has at most PLANAR_PART_TRIANGLES
+    triangles and at most planar_chart_texels(page) texels a side, a steep one falls back to
+    parts of PART_TRIANGLES; the geometry is the input's and no two triangles share a texel."""
+    from prt.bench.level import terrain
+
+    positions, faces = terrain(40_000)
+    positions = positions * [1.0, 0.3, 1.0]  # slopes within 25°
+    normals = np.tile([0.0, 1.0, 0.0], (len(positions), 1))
+    density = 4.0
+    charts = unwrap.chart_mesh(positions, normals, faces, density, 2, 1000,
+                               unwrap.planar_chart_texels(max_page_size))
+    if not max_page_size:
+        assert charts.charts < len(faces) // 1000 // 4  # far fewer charts than xatlas parts
+    components, component = unwrap.connected(np.concatenate([charts.indices[:, :2], charts.indices[:, 1:]]),
+                                              len(charts.vertex_map))
+    sizes = np.bincount(component[charts.indices[:, 0]], minlength=components)
+    assert sizes.max() <= unwrap.PLANAR_PART_TRIANGLES
+    for chart in range(components):
+        layout = charts.layout[np.unique(charts.indices[component[charts.indices[:, 0]] == chart])]
+        assert np.ptp(layout, axis=0).max() * density <= unwrap.planar_chart_texels(max_page_size) + 1e-9
+    result = xatlas_unwrap(positions, normals, faces, density, 2, part_triangles=1000, max_page_size=max_page_size)
+    np.testing.assert_array_equal(positions[result.vertex_map][result.indices], positions[faces])
+    triangle_pages = np.zeros(len(faces)) if result.page is None else result.page[result.indices[:, 0]]
+    for page in range(result.pages):
+        on_page = triangle_pages == page
+        assert overlapping_fraction(result.uv1, result.indices[on_page], result.resolution) == 0.0
 
 
 def test_a_scene_beyond_the_page_size_cooks_into_pages(tmp_path):

@@ -26,7 +26,7 @@ DIGEST = "__digest__"  # the entry's own digest, stored beside its arrays
 
 # Bump a stage's revision when its output for the same inputs changes on purpose; the
 # code hash below also changes the keys whenever any of the package's code changes.
-STAGE_REVISIONS = {"import": 2, "charts": 2, "unwrap": 3, "bake": 1, "cut": 1, "selection": 2, "pca": 2, "texture": 1,
+STAGE_REVISIONS = {"import": 2, "charts": 3, "unwrap": 3, "bake": 1, "cut": 1, "selection": 2, "pca": 2, "texture": 1,
                    "set_pca": 1, "set_cpca": 1, "subset": 1, "vertex_bake": 1}
 
 

@@ -405,13 +405,14 @@ def _unwrap_stage(manifest: Manifest, cache: StageCache, imported: ImportedMesh,
             side = int(np.sqrt(area / 0.5) * manifest.texels_per_metre) + 1  # xatlas packs ~50% or better
             _check_memory(side, side, manifest, str(manifest.path), textures)
         with tqdm(total=len(indices), unit="tri", desc="unwrap", disable=quiet, leave=False) as bar:
-            def chart_cache(vertices, triangles, texels_per_unit, compute):
+            def chart_cache(vertices, triangles, texels_per_unit, max_chart_texels, compute):
                 chart_key = cache.key("charts", {
                     "mesh": arrays_digest("charts", "mesh", {"positions": positions[vertices],
                                                              "normals": imported.normals[vertices],
                                                              "triangles": triangles}),
                     "texels_per_unit": texels_per_unit, "padding": manifest.padding,
-                    "part_triangles": unwrap.PART_TRIANGLES})
+                    "part_triangles": unwrap.PART_TRIANGLES, "planar_part_triangles": unwrap.PLANAR_PART_TRIANGLES,
+                    "max_chart_texels": max_chart_texels})
                 cached = cache.load("charts", chart_key)
                 if cached is not None:
                     charts = unwrap.Charts(cached["vertex_map"], cached["indices"], cached["layout"],

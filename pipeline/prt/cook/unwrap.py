@@ -37,6 +37,8 @@ from .errors import CookError
 from .meshdata import triangles_by_entry
 
 PART_TRIANGLES = 1024  # triangles per xatlas part (module constant: tests and benchmarks change it)
+PLANAR_PART_TRIANGLES = 16384  # triangles of the largest part charted by projection (planar_layout)
+PLANAR_CHART_TEXELS = 512  # and the longest side of its chart, in texels
 PACKINGS = ("tight", "fast")
 
 
@@ -337,21 +339,39 @@ def planar_layout(positions: np.ndarray, indices: np.ndarray):
 
 
 def chart_mesh(positions, normals, indices, texels_per_unit: float, padding: int,
-               part_triangles: int | None = None) -> Charts:
-    """xatlas charts of one mesh, cut into parts of at most `part_triangles` (default
-    PART_TRIANGLES); the packing xatlas does here only gives each chart its orientation.
+               part_triangles: int | None = None, max_chart_texels: float = PLANAR_CHART_TEXELS) -> Charts:
+    """Charts of one mesh: parts that project as one planar chart (planar_layout) of at most
+    PLANAR_PART_TRIANGLES triangles and `max_chart_texels` a side, and xatlas charts of the
+    rest, cut into parts of at most `part_triangles` (default PART_TRIANGLES); the packing
+    xatlas does here only gives each chart its orientation.
     (Bounding chart area further with xatlas' max_chart_area made more, smaller charts
     whose borders cost more texels than the fuller pages saved: 9 pages instead of 8 on a
     100 m terrain at 10 texels/m in 512-texel pages.)"""
     limit = PART_TRIANGLES if part_triangles is None else part_triangles
-    parts = partition(positions, indices, limit)
-    used_vertices, planar, arrays = [], [], []
-    for members in parts:
+    parts, used_vertices, planar, arrays = [], [], [], []
+    # Planar parts first, as large as PLANAR_PART_TRIANGLES and PLANAR_CHART_TEXELS allow: a
+    # part that is not one planar chart is partitioned again at half its size (its components
+    # regrouped, a component too large cut in two by the same k-d split) until it is, or until
+    # it is down to xatlas' `limit`. Fewer, larger charts have fewer seams and gutters and pack
+    # faster (the 1M-triangle level's terrain: 137 charts instead of 512).
+    pending = partition(positions, indices, max(limit, PLANAR_PART_TRIANGLES))[::-1]
+    while pending:
+        members = pending.pop()
         used, local = np.unique(indices[members], return_inverse=True)
         local = local.reshape(-1, 3)
+        layout = planar_layout(positions[used], local)
+        too_large = layout is not None and np.ptp(layout[2], axis=0).max() * texels_per_unit > max_chart_texels
+        if (layout is None and len(members) > limit) or (too_large and len(members) > 1):
+            # its components regrouped, or it is cut in two (a planar chart too large for its
+            # page: below xatlas' part size too, so that it stays a planar chart)
+            half = (len(members) + 1) // 2
+            halves = partition(positions[used], local, half if too_large else max(limit, half))
+            pending += [members[half] for half in halves[::-1]]
+            continue
+        parts.append(members)
         used_vertices.append(used)
-        planar.append(planar_layout(positions[used], local))
-        if planar[-1] is None:
+        planar.append(layout)
+        if layout is None:
             arrays.append((positions[used].astype(np.float32), local.astype(np.uint32),
                            normals[used].astype(np.float32)))
     chart_count, charted = sum(layout is not None for layout in planar), iter(())
@@ -502,12 +522,20 @@ def _fit_density(meshes: list[Charts], density: float, padding: int, tight: bool
     return best
 
 
+def planar_chart_texels(max_page_size: int = 0, fit: tuple[int, int] | None = None) -> float:
+    """The longest side a planar chart may have: PLANAR_CHART_TEXELS, and half the page (or
+    of a fixed resolution, whose density is still to be searched), so that charts pack into
+    pages with room to spare."""
+    sides = [side for side in (max_page_size, *(fit or ())) if side]
+    return min([float(PLANAR_CHART_TEXELS)] + [side / 2.0 for side in sides])
+
+
 def xatlas_unwrap(positions, normals, indices, density: float, padding: int, *, entries=None, scales=None,
                   tight: bool = True, max_page_size: int = 0, part_triangles: int | None = None,
                   chart_cache=None, fit: tuple[int, int] | None = None) -> Unwrapped:
     """Charts per mesh (`entries`: (T,) mesh number of each triangle, default one mesh;
     `scales`: each mesh's texel-density factor), packed together. `chart_cache(vertices,
-    indices, texels_per_unit, compute)` may return a mesh's cached Charts instead of computing
+    indices, texels_per_unit, max_chart_texels, compute)` may return a mesh's cached Charts instead of computing
     them (the cooker's per-mesh cache). `fit`: a resolution the atlas must fit in: the same
     charts are packed at the highest density that fits it (_fit_density), so that the gutters
     keep their `padding` texels (scaling the atlas down would shrink them too)."""
@@ -515,6 +543,7 @@ def xatlas_unwrap(positions, normals, indices, density: float, padding: int, *, 
     count = int(entries.max()) + 1 if len(entries) else 0
     scales = [1.0] * count if scales is None else list(scales)
     meshes, vertex_sets, triangle_sets = [], [], []
+    chart_texels = planar_chart_texels(max_page_size, fit)
     for number, triangles in enumerate(triangles_by_entry(entries, count)):
         if not len(triangles):
             continue
@@ -524,9 +553,11 @@ def xatlas_unwrap(positions, normals, indices, density: float, padding: int, *, 
         texels_per_unit = density * scales[number]
 
         def compute(used=used, local=local, texels_per_unit=texels_per_unit):
-            return chart_mesh(positions[used], normals[used], local, texels_per_unit, padding, part_triangles)
+            return chart_mesh(positions[used], normals[used], local, texels_per_unit, padding, part_triangles,
+                              chart_texels)
 
-        charts = compute() if chart_cache is None else chart_cache(used, local, texels_per_unit, compute)
+        charts = compute() if chart_cache is None else chart_cache(used, local, texels_per_unit, chart_texels,
+                                                                   compute)
         # the pack places layouts at the scene's density: a mesh charted at scale s comes out s times denser
         meshes.append(Charts(charts.vertex_map, charts.indices, charts.layout * scales[number], charts.charts))
         vertex_sets.append(used)
