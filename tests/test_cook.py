@@ -402,7 +402,8 @@ def test_crease_normals_match_a_corner_by_corner_sum(shape):
         mesh = trimesh.Trimesh(positions, np.array(faces), process=False)
     faces = np.asarray(mesh.faces)
     normals, indices, source = geometry.crease_normals(positions, faces)
-    weighted = np.cross(positions[faces[:, 1]] - positions[faces[:, 0]], positions[faces[:, 2]] - positions[faces[:, 0]])
+    corners = positions[faces]
+    weighted = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
     unit = weighted / np.linalg.norm(weighted, axis=1, keepdims=True)
     threshold = np.cos(np.radians(geometry.CREASE_DEGREES))
     for face in range(len(faces)):
