@@ -253,6 +253,57 @@ def test_box_through_a_floor_makes_texels_inside_invalid():
     assert result["stats"]["invalid_texels"] >= inside.sum()
 
 
+def jacobi_dilation(values, charts, filled, eligible, gutter, passes=None):
+    """The reference dilation in float32 (lightmap_filter.h): each pass, from the state before
+    it, fills every eligible unfilled texel that has filled 8-neighbours of its chart (gutter:
+    of their most common chart, ties to the lowest id) with their mean, summed in row-major
+    neighbour order; until nothing changes, or `passes` times."""
+    height, width, _ = values.shape
+    offsets = [(dy, dx) for dy in (-1, 0, 1) for dx in (-1, 0, 1) if (dy, dx) != (0, 0)]
+    done = 0
+    while passes is None or done < passes:
+        done += 1
+        updates = []
+        for y, x in zip(*np.nonzero(eligible & ~filled)):
+            near = [(y + dy, x + dx) for dy, dx in offsets
+                    if 0 <= y + dy < height and 0 <= x + dx < width and filled[y + dy, x + dx]]
+            if not near:
+                continue
+            chart = charts[y, x]
+            if gutter:
+                ids = [int(charts[n]) for n in near]
+                chart = min(ids, key=lambda i: (-ids.count(i), i))
+            same = [n for n in near if charts[n] == chart]
+            if not same:
+                continue
+            total = np.zeros(values.shape[2], np.float32)
+            for n in same:
+                total = total + values[n]
+            updates.append((y, x, chart, total / np.float32(len(same))))
+        for y, x, chart, value in updates:
+            values[y, x], charts[y, x], filled[y, x] = value, chart, True
+        if not updates:
+            break
+
+
+def test_dilation_is_jacobi_passes_from_the_valid_texels():
+    """With stitching off, the baked lightmap is its valid texels dilated by the reference
+    Jacobi passes: the invalid covered texels under a box until none is left, then `gutter`
+    rings around the charts; the same bits and the same chart ids."""
+    builder = floor(MeshBuilder(), 2.0).box((-1, -0.5, -1), (1, 0.5, 1))
+    result, _ = bake(builder, lightmap=(48, 48), order=3, rays_per_texel=16, seed=2, gutter=3, stitch_seams=False)
+    coverage, validity = result["coverage"].astype(bool), result["validity"].astype(bool)
+    assert (coverage & ~validity).sum() > 20  # the floor under the box
+    values = np.where((coverage & validity)[..., None], result["coefficients"], 0.0).astype(np.float32)
+    charts = np.where(coverage, result["charts"], -1)
+    filled = coverage & validity
+    jacobi_dilation(values, charts, filled, coverage, gutter=False)
+    jacobi_dilation(values, charts, filled, ~coverage, gutter=True, passes=3)
+    assert (filled & ~coverage).sum() > 100  # gutter rings were made
+    np.testing.assert_array_equal(np.asarray(result["charts"])[filled], charts[filled])
+    np.testing.assert_array_equal(result["coefficients"][filled], values[filled])
+
+
 def test_room_inner_walls_are_valid():
     builder = MeshBuilder().box((-2, 0, -2), (2, 2.5, 2), inward=True)
     result, _ = bake(builder, lightmap=(48, 48), order=3, rays_per_texel=64)

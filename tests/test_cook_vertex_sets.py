@@ -253,3 +253,12 @@ def test_a_failed_vertex_bake_fails_the_cook(tmp_path, monkeypatch):
     with pytest.raises(CookError, match="vertex bake failed"):
         cook(write(tmp_path, "vertices"), tmp_path / "wall.prtb")
     assert not (tmp_path / "wall.prtb").exists()
+
+
+def test_a_cook_with_a_vertex_set_is_the_same_bytes_every_time(tmp_path):
+    """Cooked twice from nothing (no cache), on one thread and on all, a scene with a vertex
+    set gives the same bundle bytes: nothing timed or scheduled reaches the file."""
+    manifest = write(tmp_path, "vertices")
+    cook(manifest, tmp_path / "a.prtb", cache_dir=tmp_path / "cache-a", jobs=1)
+    cook(manifest, tmp_path / "b.prtb", cache_dir=tmp_path / "cache-b")
+    assert (tmp_path / "a.prtb").read_bytes() == (tmp_path / "b.prtb").read_bytes()

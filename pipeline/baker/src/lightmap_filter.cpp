@@ -10,7 +10,6 @@
 #include <atomic>
 #include <cmath>
 #include <cstring>
-#include <map>
 #include <stdexcept>
 #include <unordered_map>
 #include <utility>
@@ -32,56 +31,119 @@ struct Lightmap {
   float* at(std::size_t texel) { return values.data() + texel * channels; }
 };
 
-// One Jacobi pass; returns the number of texels filled.
-std::size_t dilation_pass(Lightmap& map, const std::vector<std::uint8_t>& coverage, bool gutter) {
-  struct Update {
-    std::size_t texel;
-    std::int32_t chart;
-    std::vector<float> value;
-  };
-  std::vector<Update> updates;
-  for (int y = 0; y < map.height; ++y)
-    for (int x = 0; x < map.width; ++x) {
-      const std::size_t texel = std::size_t(y) * map.width + x;
-      if (map.filled[texel] || bool(coverage[texel]) == gutter) continue;
-      std::int32_t neighbours[8];
-      int count = 0;
-      for (int dy = -1; dy <= 1; ++dy)
-        for (int dx = -1; dx <= 1; ++dx) {
-          const int nx = x + dx, ny = y + dy;
-          if ((dx == 0 && dy == 0) || nx < 0 || ny < 0 || nx >= map.width || ny >= map.height) continue;
-          const std::size_t n = std::size_t(ny) * map.width + nx;
-          if (map.filled[n]) neighbours[count++] = std::int32_t(n);
-        }
-      if (count == 0) continue;
-      std::int32_t chart = map.charts[texel];
-      if (gutter) {
-        // The most common chart among filled neighbours (ties: the lowest id).
-        std::map<std::int32_t, int> votes;
-        for (int i = 0; i < count; ++i) ++votes[map.charts[neighbours[i]]];
-        int best = 0;
-        for (const auto& [id, n] : votes)
-          if (n > best) best = n, chart = id;
-      }
-      Update update{texel, chart, std::vector<float>(map.channels, 0.0f)};
-      int used = 0;
-      for (int i = 0; i < count; ++i) {
-        if (map.charts[neighbours[i]] != chart) continue;
-        const float* v = map.at(std::size_t(neighbours[i]));
-        for (int c = 0; c < map.channels; ++c) update.value[c] += v[c];
-        ++used;
-      }
-      if (used == 0) continue;
-      for (float& v : update.value) v /= float(used);
-      updates.push_back(std::move(update));
-    }
-  for (Update& update : updates) {
-    std::copy(update.value.begin(), update.value.end(), map.at(update.texel));
-    map.charts[update.texel] = update.chart;
-    map.filled[update.texel] = 1;
+// Dilation by Jacobi passes. Each pass fills, from the state before it, every unfilled
+// texel of the kind it fills (covered texels without a valid sample, or gutter texels) that
+// has a filled neighbour of its chart (a gutter texel takes the chart most common among its
+// filled neighbours, ties to the lowest id) with the mean of those neighbours. A texel's
+// verdict changes only when a neighbour is filled, so after one pass over the whole map each
+// pass visits just the neighbours of the texels the previous pass filled: the work is linear
+// in the texels filled, not passes x map (the terrain under a building's footprint is some
+// 20 passes deep). Candidates go in blocks of a fixed size to the threads, each block's
+// updates kept in block order, so the result is the same for any thread count.
+class Dilation {
+ public:
+  Dilation(Lightmap& map, const std::vector<std::uint8_t>& coverage, bool gutter)
+      : map_(map), coverage_(coverage), gutter_(gutter), queued_(coverage.size(), 0) {
+    for (std::size_t texel = 0; texel < coverage.size(); ++texel)
+      if (eligible(texel)) candidates_.push_back(texel);
   }
-  return updates.size();
-}
+
+  // One pass; returns the number of texels it filled.
+  std::size_t pass() {
+    constexpr std::size_t kBlock = 4096;
+    const std::size_t blocks = (candidates_.size() + kBlock - 1) / kBlock;
+    std::vector<Updates> updates(blocks);
+    tbb::parallel_for(std::size_t(0), blocks, [&](std::size_t block) {
+      const std::size_t end = std::min(candidates_.size(), (block + 1) * kBlock);
+      for (std::size_t i = block * kBlock; i < end; ++i) dilated(candidates_[i], updates[block]);
+    });
+    std::size_t filled = 0;
+    for (const Updates& block : updates)
+      for (std::size_t k = 0; k < block.texels.size(); ++k) {
+        const std::size_t texel = block.texels[k];
+        std::copy(&block.values[k * map_.channels], &block.values[(k + 1) * map_.channels], map_.at(texel));
+        map_.charts[texel] = block.charts[k];
+        map_.filled[texel] = 1;
+        ++filled;
+      }
+    for (std::size_t texel : candidates_) queued_[texel] = 0;
+    candidates_.clear();
+    for (const Updates& block : updates)
+      for (std::size_t texel : block.texels)
+        for_each_neighbour(texel, [&](std::size_t n) {
+          if (eligible(n) && !queued_[n]) {
+            queued_[n] = 1;
+            candidates_.push_back(n);
+          }
+        });
+    std::sort(candidates_.begin(), candidates_.end());  // raster order: the neighbours' rows stay in cache
+    return filled;
+  }
+
+ private:
+  struct Updates {
+    std::vector<std::size_t> texels;
+    std::vector<std::int32_t> charts;
+    std::vector<float> values;
+  };
+
+  bool eligible(std::size_t texel) const { return !map_.filled[texel] && bool(coverage_[texel]) != gutter_; }
+
+  template <typename Visit>
+  void for_each_neighbour(std::size_t texel, Visit&& visit) const {
+    const int x = int(texel % std::size_t(map_.width)), y = int(texel / std::size_t(map_.width));
+    for (int dy = -1; dy <= 1; ++dy)
+      for (int dx = -1; dx <= 1; ++dx) {
+        const int nx = x + dx, ny = y + dy;
+        if ((dx == 0 && dy == 0) || nx < 0 || ny < 0 || nx >= map_.width || ny >= map_.height) continue;
+        visit(std::size_t(ny) * map_.width + nx);
+      }
+  }
+
+  // The texel's dilated value and chart, appended to `out` when it has a filled neighbour
+  // of its chart.
+  void dilated(std::size_t texel, Updates& out) const {
+    std::int32_t neighbours[8];
+    int count = 0;
+    for_each_neighbour(texel, [&](std::size_t n) {
+      if (map_.filled[n]) neighbours[count++] = std::int32_t(n);
+    });
+    if (count == 0) return;
+    std::int32_t chart = map_.charts[texel];
+    if (gutter_) {
+      int best = 0;
+      for (int i = 0; i < count; ++i) {
+        const std::int32_t id = map_.charts[std::size_t(neighbours[i])];
+        int votes = 0;
+        for (int j = 0; j < count; ++j) votes += map_.charts[std::size_t(neighbours[j])] == id;
+        if (votes > best || (votes == best && id < chart)) best = votes, chart = id;
+      }
+    }
+    const std::size_t first = out.values.size();
+    out.values.resize(first + std::size_t(map_.channels), 0.0f);
+    float* value = &out.values[first];
+    int used = 0;
+    for (int i = 0; i < count; ++i) {
+      if (map_.charts[std::size_t(neighbours[i])] != chart) continue;
+      const float* v = map_.at(std::size_t(neighbours[i]));
+      for (int c = 0; c < map_.channels; ++c) value[c] += v[c];
+      ++used;
+    }
+    if (used == 0) {
+      out.values.resize(first);
+      return;
+    }
+    for (int c = 0; c < map_.channels; ++c) value[c] /= float(used);
+    out.texels.push_back(texel);
+    out.charts.push_back(chart);
+  }
+
+  Lightmap& map_;
+  const std::vector<std::uint8_t>& coverage_;
+  bool gutter_;
+  std::vector<std::size_t> candidates_;
+  std::vector<std::uint8_t> queued_;
+};
 
 // Bilinear footprint of a lightmap UV (texel centres at (x + 1/2) / W, clamp to edge).
 struct Footprint {
@@ -412,16 +474,21 @@ void filter_lightmap(const TriangleMesh& mesh, const BakeSettings& settings, Bak
   map.filled.resize(texels);
   for (std::size_t t = 0; t < texels; ++t) map.filled[t] = result.coverage[t] && result.validity[t];
 
+  tbb::task_arena arena(arena_concurrency(settings.threads));
   // Invalid covered texels, until nothing changes; then the first gutter ring.
-  while (dilation_pass(map, result.coverage, false) > 0) {
-  }
+  arena.execute([&] {
+    Dilation covered(map, result.coverage, false);
+    while (covered.pass() > 0) {
+    }
+  });
+  Dilation gutter(map, result.coverage, true);  // its candidates once the covered texels are filled
   int gutter_passes = 0;
   if (settings.gutter > 0) {
-    dilation_pass(map, result.coverage, true);
+    arena.execute([&] { gutter.pass(); });
     ++gutter_passes;
   }
   if (settings.stitch_seams) stitch_seams(mesh, settings, map, result.stats);
-  for (; gutter_passes < settings.gutter; ++gutter_passes) dilation_pass(map, result.coverage, true);
+  for (; gutter_passes < settings.gutter; ++gutter_passes) arena.execute([&] { gutter.pass(); });
 
   for (std::size_t t = 0; t < texels; ++t) result.stats.unfilled_texels += result.coverage[t] && !map.filled[t];
 }

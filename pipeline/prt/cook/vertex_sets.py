@@ -121,7 +121,8 @@ def bake_vertices(manifest, cache, imported, triangles: np.ndarray, jobs: int, q
                 "seconds": np.array(result["seconds"])}
         cache.store("vertex_bake", key, data)
     dtype = np.float16 if manifest.storage == "float16" else np.float32
-    stats = {"vertices": int(len(used)), "occlusion_rays": int(data["rays"]), "seconds": float(data["seconds"])}
+    # no timings: these go into the bundle, which must be the same bytes on every cook
+    stats = {"vertices": int(len(used)), "occlusion_rays": int(data["rays"])}
     return RepresentationSet("vertex", order, visibility=data["coefficients"].astype(dtype)), stats
 
 
