@@ -178,6 +178,11 @@ bool back_face(const Tracer& tracer, Vec3 origin, Vec3 direction) {
   return std::isfinite(hit) && dot(direction, face) > 0.0f;
 }
 
+// The classification's verdict: most of the first `classify` rays see back faces.
+bool inside_geometry(int back_faces, int classify, const BakeSettings& settings) {
+  return float(back_faces) / float(classify) > settings.invalid_threshold;
+}
+
 struct OcclusionResult {
   int traced = 0;           // occlusion rays n
   int back_faces = 0;       // of the first `classify` rays, those whose nearest hit is a back face
@@ -191,6 +196,8 @@ struct OcclusionResult {
 // pass of its own: classification ray k is occlusion ray k (the same sub-sample, origin and
 // direction of the texel's sequence), so a ray the occlusion test found open hits nothing,
 // and only the blocked ones are traced again for their nearest hit (in 16-wide packets).
+// A sample they find inside geometry stops there (n is then the classification rays,
+// rounded up to a batch): it is dilated from its neighbours, whatever it traces.
 OcclusionResult project_occlusion(const Tracer& tracer, const TexelSequence& sequence, const TexelSamples& subs,
                                   const BakeSettings& settings, const ShEvaluator<float>& evaluate, int classify,
                                   float* out) {
@@ -207,6 +214,11 @@ OcclusionResult project_occlusion(const Tracer& tracer, const TexelSequence& seq
   double cosine_sum = 0.0, settled_before = -1.0;
   int settled = 0;
   int traced = 0, end = adaptive ? std::min(kBatch, settings.rays_per_texel) : settings.rays_per_texel;
+  // A fixed count stops first where the classification rays end (a whole batch, so the
+  // batches, and the sums, are those of one pass): a texel they find inside geometry is
+  // dilated from its neighbours later, and the rest of its rays would be thrown away (the
+  // terrain under a level's buildings: a fifth of its texels).
+  if (!adaptive && classify > 0 && classify < end) end = std::min(end, (classify + kBatch - 1) / kBatch * kBatch);
   for (;;) {
     int ray = traced;  // the number of the batch's first ray
     trace_occlusion(tracer, sequence, subs, settings, traced, end,
@@ -232,7 +244,12 @@ OcclusionResult project_occlusion(const Tracer& tracer, const TexelSequence& seq
       ray += n;
     });
     traced = end;
-    if (!adaptive || traced >= settings.rays_per_texel) break;
+    if (classify > 0 && traced >= classify && inside_geometry(result.back_faces, classify, settings)) break;
+    if (traced >= settings.rays_per_texel) break;
+    if (!adaptive) {
+      end = settings.rays_per_texel;
+      continue;
+    }
     // E_n against E_{n/2}: nested prefixes of one low-discrepancy sequence, so their
     // difference bounds the error left at n/2 and, converging, overestimates it at n.
     const double estimate = kTwoPi * cosine_sum / traced;
@@ -331,9 +348,8 @@ BakeResult bake_visibility(const TriangleMesh& mesh, const BakeSettings& setting
                                                        &result.coefficients[texel * count]);
       occlusion_rays.fetch_add(std::uint64_t(traced.traced), std::memory_order_relaxed);
       intersect_rays.fetch_add(std::uint64_t(traced.intersect_rays), std::memory_order_relaxed);
-      const float fraction =
-          settings.classification_rays ? float(traced.back_faces) / settings.classification_rays : 0.0f;
-      const bool valid = fraction <= settings.invalid_threshold;
+      const bool valid = settings.classification_rays == 0 ||
+                         !inside_geometry(traced.back_faces, settings.classification_rays, settings);
       result.coverage[texel] = 1;
       result.validity[texel] = valid;
       result.charts[texel] = raster.triangle_chart[std::size_t(subs.sample[0]->triangle)];
