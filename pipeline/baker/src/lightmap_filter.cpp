@@ -11,7 +11,6 @@
 #include <cmath>
 #include <cstring>
 #include <stdexcept>
-#include <unordered_map>
 #include <utility>
 #include <vector>
 
@@ -186,16 +185,20 @@ struct SeamEdge {
 // not stitched: each page bakes on its own).
 std::vector<SeamEdge> find_seams(const TriangleMesh& mesh, const BakeSettings& settings) {
   struct EdgeRef {
+    std::uint64_t key;  // of its (unordered) end positions
     std::uint32_t v0, v1;
   };
-  // Group edges by their (unordered) end positions.
-  std::unordered_map<std::uint64_t, std::vector<EdgeRef>> groups;
+  // Edges grouped by their end positions: sorted by key, stable so that each group keeps
+  // the triangles' order (one sort: a hash map of vectors took seconds on a 1M-triangle level)
+  std::vector<EdgeRef> edges;
+  edges.reserve(3 * mesh.triangle_count);
   for (std::size_t t = 0; t < mesh.triangle_count; ++t)
     for (int k = 0; k < 3 && bakes_triangle(settings, t); ++k) {
       const std::uint32_t v0 = mesh.indices[3 * t + k], v1 = mesh.indices[3 * t + (k + 1) % 3];
       const std::uint64_t h0 = bits3(mesh.positions + 3 * std::size_t(v0)), h1 = bits3(mesh.positions + 3 * std::size_t(v1));
-      groups[std::min(h0, h1) * 31 + std::max(h0, h1)].push_back({v0, v1});
+      edges.push_back({std::min(h0, h1) * 31 + std::max(h0, h1), v0, v1});
     }
+  std::stable_sort(edges.begin(), edges.end(), [](const EdgeRef& a, const EdgeRef& b) { return a.key < b.key; });
   auto uv_equal = [&](std::uint32_t a, std::uint32_t b) {
     return mesh.lightmap_uvs[2 * a] == mesh.lightmap_uvs[2 * b] && mesh.lightmap_uvs[2 * a + 1] == mesh.lightmap_uvs[2 * b + 1];
   };
@@ -204,13 +207,10 @@ std::vector<SeamEdge> find_seams(const TriangleMesh& mesh, const BakeSettings& s
            0.999f;
   };
   std::vector<SeamEdge> seams;
-  std::vector<std::uint64_t> keys;
-  for (const auto& [key, edges] : groups) keys.push_back(key);
-  std::sort(keys.begin(), keys.end());  // deterministic order
-  for (std::uint64_t key : keys) {
-    const std::vector<EdgeRef>& edges = groups[key];
-    for (std::size_t i = 0; i < edges.size(); ++i)
-      for (std::size_t j = i + 1; j < edges.size(); ++j) {
+  for (std::size_t begin = 0, end = 0; begin < edges.size(); begin = end) {
+    for (end = begin + 1; end < edges.size() && edges[end].key == edges[begin].key;) ++end;
+    for (std::size_t i = begin; i < end; ++i)
+      for (std::size_t j = i + 1; j < end; ++j) {
         EdgeRef a = edges[i], b = edges[j];
         const float* pa0 = mesh.positions + 3 * std::size_t(a.v0);
         const float* pa1 = mesh.positions + 3 * std::size_t(a.v1);
@@ -408,13 +408,15 @@ void stitch_seams(const TriangleMesh& mesh, const BakeSettings& settings, Lightm
   stats.seam_edges = seams.size();
   if (seams.empty()) return;
   const int channels = map.channels;
-  std::unordered_map<std::size_t, std::int32_t> unknown_of;
+  std::vector<std::int32_t> unknown_of(std::size_t(map.width) * map.height, -1);  // -1: not an unknown
   std::vector<std::size_t> texels;
   std::vector<Constraint> constraints;
   auto unknown = [&](std::size_t texel) {
-    auto [it, inserted] = unknown_of.emplace(texel, std::int32_t(texels.size()));
-    if (inserted) texels.push_back(texel);
-    return it->second;
+    if (unknown_of[texel] < 0) {
+      unknown_of[texel] = std::int32_t(texels.size());
+      texels.push_back(texel);
+    }
+    return unknown_of[texel];
   };
   const float* uv = mesh.lightmap_uvs;
   for (const SeamEdge& seam : seams) {
