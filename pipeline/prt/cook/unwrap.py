@@ -144,24 +144,36 @@ def partition(positions, indices, limit: int) -> list[np.ndarray]:
     baker's stitching. A component larger than `limit` is split at the median of the
     longest side of its centroids' bounding box, recursively (a k-d tree; stable sorts, so
     the same mesh always splits the same way). Each part lists its triangles in mesh order."""
+    centroids = positions[indices].mean(axis=1)
+    return [np.sort(np.concatenate(part)) for part in _gathered(components(indices), limit, centroids)]
+
+
+def components(indices) -> list[np.ndarray]:
+    """The triangle numbers of each connected component (triangles that share vertices), in
+    mesh order, the components in the order of their first triangle."""
     count = int(indices.max()) + 1 if len(indices) else 0
     _, vertex_component = connected(np.concatenate([indices[:, :2], indices[:, 1:]]), count)
     component = vertex_component[indices[:, 0]]
     order = np.argsort(component, kind="stable")  # each component's triangles together, in mesh order
     starts = np.flatnonzero(np.r_[True, component[order][1:] != component[order][:-1]])
-    groups = sorted(np.split(order, starts[1:]), key=lambda members: int(members[0]))
-    centroids = positions[indices].mean(axis=1)
-    parts, gathered = [], []
+    return sorted(np.split(order, starts[1:]), key=lambda members: int(members[0]))
+
+
+def _gathered(groups: list[np.ndarray], limit: int, centroids: np.ndarray) -> list[list[np.ndarray]]:
+    """partition's parts as lists of groups: groups gathered in order while they fit
+    `limit`, a group larger than `limit` split by _split into parts of its own."""
+    parts, gathered, size = [], [], 0
     for members in groups:
         if len(members) > limit:
-            parts += _split(members, centroids, limit)
-        elif sum(len(g) for g in gathered) + len(members) > limit:
-            parts.append(np.sort(np.concatenate(gathered)))
-            gathered = [members]
+            parts += [[piece] for piece in _split(members, centroids, limit)]
+        elif size + len(members) > limit:
+            parts.append(gathered)
+            gathered, size = [members], len(members)
         else:
             gathered.append(members)
+            size += len(members)
     if gathered:
-        parts.append(np.sort(np.concatenate(gathered)))
+        parts.append(gathered)
     return parts
 
 
@@ -249,6 +261,24 @@ def _fans_overlap(layout: np.ndarray, indices: np.ndarray, split: np.ndarray) ->
     return False
 
 
+def _halves(groups: list[np.ndarray], size: int, limit: int, centroids: np.ndarray) -> list[list[np.ndarray]]:
+    """A part of `size` triangles (its groups: components, or pieces of one) as parts of at
+    most half its size (at least `limit`): its groups gathered again, a group too large for
+    that cut by the k-d split."""
+    return _gathered(groups, max(limit, (size + 1) // 2), centroids)
+
+
+def _within_cone(cross: np.ndarray) -> bool:
+    """Whether every triangle's normal (its edges' cross product) lies within 25° of the
+    area-weighted mean normal (planar_layout's first condition)."""
+    area = np.linalg.norm(cross, axis=1)
+    axis = cross.sum(axis=0)
+    length = np.linalg.norm(axis)
+    if len(cross) == 0 or area.min() <= 0.0 or length <= 0.0:
+        return False
+    return bool((cross @ (axis / length) / area).min() >= PLANAR_COSINE)
+
+
 def planar_layout(positions: np.ndarray, indices: np.ndarray):
     """(vertex map, indices, layout): the part projected onto the plane across its
     area-weighted mean normal a, as a chart of its vertices (a pinch vertex once for each of
@@ -267,15 +297,10 @@ def planar_layout(positions: np.ndarray, indices: np.ndarray):
     p = positions.astype(np.float64)
     corners = p[indices]
     cross = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
-    area = np.linalg.norm(cross, axis=1)
-    if len(indices) == 0 or area.min() <= 0.0:
+    if not _within_cone(cross):
         return None
     axis = cross.sum(axis=0)
-    if np.linalg.norm(axis) <= 0.0:
-        return None
     axis /= np.linalg.norm(axis)
-    if (cross @ axis / area).min() < PLANAR_COSINE:
-        return None
     split = _split_pinches(indices)
     original = np.zeros(int(split.max()) + 1, np.int64)
     original[split.reshape(-1)] = indices.reshape(-1)
@@ -350,23 +375,30 @@ def chart_mesh(positions, normals, indices, texels_per_unit: float, padding: int
     limit = PART_TRIANGLES if part_triangles is None else part_triangles
     parts, used_vertices, planar, arrays = [], [], [], []
     # Planar parts first, as large as PLANAR_PART_TRIANGLES and PLANAR_CHART_TEXELS allow: a
-    # part that is not one planar chart is partitioned again at half its size (its components
-    # regrouped, a component too large cut in two by the same k-d split) until it is, or until
-    # it is down to xatlas' `limit`. Fewer, larger charts have fewer seams and gutters and pack
-    # faster (the 1M-triangle level's terrain: 137 charts instead of 512).
-    pending = partition(positions, indices, max(limit, PLANAR_PART_TRIANGLES))[::-1]
+    # part that is not one planar chart is partitioned again at half its size (its groups
+    # gathered again, a component too large cut in two by the same k-d split) until it is, or
+    # until it is down to xatlas' `limit`. Fewer, larger charts have fewer seams and gutters
+    # and pack faster (the 1M-triangle level's terrain: 137 charts instead of 512). The cone
+    # test comes first, from every triangle's cross product computed once: most parts that
+    # fail, fail it.
+    centroids = positions[indices].mean(axis=1)
+    corners = positions[indices].astype(np.float64)
+    cross = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
+    pending = _gathered(components(indices), max(limit, PLANAR_PART_TRIANGLES), centroids)[::-1]
     while pending:
-        members = pending.pop()
+        groups = pending.pop()
+        members = groups[0] if len(groups) == 1 else np.sort(np.concatenate(groups))
+        if len(members) > limit and not _within_cone(cross[members]):  # cut it down before any other work
+            pending += _halves(groups, len(members), limit, centroids)[::-1]
+            continue
         used, local = np.unique(indices[members], return_inverse=True)
         local = local.reshape(-1, 3)
         layout = planar_layout(positions[used], local)
         too_large = layout is not None and np.ptp(layout[2], axis=0).max() * texels_per_unit > max_chart_texels
         if (layout is None and len(members) > limit) or (too_large and len(members) > 1):
-            # its components regrouped, or it is cut in two (a planar chart too large for its
-            # page: below xatlas' part size too, so that it stays a planar chart)
-            half = (len(members) + 1) // 2
-            halves = partition(positions[used], local, half if too_large else max(limit, half))
-            pending += [members[half] for half in halves[::-1]]
+            # a planar chart too large for its page is cut below xatlas' part size too, so that
+            # its pieces stay planar charts
+            pending += _halves(groups, len(members), 1 if too_large else limit, centroids)[::-1]
             continue
         parts.append(members)
         used_vertices.append(used)
