@@ -81,3 +81,17 @@ def test_layouts_writes_its_rows_as_json(tmp_path, capsys):
     assert "latitude_longitude" in capsys.readouterr().out
     with pytest.raises(SystemExit):
         bench.main(["layouts", "--resolutions", "sphere:8"])
+
+
+def test_scaling_repeats_each_cook_and_keeps_the_median(tmp_path, capsys):
+    """prt-bench scaling --repeat 3 on a small level: each configuration is cooked three
+    times, the row is the run of median efficiency, and the JSON has every run's figures."""
+    arguments = ["scaling", "--triangles", "2000", "--texels", "20000", "--fixed-texels", "20000",
+                 "--fixed-triangles", "2000", "--rays", "16", "--repeat", "3", "--json", str(tmp_path / "s.json")]
+    assert bench.main(arguments) == 0
+    document = json.loads((tmp_path / "s.json").read_text())
+    (row,) = document["by_triangles"]
+    efficiencies = sorted(run["efficiency"] for run in row["runs"])
+    assert len(efficiencies) == 3 and row["efficiency"] == efficiencies[1]
+    assert all(run["seconds"] > 0 and run["raw_embree_rays_per_second"] > 0 for run in row["runs"])
+    assert "efficiency of each cook" in capsys.readouterr().out

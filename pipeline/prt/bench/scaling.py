@@ -48,7 +48,8 @@ def measure(folder: Path, triangles: int, texels: float, rays: int, max_page_siz
         child = subprocess.Popen([sys.executable, "-m", "prt.bench.scaling", "--one", str(manifest), str(output)],
                                  stdout=stdout, stderr=stderr)
         _, status, usage = os.wait4(child.pid, 0)  # the child's own rusage: its peak resident memory
-    if os.waitstatus_to_exitcode(status) != 0:
+        child.returncode = os.waitstatus_to_exitcode(status)  # reaped here: Popen must not wait for it again
+    if child.returncode != 0:
         raise SystemExit(f"prt-bench scaling: the cook of {manifest} failed:\n{(folder / 'stderr').read_text()}")
     figures = json.loads((folder / "stdout").read_text().strip().splitlines()[-1])
     figures["wall_seconds"] = time.perf_counter() - start
@@ -62,6 +63,16 @@ def measure(folder: Path, triangles: int, texels: float, rays: int, max_page_siz
     figures["raw_embree_rays_per_second"] = float(raw.stdout.strip().splitlines()[-1])
     figures["efficiency"] = (figures["rays_traced"] / figures["seconds"]) / figures["raw_embree_rays_per_second"]
     return figures
+
+
+def median_run(repeats: list[dict]) -> dict:
+    """The run of median efficiency (the lower one of an even count), with every run's
+    efficiency, cook time and raw-Embree rate beside its own."""
+    chosen = sorted(repeats, key=lambda figures: figures["efficiency"])[(len(repeats) - 1) // 2]
+    if len(repeats) > 1:
+        chosen = dict(chosen, runs=[{name: figures[name] for name in
+                                     ("efficiency", "seconds", "raw_embree_rays_per_second")} for figures in repeats])
+    return chosen
 
 
 def _raw_embree(bundle_path: Path, rays: int) -> float:
@@ -154,6 +165,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--max-page-size", type=int, default=2048, help="lightmap.max_page_size of the level")
     parser.add_argument("--foliage-at", choices=("vertices", "texels"), default="vertices",
                         help="where the level's vegetation stores its visibility (default: vertices)")
+    parser.add_argument("--repeat", type=int, default=1,
+                        help="cooks of each level (each with its own raw-Embree run): the table shows the one of "
+                             "median efficiency, the JSON every run's (this VM's speed moves between runs)")
     parser.add_argument("--json", type=Path, default=None)
     parser.add_argument("--chart", type=Path, default=None, help="write the log-log chart (PNG; needs matplotlib)")
     parser.add_argument("--replot", type=Path, default=None, metavar="JSON",
@@ -178,9 +192,12 @@ def main(argv: list[str] | None = None) -> int:
             if (triangles, texels) not in runs:
                 folder = Path(scratch) / f"level-{triangles}-{texels}"
                 print(f"cooking a {triangles:,}-triangle level at {texels:,} texels ...", flush=True)
-                runs[(triangles, texels)] = measure(folder, triangles, texels, args.rays, args.max_page_size,
-                                                    args.foliage_at)
-                _table([runs[(triangles, texels)]], "  done:")
+                repeats = [measure(folder, triangles, texels, args.rays, args.max_page_size, args.foliage_at)
+                           for _ in range(args.repeat)]
+                runs[(triangles, texels)] = median_run(repeats)
+                _table([runs[(triangles, texels)]], "  done:" if args.repeat == 1 else
+                       "  done (efficiency of each cook: " +
+                       ", ".join(f"{figures['efficiency']:.0%}" for figures in repeats) + "; the median's row):")
             return runs[(triangles, texels)]
 
         by_triangles = [run(t, args.fixed_texels) for t in args.triangles]
