@@ -4,7 +4,6 @@
 #include <cmath>
 #include <numeric>
 #include <cstring>
-#include <unordered_map>
 #include <utility>
 
 namespace prt::baker {
@@ -169,15 +168,16 @@ RasterResult rasterize_texels(const TriangleMesh& mesh, const BakeSettings& sett
     sample.texel_size = float(std::sqrt(0.5 * double(length(face)) / (0.5 * std::fabs(det))));
   }
 
-  // Charts: triangles sharing an edge with identical lightmap UVs at both ends.
-  Union charts(mesh.triangle_count);
-  struct PairHash {
-    std::size_t operator()(const std::pair<std::uint64_t, std::uint64_t>& k) const {
-      return std::size_t(k.first * 0x9E3779B97F4A7C15ull ^ (k.second + 0x632BE59BD9B4E019ull + (k.first << 6)));
-    }
+  // Charts: triangles sharing an edge with identical lightmap UVs at both ends. The edges
+  // are grouped by one sort of their UV keys (a hash map took most of a 1M-triangle level's
+  // raster phase); each group is joined, and a chart's id is its lowest triangle (Union's
+  // root), whatever the order of the joins.
+  struct UvEdge {
+    std::uint64_t a, b;
+    std::int32_t triangle;
   };
-  std::unordered_map<std::pair<std::uint64_t, std::uint64_t>, std::int32_t, PairHash> edge_owner;
-  edge_owner.reserve(mesh.triangle_count * 3);
+  std::vector<UvEdge> edges;
+  edges.reserve(mesh.triangle_count * 3);
   for (std::size_t t = 0; t < mesh.triangle_count; ++t) {
     if (!usable[t]) continue;
     const std::uint32_t* tri = mesh.indices + 3 * t;
@@ -185,10 +185,15 @@ RasterResult rasterize_texels(const TriangleMesh& mesh, const BakeSettings& sett
       std::uint64_t a = uv_key(mesh.lightmap_uvs + 2 * std::size_t(tri[k]));
       std::uint64_t b = uv_key(mesh.lightmap_uvs + 2 * std::size_t(tri[(k + 1) % 3]));
       if (a > b) std::swap(a, b);
-      auto [it, inserted] = edge_owner.emplace(std::make_pair(a, b), std::int32_t(t));
-      if (!inserted) charts.join(it->second, std::int32_t(t));
+      edges.push_back({a, b, std::int32_t(t)});
     }
   }
+  std::sort(edges.begin(), edges.end(), [](const UvEdge& x, const UvEdge& y) {
+    return x.a != y.a ? x.a < y.a : x.b != y.b ? x.b < y.b : x.triangle < y.triangle;
+  });
+  Union charts(mesh.triangle_count);
+  for (std::size_t i = 1; i < edges.size(); ++i)
+    if (edges[i].a == edges[i - 1].a && edges[i].b == edges[i - 1].b) charts.join(edges[i - 1].triangle, edges[i].triangle);
   for (std::size_t t = 0; t < mesh.triangle_count; ++t)
     if (usable[t]) result.triangle_chart[t] = charts.find(std::int32_t(t));
   return result;

@@ -12,9 +12,11 @@ Unwrapping is two steps, so that it scales and caches per mesh (docs/cooker.md):
    (its own thread pool, one task per part). xatlas grows each chart
    over its whole part, so the cost of one part is worse than linear in its size (a
    20,000-triangle heightfield as one part: 16 s; as 16 parts: 0.7 s); bounded parts make
-   the unwrap linear in triangles. The cuts are seams, stitched by the baker like any
-   other. The result is cached by the mesh's content and its texel density, so editing one
-   mesh re-charts only it.
+   the unwrap linear in triangles. Parts that project onto a plane as one chart without
+   overlaps (`planar_layout`: terrain) skip xatlas, and may be larger (PLANAR_PART_TRIANGLES,
+   planar_chart_texels). The cuts are seams, stitched by the baker like any other. The
+   result is cached by the mesh's content and its texel density, so editing one mesh
+   re-charts only it.
 2. Packing, for the whole scene (`pack_charts`): xatlas packs every mesh's charts as UV
    meshes, at the scene's density, into pages of at most `max_page_size` texels per side;
    "tight" packing (xatlas' brute-force placement) fills more of each page.
@@ -502,6 +504,37 @@ def pack_charts(meshes: list[Charts], density: float, padding: int, *, tight: bo
     return results, (crop[0], crop[1], utilisation)
 
 
+BALANCE_FILL = 0.85   # the share of a page a balanced packing starts from
+BALANCE_ATTEMPTS = 6  # page sides tried, 5% apart, before the packing into full-size pages is kept
+
+
+def _balanced_pages(meshes: list[Charts], density: float, padding: int, tight: bool, packing):
+    """A packing into P > 1 pages made even: xatlas fills one page after another, so charts
+    just over a page's worth leave the last page mostly empty (the 100k-triangle level at
+    4 M texels: 4.09 M chart texels in two 2048² pages, 0.49 of them used), and every page of
+    a texture array has the same size. The side is searched with xatlas' fast placement,
+    from the charts' area at BALANCE_FILL of P pages up in steps of 5%, for the smallest that
+    still holds them in P pages; the final packing at that side is `tight` (brute force) if
+    the first was. Returns `packing` when no smaller side holds them in P pages."""
+    _, (width, height, utilisation) = packing
+    pages = len(utilisation)
+    if pages < 2:
+        return packing
+    chart_texels = sum(utilisation) * width * height
+    side = math.sqrt(chart_texels / (pages * BALANCE_FILL))
+    for _ in range(BALANCE_ATTEMPTS):
+        candidate = int(math.ceil(side / 4.0)) * 4
+        if candidate >= min(width, height):
+            break
+        trial = pack_charts(meshes, density, padding, tight=False, max_page_size=candidate)
+        if len(trial[1][2]) <= pages:
+            if tight:
+                trial = pack_charts(meshes, density, padding, tight=True, max_page_size=candidate)
+            return trial if len(trial[1][2]) <= pages else packing
+        side *= 1.05
+    return packing
+
+
 FIT_ATTEMPTS = 8  # packings tried to fit a fixed resolution before an atlas is scaled into it
 TIGHT_STEPS = 3   # then brute-force packings at densities 1.1, 1.21, 1.33 times the fast one
 
@@ -598,8 +631,8 @@ def xatlas_unwrap(positions, normals, indices, density: float, padding: int, *, 
     if fitted is not None:
         packed, (width, height, utilisation) = fitted
     else:  # no fixed resolution, or none of the densities tried fits it: the atlas as large as it needs
-        packed, (width, height, utilisation) = pack_charts(meshes, density, padding, tight=tight,
-                                                          max_page_size=max_page_size)
+        packing = pack_charts(meshes, density, padding, tight=tight, max_page_size=max_page_size)
+        packed, (width, height, utilisation) = _balanced_pages(meshes, density, padding, tight, packing)
     vertex_maps, uv_parts, page_parts = [], [], []
     new_indices = np.empty((len(indices), 3), np.int64)
     offset = 0

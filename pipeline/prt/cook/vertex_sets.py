@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import dataclasses
 import hashlib
+import os
 import threading
 from concurrent.futures import ThreadPoolExecutor
 
@@ -149,9 +150,11 @@ class BackgroundVertexBake:
             if cancel is not None:
                 cancel()
 
+        # one core fewer than the cook's: the unwrap beside it holds one (the same bits for any count)
+        threads = max(1, (jobs or os.cpu_count() or 1) - 1)
         self._executor = ThreadPoolExecutor(max_workers=1, thread_name_prefix="vertex-bake")
-        self._future = self._executor.submit(bake_vertices, manifest, cache, imported, triangles, jobs, quiet, check,
-                                             1)  # its progress bar under the unwrap's and the bake's
+        self._future = self._executor.submit(bake_vertices, manifest, cache, imported, triangles, threads, quiet,
+                                             check, 1)  # its progress bar under the unwrap's and the bake's
 
     def result(self):
         """(RepresentationSet, statistics) of bake_vertices; waits for the bake, and raises
