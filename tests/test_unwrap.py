@@ -156,12 +156,36 @@ def test_charts_beyond_the_page_size_go_to_more_pages():
     one page; no two triangles overlap on any page."""
     positions, normals, faces = heightfield(40, size=40.0)
     result = xatlas_unwrap(positions, normals, faces, 8.0, 2, max_page_size=128, part_triangles=200)
-    assert result.pages > 1 and result.resolution == (128, 128) and len(result.utilisation) == result.pages
+    assert result.pages > 1 and result.resolution[0] == result.resolution[1] <= 128
+    assert len(result.utilisation) == result.pages
     triangle_pages = result.page[result.indices]
     assert np.all(triangle_pages == triangle_pages[:, :1])
     for page in range(result.pages):
         on_page = triangle_pages[:, 0] == page
         assert on_page.any()
+        assert overlapping_fraction(result.uv1, result.indices[on_page], result.resolution) == 0.0
+
+
+@pytest.mark.parametrize("quads", [80, 260])
+def test_pages_are_balanced(quads, monkeypatch):
+    """Charts a little over one page's worth (80 quads of 6 x 6 texels and their padding at
+    page 96), or some four pages' worth: packed into as many pages as full-size pages take,
+    of the smallest side that still holds them, so that the last page is not left mostly
+    empty and the texture array is smaller; every triangle on one page, no overlaps."""
+    positions, normals, faces = scattered_quads(quads)
+    monkeypatch.setattr(unwrap, "BALANCE_ATTEMPTS", 0)  # the pages xatlas fills one after another
+    monkeypatch.setattr(unwrap, "BALANCE_TIGHT_ATTEMPTS", 0)
+    full = xatlas_unwrap(positions, normals, faces, 20.0, 2, max_page_size=96)
+    monkeypatch.undo()
+    result = xatlas_unwrap(positions, normals, faces, 20.0, 2, max_page_size=96)
+    assert full.resolution == (96, 96) and full.pages > 1
+    assert result.pages == full.pages and result.resolution[0] == result.resolution[1] < 96
+    assert min(result.utilisation) > min(full.utilisation)
+    assert result.pages * result.resolution[0] ** 2 < full.pages * 96 ** 2
+    triangle_pages = result.page[result.indices]
+    assert np.all(triangle_pages == triangle_pages[:, :1])
+    for page in range(result.pages):
+        on_page = triangle_pages[:, 0] == page
         assert overlapping_fraction(result.uv1, result.indices[on_page], result.resolution) == 0.0
 
 
@@ -325,7 +349,7 @@ def test_a_scene_beyond_the_page_size_cooks_into_pages(tmp_path):
                         '[[meshes]]\nprimitive = "box"\nsize = [3.0, 3.0, 3.0]\ntranslation = [0.0, 1.5, 0.0]\n')
     summary = cook(manifest, tmp_path / "paged.prtb", cache_dir=tmp_path / "cache")
     bundle = read_bundle(tmp_path / "paged.prtb")
-    assert summary.pages == bundle.pages > 1 and bundle.lightmap_size == (64, 64)
+    assert summary.pages == bundle.pages > 1 and bundle.lightmap_size[0] == bundle.lightmap_size[1] <= 64
     native = read_bundle_native(tmp_path / "paged.prtb")
     np.testing.assert_array_equal(bundle.visibility, native.visibility)
     np.testing.assert_array_equal(bundle.page, native.page)

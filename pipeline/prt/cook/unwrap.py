@@ -506,6 +506,7 @@ def pack_charts(meshes: list[Charts], density: float, padding: int, *, tight: bo
 
 BALANCE_FILL = 0.85   # the share of a page a balanced packing starts from
 BALANCE_ATTEMPTS = 6  # page sides tried, 5% apart, before the packing into full-size pages is kept
+BALANCE_TIGHT_ATTEMPTS = 2  # then brute-force packings tried
 
 
 def _balanced_pages(meshes: list[Charts], density: float, padding: int, tight: bool, packing):
@@ -514,25 +515,36 @@ def _balanced_pages(meshes: list[Charts], density: float, padding: int, tight: b
     4 M texels: 4.09 M chart texels in two 2048² pages, 0.49 of them used), and every page of
     a texture array has the same size. The side is searched with xatlas' fast placement,
     from the charts' area at BALANCE_FILL of P pages up in steps of 5%, for the smallest that
-    still holds them in P pages; the final packing at that side is `tight` (brute force) if
-    the first was. Returns `packing` when no smaller side holds them in P pages."""
+    holds them in P pages, and that packing is kept: with the page count and side fixed, the
+    brute force would only fill the first page tighter, for ten times the packing time
+    (11 s against 0.8 s at 1684²). Charts that only the brute force packs densely enough
+    (many small ones: it filled 0.97 of each page where the fast placement could not hold
+    them in P pages of any smaller side) get BALANCE_TIGHT_ATTEMPTS brute-force packings
+    from the full pages' own fill. Returns `packing` when no smaller side holds them in P
+    pages."""
     _, (width, height, utilisation) = packing
     pages = len(utilisation)
     if pages < 2:
         return packing
     chart_texels = sum(utilisation) * width * height
-    side = math.sqrt(chart_texels / (pages * BALANCE_FILL))
-    for _ in range(BALANCE_ATTEMPTS):
-        candidate = int(math.ceil(side / 4.0)) * 4
-        if candidate >= min(width, height):
-            break
-        trial = pack_charts(meshes, density, padding, tight=False, max_page_size=candidate)
-        if len(trial[1][2]) <= pages:
-            if tight:
-                trial = pack_charts(meshes, density, padding, tight=True, max_page_size=candidate)
-            return trial if len(trial[1][2]) <= pages else packing
-        side *= 1.05
-    return packing
+
+    def smallest(fill: float, attempts: int, tightly: bool):
+        side = math.sqrt(chart_texels / (pages * fill))
+        for _ in range(attempts):
+            candidate = int(math.ceil(side / 4.0)) * 4
+            if candidate >= min(width, height):
+                return None
+            trial = pack_charts(meshes, density, padding, tight=tightly, max_page_size=candidate)
+            if len(trial[1][2]) <= pages:
+                return trial
+            side *= 1.05
+        return None
+
+    found = smallest(BALANCE_FILL, BALANCE_ATTEMPTS, False)
+    if found is None and tight:
+        full_pages_fill = sum(utilisation[:-1]) / (pages - 1)
+        found = smallest(0.97 * full_pages_fill, BALANCE_TIGHT_ATTEMPTS, True)
+    return packing if found is None else found
 
 
 FIT_ATTEMPTS = 8  # packings tried to fit a fixed resolution before an atlas is scaled into it
