@@ -135,8 +135,9 @@ class BackgroundVertexBake:
     """bake_vertices on a thread of its own, started once the scene is imported. It needs
     only the imported triangles, so it runs while the lightmap's charts are built and packed,
     work that holds one core (Python and the single-threaded xatlas packer) and would leave the
-    other idle: on the generated 1M-triangle level its 45 M rays cost the cook about 2 s of
-    wall time instead of 6-8 s in a stage of its own. The baker releases the GIL and draws
+    others idle; it takes the cook's threads less that one. On the generated 1M-triangle level
+    the stage that waits for it takes 0.2-0.4 s, against 7.8 s for its 45 M rays as a stage of
+    their own (docs/cooker.md). The baker releases the GIL and draws
     each vertex's rays from its own seeded stream, so the result is the same bits as a bake in
     the foreground. Use as a context manager: leaving it by an exception stops the bake (at
     its next progress report) and waits for the thread, so nothing runs past the cook."""
