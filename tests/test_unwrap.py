@@ -45,9 +45,12 @@ import warnings  # noqa: E402
 
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
+import trimesh  # noqa: E402
 
+from prt.baker import bake_visibility  # noqa: E402
 from prt.cook import unwrap  # noqa: E402
-from prt.cook.unwrap import overlapping_fraction, partition, surface_area, uv_area, xatlas_unwrap  # noqa: E402
+from prt.cook.unwrap import (connected, overlapping_fraction, partition, surface_area, uv_area,  # noqa: E402
+                             xatlas_unwrap)
 
 
 def heightfield(cells: int, size: float = 20.0, lift: float = 0.0):
@@ -149,6 +152,75 @@ def test_an_explicit_resolution_keeps_the_gutters():
         region = owner[y0:y1 + 1, x0:x1 + 1]
         assert np.all(region == -1), f"quad {quad} touches quad {region.max()}"
         region[:] = quad
+
+
+def crowded_charts(seed: int = 3):
+    """A noisy sphere (curved: many xatlas charts), 120 scattered quads and 120 small
+    triangles at random orientations: many charts of a few texels each at 128²."""
+    rng = np.random.default_rng(seed)
+    sphere = trimesh.creation.icosphere(subdivisions=2, radius=2.0)
+    sphere_positions = sphere.vertices * (1 + 0.05 * rng.standard_normal((len(sphere.vertices), 1)))
+    quad_positions, _, quad_faces = scattered_quads(120, seed)
+    corners = rng.normal(size=(120, 3, 3)) * 0.25 + rng.uniform(-50, 50, (120, 1, 3))
+    positions = np.concatenate([sphere_positions, quad_positions, corners.reshape(-1, 3)])
+    faces = np.concatenate([sphere.faces, quad_faces + len(sphere_positions),
+                            np.arange(360).reshape(-1, 3) + len(sphere_positions) + len(quad_positions)])
+    normals = trimesh.Trimesh(positions, faces, process=False).vertex_normals
+    return positions, normals, faces
+
+
+def foreign_lookups(padding: int) -> int:
+    """The crowded charts unwrapped at 128² with `padding` and baked (dilation included):
+    how many of the triangles' bilinear lookups read a texel of another chart or an empty
+    one, and how many charts read more than one chart id or share one. Each triangle is
+    looked up at its corners, edge midpoints and 24 random interior points, each lookup
+    reading four texels (clamped at the edges, as the renderer's sampler is)."""
+    positions, normals, faces = crowded_charts()
+    result = unwrap.lightmap_uvs(positions, normals, faces, None, uv_source="unwrap", density=None,
+                                 resolution=(128, 128), padding=padding, where="test")
+    assert result.gutter_scale == 1.0 and result.charts > 200
+    baked = bake_visibility(positions[result.vertex_map].astype(np.float32),
+                            normals[result.vertex_map].astype(np.float32), result.uv1.astype(np.float32),
+                            result.indices.astype(np.uint32), lightmap_size=result.resolution, order=2,
+                            rays_per_texel=1, classification_rays=0, stitch_seams=False)
+    charts, coverage = baked["charts"], baked["coverage"]
+    width, height = result.resolution
+    rng = np.random.default_rng(0)
+    weights = np.concatenate([np.eye(3), [[0.5, 0.5, 0], [0, 0.5, 0.5], [0.5, 0, 0.5]],
+                              rng.dirichlet(np.ones(3), 24)])
+    points = np.einsum("pk,tkd->tpd", weights, result.uv1[result.indices]) * [width, height] - 0.5
+    low = np.floor(points).astype(int)
+    read = [(np.clip(low[..., 1] + dy, 0, height - 1), np.clip(low[..., 0] + dx, 0, width - 1))
+            for dx, dy in ((0, 0), (1, 0), (0, 1), (1, 1))]
+    assert not np.all([coverage[y, x] for y, x in read]), "no lookup reads the gutter ring"
+    # every lookup of a triangle reads the id of its first texel; the charts (triangles joined
+    # by shared unwrap vertices) each read one id, and no two charts read the same
+    ids = np.stack([charts[y, x] for y, x in read], axis=-1)  # (T, points, 4)
+    own = ids[:, 0, 0]
+    _, component = connected(np.concatenate([result.indices[:, [0, 1]], result.indices[:, [1, 2]]]),
+                             len(result.uv1))
+    pairs = np.unique(np.stack([component[result.indices[:, 0]], own], axis=1), axis=0)
+    charts_with_two_ids = len(pairs) - len(np.unique(pairs[:, 0]))
+    ids_of_two_charts = len(pairs) - len(np.unique(pairs[:, 1]))
+    return int((ids != own[:, None, None]).sum() + (own < 0).sum()) + charts_with_two_ids + ids_of_two_charts
+
+
+@pytest.mark.parametrize("padding", [1, 2])
+def test_bilinear_lookups_read_only_their_own_chart(padding):
+    """The lightmap has no mips and is read bilinearly: every lookup inside a triangle reads
+    four texels, and after the bake's dilation all four must hold the triangle's own chart.
+    At `padding` >= 1 xatlas keeps each chart's bilinear footprint 2 * padding + 1 texels from
+    the next one's, so the dilation that fills a footprint's uncovered ring sees only its
+    chart's covered texels (unwrap._pack_options). Some lookups read that ring, so the test
+    is about the gutter and not only about covered texels."""
+    assert foreign_lookups(padding) == 0
+
+
+def test_charts_without_padding_bleed():
+    """Why the padding is at least 1 (and the check above can fail): at 0, footprints only
+    do not overlap, a ring texel can border another chart's covered texel, and the dilation
+    gives some of them to the other chart."""
+    assert foreign_lookups(0) > 0
 
 
 def test_charts_beyond_the_page_size_go_to_more_pages():
