@@ -556,7 +556,9 @@ def _balanced_pages(meshes: list[Charts], density: float, padding: int, tight: b
 
 
 FIT_ATTEMPTS = 8  # packings tried to fit a fixed resolution before an atlas is scaled into it
-TIGHT_STEPS = 3   # then brute-force packings at densities 1.1, 1.21, 1.33 times the fast one
+TIGHT_STEPS = 3   # then at most this many brute-force packings, each at the density its predecessor's slack allows
+TIGHT_MARGIN = 0.98  # of the density that would fill the page if the packing's area grew with its square
+TIGHT_LEAST_GAIN = 1.02  # a smaller step up is not tried (a brute-force packing at 2048² takes 15-30 s)
 
 
 def _fit_density(meshes: list[Charts], density: float, padding: int, tight: bool, fit: tuple[int, int]):
@@ -567,9 +569,12 @@ def _fit_density(meshes: list[Charts], density: float, padding: int, tight: bool
     would fill the page (xatlas grows that one as a strip, which overflows one side of the
     page long before it fills it), steps by 1.25 until one density fits and one does not,
     then bisects, with xatlas' fast placement (a page that does not fit costs the brute force
-    seconds); with `tight`, it steps on from there with the brute force by 1.1, up to
-    TIGHT_STEPS times. (The 110k-triangle 2CylinderEngine at 512²: fast 0.066 texels a unit,
-    brute force 0.080; a full brute-force bisection reached 0.085 in twice the time.)"""
+    seconds); with `tight`, it packs that density with the brute force, which leaves part of
+    the page empty (the 110k-triangle 2CylinderEngine at 2048²: 1788 x 2032 texels used),
+    and steps up by what that slack allows: the density times sqrt(page / used area) times
+    TIGHT_MARGIN, while the step is at least TIGHT_LEAST_GAIN, up to TIGHT_STEPS times. (A
+    fixed step of 1.1 overshot that page, wasting 28 s on a packing that did not fit, and
+    kept 1788 x 2032.)"""
     if sum(mesh.charts for mesh in meshes) * (1 + padding) ** 2 > fit[0] * fit[1]:
         return None  # however low the density, every chart takes a texel and its padding
     _, (width, height, _) = pack_charts(meshes, density, padding, tight=False)
@@ -597,13 +602,19 @@ def _fit_density(meshes: list[Charts], density: float, padding: int, tight: bool
             density = math.sqrt(low * high)
     if low is not None and tight:
         # the brute force fits some 30% more, but a page it cannot fill costs it seconds to
-        # minutes at 2048²: up from the fast density in steps of 1.1, at most TIGHT_STEPS packings
-        best = fits(low, True) or best
-        for step in range(1, TIGHT_STEPS + 1):
-            packing = fits(low * 1.1 ** step, True)
-            if packing is None:
-                break
-            best = packing
+        # minutes at 2048²: each step up is sized by the last packing's empty space
+        packing = fits(low, True)
+        if packing is not None:
+            best, density = packing, low
+            for _ in range(TIGHT_STEPS):
+                used_width, used_height, _ = best[1]
+                step = math.sqrt(fit[0] * fit[1] / (used_width * used_height)) * TIGHT_MARGIN
+                if step < TIGHT_LEAST_GAIN:
+                    break
+                packing = fits(density * step, True)
+                if packing is None:
+                    break
+                best, density = packing, density * step
     return best
 
 
