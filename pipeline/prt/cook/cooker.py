@@ -369,7 +369,21 @@ def _loaded_entries(manifest: Manifest, plan: ScenePlan) -> list[list]:
         for numbers, future in futures:
             for number, loaded in zip(numbers, future.result()):
                 results[number] = loaded
+    _release_free_heap()
     return results
+
+
+def _release_free_heap() -> None:
+    """Give the C heap's free memory back to the system (glibc's malloc_trim). Each loading
+    thread allocates from a malloc arena of its own, and glibc keeps what an arena frees:
+    without this the 1M-triangle level's import left some 270 MiB resident that no later
+    stage reused (peak RSS 1.09 -> 1.36 GiB). Elsewhere than glibc there is nothing to call."""
+    import ctypes
+
+    try:
+        ctypes.CDLL(None).malloc_trim(0)
+    except (OSError, AttributeError):
+        pass
 
 
 def _texture_list(materials: list[Material], shared_from: int) -> tuple[list, dict]:
