@@ -242,6 +242,23 @@ def test_writes_are_deterministic_and_aligned(tmp_path):
     assert data[:8] == fmt.MAGIC
 
 
+@pytest.mark.parametrize("make", [sample_bundle, lambda: sets_bundle(kinds=("raw", "cpca", "vertex"))])
+def test_a_streamed_bundle_is_the_encoded_file(tmp_path, make):
+    """The cooker writes and hashes a bundle piece by piece (EncodedBundle) instead of joining
+    it into one buffer: the file written, its size and its sha256 are those of the encoded
+    bytes, and it reads back."""
+    import hashlib
+
+    from prt.bundle import EncodedBundle, write_bundle
+
+    data = encode_bundle(make())
+    encoded = EncodedBundle(make())
+    write_bundle(tmp_path / "a.prtb", make())
+    assert (tmp_path / "a.prtb").read_bytes() == data
+    assert encoded.size == len(data) and encoded.sha256() == hashlib.sha256(data).hexdigest()
+    read_bundle(tmp_path / "a.prtb")
+
+
 def test_layer_layout_matches_the_spec():
     values = np.arange(2 * 3 * 9, dtype=np.float32).reshape(2, 3, 9)  # H=2, W=3, 9 coefficients
     layers = to_layers(values)

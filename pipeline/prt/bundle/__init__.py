@@ -7,7 +7,7 @@ from .mips import build_mip_chain
 from .model import (Bundle, BundleError, ClusteredPcaVisibility, PcaVisibility, RepresentationSet, Texture,
                     material_record, submesh_records)
 from .reader import parse_bundle, parse_layout, read_bundle
-from .writer import encode_bundle, write_bundle
+from .writer import EncodedBundle, encode_bundle, write_bundle
 
 __all__ = [
     "BundleReader",
@@ -16,6 +16,7 @@ __all__ = [
     "Bundle",
     "BundleError",
     "ClusteredPcaVisibility",
+    "EncodedBundle",
     "PcaVisibility",
     "RepresentationSet",
     "Texture",

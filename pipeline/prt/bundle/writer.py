@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 import re
@@ -10,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..atomic import atomic_write_bytes
+from ..atomic import atomic_write_stream
 from . import format as fmt
 from .model import Bundle, BundleError, ClusteredPcaVisibility, PcaVisibility
 
@@ -414,35 +415,64 @@ def _set_chunks(sets: list) -> list[tuple]:
     return chunks
 
 
+class EncodedBundle:
+    """A validated bundle laid out as its file: the header and chunk table, then each chunk's
+    data at its aligned offset, zeros between. The pieces are the chunks' own arrays, not
+    copies gathered into one buffer: writing or hashing the file goes through them in
+    order (a bundle of 200 MB of layers was held three times while being encoded into one
+    bytes object: chunks, buffer, bytes)."""
+
+    def __init__(self, bundle: Bundle):
+        validate(bundle)
+        self._chunks = build_chunks(bundle)
+        table = np.zeros(len(self._chunks), dtype=fmt.CHUNK_ENTRY)
+        offset = fmt.align(fmt.HEADER_SIZE + fmt.CHUNK_ENTRY_SIZE * len(self._chunks))
+        self._offsets = []
+        for entry, (fourcc, element, columns, rows, data) in zip(table, self._chunks):
+            assert len(data) == rows * columns * fmt.ELEMENT_DTYPES[element].itemsize, fourcc
+            entry["fourcc"], entry["element_type"], entry["columns"], entry["rows"] = fourcc, element, columns, rows
+            entry["offset"], entry["size"], entry["crc"] = offset, len(data), zlib.crc32(data)
+            self._offsets.append(offset)
+            offset += fmt.align(len(data))
+        self.size = offset
+        table_bytes = table.tobytes()
+        header = np.zeros(1, dtype=fmt.HEADER)
+        header["magic"], header["major"], header["minor"] = fmt.MAGIC, fmt.VERSION_MAJOR, format_minor(bundle)
+        header["flags"] = format_flags(bundle)
+        header["header_size"], header["chunk_count"], header["chunk_table_offset"] = (
+            fmt.HEADER_SIZE, len(self._chunks), fmt.HEADER_SIZE)
+        header["file_size"] = self.size
+        header["chunk_table_crc"] = zlib.crc32(table_bytes)
+        header["header_crc"] = zlib.crc32(header.tobytes())
+        self._head = header.tobytes() + table_bytes
+
+    def pieces(self):
+        """The file's bytes in order, as buffers (the chunks' data and the zeros between)."""
+        yield self._head
+        at = len(self._head)
+        for offset, (_, _, _, _, data) in zip(self._offsets, self._chunks):
+            yield bytes(offset - at)
+            yield memoryview(data)
+            at = offset + len(data)
+        yield bytes(self.size - at)
+
+    def write(self, stream) -> None:
+        for piece in self.pieces():
+            stream.write(piece)
+
+    def sha256(self) -> str:
+        digest = hashlib.sha256()
+        for piece in self.pieces():
+            digest.update(piece)
+        return digest.hexdigest()
+
+    def tobytes(self) -> bytes:
+        return b"".join(self.pieces())
+
+
 def encode_bundle(bundle: Bundle) -> bytes:
     """The complete file contents of a validated bundle."""
-    validate(bundle)
-    chunks = build_chunks(bundle)
-    table = np.zeros(len(chunks), dtype=fmt.CHUNK_ENTRY)
-    start = fmt.align(fmt.HEADER_SIZE + fmt.CHUNK_ENTRY_SIZE * len(chunks))
-    offset = start
-    for entry, (fourcc, element, columns, rows, data) in zip(table, chunks):
-        assert len(data) == rows * columns * fmt.ELEMENT_DTYPES[element].itemsize, fourcc
-        entry["fourcc"], entry["element_type"], entry["columns"], entry["rows"] = fourcc, element, columns, rows
-        entry["offset"], entry["size"], entry["crc"] = offset, len(data), zlib.crc32(data)
-        offset += fmt.align(len(data))
-    # one buffer of the file's size, each chunk copied in once (gaps stay zero)
-    out = bytearray(offset)
-    for entry, (_, _, _, _, data) in zip(table, chunks):
-        out[int(entry["offset"]):int(entry["offset"]) + len(data)] = memoryview(data)
-    table_bytes = table.tobytes()
-    table_end = fmt.HEADER_SIZE + len(table_bytes)
-    header = np.zeros(1, dtype=fmt.HEADER)
-    header["magic"], header["major"], header["minor"] = fmt.MAGIC, fmt.VERSION_MAJOR, format_minor(bundle)
-    header["flags"] = format_flags(bundle)
-    header["header_size"], header["chunk_count"], header["chunk_table_offset"] = (
-        fmt.HEADER_SIZE, len(chunks), fmt.HEADER_SIZE)
-    header["file_size"] = len(out)
-    header["chunk_table_crc"] = zlib.crc32(table_bytes)
-    header["header_crc"] = zlib.crc32(header.tobytes())
-    out[:fmt.HEADER_SIZE] = header.tobytes()
-    out[fmt.HEADER_SIZE:table_end] = table_bytes
-    return bytes(out)
+    return EncodedBundle(bundle).tobytes()
 
 
 def write_bundle(path: str | os.PathLike, bundle: Bundle) -> None:
@@ -450,7 +480,7 @@ def write_bundle(path: str | os.PathLike, bundle: Bundle) -> None:
     On any error nothing is left behind (an existing file at `path` is kept)."""
     path = Path(path)
     try:
-        contents = encode_bundle(bundle)
+        encoded = EncodedBundle(bundle)
     except BundleError as error:
         raise BundleError(f"{path}: {error}") from None
-    atomic_write_bytes(path, contents)
+    atomic_write_stream(path, encoded.write)

@@ -18,8 +18,8 @@ from pathlib import Path
 import numpy as np
 
 from .. import __version__
-from ..atomic import atomic_write_bytes, atomic_write_text
-from ..bundle import (Bundle, ClusteredPcaVisibility, PcaVisibility, RepresentationSet, encode_bundle, material_record,
+from ..atomic import atomic_write_stream, atomic_write_text
+from ..bundle import (Bundle, ClusteredPcaVisibility, EncodedBundle, PcaVisibility, RepresentationSet, material_record,
                       submesh_records)
 from ..bundle import format as fmt
 from ..bundle.model import BundleError
@@ -1194,13 +1194,13 @@ def cook(manifest_path, output, *, jobs: int = 0, force: bool = False, quiet: bo
     # the bundle holds what is stored (float16): drop the float32 bake before encoding the file
     baked = dataclasses.replace(baked, coefficients=None)
     try:
-        contents = encode_bundle(bundle)
+        contents = EncodedBundle(bundle)  # the file's pieces, written (or hashed) in order, never joined
     except BundleError as error:
         raise CookError(f"{output}: {error}") from None
 
     summary = CookSummary(output=output, texels=baked.stats["covered_texels"],
                           invalid_texels=baked.stats["invalid_texels"], rays_per_second=baked.rays_per_second,
-                          bundle_bytes=len(contents), lightmap=unwrapped.resolution,
+                          bundle_bytes=contents.size, lightmap=unwrapped.resolution,
                           degenerate_triangles=imported.degenerate_triangles,
                           ignored_gltf_extensions=plan.ignored_extensions, ignored_gltf_inputs=plan.ignored_inputs,
                           pages=unwrapped.pages, stage_seconds=stage_seconds, stage_peak_rss=stage_peak_rss,
@@ -1217,7 +1217,7 @@ def cook(manifest_path, output, *, jobs: int = 0, force: bool = False, quiet: bo
         summary.rays_traced += cooked_sets.rays_traced
         summary.raw_order_6_bytes = unwrapped.resolution[0] * unwrapped.resolution[1] * unwrapped.pages * (
             4 * 9 * np.dtype(np.float16 if manifest.storage == "float16" else np.float32).itemsize)
-    digest = "sha256:" + hashlib.sha256(contents).hexdigest()
+    digest = "sha256:" + contents.sha256()
     check()
     if output.is_file() and not force and file_hash(output) == digest:
         summary.wrote = False  # the identical bundle is already there: leave it (and its timestamp) alone
@@ -1225,7 +1225,7 @@ def cook(manifest_path, output, *, jobs: int = 0, force: bool = False, quiet: bo
     else:
         cache.misses.append("write")
         try:
-            atomic_write_bytes(output, contents)
+            atomic_write_stream(output, contents.write)
         except OSError as error:
             raise CookError(f"{getattr(error, 'filename', None) or output}: cannot write the bundle "
                             f"({error.strerror or error})") from None
