@@ -408,8 +408,9 @@ def test_planar_parts_grow_to_their_bounds(max_page_size):
 def test_a_scene_beyond_the_page_size_cooks_into_pages(tmp_path):
     """Charts that need more than max_page_size go to several pages: the bundle is a paged
     lightmap (format 1.1) that both readers read alike, every page holds baked texels, the
-    centroid of each triangle lands on a covered texel of its own page, and the cook is
-    bit-identical on one thread and on all."""
+    summary gives each page's utilisation (from the bake or its cache), the centroid of each
+    triangle lands on a covered texel of its own page, and the cook is bit-identical on one
+    thread and on all."""
     from prt.bundle import read_bundle
     from prt.bundle.native import read_bundle_native
     from prt.cook import cook
@@ -422,6 +423,12 @@ def test_a_scene_beyond_the_page_size_cooks_into_pages(tmp_path):
     summary = cook(manifest, tmp_path / "paged.prtb", cache_dir=tmp_path / "cache")
     bundle = read_bundle(tmp_path / "paged.prtb")
     assert summary.pages == bundle.pages > 1 and bundle.lightmap_size[0] == bundle.lightmap_size[1] <= 64
+    # utilisation page by page: each page's covered texels over its texels, in the summary line
+    assert len(summary.page_texels) == summary.pages and sum(summary.page_texels) == summary.texels
+    assert all(0.0 < share <= 1.0 for share in summary.page_utilisation)
+    assert "; pages " + ", ".join(f"{100 * share:.0f}%" for share in summary.page_utilisation) in summary.line()
+    again = cook(manifest, tmp_path / "again.prtb", cache_dir=tmp_path / "cache")  # from the cached bake
+    assert "bake" in again.cache_hits and again.page_texels == summary.page_texels
     native = read_bundle_native(tmp_path / "paged.prtb")
     np.testing.assert_array_equal(bundle.visibility, native.visibility)
     np.testing.assert_array_equal(bundle.page, native.page)

@@ -34,7 +34,8 @@ def cook_one(manifest: str, output: str) -> int:
                       "stage_peak_rss": summary.stage_peak_rss, "xatlas_peak_rss": summary.xatlas_peak_rss,
                       "rays_traced": summary.rays_traced, "texels": summary.texels,
                       "lightmap": list(summary.lightmap), "pages": summary.pages,
-                      "utilisation": summary.utilisation, "bake_rays_per_second": summary.rays_per_second}))
+                      "utilisation": summary.utilisation, "page_utilisation": summary.page_utilisation,
+                      "bake_rays_per_second": summary.rays_per_second}))
     return 0
 
 

@@ -50,6 +50,7 @@ class CookSummary:
     ignored_gltf_extensions: list = field(default_factory=list)  # used (not required) and not implemented
     ignored_gltf_inputs: list = field(default_factory=list)  # material inputs the bundle has no place for
     pages: int = 1
+    page_texels: list | None = None  # covered texels of each page, when there are several
     rays_traced: int = 0  # every ray of the bake: placement, classification, occlusion (0 when cached)
     stage_seconds: dict = field(default_factory=dict)  # wall time per stage, in cook order
     stage_peak_rss: dict = field(default_factory=dict)  # the process's peak resident bytes by the end of each stage
@@ -66,6 +67,13 @@ class CookSummary:
         return self.texels / max(self.lightmap[0] * self.lightmap[1] * self.pages, 1)
 
     @property
+    def page_utilisation(self) -> list | None:
+        """Covered texels / page texels, page by page (several pages only)."""
+        if not self.page_texels:
+            return None
+        return [texels / max(self.lightmap[0] * self.lightmap[1], 1) for texels in self.page_texels]
+
+    @property
     def cook_rays_per_second(self) -> float:
         """Rays traced / the whole cook's wall time (the efficiency figure's numerator)."""
         return self.rays_traced / self.seconds if self.seconds > 0 else 0.0
@@ -78,6 +86,8 @@ class CookSummary:
         ignored = "".join(f"; ignored glTF {what}: {', '.join(names)}" for what, names in (
             ("extensions", self.ignored_gltf_extensions), ("material inputs", self.ignored_gltf_inputs)) if names)
         pages = f" x {self.pages} pages" if self.pages > 1 else ""
+        per_page = ("; pages " + ", ".join(f"{100 * share:.0f}%" for share in self.page_utilisation)
+                    if self.page_utilisation else "")
         chosen = ""
         if self.selection is not None:
             scene = self.selection["scene"]
@@ -102,7 +112,7 @@ class CookSummary:
             chosen += (f", adaptive rays: {traced / max(self.texels, 1):.0f} per texel on average, "
                        f"{100 * (1 - traced / max(most, 1)):.0f}% fewer than {most // max(self.texels, 1)} each")
         return (f"{self.output}: {self.lightmap[0]}x{self.lightmap[1]} lightmap{pages}, {self.texels:,} texels "
-                f"({100 * self.utilisation:.0f}% of the lightmap), {invalid:.1f}% invalid{chosen}, {rate}, "
+                f"({100 * self.utilisation:.0f}% of the lightmap{per_page}), {invalid:.1f}% invalid{chosen}, {rate}, "
                 f"{self.bundle_bytes:,} bytes, "
                 f"cache {len(self.cache_hits)}/{stages} stages hit, {self.seconds:.1f} s{ignored}")
 
@@ -520,6 +530,7 @@ class _PageResults:
             return {"coefficients": self.coefficients[0], "validity": self.validity[0], "stats": self.stats[0],
                     **self.samples}
         stats = {name: sum(int(s[name]) for s in self.stats) for name in BAKE_STATS}
+        stats["page_covered_texels"] = [int(s["covered_texels"]) for s in self.stats]
         for name in ("seam_mismatch_before", "seam_mismatch_after"):
             stats[name] = max(float(s[name]) for s in self.stats)
         seconds = sum(float(s["occlusion_seconds"]) for s in self.stats)
@@ -590,6 +601,8 @@ def _stored_bake(cache: StageCache, key: str, result: dict) -> BakedLightmap:
     stats = {name: int(result["stats"][name]) for name in BAKE_STATS}
     stats["seam_mismatch_before"] = float(result["stats"]["seam_mismatch_before"])
     stats["seam_mismatch_after"] = float(result["stats"]["seam_mismatch_after"])
+    if "page_covered_texels" in result["stats"]:
+        stats["page_covered_texels"] = [int(texels) for texels in result["stats"]["page_covered_texels"]]
     samples = {name: result[name] for name in ("sample_positions", "sample_normals") if name in result}
     cache.store("bake", key, {"coefficients": result["coefficients"], "validity": result["validity"],
                               "stats": json_array(stats), **samples})
@@ -1203,7 +1216,8 @@ def cook(manifest_path, output, *, jobs: int = 0, force: bool = False, quiet: bo
                           bundle_bytes=contents.size, lightmap=unwrapped.resolution,
                           degenerate_triangles=imported.degenerate_triangles,
                           ignored_gltf_extensions=plan.ignored_extensions, ignored_gltf_inputs=plan.ignored_inputs,
-                          pages=unwrapped.pages, stage_seconds=stage_seconds, stage_peak_rss=stage_peak_rss,
+                          pages=unwrapped.pages, page_texels=baked.stats.get("page_covered_texels"),
+                          stage_seconds=stage_seconds, stage_peak_rss=stage_peak_rss,
                           xatlas_peak_rss=atlas_process.shared().peak_rss_bytes, selection=selected,
                           adaptive_rays=(int(baked.stats["occlusion_rays"]),
                                          int(baked.stats["covered_texels"]) * manifest.rays_per_texel)
