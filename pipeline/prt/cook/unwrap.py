@@ -391,8 +391,9 @@ def chart_mesh(positions, normals, indices, texels_per_unit: float, padding: int
     # and pack faster (the 1M-triangle level's terrain: 137 charts instead of 512). The cone
     # test comes first, from every triangle's cross product computed once: most parts that
     # fail, fail it.
-    centroids = positions[indices].mean(axis=1)
-    corners = positions[indices].astype(np.float64)
+    corners = positions[indices]
+    centroids = corners.mean(axis=1)
+    corners = corners.astype(np.float64)
     cross = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
     pending = _gathered(components(indices), max(limit, PLANAR_PART_TRIANGLES), centroids)[::-1]
     while pending:
