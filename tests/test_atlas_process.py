@@ -36,6 +36,11 @@ JOBS = textwrap.dedent("""
         return value * 2, None
 
 
+    def slow_double(value, seconds):
+        time.sleep(seconds)
+        return value * 2, None
+
+
     def fail():
         raise ValueError("a broken mesh")
 """)
@@ -144,3 +149,41 @@ def test_an_interrupted_job_does_not_answer_the_next_one(jobs_path, tmp_path):
         assert worker.run("atlas_test_jobs:double", value=7) == 14
     finally:
         worker.close()
+
+
+def test_jobs_run_at_once_in_children_of_their_own_and_keep_their_order(jobs_path):
+    """run_all: results in the calls' order, each child running its own share at the same
+    time (two 1 s jobs in well under the 2 s they take one after another), and an
+    interrupted run_all kills the children still working instead of waiting for them."""
+    workers = [atlas_process.AtlasProcess(python_path=[jobs_path]) for _ in range(2)]
+    try:
+        calls = [("atlas_test_jobs:double", {"value": value}) for value in range(5)]
+        assert atlas_process.run_all(calls, 2, processes=workers) == [0, 2, 4, 6, 8]
+        assert atlas_process.run_all(calls, 1, processes=workers) == [0, 2, 4, 6, 8]
+        start = time.perf_counter()
+        assert atlas_process.run_all([("atlas_test_jobs:slow_double", {"value": 1, "seconds": 1.0})] * 2, 2,
+                                     processes=workers) == [2, 2]
+        assert time.perf_counter() - start < 1.9
+        busy = [worker.pid for worker in workers]
+
+        def interrupt(signum, frame):
+            raise KeyboardInterrupt
+
+        previous = signal.signal(signal.SIGALRM, interrupt)
+        signal.setitimer(signal.ITIMER_REAL, 0.5)
+        start = time.perf_counter()
+        try:
+            with pytest.raises(KeyboardInterrupt):
+                atlas_process.run_all([("atlas_test_jobs:slow_double", {"value": 1, "seconds": 60.0})] * 2, 2,
+                                      processes=workers)
+        finally:
+            signal.setitimer(signal.ITIMER_REAL, 0)
+            signal.signal(signal.SIGALRM, previous)
+        assert time.perf_counter() - start < 10.0
+        for pid in busy:
+            with pytest.raises(ChildProcessError):
+                os.waitpid(pid, os.WNOHANG)  # reaped: the child is gone
+        assert atlas_process.run_all(calls[:2], 2, processes=workers) == [0, 2]  # fresh children take over
+    finally:
+        for worker in workers:
+            worker.close()

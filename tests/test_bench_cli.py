@@ -95,3 +95,24 @@ def test_scaling_repeats_each_cook_and_keeps_the_median(tmp_path, capsys):
     assert len(efficiencies) == 3 and row["efficiency"] == efficiencies[1]
     assert all(run["seconds"] > 0 and run["raw_embree_rays_per_second"] > 0 for run in row["runs"])
     assert "efficiency of each cook" in capsys.readouterr().out
+
+
+def test_scaling_cooks_a_given_manifest(tmp_path, capsys):
+    """prt-bench scaling --manifest: a scene of one's own cooked --repeat times in fresh
+    processes, its row (triangles from the bundle, stages, efficiency against raw Embree at
+    the manifest's rays per texel) printed and every run in the JSON; a bad manifest is a
+    one-line error naming it."""
+    from prt.bench.level import write_level
+
+    manifest = write_level(tmp_path / "scene", 2000, 20000, rays_per_texel=16)
+    output = tmp_path / "m.json"
+    assert bench.main(["scaling", "--manifest", str(manifest), "--repeat", "2", "--json", str(output)]) == 0
+    document = json.loads(output.read_text())
+    assert document["rays_per_texel"] == 16 and len(document["runs"]) == 2
+    row = document["median"]
+    assert row["triangles"] > 1000 and row["efficiency"] in [run["efficiency"] for run in document["runs"]]
+    assert 0 < row["efficiency"] < 1.5 and row["stage_seconds"]["unwrap"] > 0
+    assert str(manifest) in capsys.readouterr().out
+    (tmp_path / "bad.toml").write_text("[scene\n")
+    with pytest.raises(SystemExit, match="bad.toml"):
+        bench.main(["scaling", "--manifest", str(tmp_path / "bad.toml")])

@@ -154,6 +154,21 @@ def test_an_explicit_resolution_keeps_the_gutters():
         region[:] = quad
 
 
+@pytest.mark.parametrize("tight", [False, True])
+def test_the_density_search_does_not_depend_on_the_cores(tight):
+    """The fixed-resolution search packs its rounds' densities at once in as many xatlas
+    children as it is given; its schedule does not depend on them, so the UVs are the same
+    bytes with one child as with two, and the charts still fit the page with their gutters."""
+    positions, normals, faces = scattered_quads(300)
+    results = [unwrap.lightmap_uvs(positions, normals, faces, None, uv_source="unwrap", density=None,
+                                   resolution=(128, 128), padding=1, where="test", tight=tight, workers=workers)
+               for workers in (1, 2)]
+    assert results[0].gutter_scale == 1.0 and results[0].resolution == (128, 128)
+    for name in ("uv1", "indices", "vertex_map"):
+        assert getattr(results[0], name).tobytes() == getattr(results[1], name).tobytes()
+    assert results[0].uv1.max() <= 1.0 and results[0].utilisation == results[1].utilisation
+
+
 def crowded_charts(seed: int = 3):
     """A noisy sphere (curved: many xatlas charts), 120 scattered quads and 120 small
     triangles at random orientations: many charts of a few texels each at 128²."""

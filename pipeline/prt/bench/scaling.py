@@ -27,6 +27,7 @@ STAGES = ("import", "unwrap", "bake", "vertices", "pca", "textures", "bundle")
 
 def cook_one(manifest: str, output: str) -> int:
     """In the child: cook, and print the summary's figures as one JSON line."""
+    from ..bundle import read_bundle
     from ..cook import cook
 
     summary = cook(manifest, output, cache_dir=Path(output).parent / "cache", force=True)
@@ -35,7 +36,8 @@ def cook_one(manifest: str, output: str) -> int:
                       "rays_traced": summary.rays_traced, "texels": summary.texels,
                       "lightmap": list(summary.lightmap), "pages": summary.pages,
                       "utilisation": summary.utilisation, "page_utilisation": summary.page_utilisation,
-                      "bake_rays_per_second": summary.rays_per_second}))
+                      "bake_rays_per_second": summary.rays_per_second,
+                      "triangles": int(read_bundle(output).indices.shape[0])}))
     return 0
 
 
@@ -43,6 +45,16 @@ def measure(folder: Path, triangles: int, texels: float, rays: int, max_page_siz
             foliage_at: str = "vertices") -> dict:
     manifest = write_level(folder, triangles, texels, rays_per_texel=rays, max_page_size=max_page_size,
                            foliage_at=foliage_at)
+    figures = measure_manifest(manifest, folder, rays)
+    figures["triangles"] = triangles
+    figures["requested_texels"] = texels
+    return figures
+
+
+def measure_manifest(manifest: Path, folder: Path, rays: int) -> dict:
+    """One cook of `manifest` in a fresh process (its stage cache in `folder`, every stage
+    computed) and its raw-Embree reference at `rays` rays a texel."""
+    folder.mkdir(parents=True, exist_ok=True)
     output = folder / "level.prtb"
     start = time.perf_counter()
     with open(folder / "stdout", "w") as stdout, open(folder / "stderr", "w") as stderr:
@@ -55,8 +67,6 @@ def measure(folder: Path, triangles: int, texels: float, rays: int, max_page_siz
     figures = json.loads((folder / "stdout").read_text().strip().splitlines()[-1])
     figures["wall_seconds"] = time.perf_counter() - start
     figures["peak_rss_bytes"] = int(usage.ru_maxrss) * 1024  # Linux reports KiB
-    figures["triangles"] = triangles
-    figures["requested_texels"] = texels
     # in a process of its own too: this one stays small, because a child's ru_maxrss starts from
     # the resident size of the process it was forked from
     raw = subprocess.run([sys.executable, "-m", "prt.bench.scaling", "--raw", str(output), str(rays)],
@@ -150,6 +160,28 @@ def _chart(path: Path, by_triangles: list[dict], by_texels: list[dict], caption:
     print(f"wrote {path}")
 
 
+def _one_manifest(args, machine: str) -> int:
+    """--manifest: the scene cooked --repeat times, the median-efficiency row and every run."""
+    from ..cook.manifest import load_manifest
+    from ..cook.errors import CookError
+
+    try:
+        rays = load_manifest(args.manifest).rays_per_texel
+    except CookError as error:
+        raise SystemExit(f"prt-bench scaling: {error}") from None
+    with tempfile.TemporaryDirectory() as scratch:
+        print(f"cooking {args.manifest} {args.repeat} time(s) ...", flush=True)
+        repeats = [measure_manifest(args.manifest.resolve(), Path(scratch) / f"run-{number}", rays)
+                   for number in range(args.repeat)]
+    row = median_run(repeats)
+    _table([row], f"{args.manifest} (efficiency of each cook: " +
+           ", ".join(f"{figures['efficiency']:.0%}" for figures in repeats) + "; the median's row):")
+    if args.json:
+        write_json(args.json, {"machine": machine, "manifest": str(args.manifest), "rays_per_texel": rays,
+                               "median": row, "runs": repeats})
+    return 0
+
+
 def _numbers(text: str) -> list[int]:
     return [int(float(value)) for value in text.split(",") if value]
 
@@ -169,6 +201,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--repeat", type=int, default=1,
                         help="cooks of each level (each with its own raw-Embree run): the table shows the one of "
                              "median efficiency, the JSON every run's (this VM's speed moves between runs)")
+    parser.add_argument("--manifest", type=Path, default=None,
+                        help="cook this scene manifest instead of the generated levels (--repeat times; a model's "
+                             "cook time per stage, utilisation, peak memory and efficiency)")
     parser.add_argument("--json", type=Path, default=None)
     parser.add_argument("--chart", type=Path, default=None, help="write the log-log chart (PNG; needs matplotlib)")
     parser.add_argument("--replot", type=Path, default=None, metavar="JSON",
@@ -187,6 +222,9 @@ def main(argv: list[str] | None = None) -> int:
                f"prt-bench scaling: generated level (terrain, buildings, vegetation), order 4, "
                f"K = {earlier['rays_per_texel']}; {earlier['machine']}")
         return 0
+    machine = f"{platform.node() or 'machine'}, {os.cpu_count()} cores, {time.strftime('%Y-%m-%d')}"
+    if args.manifest:
+        return _one_manifest(args, machine)
     runs: dict[tuple[int, int], dict] = {}
     with tempfile.TemporaryDirectory() as scratch:
         def run(triangles, texels):
@@ -209,7 +247,6 @@ def main(argv: list[str] | None = None) -> int:
     for sweep, values in slopes.items():
         print(f"log-log slope against {sweep} (1 = linear): " +
               ", ".join(f"{stage} {value:.2f}" for stage, value in values.items()))
-    machine = f"{platform.node() or 'machine'}, {os.cpu_count()} cores, {time.strftime('%Y-%m-%d')}"
     if args.chart:
         _chart(args.chart, by_triangles, by_texels,
                f"prt-bench scaling: generated level (terrain, buildings, vegetation), order 4, K = {args.rays}; "

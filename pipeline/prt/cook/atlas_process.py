@@ -161,6 +161,13 @@ class AtlasProcess:
             if self._child is None:
                 self._start()
 
+    def kill_now(self) -> None:
+        """Kill the child without waiting for the job that holds it: from another thread,
+        whose run() then fails with AtlasProcessError (an interrupted run_all)."""
+        child = self._child
+        if child is not None:
+            child.kill()
+
     @property
     def pid(self) -> int | None:
         return None if self._child is None else self._child.pid
@@ -218,6 +225,47 @@ def shared() -> AtlasProcess:
 
 def run(job: str, **arguments):
     return shared().run(job, **arguments)
+
+
+_others: list[AtlasProcess] = []
+
+
+def pool(count: int) -> list[AtlasProcess]:
+    """The shared child and count - 1 more, each started on first use and stopped at exit."""
+    with _shared_lock:
+        while len(_others) < count - 1:
+            _others.append(AtlasProcess())
+            atexit.register(_others[-1].close)
+    return [shared()] + _others[:count - 1]
+
+
+def run_all(calls: list[tuple[str, dict]], workers: int = 1, processes: list[AtlasProcess] | None = None) -> list:
+    """Each call's (job, arguments) result, in order: one after another in the shared child,
+    or with `workers` > 1 as many at once, each in a child of its own (xatlas packs on one
+    thread; `processes`: those children instead of the pool's). Interrupted, every child
+    still working is killed."""
+    if workers <= 1 or len(calls) <= 1:
+        child = shared() if processes is None else processes[0]
+        return [child.run(job, **arguments) for job, arguments in calls]
+    from concurrent.futures import ThreadPoolExecutor
+
+    children = (pool(min(workers, len(calls))) if processes is None else processes)[:workers]
+    with ThreadPoolExecutor(len(children), thread_name_prefix="xatlas") as executor:
+        futures = [executor.submit(children[number % len(children)].run, job, **arguments)
+                   for number, (job, arguments) in enumerate(calls)]
+        try:
+            return [future.result() for future in futures]
+        except BaseException:
+            for future in futures:
+                future.cancel()
+            for child in children:
+                child.kill_now()
+            raise
+
+
+def peak_rss_bytes() -> int:
+    """The largest peak resident size any xatlas child of this process reported."""
+    return max([shared().peak_rss_bytes] + [child.peak_rss_bytes for child in _others])
 
 
 def _serve(fd_in: int, fd_out: int) -> None:

@@ -441,9 +441,10 @@ def _check_memory(width, height, manifest: Manifest, where: str, textures: int =
 
 
 def _unwrap_stage(manifest: Manifest, cache: StageCache, imported: ImportedMesh, quiet: bool,
-                  textures: int = 0) -> UnwrappedMesh:
+                  textures: int = 0, workers: int = 1) -> UnwrappedMesh:
     """Lightmap UVs (unwrap.py): charts per mesh entry, each cached by the entry's own
-    vertices and triangles (stage "charts"), then one packing of them all (stage "unwrap")."""
+    vertices and triangles (stage "charts"), then one packing of them all (stage "unwrap"),
+    whose density search for a fixed resolution packs `workers` densities at once."""
     from tqdm import tqdm
 
     scales = [entry.lightmap_scale for entry in manifest.meshes]
@@ -483,7 +484,8 @@ def _unwrap_stage(manifest: Manifest, cache: StageCache, imported: ImportedMesh,
                 positions, imported.normals, indices, imported.uv1, uv_source=manifest.uv_source,
                 density=manifest.texels_per_metre, resolution=manifest.resolution, padding=manifest.padding,
                 where=str(manifest.path), entries=imported.entry, scales=scales,
-                tight=manifest.packing == "tight", max_page_size=manifest.max_page_size, chart_cache=chart_cache)
+                tight=manifest.packing == "tight", max_page_size=manifest.max_page_size, chart_cache=chart_cache,
+                workers=workers)
             bar.update(len(indices) - bar.n)
         pages = unwrapped.page if unwrapped.page is not None else np.zeros(len(unwrapped.uv1), np.int64)
         data = {"vertex_map": unwrapped.vertex_map, "indices": unwrapped.indices, "uv1": unwrapped.uv1,
@@ -1096,6 +1098,14 @@ def _check_target(target: Path, option: str, roles: dict[Path, str], identities:
                         "refusing to overwrite it")
 
 
+def _cores() -> int:
+    """The cores this process may run on."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:
+        return os.cpu_count() or 1
+
+
 def _peak_rss() -> int:
     """This process's peak resident bytes so far (Linux reports KiB)."""
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
@@ -1170,6 +1180,7 @@ def cook(manifest_path, output, *, jobs: int = 0, force: bool = False, quiet: bo
         # the vertex bake needs only the imported scene: it runs beside the unwrap
         with vertex_sets.BackgroundVertexBake(manifest, cache, imported, vertex_triangles, jobs, quiet,
                                               check) as vertex_bake:
+            # one xatlas child: the vertex bake has the other cores
             unwrapped = timed("unwrap", _unwrap_stage, manifest, cache, lightmapped, quiet, texture_memory)
             baked = timed("bake", _bake_stage, manifest, cache,
                           _with_occluders(cache, unwrapped, imported, lightmap_triangles), jobs, quiet,
@@ -1180,7 +1191,8 @@ def cook(manifest_path, output, *, jobs: int = 0, force: bool = False, quiet: bo
                                 vertex_triangles, vertex_bake.result)
         compressed = None
     else:
-        unwrapped = timed("unwrap", _unwrap_stage, manifest, cache, imported, quiet, texture_memory)
+        unwrapped = timed("unwrap", _unwrap_stage, manifest, cache, imported, quiet, texture_memory,
+                          min(unwrap.FIT_CANDIDATES, jobs or _cores()))
         baked = timed("bake", _bake_stage, manifest, cache, unwrapped, jobs, quiet, texture_memory, check, scheduler)
         manifest, baked, selected = timed("selection", _selection_stage, manifest, cache, unwrapped, baked, hashes)
         cooked_sets = compressed = None
@@ -1218,7 +1230,7 @@ def cook(manifest_path, output, *, jobs: int = 0, force: bool = False, quiet: bo
                           ignored_gltf_extensions=plan.ignored_extensions, ignored_gltf_inputs=plan.ignored_inputs,
                           pages=unwrapped.pages, page_texels=baked.stats.get("page_covered_texels"),
                           stage_seconds=stage_seconds, stage_peak_rss=stage_peak_rss,
-                          xatlas_peak_rss=atlas_process.shared().peak_rss_bytes, selection=selected,
+                          xatlas_peak_rss=atlas_process.peak_rss_bytes(), selection=selected,
                           adaptive_rays=(int(baked.stats["occlusion_rays"]),
                                          int(baked.stats["covered_texels"]) * manifest.rays_per_texel)
                           if manifest.rays_auto else None,

@@ -483,8 +483,20 @@ def pack_charts(meshes: list[Charts], density: float, padding: int, *, tight: bo
     most `max_page_size` per side (0: one page as large as needed). Returns, per mesh,
     (vertex map into its Charts vertices, indices, UVs in [0, 1] of the page, page of each
     vertex), and the pages' (width, height, utilisation of each page)."""
-    arrays = [(mesh.layout.astype(np.float32), mesh.indices.astype(np.uint32)) for mesh in meshes]
+    return pack_charts_at(meshes, [density], padding, tight=tight, max_page_size=max_page_size)[0]
 
+
+def pack_charts_at(meshes: list[Charts], densities: list[float], padding: int, *, tight: bool = True,
+                   max_page_size: int = 0, workers: int = 1) -> list:
+    """pack_charts at each of `densities`, up to `workers` packings at once (each in an
+    xatlas child of its own: xatlas packs on one thread); the same results either way."""
+    arrays = [(mesh.layout.astype(np.float32), mesh.indices.astype(np.uint32)) for mesh in meshes]
+    calls = [("prt.cook.unwrap:_pack_job", dict(arrays=arrays, density=density, padding=padding, tight=tight,
+                                                 page_size=max_page_size)) for density in densities]
+    return [_cropped(packing, padding, max_page_size) for packing in atlas_process.run_all(calls, workers)]
+
+
+def _cropped(packing, padding: int, max_page_size: int):
     # xatlas makes every page exactly page_size square. Its brute-force placement keeps the
     # charts of a page that is not full in its top-left corner (it minimises the atlas' extent),
     # so one page is cropped to what its charts use: the 100k-triangle level packs the same
@@ -492,9 +504,7 @@ def pack_charts(meshes: list[Charts], density: float, padding: int, *, tight: bo
     # what decides whether one page suffices: a tight packing without a page size grows its atlas
     # as a tall strip (969 x 2289 texels for the 1M-triangle level's charts, so a second page for
     # the rest), and a fast probe overestimates (it asked for two pages where one holds them all).
-    width, height, page_count, packed, page_utilisation = atlas_process.run(
-        "prt.cook.unwrap:_pack_job", arrays=arrays, density=density, padding=padding, tight=tight,
-        page_size=max_page_size)
+    width, height, page_count, packed, page_utilisation = packing
     if max_page_size and page_count == 1:
         used = np.zeros(2)
         for _, _, uvs, _ in packed:
@@ -556,66 +566,132 @@ def _balanced_pages(meshes: list[Charts], density: float, padding: int, tight: b
     return packing if found is None else found
 
 
-FIT_ATTEMPTS = 8  # packings tried to fit a fixed resolution before an atlas is scaled into it
-TIGHT_STEPS = 3   # then at most this many brute-force packings, each at the density its predecessor's slack allows
-TIGHT_MARGIN = 0.98  # of the density that would fill the page if the packing's area grew with its square
-TIGHT_LEAST_GAIN = 1.02  # a smaller step up is not tried (a brute-force packing at 2048² takes 15-30 s)
+FIT_ROUNDS = 8          # rounds of fast-placement packings before an atlas is scaled into a fixed page instead
+FIT_CANDIDATES = 2      # densities packed in each round (at once, given the cores; the schedule never depends on them)
+FIT_STEP = 1.1          # the first round's span about the guess, squared each round until the density is bracketed
+FIT_PRECISION = 1.02    # the fast search stops when the bracket is this narrow
+GUTTER_TEXELS = 1.5     # a chart's gutter beyond its padding: the bilinear ring and half a texel of conservative raster
+TIGHT_ROUNDS = 2        # rounds of brute-force packings after the fast search
+TIGHT_MARGIN = 0.98     # of the density that would fill the page if the packing's area grew with its square
+TIGHT_LEAST_GAIN = 1.02  # a smaller step up is not tried (a brute-force packing at 2048² takes 13-20 s)
 
 
-def _fit_density(meshes: list[Charts], density: float, padding: int, tight: bool, fit: tuple[int, int]):
-    """The packing at the highest density (to within 2%) at which every chart, with its full
-    padding, fits one page of `fit` texels; None when none of FIT_ATTEMPTS densities does.
+def _padded_area_terms(meshes: list[Charts]) -> tuple[float, float, int]:
+    """(Σ w h, Σ (w + h), n) over the charts' layout boxes (w x h layout units; charts are the
+    connected pieces of each mesh's layout): at density d a chart grown by a gutter of g
+    texels a side takes about (w d + 2g)(h d + 2g) texels, so all of them
+    d² Σ w h + 2 g d Σ (w + h) + 4 g² n."""
+    area = perimeter = 0.0
+    count = 0
+    for mesh in meshes:
+        if not len(mesh.indices):
+            continue
+        pieces, piece = connected(np.concatenate([mesh.indices[:, :2], mesh.indices[:, 1:]]), len(mesh.layout))
+        used = np.zeros(len(mesh.layout), bool)
+        used[mesh.indices.reshape(-1)] = True
+        low = np.full((pieces, 2), np.inf)
+        high = np.full((pieces, 2), -np.inf)
+        np.minimum.at(low, piece[used], mesh.layout[used])
+        np.maximum.at(high, piece[used], mesh.layout[used])
+        boxes = (high - low)[np.isfinite(low[:, 0])]
+        area += float((boxes[:, 0] * boxes[:, 1]).sum())
+        perimeter += float(boxes.sum())
+        count += len(boxes)
+    return area, perimeter, count
+
+
+def _first_guess(meshes: list[Charts], density: float, padding: int, fit: tuple[int, int]) -> float:
+    """The density at which the charts should fill a page of `fit`: the atlas xatlas packs
+    without a page size at `density` gives the ratio of the charts' grown boxes
+    (_padded_area_terms) to the texels a packing needs, and the guess is the density whose
+    grown boxes need the page. Scaling by area alone overshoots where the gutters are most
+    of a chart (the 110k-triangle 2CylinderEngine at 512²: 0.169 texels a unit against the
+    0.133 that fits; this guess 0.135, and at 2048² 0.932 against 0.937). For 300 separate
+    0.3 m squares at 128² and 256² it is 19% and 10% low (area alone: 20% high, 3% low):
+    a guess, which the search corrects."""
+    _, (width, height, _) = pack_charts(meshes, density, padding, tight=False)
+    area, perimeter, count = _padded_area_terms(meshes)
+    gutter = padding + GUTTER_TEXELS
+    needed = area * density ** 2 + 2 * gutter * perimeter * density + 4 * gutter ** 2 * count
+    if area <= 0 or needed <= 0:
+        return density * math.sqrt(fit[0] * fit[1] / (width * height))
+    target = needed / (width * height) * fit[0] * fit[1]  # the page, in grown-box texels
+    b, c = 2 * gutter * perimeter, 4 * gutter ** 2 * count - target
+    if c >= 0:
+        return density * math.sqrt(fit[0] * fit[1] / (width * height))
+    return (-b + math.sqrt(b * b - 4 * area * c)) / (2 * area)
+
+
+def _fit_density(meshes: list[Charts], density: float, padding: int, tight: bool, fit: tuple[int, int],
+                 workers: int = 1):
+    """The packing at the highest density (to within FIT_PRECISION) at which every chart,
+    with its full padding, fits one page of `fit` texels; None when no density tried does.
     Padding is in texels, so the charts' share of the page changes with the density, and the
-    search has to pack. It starts where the atlas packed without a page size, scaled by area,
-    would fill the page (xatlas grows that one as a strip, which overflows one side of the
-    page long before it fills it), steps by 1.25 until one density fits and one does not,
-    then bisects, with xatlas' fast placement (a page that does not fit costs the brute force
-    seconds); with `tight`, it packs that density with the brute force, which leaves part of
-    the page empty (the 110k-triangle 2CylinderEngine at 2048²: 1788 x 2032 texels used),
-    and steps up by what that slack allows: the density times sqrt(page / used area) times
-    TIGHT_MARGIN, while the step is at least TIGHT_LEAST_GAIN, up to TIGHT_STEPS times. (A
-    fixed step of 1.1 overshot that page, wasting 28 s on a packing that did not fit, and
-    kept 1788 x 2032.)"""
+    search has to pack. From _first_guess, each round packs FIT_CANDIDATES densities with
+    xatlas' fast placement (a page that does not fit costs the brute force seconds): about
+    the guess, out from it until one fits and one does not, then splitting the bracket.
+    The highest density that fitted is kept and the lowest failure above it bounds it: near
+    a page's capacity, fitting is not monotone in the density. With `tight`, brute-force
+    packings follow, from the bracket's failing end up (at the density the fast placement
+    fitted, the brute force only places the same charts differently in the same page): the
+    110k-triangle 2CylinderEngine fits 0.134 texels a unit at 512² and 0.933 at 2048² with
+    the fast placement, and the brute force fitted neither 0.136 nor 0.95 (a few small
+    charts left over each time), so it then keeps the fast packing. A round's densities pack
+    at once in `workers` xatlas children (xatlas packs on one thread)."""
     if sum(mesh.charts for mesh in meshes) * (1 + padding) ** 2 > fit[0] * fit[1]:
         return None  # however low the density, every chart takes a texel and its padding
-    _, (width, height, _) = pack_charts(meshes, density, padding, tight=False)
-    density *= math.sqrt(fit[0] * fit[1] / (width * height))
 
-    def fits(at: float, tightly: bool):
-        packed, (w, h, utilisation) = pack_charts(meshes, at, padding, tight=tightly, max_page_size=max(fit))
-        pages = max((int(page.max(initial=0)) for *_, page in packed), default=0) + 1
-        return (packed, (w, h, utilisation)) if pages == 1 and w <= fit[0] and h <= fit[1] else None
+    def fitting(densities: list[float], tightly: bool) -> list:
+        packings = pack_charts_at(meshes, densities, padding, tight=tightly, max_page_size=max(fit),
+                                  workers=workers)
+        kept = []
+        for packed, (w, h, utilisation) in packings:
+            pages = max((int(page.max(initial=0)) for *_, page in packed), default=0) + 1
+            kept.append((packed, (w, h, utilisation)) if pages == 1 and w <= fit[0] and h <= fit[1] else None)
+        return kept
 
-    low, high, best = None, None, None
-    for _ in range(FIT_ATTEMPTS):  # fast placement: bracket by 1.25, then bisect
-        packing = fits(density, False)
-        if packing is not None:
-            low, best = density, packing
-        else:
-            high = density
-        if low is None:
-            density /= 1.25
-        elif high is None:
-            density *= 1.25
-        elif high / low < 1.02:
+    guess = _first_guess(meshes, density, padding, fit)
+    low = high = best = None
+    failures = []
+    step = FIT_STEP
+    for _ in range(FIT_ROUNDS):
+        if low is None and high is None:
+            # about the guess: it is off by a few percent either way
+            candidates = [guess * step ** (k / (FIT_CANDIDATES - 1) - 0.5) for k in range(FIT_CANDIDATES)]
+        elif high is None:  # every density so far fits: further out
+            candidates = [low * step ** (k + 1) for k in range(FIT_CANDIDATES)]
+        elif low is None:   # none fits yet: further in
+            candidates = [high / step ** (k + 1) for k in range(FIT_CANDIDATES)]
+        elif high / low < FIT_PRECISION:
             break
         else:
-            density = math.sqrt(low * high)
-    if low is not None and tight:
-        # the brute force fits some 30% more, but a page it cannot fill costs it seconds to
-        # minutes at 2048²: each step up is sized by the last packing's empty space
-        packing = fits(low, True)
-        if packing is not None:
-            best, density = packing, low
-            for _ in range(TIGHT_STEPS):
-                used_width, used_height, _ = best[1]
-                step = math.sqrt(fit[0] * fit[1] / (used_width * used_height)) * TIGHT_MARGIN
-                if step < TIGHT_LEAST_GAIN:
-                    break
-                packing = fits(density * step, True)
-                if packing is None:
-                    break
-                best, density = packing, density * step
+            candidates = [low * (high / low) ** ((k + 1) / (FIT_CANDIDATES + 1)) for k in range(FIT_CANDIDATES)]
+        for candidate, packing in zip(candidates, fitting(candidates, False)):
+            if packing is not None and (low is None or candidate > low):
+                low, best = candidate, packing
+            elif packing is None:
+                failures.append(candidate)
+        above = [failure for failure in failures if low is None or failure > low]
+        high = min(above) if above else None
+        if low is None or high is None:
+            step *= step
+    if low is None or not tight:
+        return best
+    density = high if high is not None else low * FIT_STEP
+    candidates = [density, density * math.sqrt(FIT_STEP)]
+    for _ in range(TIGHT_ROUNDS):
+        fitted = [(candidate, packing) for candidate, packing in zip(candidates, fitting(candidates, True))
+                  if packing is not None]
+        if not fitted:
+            break
+        density, best = fitted[-1]
+        if fitted[-1][0] != candidates[-1]:
+            break  # the higher one did not fit: the page is about full
+        used_width, used_height, _ = best[1]
+        step = math.sqrt(fit[0] * fit[1] / (used_width * used_height)) * TIGHT_MARGIN
+        if step < TIGHT_LEAST_GAIN:
+            break
+        candidates = [density * math.sqrt(step), density * step]
     return best
 
 
@@ -629,13 +705,14 @@ def planar_chart_texels(max_page_size: int = 0, fit: tuple[int, int] | None = No
 
 def xatlas_unwrap(positions, normals, indices, density: float, padding: int, *, entries=None, scales=None,
                   tight: bool = True, max_page_size: int = 0, part_triangles: int | None = None,
-                  chart_cache=None, fit: tuple[int, int] | None = None) -> Unwrapped:
+                  chart_cache=None, fit: tuple[int, int] | None = None, workers: int = 1) -> Unwrapped:
     """Charts per mesh (`entries`: (T,) mesh number of each triangle, default one mesh;
     `scales`: each mesh's texel-density factor), packed together. `chart_cache(vertices,
     indices, texels_per_unit, max_chart_texels, compute)` may return a mesh's cached Charts instead of computing
     them (the cooker's per-mesh cache). `fit`: a resolution the atlas must fit in: the same
     charts are packed at the highest density that fits it (_fit_density), so that the gutters
-    keep their `padding` texels (scaling the atlas down would shrink them too)."""
+    keep their `padding` texels (scaling the atlas down would shrink them too), its
+    packings `workers` at a time."""
     entries = np.zeros(len(indices), np.int64) if entries is None else np.asarray(entries)
     count = int(entries.max()) + 1 if len(entries) else 0
     scales = [1.0] * count if scales is None else list(scales)
@@ -659,7 +736,7 @@ def xatlas_unwrap(positions, normals, indices, density: float, padding: int, *, 
         meshes.append(Charts(charts.vertex_map, charts.indices, charts.layout * scales[number], charts.charts))
         vertex_sets.append(used)
         triangle_sets.append(triangles)
-    fitted = _fit_density(meshes, density, padding, tight, fit) if fit is not None else None
+    fitted = _fit_density(meshes, density, padding, tight, fit, workers) if fit is not None else None
     if fitted is not None:
         packed, (width, height, utilisation) = fitted
     else:  # no fixed resolution, or none of the densities tried fits it: the atlas as large as it needs
@@ -701,7 +778,7 @@ def achieved_density(positions, indices, uv, resolution: tuple[int, int], entrie
 
 def lightmap_uvs(positions, normals, indices, uv1, *, uv_source: str, density: float | None,
                  resolution: tuple[int, int] | None, padding: int, where: str, entries=None, scales=None,
-                 tight: bool = True, max_page_size: int = 0, chart_cache=None) -> Unwrapped:
+                 tight: bool = True, max_page_size: int = 0, chart_cache=None, workers: int = 1) -> Unwrapped:
     if uv_source in ("auto", "texcoord1"):
         problem, target = None, resolution
         if uv1 is None:
@@ -727,7 +804,8 @@ def lightmap_uvs(positions, normals, indices, uv1, *, uv_source: str, density: f
         density = density_for_resolution(positions, indices, resolution, entries, scales)
         max_page_size = 0
     unwrapped = xatlas_unwrap(positions, normals, indices, density, padding, entries=entries, scales=scales,
-                              tight=tight, max_page_size=max_page_size, chart_cache=chart_cache, fit=resolution)
+                              tight=tight, max_page_size=max_page_size, chart_cache=chart_cache, fit=resolution,
+                              workers=workers)
     if resolution is not None and unwrapped.resolution != resolution:
         # Keep the manifest's size: charts are placed in its top-left (scaled down only when
         # FIT_ATTEMPTS packings at lower densities all overflowed: then the gutters shrink too)
