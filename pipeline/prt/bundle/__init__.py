@@ -4,8 +4,8 @@ the C++ mmap reader (BundleReader, runtime/bundle)."""
 from .._runtime import BundleReader
 from .format import VERSION_MAJOR, VERSION_MINOR
 from .mips import build_mip_chain
-from .model import (Bundle, BundleError, ClusteredPcaVisibility, PcaVisibility, RepresentationSet, Texture,
-                    material_record, submesh_records)
+from .model import (Bundle, BundleError, ClusteredPcaVisibility, PagedArray, PcaVisibility, RepresentationSet,
+                    Texture, material_record, submesh_records)
 from .reader import parse_bundle, parse_layout, read_bundle
 from .writer import EncodedBundle, encode_bundle, write_bundle
 
@@ -17,6 +17,7 @@ __all__ = [
     "BundleError",
     "ClusteredPcaVisibility",
     "EncodedBundle",
+    "PagedArray",
     "PcaVisibility",
     "RepresentationSet",
     "Texture",

@@ -14,6 +14,51 @@ class BundleError(ValueError):
     """A bundle that cannot be written or read, with the file and the reason."""
 
 
+class PagedArray:
+    """A (P, ...) array kept one page at a time: page(i) loads or computes page i (a lightmap
+    page's visibility, which the cooker keeps in its stage cache from the moment the page's
+    bake ends), so a level's pages are never in memory together. The writer streams it into
+    its chunk page by page; whatever needs the whole array takes np.asarray of it (every page
+    at once)."""
+
+    def __init__(self, pages: int, page_shape: tuple, dtype, load):
+        self.pages, self.page_shape, self.dtype, self._load = int(pages), tuple(page_shape), np.dtype(dtype), load
+
+    @property
+    def shape(self) -> tuple:
+        return (self.pages, *self.page_shape)
+
+    @property
+    def ndim(self) -> int:
+        return 1 + len(self.page_shape)
+
+    def page(self, number: int) -> np.ndarray:
+        values = np.asarray(self._load(number))
+        if values.shape != self.page_shape or values.dtype != self.dtype:
+            raise BundleError(f"page {number} is {values.dtype.name} {values.shape}, "
+                              f"not {self.dtype.name} {self.page_shape}")
+        return values
+
+    def astype(self, dtype) -> PagedArray:
+        """The same pages converted as each is read."""
+        dtype = np.dtype(dtype)
+        if dtype == self.dtype:
+            return self
+        return PagedArray(self.pages, self.page_shape, dtype, lambda number: self.page(number).astype(dtype))
+
+    def __array__(self, dtype=None, copy=None):
+        whole = np.empty(self.shape, self.dtype)
+        for number in range(self.pages):
+            whole[number] = self.page(number)
+        return whole if dtype is None else whole.astype(dtype, copy=False)
+
+    def __getitem__(self, index):
+        return np.asarray(self)[index]
+
+    def reshape(self, *shape):
+        return np.asarray(self).reshape(*shape)
+
+
 @dataclass
 class Texture:
     """RGBA8 texture with its mip chain, level 0 first; each level (height, width, 4) uint8."""
@@ -126,7 +171,7 @@ class Bundle:
     materials: np.ndarray           # structured, format.MATERIAL_RECORD
     visibility_order: int           # with representation sets: the largest order of the sets (0: all none)
     validity: np.ndarray | None     # (H, W) bool; (P, H, W) for a paged lightmap; None with representation sets
-    visibility: np.ndarray | None = None   # (H, W, N²) float16 or float32; (P, H, W, N²) paged
+    visibility: np.ndarray | PagedArray | None = None   # (H, W, N²) float16 or float32; (P, H, W, N²) paged
     pca: PcaVisibility | None = None
     textures: list[Texture] = field(default_factory=list)
     page: np.ndarray | None = None  # (V,) uint16 lightmap page of each vertex (of its set, with sets); None: one page

@@ -13,7 +13,7 @@ import numpy as np
 
 from ..atomic import atomic_write_stream
 from . import format as fmt
-from .model import Bundle, BundleError, ClusteredPcaVisibility, PcaVisibility
+from .model import Bundle, BundleError, ClusteredPcaVisibility, PagedArray, PcaVisibility
 
 _ABSOLUTE_PATH = re.compile(r"^(/|\\\\|[A-Za-z]:[\\/])")
 
@@ -90,7 +90,12 @@ def _validate_lightmap(bundle: Bundle) -> None:
         _check_array("lightmap pages", bundle.page, np.uint16, (len(bundle.positions),))
         _require(int(bundle.page.max(initial=0)) < pages, "a vertex names a lightmap page that does not exist")
     _require(bundle.visibility is not None or bundle.pca is not None, "bundle has neither raw nor PCA visibility")
-    if bundle.visibility is not None:
+    if isinstance(bundle.visibility, PagedArray):  # its values are checked as it is streamed (_StreamedChunk)
+        _require(paged and bundle.visibility.dtype in (np.float16, np.float32)
+                 and bundle.visibility.shape == (pages, height, width, order * order),
+                 f"raw visibility pages are {bundle.visibility.dtype.name} {bundle.visibility.shape}, expected "
+                 f"float16 or float32 {(pages, height, width, order * order)}")
+    elif bundle.visibility is not None:
         _require(isinstance(bundle.visibility, np.ndarray) and bundle.visibility.dtype in (np.float16, np.float32),
                  "raw visibility must be float16 or float32")
         _check_array("raw visibility", bundle.visibility, bundle.visibility.dtype,
@@ -366,7 +371,38 @@ def build_chunks(bundle: Bundle) -> list[tuple[bytes, int, int, int, bytes]]:
     return chunks
 
 
-def _raw_chunk(visibilities: list[np.ndarray]) -> tuple:
+class _StreamedChunk:
+    """A chunk's data made page by page as it is read (a PagedArray's layers): its length is
+    known up front, its CRC takes one pass (which also refuses NaN and infinite values), and
+    the file's writing and hashing each take another. A page's layers are the only copy in
+    memory at a time."""
+
+    def __init__(self, name: str, paged: PagedArray):
+        self.name, self.paged = name, paged
+        height, width, count = paged.page_shape
+        self.rows = paged.pages * fmt.layer_count(count) * height * width
+        self.nbytes = self.rows * 4 * paged.dtype.itemsize
+
+    def __len__(self) -> int:
+        return self.nbytes
+
+    def pieces(self):
+        for number in range(self.paged.pages):
+            yield _little_endian_bytes(to_layers(self.paged.page(number)))
+
+    def crc(self) -> int:
+        crc = 0
+        for number, piece in enumerate(self.pieces()):
+            _require(bool(np.isfinite(piece.view(self.paged.dtype.newbyteorder("<"))).all()),
+                     f"{self.name} page {number} contains NaN or infinite values")
+            crc = zlib.crc32(piece, crc)
+        return crc
+
+
+def _raw_chunk(visibilities: list) -> tuple:
+    if len(visibilities) == 1 and isinstance(visibilities[0], PagedArray):
+        streamed = _StreamedChunk("raw visibility", visibilities[0])
+        return b"VISR", fmt.F16 if streamed.paged.dtype == np.float16 else fmt.F32, 4, streamed.rows, streamed
     layers = np.concatenate([to_layers(values) for values in visibilities])
     element = fmt.F16 if layers.dtype == np.float16 else fmt.F32
     return b"VISR", element, 4, len(layers), _little_endian_bytes(layers)
@@ -431,7 +467,8 @@ class EncodedBundle:
         for entry, (fourcc, element, columns, rows, data) in zip(table, self._chunks):
             assert len(data) == rows * columns * fmt.ELEMENT_DTYPES[element].itemsize, fourcc
             entry["fourcc"], entry["element_type"], entry["columns"], entry["rows"] = fourcc, element, columns, rows
-            entry["offset"], entry["size"], entry["crc"] = offset, len(data), zlib.crc32(data)
+            crc = data.crc() if isinstance(data, _StreamedChunk) else zlib.crc32(data)
+            entry["offset"], entry["size"], entry["crc"] = offset, len(data), crc
             self._offsets.append(offset)
             offset += fmt.align(len(data))
         self.size = offset
@@ -452,7 +489,10 @@ class EncodedBundle:
         at = len(self._head)
         for offset, (_, _, _, _, data) in zip(self._offsets, self._chunks):
             yield bytes(offset - at)
-            yield memoryview(data)
+            if isinstance(data, _StreamedChunk):
+                yield from data.pieces()
+            else:
+                yield memoryview(data)
             at = offset + len(data)
         yield bytes(self.size - at)
 

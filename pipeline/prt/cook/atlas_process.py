@@ -239,6 +239,12 @@ def pool(count: int) -> list[AtlasProcess]:
     return [shared()] + _others[:count - 1]
 
 
+def prewarm(count: int = 1) -> None:
+    """Start the shared child and count - 1 more without waiting for them (pool)."""
+    for child in pool(count):
+        child.prewarm()
+
+
 def run_all(calls: list[tuple[str, dict]], workers: int = 1, processes: list[AtlasProcess] | None = None) -> list:
     """Each call's (job, arguments) result, in order: one after another in the shared child,
     or with `workers` > 1 as many at once, each in a child of its own (xatlas packs on one

@@ -26,8 +26,9 @@ DIGEST = "__digest__"  # the entry's own digest, stored beside its arrays
 
 # Bump a stage's revision when its output for the same inputs changes on purpose; the
 # code hash below also changes the keys whenever any of the package's code changes.
-STAGE_REVISIONS = {"import": 2, "charts": 3, "unwrap": 3, "bake": 1, "cut": 1, "selection": 2, "pca": 2, "texture": 1,
-                   "set_pca": 1, "set_cpca": 1, "subset": 1, "vertex_bake": 1}
+STAGE_REVISIONS = {"import": 2, "charts": 3, "unwrap": 3, "bake": 2, "cut": 1, "selection": 2, "pca": 2, "texture": 1,
+                   "set_pca": 1, "set_cpca": 1, "subset": 1, "vertex_bake": 1,
+                   "bake_page": 1}
 
 
 @functools.lru_cache(maxsize=1)
@@ -81,10 +82,14 @@ class StageCache:
     def _path(self, stage: str, key: str) -> Path:
         return self.directory / stage / f"{key}.npz"
 
-    def load(self, stage: str, key: str) -> dict | None:
+    def load(self, stage: str, key: str, *, counted: bool = True) -> dict | None:
+        """The entry's arrays (digest checked), or None when it is missing or damaged (and
+        with `force`). `counted`: whether it counts among the cook's stages hit or missed (a
+        lightmap page's entry is part of its bake's)."""
         path = self._path(stage, key)
         if self.force or not path.is_file():
-            self.misses.append(stage)
+            if counted:
+                self.misses.append(stage)
             return None
         problem = None
         try:
@@ -100,10 +105,23 @@ class StageCache:
         if problem is not None:
             # a damaged entry is recomputed and overwritten
             warnings.warn(f"{path}: damaged cache entry ({problem}); recomputing it", UserWarning, stacklevel=2)
-            self.misses.append(stage)
+            if counted:
+                self.misses.append(stage)
             return None
-        self.hits.append(stage)
+        if counted:
+            self.hits.append(stage)
         return data
+
+    def reload(self, stage: str, key: str) -> dict:
+        """An entry stored or loaded (and checked) earlier in this cook, read again without its
+        digest (a page of a level's visibility, read once for each pass over the bundle)."""
+        path = self._path(stage, key)
+        try:
+            with np.load(path, allow_pickle=False) as archive:
+                return {name: archive[name] for name in archive.files if name != DIGEST}
+        except Exception as error:
+            raise CookError(f"{path}: cannot read back the cache entry stored by this cook "
+                            f"({type(error).__name__}: {error})") from None
 
     def store(self, stage: str, key: str, arrays: dict) -> None:
         path = self._path(stage, key)

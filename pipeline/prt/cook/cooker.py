@@ -19,8 +19,8 @@ import numpy as np
 
 from .. import __version__
 from ..atomic import atomic_write_stream, atomic_write_text
-from ..bundle import (Bundle, ClusteredPcaVisibility, EncodedBundle, PcaVisibility, RepresentationSet, material_record,
-                      submesh_records)
+from ..bundle import (Bundle, ClusteredPcaVisibility, EncodedBundle, PagedArray, PcaVisibility, RepresentationSet,
+                      material_record, submesh_records)
 from ..bundle import format as fmt
 from ..bundle.model import BundleError
 from .cache import StageCache, arrays_digest, file_hash, from_json_array, json_array
@@ -506,25 +506,45 @@ BAKE_STATS = ("covered_texels", "valid_texels", "invalid_texels", "unfilled_texe
 
 
 class _PageResults:
-    """Per-page bake results gathered into one: coefficients (P, H, W, N²) and validity
-    (P, H, W) filled page by page (each page's own arrays are released as it is added),
-    counts summed, seam mismatch the worst page's, the occlusion rate over every page."""
+    """Per-page bake results gathered into one: validity (P, H, W), counts summed, seam
+    mismatch the worst page's, the occlusion rate over every page. One page's coefficients
+    are the baker's own array; a paged lightmap's go to the stage cache as each page's bake
+    ends (stage "bake_page", with the page's validity and statistics) and come back as a
+    PagedArray that reads them a page at a time, so the level's pages are never in memory
+    together, and an interrupted cook bakes only the pages it had not finished."""
 
-    def __init__(self, pages: int):
-        self.pages, self.coefficients, self.validity, self.stats = pages, None, None, []
+    def __init__(self, pages: int, cache: StageCache | None = None, key: str = ""):
+        self.pages, self.cache, self.key = pages, cache, key
+        self.coefficients, self.validity, self.stats, self.page_shape = None, None, [], None
         self.samples = {}
 
-    def add(self, page: int, result: dict) -> None:
+    def page_key(self, page: int) -> str:
+        return self.cache.key("bake_page", {"bake": self.key, "page": page})
+
+    def cached(self, page: int) -> dict | None:
+        """A page stored by an earlier cook of the same bake (one that was interrupted)."""
+        if self.pages == 1:
+            return None
+        data = self.cache.load("bake_page", self.page_key(page), counted=False)
+        if data is not None:
+            data["stats"] = from_json_array(data["stats"])
+        return data
+
+    def add(self, page: int, result: dict, stored: bool = False) -> None:
         coefficients, validity = result.pop("coefficients"), result.pop("validity")
         self.stats.append(result["stats"])
         if self.pages == 1:  # the baker's own array (it hands it over without a copy): keep it
             self.coefficients, self.validity = coefficients[None], validity[None]
             self.samples = {name: result[name] for name in ("sample_positions", "sample_normals") if name in result}
             return
-        if self.coefficients is None:
-            self.coefficients = np.empty((self.pages, *coefficients.shape), coefficients.dtype)
+        if not stored:
+            stats = {name: result["stats"][name] for name in
+                     (*BAKE_STATS, "seam_mismatch_before", "seam_mismatch_after", "occlusion_seconds")}
+            self.cache.store("bake_page", self.page_key(page), {"coefficients": coefficients, "validity": validity,
+                                                                "stats": json_array(stats)})
+        if self.validity is None:
             self.validity = np.empty((self.pages, *validity.shape), bool)
-        self.coefficients[page] = coefficients
+            self.page_shape, self.dtype = coefficients.shape, coefficients.dtype
         self.validity[page] = validity
 
     def merged(self) -> dict:
@@ -537,7 +557,14 @@ class _PageResults:
             stats[name] = max(float(s[name]) for s in self.stats)
         seconds = sum(float(s["occlusion_seconds"]) for s in self.stats)
         stats["occlusion_rays_per_second"] = stats["occlusion_rays"] / seconds if seconds > 0 else 0.0
-        return {"coefficients": self.coefficients, "validity": self.validity, "stats": stats}
+        return {"coefficients": _cached_pages(self.cache, self.key, self.pages, self.page_shape, self.dtype),
+                "validity": self.validity, "stats": stats}
+
+
+def _cached_pages(cache: StageCache, key: str, pages: int, page_shape: tuple, dtype) -> PagedArray:
+    """A paged bake's coefficients as stored page by page in the cache."""
+    keys = [cache.key("bake_page", {"bake": key, "page": page}) for page in range(pages)]
+    return PagedArray(pages, page_shape, dtype, lambda page: cache.reload("bake_page", keys[page])["coefficients"])
 
 
 def _bake_stage(manifest: Manifest, cache: StageCache, unwrapped: UnwrappedMesh, jobs: int,
@@ -558,6 +585,19 @@ def _bake_stage(manifest: Manifest, cache: StageCache, unwrapped: UnwrappedMesh,
                              "noise_tolerance": manifest.noise_tolerance, "pages": pages,
                              **({"samples": True} if samples else {})})
     cached = cache.load("bake", key)
+    if cached is not None and "coefficients" not in cached:  # paged: every page's entry must be there too
+        pages_held = _PageResults(len(cached["validity"]), cache, key)
+        shapes = []
+        for page in range(pages_held.pages):
+            stored = pages_held.cached(page)  # read (and checked) one at a time
+            shapes.append(None if stored is None else (stored["coefficients"].shape, stored["coefficients"].dtype))
+            del stored
+        if None in shapes:
+            cache.hits.remove("bake")
+            cache.misses.append("bake")
+            cached = None
+        else:
+            cached["coefficients"] = _cached_pages(cache, key, pages_held.pages, *shapes[0])
     if cached is not None:
         return BakedLightmap(key=key, coefficients=cached["coefficients"], validity=cached["validity"],
                              stats=from_json_array(cached["stats"]), rays_per_second=0.0,
@@ -580,11 +620,11 @@ def _bake_stage(manifest: Manifest, cache: StageCache, unwrapped: UnwrappedMesh,
         with tqdm(total=pages, unit="page", desc=f"bake on {scheduler}", disable=quiet, leave=False) as bar:
             results = bake_pages(scheduler, scene, settings, pages, done=lambda page: bar.update(1), cancel=cancel,
                                  samples=samples)
-        gathered = _PageResults(pages)
+        gathered = _PageResults(pages, cache, key)
         for page, result in enumerate(results):
             gathered.add(page, result)
         return _stored_bake(cache, key, gathered.merged())
-    gathered = _PageResults(pages)
+    gathered = _PageResults(pages, cache, key)
     with tqdm(total=2 * width * height * pages, unit="texel", unit_scale=True, desc="bake", disable=quiet,
               leave=False) as bar:
         for page in range(pages):
@@ -594,6 +634,11 @@ def _bake_stage(manifest: Manifest, cache: StageCache, unwrapped: UnwrappedMesh,
                 bar.set_postfix_str(phase if pages == 1 else f"page {page + 1}/{pages}: {phase}", refresh=False)
                 bar.update(first + done - bar.n)
 
+            stored = gathered.cached(page)
+            if stored is not None:  # baked by an earlier cook that stopped before the last page
+                bar.update(2 * width * height * (page + 1) - bar.n)
+                gathered.add(page, stored, stored=True)
+                continue
             gathered.add(page, bake_page(scene, settings, page, progress, samples))  # a Dask worker's call, here
     return _stored_bake(cache, key, gathered.merged())
 
@@ -606,8 +651,9 @@ def _stored_bake(cache: StageCache, key: str, result: dict) -> BakedLightmap:
     if "page_covered_texels" in result["stats"]:
         stats["page_covered_texels"] = [int(texels) for texels in result["stats"]["page_covered_texels"]]
     samples = {name: result[name] for name in ("sample_positions", "sample_normals") if name in result}
-    cache.store("bake", key, {"coefficients": result["coefficients"], "validity": result["validity"],
-                              "stats": json_array(stats), **samples})
+    # a paged bake's coefficients are in its pages' entries already
+    coefficients = {} if isinstance(result["coefficients"], PagedArray) else {"coefficients": result["coefficients"]}
+    cache.store("bake", key, {**coefficients, "validity": result["validity"], "stats": json_array(stats), **samples})
     return BakedLightmap(key=key, coefficients=result["coefficients"], validity=result["validity"],
                          stats=from_json_array(json_array(stats)),
                          rays_per_second=result["stats"]["occlusion_rays_per_second"], **samples)
@@ -1169,7 +1215,8 @@ def cook(manifest_path, output, *, jobs: int = 0, force: bool = False, quiet: bo
         return result
 
     if manifest.uv_source != "texcoord1":
-        atlas_process.shared().prewarm()  # the xatlas child imports while the meshes load
+        # the xatlas children import while the meshes load (a fixed resolution's search packs in two)
+        atlas_process.prewarm(unwrap.FIT_CANDIDATES if manifest.resolution is not None else 1)
     imported = timed("import", _import_stage, manifest, cache, hashes, external, plan)
     at_vertices = vertex_sets.triangles_at_vertices(manifest, imported)
     if at_vertices.any():  # the lightmap holds the other triangles; the vertex triangles occlude its bake
