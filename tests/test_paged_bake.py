@@ -20,13 +20,21 @@ SCENE = ('[lightmap]\ntexels_per_metre = 8\nmax_page_size = 64\n'
 
 
 def _dense(bundle: Bundle) -> Bundle:
-    bundle.visibility = np.asarray(bundle.visibility)
+    if bundle.representation_sets is None:
+        bundle.visibility = np.asarray(bundle.visibility)
     return bundle
 
 
-def test_pages_are_cached_as_they_bake_and_streamed_into_the_bundle(tmp_path):
+# the same scene with a mesh stored at its vertices: the lightmap is the first of two
+# representation sets (format 1.5), its pages streamed the same way
+WITH_VERTICES = SCENE + ('[[meshes]]\nprimitive = "box"\nsize = [0.5, 2.0, 0.5]\ntranslation = [4.0, 1.0, 4.0]\n'
+                         'visibility_at = "vertices"\n')
+
+
+@pytest.mark.parametrize("scene", [SCENE, WITH_VERTICES], ids=["lightmap", "with a vertex set"])
+def test_pages_are_cached_as_they_bake_and_streamed_into_the_bundle(tmp_path, scene):
     manifest = tmp_path / "scene.toml"
-    manifest.write_text(SCENE)
+    manifest.write_text(scene)
     summary = cook(manifest, tmp_path / "paged.prtb", cache_dir=tmp_path / "cache")
     assert summary.pages > 1
     assert len(list((tmp_path / "cache" / "bake_page").glob("*.npz"))) == summary.pages
@@ -34,6 +42,8 @@ def test_pages_are_cached_as_they_bake_and_streamed_into_the_bundle(tmp_path):
     with np.load(entry) as stored:
         assert "coefficients" not in stored.files and stored["validity"].shape[0] == summary.pages
     written = (tmp_path / "paged.prtb").read_bytes()
+    if scene is WITH_VERTICES:
+        assert [item.kind for item in read_bundle(tmp_path / "paged.prtb").representation_sets] == ["raw", "vertex"]
     assert encode_bundle(_dense(read_bundle(tmp_path / "paged.prtb"))) == written
     again = cook(manifest, tmp_path / "again.prtb", cache_dir=tmp_path / "cache")  # every page from the cache
     assert "bake" in again.cache_hits and (tmp_path / "again.prtb").read_bytes() == written

@@ -171,7 +171,8 @@ def _validate_sets(bundle: Bundle) -> None:
     _check_array("lightmap pages", bundle.page, np.uint16, (len(bundle.positions),))
     _require(int(bundle.page.max(initial=0)) < bundle.pages, "a vertex names a lightmap page that does not exist")
     for kind, chunk in (("raw", "VISR"), ("vertex", "VTXV")):
-        types = {s.visibility.dtype for s in sets if s.kind == kind and isinstance(s.visibility, np.ndarray)}
+        types = {s.visibility.dtype for s in sets
+                 if s.kind == kind and isinstance(s.visibility, (np.ndarray, PagedArray))}
         _require(len(types) <= 1, f"every {kind} set stores the same precision (one {chunk} chunk)")
     for number, item in enumerate(sets):
         where = f"representation set {number}"
@@ -194,11 +195,16 @@ def _validate_sets(bundle: Bundle) -> None:
         _require(pages <= fmt.MAX_LIGHTMAP_PAGES and max(width, height) <= fmt.MAX_TEXTURE_SIZE,
                  f"{where}: lightmap {width}x{height} x {pages} pages is invalid")
         if item.kind == "raw":
-            _require(item.pca is None and isinstance(item.visibility, np.ndarray)
+            _require(item.pca is None and isinstance(item.visibility, (np.ndarray, PagedArray))
                      and item.visibility.dtype in (np.float16, np.float32),
                      f"{where}: a raw set has float16 or float32 visibility and no PCA")
-            _check_array(f"{where} visibility", item.visibility, item.visibility.dtype,
-                         (pages, height, width, order * order))
+            if isinstance(item.visibility, PagedArray):  # its values are checked as it is streamed
+                _require(item.visibility.shape == (pages, height, width, order * order),
+                         f"{where} visibility pages are {item.visibility.shape}, expected "
+                         f"{(pages, height, width, order * order)}")
+            else:
+                _check_array(f"{where} visibility", item.visibility, item.visibility.dtype,
+                             (pages, height, width, order * order))
         elif item.kind == "cpca":
             _validate_cpca(where, item, order, (pages, height, width))
         else:
@@ -372,39 +378,46 @@ def build_chunks(bundle: Bundle) -> list[tuple[bytes, int, int, int, bytes]]:
 
 
 class _StreamedChunk:
-    """A chunk's data made page by page as it is read (a PagedArray's layers): its length is
-    known up front, its CRC takes one pass (which also refuses NaN and infinite values), and
-    the file's writing and hashing each take another. A page's layers are the only copy in
-    memory at a time."""
+    """A chunk's data made as it is read, from parts that are arrays or PagedArrays (a paged
+    lightmap's visibility), in order, a page at a time: its length is known up front, its
+    CRC takes one pass (which also refuses NaN and infinite values, page by page), and the
+    file's writing and hashing each take another. A page's layers are the only copy of a
+    PagedArray's values in memory at a time."""
 
-    def __init__(self, name: str, paged: PagedArray):
-        self.name, self.paged = name, paged
-        height, width, count = paged.page_shape
-        self.rows = paged.pages * fmt.layer_count(count) * height * width
-        self.nbytes = self.rows * 4 * paged.dtype.itemsize
+    def __init__(self, name: str, parts: list, dtype):
+        self.name, self.parts, self.dtype = name, parts, np.dtype(dtype)
+        self.rows = sum(fmt.layer_count(part.shape[-1]) * int(np.prod(part.shape[:-1])) for part in parts)
+        self.nbytes = self.rows * 4 * self.dtype.itemsize
 
     def __len__(self) -> int:
         return self.nbytes
 
+    def _pages(self):
+        for part in self.parts:
+            if isinstance(part, PagedArray):
+                for number in range(part.pages):
+                    yield f"page {number}", part.page(number)
+            else:
+                yield "", part
+
     def pieces(self):
-        for number in range(self.paged.pages):
-            yield _little_endian_bytes(to_layers(self.paged.page(number)))
+        for _, values in self._pages():
+            yield _little_endian_bytes(to_layers(values))
 
     def crc(self) -> int:
         crc = 0
-        for number, piece in enumerate(self.pieces()):
-            _require(bool(np.isfinite(piece.view(self.paged.dtype.newbyteorder("<"))).all()),
-                     f"{self.name} page {number} contains NaN or infinite values")
-            crc = zlib.crc32(piece, crc)
+        for where, values in self._pages():
+            _require(bool(np.isfinite(values).all()), f"{self.name} {where} contains NaN or infinite values")
+            crc = zlib.crc32(_little_endian_bytes(to_layers(values)), crc)
         return crc
 
 
 def _raw_chunk(visibilities: list) -> tuple:
-    if len(visibilities) == 1 and isinstance(visibilities[0], PagedArray):
-        streamed = _StreamedChunk("raw visibility", visibilities[0])
-        return b"VISR", fmt.F16 if streamed.paged.dtype == np.float16 else fmt.F32, 4, streamed.rows, streamed
+    element = fmt.F16 if visibilities[0].dtype == np.float16 else fmt.F32
+    if any(isinstance(values, PagedArray) for values in visibilities):
+        streamed = _StreamedChunk("raw visibility", visibilities, visibilities[0].dtype)
+        return b"VISR", element, 4, streamed.rows, streamed
     layers = np.concatenate([to_layers(values) for values in visibilities])
-    element = fmt.F16 if layers.dtype == np.float16 else fmt.F32
     return b"VISR", element, 4, len(layers), _little_endian_bytes(layers)
 
 

@@ -828,9 +828,13 @@ def _vertex_sets_stage(manifest: Manifest, cache: StageCache, imported: Imported
 
 def _set_representation(cache: StageCache, plan, baked: BakedLightmap, width: int, height: int,
                         dtype) -> RepresentationSet:
-    """A set's bake as stored: raw in the storage precision, or its own PCA (cached)."""
-    coefficients = baked.coefficients.reshape(-1, height, width, plan.order ** 2)
+    """A set's bake as stored: raw in the storage precision (a paged bake's pages read as the
+    bundle is written), or its own PCA (cached)."""
     validity = baked.validity.reshape(-1, height, width).astype(bool)
+    if plan.kind == "raw" and isinstance(baked.coefficients, PagedArray) and \
+            baked.coefficients.shape == (*validity.shape, plan.order ** 2):
+        return RepresentationSet("raw", plan.order, validity, visibility=baked.coefficients.astype(dtype))
+    coefficients = baked.coefficients.reshape(-1, height, width, plan.order ** 2)
     if plan.kind == "raw":
         return RepresentationSet("raw", plan.order, validity, visibility=coefficients.astype(dtype))
     if plan.kind == "cpca":
