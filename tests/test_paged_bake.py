@@ -7,6 +7,8 @@ wrong shape is refused by name."""
 
 from __future__ import annotations
 
+import io
+
 import numpy as np
 import pytest
 
@@ -84,15 +86,19 @@ def test_streamed_pages_are_checked(tmp_path):
     assert np.array_equal(np.asarray(streamed), pages) and streamed.shape == pages.shape
     assert np.array_equal(streamed.astype(np.float32).page(1), pages[1].astype(np.float32))
     bundle.visibility = streamed
-    assert EncodedBundle(bundle).tobytes() == (tmp_path / "paged.prtb").read_bytes()
+    # one pass into a file (CRCs taken on the way, head written again), two passes otherwise
+    written = io.BytesIO()
+    EncodedBundle(bundle).write(written)
+    assert written.getvalue() == EncodedBundle(bundle).tobytes() == (tmp_path / "paged.prtb").read_bytes()
     broken = pages.copy()
     broken[1, 3, 4, 0] = np.nan
     bundle.visibility = PagedArray(len(pages), pages.shape[1:], pages.dtype, lambda page: broken[page])
-    with pytest.raises(BundleError, match="page 1 contains NaN"):
-        EncodedBundle(bundle)
+    for encode in (lambda encoded: encoded.write(io.BytesIO()), lambda encoded: encoded.sha256()):
+        with pytest.raises(BundleError, match="page 1 contains NaN"):
+            encode(EncodedBundle(bundle))
     bundle.visibility = PagedArray(len(pages), pages.shape[1:], pages.dtype, lambda page: pages[page][:-1])
     with pytest.raises(BundleError, match="page 0 is"):
-        EncodedBundle(bundle)
+        EncodedBundle(bundle).tobytes()
     bundle.visibility = PagedArray(len(pages) + 1, pages.shape[1:], pages.dtype, lambda page: pages[0])
     with pytest.raises(BundleError, match="raw visibility pages"):
         EncodedBundle(bundle)

@@ -84,9 +84,12 @@ def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> None:
     atomic_write_stream(path, lambda stream: stream.write(data))
 
 
-def atomic_write_stream(path: str | os.PathLike, write) -> None:
+def atomic_write_stream(path: str | os.PathLike, write, keep=None) -> bool:
     """`write(stream)` fills the temporary file (a large output streams to disk instead of
-    being built in memory first); then fsync and rename, as atomic_write_bytes."""
+    being built in memory first); then fsync and rename, as atomic_write_bytes. `keep`:
+    called with the finished temporary file's path; when it returns True the temporary file
+    is removed and `path` left as it is (an identical output already there). Returns whether
+    `path` was replaced."""
     path = Path(path)
     remove_stale_temporaries(path)
     temporary = None
@@ -97,8 +100,12 @@ def atomic_write_stream(path: str | os.PathLike, write) -> None:
             write(stream)
             stream.flush()
             os.fsync(stream.fileno())
+        if keep is not None and keep(Path(temporary)):
+            Path(temporary).unlink()
+            return False
         os.chmod(temporary, 0o666 & ~_umask())  # mkstemp makes 0600; give the usual permissions
         os.replace(temporary, path)
+        return True
     except BaseException as error:
         if temporary is not None:
             try:

@@ -400,15 +400,17 @@ class _StreamedChunk:
             else:
                 yield "", part
 
-    def pieces(self):
-        for _, values in self._pages():
+    def pieces(self, checked: bool = False):
+        """The data, a page's layers at a time; `checked`: refusing NaN and infinite values."""
+        for where, values in self._pages():
+            if checked:
+                _require(bool(np.isfinite(values).all()), f"{self.name} {where} contains NaN or infinite values")
             yield _little_endian_bytes(to_layers(values))
 
     def crc(self) -> int:
         crc = 0
-        for where, values in self._pages():
-            _require(bool(np.isfinite(values).all()), f"{self.name} {where} contains NaN or infinite values")
-            crc = zlib.crc32(_little_endian_bytes(to_layers(values)), crc)
+        for piece in self.pieces(checked=True):
+            crc = zlib.crc32(piece, crc)
         return crc
 
 
@@ -469,49 +471,93 @@ class EncodedBundle:
     data at its aligned offset, zeros between. The pieces are the chunks' own arrays, not
     copies gathered into one buffer: writing or hashing the file goes through them in
     order (a bundle of 200 MB of layers was held three times while being encoded into one
-    bytes object: chunks, buffer, bytes)."""
+    bytes object: chunks, buffer, bytes). A chunk streamed from pages (_StreamedChunk) has
+    its CRC taken as it is written to a seekable file, whose header and table are then
+    written again with it: one pass over the pages. Hashing or writing to a stream that
+    cannot seek takes a pass of its own first, for the CRCs."""
 
     def __init__(self, bundle: Bundle):
         validate(bundle)
         self._chunks = build_chunks(bundle)
-        table = np.zeros(len(self._chunks), dtype=fmt.CHUNK_ENTRY)
+        self._table = np.zeros(len(self._chunks), dtype=fmt.CHUNK_ENTRY)
         offset = fmt.align(fmt.HEADER_SIZE + fmt.CHUNK_ENTRY_SIZE * len(self._chunks))
         self._offsets = []
-        for entry, (fourcc, element, columns, rows, data) in zip(table, self._chunks):
+        self._pending = []  # the entries of streamed chunks, whose CRC is not known yet
+        for entry, (fourcc, element, columns, rows, data) in zip(self._table, self._chunks):
             assert len(data) == rows * columns * fmt.ELEMENT_DTYPES[element].itemsize, fourcc
             entry["fourcc"], entry["element_type"], entry["columns"], entry["rows"] = fourcc, element, columns, rows
-            crc = data.crc() if isinstance(data, _StreamedChunk) else zlib.crc32(data)
-            entry["offset"], entry["size"], entry["crc"] = offset, len(data), crc
+            entry["offset"], entry["size"] = offset, len(data)
+            if isinstance(data, _StreamedChunk):
+                self._pending.append(len(self._offsets))
+            else:
+                entry["crc"] = zlib.crc32(data)
             self._offsets.append(offset)
             offset += fmt.align(len(data))
         self.size = offset
-        table_bytes = table.tobytes()
-        header = np.zeros(1, dtype=fmt.HEADER)
+        self._header = np.zeros(1, dtype=fmt.HEADER)
+        header = self._header
         header["magic"], header["major"], header["minor"] = fmt.MAGIC, fmt.VERSION_MAJOR, format_minor(bundle)
         header["flags"] = format_flags(bundle)
         header["header_size"], header["chunk_count"], header["chunk_table_offset"] = (
             fmt.HEADER_SIZE, len(self._chunks), fmt.HEADER_SIZE)
         header["file_size"] = self.size
-        header["chunk_table_crc"] = zlib.crc32(table_bytes)
-        header["header_crc"] = zlib.crc32(header.tobytes())
-        self._head = header.tobytes() + table_bytes
 
-    def pieces(self):
-        """The file's bytes in order, as buffers (the chunks' data and the zeros between)."""
-        yield self._head
-        at = len(self._head)
-        for offset, (_, _, _, _, data) in zip(self._offsets, self._chunks):
+    def _head(self) -> bytes:
+        """The header and chunk table, their CRCs over the table as it stands."""
+        table_bytes = self._table.tobytes()
+        self._header["chunk_table_crc"] = zlib.crc32(table_bytes)
+        self._header["header_crc"] = 0
+        self._header["header_crc"] = zlib.crc32(self._header.tobytes())
+        return self._header.tobytes() + table_bytes
+
+    def _settle(self) -> None:
+        """Every streamed chunk's CRC, by a pass over its pages (which checks their values)."""
+        for number in self._pending:
+            self._table[number]["crc"] = self._chunks[number][4].crc()
+        self._pending = []
+
+    def _pieces(self, crcs: dict | None = None):
+        """The chunks' data and the zeros between, after the head; with `crcs`, each streamed
+        chunk's CRC is taken as its pieces go by (and its values checked)."""
+        at = len(self._head()) if crcs is None else fmt.HEADER_SIZE + fmt.CHUNK_ENTRY_SIZE * len(self._chunks)
+        for number, (offset, (_, _, _, _, data)) in enumerate(zip(self._offsets, self._chunks)):
             yield bytes(offset - at)
             if isinstance(data, _StreamedChunk):
-                yield from data.pieces()
+                crc = 0
+                for piece in data.pieces(checked=crcs is not None):
+                    if crcs is not None:
+                        crc = zlib.crc32(piece, crc)
+                    yield piece
+                if crcs is not None:
+                    crcs[number] = crc
             else:
                 yield memoryview(data)
             at = offset + len(data)
         yield bytes(self.size - at)
 
+    def pieces(self):
+        """The file's bytes in order, as buffers (the chunks' data and the zeros between)."""
+        self._settle()
+        yield self._head()
+        yield from self._pieces()
+
     def write(self, stream) -> None:
-        for piece in self.pieces():
+        if not self._pending or not (hasattr(stream, "seekable") and stream.seekable()):
+            for piece in self.pieces():
+                stream.write(piece)
+            return
+        start = stream.tell()
+        stream.write(bytes(fmt.HEADER_SIZE + fmt.CHUNK_ENTRY_SIZE * len(self._chunks)))  # written again below
+        crcs: dict = {}
+        for piece in self._pieces(crcs):
             stream.write(piece)
+        end = stream.tell()
+        for number, crc in crcs.items():
+            self._table[number]["crc"] = crc
+        self._pending = []
+        stream.seek(start)
+        stream.write(self._head())
+        stream.seek(end)
 
     def sha256(self) -> str:
         digest = hashlib.sha256()

@@ -1294,18 +1294,21 @@ def cook(manifest_path, output, *, jobs: int = 0, force: bool = False, quiet: bo
         summary.rays_traced += cooked_sets.rays_traced
         summary.raw_order_6_bytes = unwrapped.resolution[0] * unwrapped.resolution[1] * unwrapped.pages * (
             4 * 9 * np.dtype(np.float16 if manifest.storage == "float16" else np.float32).itemsize)
-    digest = "sha256:" + contents.sha256()
     check()
-    if output.is_file() and not force and file_hash(output) == digest:
-        summary.wrote = False  # the identical bundle is already there: leave it (and its timestamp) alone
-        cache.hits.append("write")
-    else:
-        cache.misses.append("write")
-        try:
-            atomic_write_stream(output, contents.write)
-        except OSError as error:
-            raise CookError(f"{getattr(error, 'filename', None) or output}: cannot write the bundle "
-                            f"({error.strerror or error})") from None
+
+    def identical(written: Path) -> bool:  # the same bundle is already there: leave it (and its timestamp) alone
+        return output.is_file() and not force and file_hash(output) == file_hash(written)
+
+    # written once (a paged lightmap's pages streamed, their CRCs taken on the way), then
+    # compared with what is there
+    try:
+        summary.wrote = atomic_write_stream(output, contents.write, keep=identical)
+    except OSError as error:
+        raise CookError(f"{getattr(error, 'filename', None) or output}: cannot write the bundle "
+                        f"({error.strerror or error})") from None
+    except BundleError as error:
+        raise CookError(f"{output}: {error}") from None
+    (cache.misses if summary.wrote else cache.hits).append("write")
     if depfile:
         write_depfile(Path(depfile), output, named)
     summary.cache_hits, summary.cache_misses = cache.hits, cache.misses
