@@ -27,7 +27,6 @@ STAGES = ("import", "unwrap", "bake", "vertices", "pca", "textures", "bundle")
 
 def cook_one(manifest: str, output: str) -> int:
     """In the child: cook, and print the summary's figures as one JSON line."""
-    from ..bundle import read_bundle
     from ..cook import cook
 
     summary = cook(manifest, output, cache_dir=Path(output).parent / "cache", force=True)
@@ -36,8 +35,7 @@ def cook_one(manifest: str, output: str) -> int:
                       "rays_traced": summary.rays_traced, "texels": summary.texels,
                       "lightmap": list(summary.lightmap), "pages": summary.pages,
                       "utilisation": summary.utilisation, "page_utilisation": summary.page_utilisation,
-                      "bake_rays_per_second": summary.rays_per_second,
-                      "triangles": int(read_bundle(output).indices.shape[0])}))
+                      "bake_rays_per_second": summary.rays_per_second}))
     return 0
 
 
@@ -67,6 +65,7 @@ def measure_manifest(manifest: Path, folder: Path, rays: int) -> dict:
     figures = json.loads((folder / "stdout").read_text().strip().splitlines()[-1])
     figures["wall_seconds"] = time.perf_counter() - start
     figures["peak_rss_bytes"] = int(usage.ru_maxrss) * 1024  # Linux reports KiB
+    figures["triangles"] = _triangles(output)
     # in a process of its own too: this one stays small, because a child's ru_maxrss starts from
     # the resident size of the process it was forked from
     raw = subprocess.run([sys.executable, "-m", "prt.bench.scaling", "--raw", str(output), str(rays)],
@@ -74,6 +73,17 @@ def measure_manifest(manifest: Path, folder: Path, rays: int) -> dict:
     figures["raw_embree_rays_per_second"] = float(raw.stdout.strip().splitlines()[-1])
     figures["efficiency"] = (figures["rays_traced"] / figures["seconds"]) / figures["raw_embree_rays_per_second"]
     return figures
+
+
+def _triangles(bundle_path: Path) -> int:
+    """The bundle's triangle count, from its chunk table alone (mapped, not read: this process
+    stays small, see measure_manifest)."""
+    import mmap
+
+    from ..bundle import parse_layout
+
+    with open(bundle_path, "rb") as stream, mmap.mmap(stream.fileno(), 0, access=mmap.ACCESS_READ) as mapped:
+        return int(parse_layout(memoryview(mapped)).chunks[b"INDX"].rows)
 
 
 def median_run(repeats: list[dict]) -> dict:
