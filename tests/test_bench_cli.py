@@ -116,3 +116,19 @@ def test_scaling_cooks_a_given_manifest(tmp_path, capsys):
     (tmp_path / "bad.toml").write_text("[scene\n")
     with pytest.raises(SystemExit, match="bad.toml"):
         bench.main(["scaling", "--manifest", str(tmp_path / "bad.toml")])
+
+
+def test_lh_times_the_product_matrix_apart(tmp_path):
+    """prt-bench lh: every path's update with M_L's build inside it, that build timed on its
+    own, and each path's fraction of its roofline with and without it (without is higher, as
+    the build's work is not counted in the update's flops)."""
+    assert bench.main(["lh", "--repeats", "5", "--peak-runs", "1", "--json", str(tmp_path / "lh.json")]) == 0
+    rows = json.loads((tmp_path / "lh.json").read_text())["rows"]
+    assert [row["order"] for row in rows] == [3, 4, 6, 8]
+    for row in rows:
+        assert 0 < row["product_matrix_us"]
+        for path, figure in row["paths"].items():
+            if figure["roofline_gflops"] is None:
+                continue
+            assert figure["kernel_fraction_of_roofline"] is None or \
+                figure["kernel_fraction_of_roofline"] > figure["fraction_of_roofline"] > 0, path

@@ -169,6 +169,21 @@ def test_the_density_search_does_not_depend_on_the_cores(tight):
     assert results[0].uv1.max() <= 1.0 and results[0].utilisation == results[1].utilisation
 
 
+def test_a_chart_that_xatlas_shrinks_does_not_fit():
+    """xatlas scales a chart larger than the page down until it fits, so a packing into the
+    page can look like a fit at any density: the search takes it for one only where the
+    charts keep their area at the density asked, and one large triangle ends in [0, 1] at
+    the density that fills the page (not run off to ever larger ones)."""
+    positions = np.array([[0.0, 0.0, 0.0], [200.0, 0.0, 0.0], [0.0, 200.0, 0.0]])
+    normals = np.tile([0.0, 0.0, 1.0], (3, 1))
+    result = unwrap.lightmap_uvs(positions, normals, np.array([[0, 1, 2]]), None, uv_source="unwrap",
+                                 density=None, resolution=(64, 64), padding=1, where="test")
+    assert result.resolution == (64, 64) and result.gutter_scale == 1.0
+    assert 0.0 <= result.uv1.min() and result.uv1.max() <= 1.0
+    side = np.ptp(result.uv1, axis=0).max() * 64  # the legs' length in texels
+    assert 0.8 * 64 < side < 64
+
+
 def crowded_charts(seed: int = 3):
     """A noisy sphere (curved: many xatlas charts), 120 scattered quads and 120 small
     triangles at random orientations: many charts of a few texels each at 128²."""

@@ -3,7 +3,8 @@ dual-paraboloid table of 2 x 32 x 32 texels, the median time of one full update 
 built from the lighting included) for every path, its GFLOP/s (useful multiply-adds:
 2 x texels x N_H² x 3N²) as a fraction of that path's roofline, and the speedup over
 NumPy's matmul of the same product (float32, one BLAS thread, M_L build not included) in
-the same run; and the best path's update written straight in the texture's layers, float32
+the same run; M_L's build timed alone, and each path's fraction of its roofline without
+it; and the best path's update written straight in the texture's layers, float32
 and half (LhTable.update_layers, what the renderer uploads), beside its rows; with
 --renderer, the renderer's whole update + upload (Renderer.set_lighting) per order.
 
@@ -161,6 +162,10 @@ def main(argv: list[str] | None = None) -> int:
             planes = aligned_array((table.plane_count, table.texel_count, 4), dtype)
             row["layers"][name + "_us"] = median_seconds(
                 lambda planes=planes: table.update_layers_into(lighting, planes, path=best), args.repeats) * 1e6
+        # M_L's build alone (inside every update above, its flops not counted): the kernel's
+        # own time is the update's less this (the binding's call and output array included,
+        # so the kernel's share comes out slightly high)
+        row["product_matrix_us"] = median_seconds(lambda: table.build_product_matrix(lighting), args.repeats) * 1e6
         row["threads"] = {"path": best, "threads": threads, "us": median_seconds(
             lambda: table.update_into(lighting, out, path=best, threads=threads), args.repeats) * 1e6}
         rows.append(row)
@@ -174,11 +179,15 @@ def main(argv: list[str] | None = None) -> int:
             seconds = row["paths"][path]["us"] / 1e6
             gflops = flops / seconds / 1e9
             roofline = min(peaks[path], bandwidth * intensity) if path in peaks else None
+            kernel_seconds = seconds - row["product_matrix_us"] / 1e6
+            kernel_gflops = flops / kernel_seconds / 1e9 if kernel_seconds > 0 else None
             row["paths"][path] = {"us": seconds * 1e6, "gflops": gflops, "roofline_gflops": roofline,
                                   "bound": None if roofline is None else
                                   ("compute" if roofline == peaks[path] else "store bandwidth"),
                                   "fraction_of_roofline": gflops / roofline if roofline else None,
-                                  "fraction_of_peak": (gflops / peaks[path]) if path in peaks else None}
+                                  "fraction_of_peak": (gflops / peaks[path]) if path in peaks else None,
+                                  "kernel_fraction_of_roofline": kernel_gflops / roofline
+                                  if roofline and kernel_gflops else None}
     for row in rows:
         order = row["order"]
         table = _runtime.LhTable(parameterization="dual_paraboloid", resolution=args.resolution,
@@ -223,6 +232,11 @@ def main(argv: list[str] | None = None) -> int:
         for name in ("float32", "float16"):
             gflops = row["flops"] / (row["layers"][name + "_us"] / 1e6) / 1e9
             row["layers"][name + "_fraction_of_roofline"] = gflops / roofline if roofline else None
+    print("  M_L's build alone, inside each update (its flops not counted), and the fraction of the roofline "
+          "without it: " + "; ".join(
+              f"order {row['order']}: {row['product_matrix_us']:.1f} us, " + ", ".join(
+                  f"{p} {100 * row['paths'][p]['kernel_fraction_of_roofline']:.0f}%rf" for p in paths
+                  if row["paths"][p]["kernel_fraction_of_roofline"]) for row in rows))
     print("  written once in the texture's layers (update_layers, the renderer's upload), best path: " + ", ".join(
         f"order {row['order']}: float32 {row['layers']['float32_us']:.1f} us, half {row['layers']['float16_us']:.1f} "
         f"us ({100 * (row['layers']['float16_fraction_of_roofline'] or 0):.0f}%rf; rows "

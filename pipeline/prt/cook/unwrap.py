@@ -570,6 +570,8 @@ FIT_ROUNDS = 8          # rounds of fast-placement packings before an atlas is s
 FIT_CANDIDATES = 2      # densities packed in each round (at once, given the cores; the schedule never depends on them)
 FIT_STEP = 1.1          # the first round's span about the guess, squared each round until the density is bracketed
 FIT_PRECISION = 1.02    # the fast search stops when the bracket is this narrow
+FIT_MAX_STEP = 2.0      # the largest step out from the guess in one round
+FIT_SCALED = 0.98       # a packing whose charts cover less than this of their area at the density was scaled
 GUTTER_TEXELS = 1.5     # a chart's gutter beyond its padding: the bilinear ring and half a texel of conservative raster
 TIGHT_ROUNDS = 2        # rounds of brute-force packings after the fast search
 TIGHT_MARGIN = 0.98     # of the density that would fill the page if the packing's area grew with its square
@@ -641,13 +643,19 @@ def _fit_density(meshes: list[Charts], density: float, padding: int, tight: bool
     if sum(mesh.charts for mesh in meshes) * (1 + padding) ** 2 > fit[0] * fit[1]:
         return None  # however low the density, every chart takes a texel and its padding
 
+    layout_area = sum(uv_area(mesh.layout, mesh.indices) for mesh in meshes if len(mesh.indices))
+
     def fitting(densities: list[float], tightly: bool) -> list:
         packings = pack_charts_at(meshes, densities, padding, tight=tightly, max_page_size=max(fit),
                                   workers=workers)
         kept = []
-        for packed, (w, h, utilisation) in packings:
+        for density, (packed, (w, h, utilisation)) in zip(densities, packings):
             pages = max((int(page.max(initial=0)) for *_, page in packed), default=0) + 1
-            kept.append((packed, (w, h, utilisation)) if pages == 1 and w <= fit[0] and h <= fit[1] else None)
+            # xatlas shrinks a chart larger than the page to fit it: not the density asked for
+            texels = sum(uv_area(uvs, indices) for _, indices, uvs, _ in packed if len(indices)) * w * h
+            scaled = texels < FIT_SCALED * layout_area * density * density
+            kept.append((packed, (w, h, utilisation)) if pages == 1 and w <= fit[0] and h <= fit[1] and not scaled
+                        else None)
         return kept
 
     guess = _first_guess(meshes, density, padding, fit)
@@ -674,7 +682,7 @@ def _fit_density(meshes: list[Charts], density: float, padding: int, tight: bool
         above = [failure for failure in failures if low is None or failure > low]
         high = min(above) if above else None
         if low is None or high is None:
-            step *= step
+            step = min(step * step, FIT_MAX_STEP)
     if low is None or not tight:
         return best
     density = high if high is not None else low * FIT_STEP
