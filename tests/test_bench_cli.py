@@ -121,9 +121,11 @@ def test_scaling_cooks_a_given_manifest(tmp_path, capsys):
 def test_lh_times_the_product_matrix_apart(tmp_path):
     """prt-bench lh: every path's update with M_L's build inside it, that build timed on its
     own, and each path's fraction of its roofline with and without it (without is higher, as
-    the build's work is not counted in the update's flops)."""
+    the build's work is not counted in the update's flops); also against the two probes
+    taken beside its timing, and its fastest update against the fastest probe."""
     assert bench.main(["lh", "--repeats", "5", "--peak-runs", "1", "--json", str(tmp_path / "lh.json")]) == 0
-    rows = json.loads((tmp_path / "lh.json").read_text())["rows"]
+    document = json.loads((tmp_path / "lh.json").read_text())
+    rows = document["rows"]
     assert [row["order"] for row in rows] == [3, 4, 6, 8]
     for row in rows:
         assert 0 < row["product_matrix_us"]
@@ -132,3 +134,6 @@ def test_lh_times_the_product_matrix_apart(tmp_path):
                 continue
             assert figure["kernel_fraction_of_roofline"] is None or \
                 figure["kernel_fraction_of_roofline"] > figure["fraction_of_roofline"] > 0, path
+            assert 0 < figure["peak_beside_gflops"] <= document["peaks_gflops"][path]  # two of the probes
+            assert figure["fastest_us"] <= figure["us"] and figure["fastest_fraction_of_roofline"] >= \
+                figure["fraction_of_roofline"] and figure["fraction_of_roofline_beside"] > 0, path

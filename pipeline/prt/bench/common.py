@@ -15,6 +15,11 @@ REPOSITORY = Path(__file__).resolve().parents[3]
 
 def median_seconds(function, repeats: int, warm_up: bool = True) -> float:
     """Median wall-clock seconds of `repeats` calls (after one untimed call if warm_up)."""
+    return statistics.median(timed_seconds(function, repeats, warm_up))
+
+
+def timed_seconds(function, repeats: int, warm_up: bool = True) -> list[float]:
+    """Wall-clock seconds of each of `repeats` calls (after one untimed call if warm_up)."""
     if warm_up:
         function()
     samples = []
@@ -22,7 +27,7 @@ def median_seconds(function, repeats: int, warm_up: bool = True) -> float:
         start = time.perf_counter()
         function()
         samples.append(time.perf_counter() - start)
-    return statistics.median(samples)
+    return samples
 
 
 def write_json(path: Path, result: dict) -> None:

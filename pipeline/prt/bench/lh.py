@@ -4,9 +4,10 @@ built from the lighting included) for every path, its GFLOP/s (useful multiply-a
 2 x texels x N_H² x 3N²) as a fraction of that path's roofline, and the speedup over
 NumPy's matmul of the same product (float32, one BLAS thread, M_L build not included) in
 the same run; M_L's build timed alone, and each path's fraction of its roofline without
-it; and the best path's update written straight in the texture's layers, float32
-and half (LhTable.update_layers, what the renderer uploads), beside its rows; with
---renderer, the renderer's whole update + upload (Renderer.set_lighting) per order.
+it, and its fastest update's (against the fastest probe burst); and the best path's update
+written straight in the texture's layers, float32 and half (LhTable.update_layers, what
+the renderer uploads), beside its rows; with --renderer, the renderer's whole update +
+upload (Renderer.set_lighting) per order.
 
 The roofline is min(peak, bandwidth x intensity): peak the single-thread throughput of the
 path's own instruction mix (SSE: a multiply then an add into the accumulator; AVX2 and
@@ -32,7 +33,7 @@ import numpy as np
 from threadpoolctl import threadpool_info, threadpool_limits
 
 from .. import _runtime
-from .common import median_seconds, write_json
+from .common import median_seconds, timed_seconds, write_json
 
 PATHS = ("scalar", "sse", "avx2", "avx512")
 
@@ -147,10 +148,11 @@ def main(argv: list[str] | None = None) -> int:
         for path in paths:
             if path in probes:  # probes beside each timing too: on a shared VM the clock rate wanders
                 probes[path].append(_runtime.lh_measure_fma_peak(path))
-            seconds = median_seconds(lambda: table.update_into(lighting, out, path=path), args.repeats)
+            samples = timed_seconds(lambda: table.update_into(lighting, out, path=path), args.repeats)
             if path in probes:
                 probes[path].append(_runtime.lh_measure_fma_peak(path))
-            row["paths"][path] = {"us": seconds * 1e6}
+            row["paths"][path] = {"us": float(np.median(samples)) * 1e6, "fastest_us": min(samples) * 1e6,
+                                  "peak_beside_gflops": max(probes[path][-2:]) if path in probes else None}
         # the best path on every core, a thread started per update (LhTable.update's threads)
         threads = os.cpu_count() or 1
         best = paths[-1]
@@ -181,7 +183,19 @@ def main(argv: list[str] | None = None) -> int:
             roofline = min(peaks[path], bandwidth * intensity) if path in peaks else None
             kernel_seconds = seconds - row["product_matrix_us"] / 1e6
             kernel_gflops = flops / kernel_seconds / 1e9 if kernel_seconds > 0 else None
-            row["paths"][path] = {"us": seconds * 1e6, "gflops": gflops, "roofline_gflops": roofline,
+            fastest, beside = row["paths"][path]["fastest_us"], row["paths"][path]["peak_beside_gflops"]
+            roofline_beside = min(beside, bandwidth * intensity) if beside else None
+            row["paths"][path] = {"us": seconds * 1e6, "fastest_us": fastest, "gflops": gflops,
+                                  # against the two probes taken just before and after this timing:
+                                  # the machine in the same spell as the timing
+                                  "peak_beside_gflops": beside,
+                                  "fraction_of_roofline_beside": gflops / roofline_beside if roofline_beside else None,
+                                  "roofline_gflops": roofline,
+                                  # the fastest update against the fastest probe burst: both the
+                                  # machine at its best, where the median of a shared VM's
+                                  # updates holds its slow spells too
+                                  "fastest_fraction_of_roofline": flops / (fastest / 1e6) / 1e9 / roofline
+                                  if roofline else None,
                                   "bound": None if roofline is None else
                                   ("compute" if roofline == peaks[path] else "store bandwidth"),
                                   "fraction_of_roofline": gflops / roofline if roofline else None,
@@ -232,6 +246,14 @@ def main(argv: list[str] | None = None) -> int:
         for name in ("float32", "float16"):
             gflops = row["flops"] / (row["layers"][name + "_us"] / 1e6) / 1e9
             row["layers"][name + "_fraction_of_roofline"] = gflops / roofline if roofline else None
+    print("  against the probes just before and after each timing (the machine in the same spell): " + "; ".join(
+        f"order {row['order']}: " + ", ".join(
+            f"{p} {100 * figure['fraction_of_roofline_beside']:.0f}%rf (peak {figure['peak_beside_gflops']:.1f})"
+            for p, figure in row["paths"].items() if figure["fraction_of_roofline_beside"]) for row in rows))
+    print("  the fastest of the updates against the fastest probe burst (both the machine at its best): " + "; ".join(
+        f"order {row['order']}: " + ", ".join(
+            f"{p} {row['paths'][p]['fastest_us']:.1f} us {100 * row['paths'][p]['fastest_fraction_of_roofline']:.0f}%rf"
+            for p in paths if row["paths"][p]["fastest_fraction_of_roofline"]) for row in rows))
     print("  M_L's build alone, inside each update (its flops not counted), and the fraction of the roofline "
           "without it: " + "; ".join(
               f"order {row['order']}: {row['product_matrix_us']:.1f} us, " + ", ".join(
