@@ -35,6 +35,8 @@ WITH_VERTICES = SCENE + ('[[meshes]]\nprimitive = "box"\nsize = [0.5, 2.0, 0.5]\
 
 @pytest.mark.parametrize("scene", [SCENE, WITH_VERTICES], ids=["lightmap", "with a vertex set"])
 def test_pages_are_cached_as_they_bake_and_streamed_into_the_bundle(tmp_path, scene):
+    """Each page's entry in the cache, none of the bake's own; the bundle streamed from them
+    is the file a dense encoding gives; a re-cook from the cache gives it again."""
     manifest = tmp_path / "scene.toml"
     manifest.write_text(scene)
     summary = cook(manifest, tmp_path / "paged.prtb", cache_dir=tmp_path / "cache")
@@ -49,6 +51,12 @@ def test_pages_are_cached_as_they_bake_and_streamed_into_the_bundle(tmp_path, sc
     assert encode_bundle(_dense(read_bundle(tmp_path / "paged.prtb"))) == written
     again = cook(manifest, tmp_path / "again.prtb", cache_dir=tmp_path / "cache")  # every page from the cache
     assert "bake" in again.cache_hits and (tmp_path / "again.prtb").read_bytes() == written
+    # the same bundle cooked onto itself: written once to a temporary file, found identical,
+    # and the file (and its timestamp) left alone, with no temporary file left behind
+    before = (tmp_path / "paged.prtb").stat().st_mtime_ns
+    same = cook(manifest, tmp_path / "paged.prtb", cache_dir=tmp_path / "cache")
+    assert not same.wrote and (tmp_path / "paged.prtb").stat().st_mtime_ns == before
+    assert sorted(path.name for path in tmp_path.glob(".*")) == []
 
 
 def test_a_cook_stopped_between_pages_bakes_only_the_rest(tmp_path, monkeypatch):

@@ -99,10 +99,11 @@ def atomic_write_stream(path: str | os.PathLike, write, keep=None) -> bool:
         with os.fdopen(descriptor, "wb") as stream:
             write(stream)
             stream.flush()
+            if keep is not None and keep(Path(temporary)):  # read back from the page cache: no fsync needed
+                stream.close()
+                Path(temporary).unlink()
+                return False
             os.fsync(stream.fileno())
-        if keep is not None and keep(Path(temporary)):
-            Path(temporary).unlink()
-            return False
         os.chmod(temporary, 0o666 & ~_umask())  # mkstemp makes 0600; give the usual permissions
         os.replace(temporary, path)
         return True

@@ -502,6 +502,11 @@ class EncodedBundle:
             fmt.HEADER_SIZE, len(self._chunks), fmt.HEADER_SIZE)
         header["file_size"] = self.size
 
+    @property
+    def streamed(self) -> bool:
+        """Whether a chunk is still to be made from pages (its CRC not yet known)."""
+        return bool(self._pending)
+
     def _head(self) -> bytes:
         """The header and chunk table, their CRCs over the table as it stands."""
         table_bytes = self._table.tobytes()

@@ -1295,14 +1295,19 @@ def cook(manifest_path, output, *, jobs: int = 0, force: bool = False, quiet: bo
         summary.raw_order_6_bytes = unwrapped.resolution[0] * unwrapped.resolution[1] * unwrapped.pages * (
             4 * 9 * np.dtype(np.float16 if manifest.storage == "float16" else np.float32).itemsize)
     check()
+    # an identical bundle already there is left alone (and its timestamp): compared by hash
+    # before writing, or, for a paged lightmap streamed from the cache, after writing it once
+    # (its pages converted once, their CRCs taken on the way) instead of hashing it first
+    digest = None if contents.streamed else "sha256:" + contents.sha256()
 
-    def identical(written: Path) -> bool:  # the same bundle is already there: leave it (and its timestamp) alone
-        return output.is_file() and not force and file_hash(output) == file_hash(written)
+    def identical(written: Path | None = None) -> bool:
+        return output.is_file() and not force and file_hash(output) == (digest or file_hash(written))
 
-    # written once (a paged lightmap's pages streamed, their CRCs taken on the way), then
-    # compared with what is there
     try:
-        summary.wrote = atomic_write_stream(output, contents.write, keep=identical)
+        if digest is not None and identical():
+            summary.wrote = False
+        else:
+            summary.wrote = atomic_write_stream(output, contents.write, keep=None if digest else identical)
     except OSError as error:
         raise CookError(f"{getattr(error, 'filename', None) or output}: cannot write the bundle "
                         f"({error.strerror or error})") from None
