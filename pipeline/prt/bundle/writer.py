@@ -379,10 +379,10 @@ def build_chunks(bundle: Bundle) -> list[tuple[bytes, int, int, int, bytes]]:
 
 class _StreamedChunk:
     """A chunk's data made as it is read, from parts that are arrays or PagedArrays (a paged
-    lightmap's visibility), in order, a page at a time: its length is known up front, its
-    CRC takes one pass (which also refuses NaN and infinite values, page by page), and the
-    file's writing and hashing each take another. A page's layers are the only copy of a
-    PagedArray's values in memory at a time."""
+    lightmap's visibility), in order, a page at a time: its length is known up front, and
+    its CRC is taken by a pass of its own (crc) or on the way as EncodedBundle.write puts
+    the pages in a file; either pass refuses NaN and infinite values, page by page. A
+    page's layers are the only copy of a PagedArray's values in memory at a time."""
 
     def __init__(self, name: str, parts: list, dtype):
         self.name, self.parts, self.dtype = name, parts, np.dtype(dtype)
@@ -494,6 +494,7 @@ class EncodedBundle:
             self._offsets.append(offset)
             offset += fmt.align(len(data))
         self.size = offset
+        self._head_size = fmt.HEADER_SIZE + fmt.CHUNK_ENTRY_SIZE * len(self._chunks)
         self._header = np.zeros(1, dtype=fmt.HEADER)
         header = self._header
         header["magic"], header["major"], header["minor"] = fmt.MAGIC, fmt.VERSION_MAJOR, format_minor(bundle)
@@ -524,7 +525,7 @@ class EncodedBundle:
     def _pieces(self, crcs: dict | None = None):
         """The chunks' data and the zeros between, after the head; with `crcs`, each streamed
         chunk's CRC is taken as its pieces go by (and its values checked)."""
-        at = len(self._head()) if crcs is None else fmt.HEADER_SIZE + fmt.CHUNK_ENTRY_SIZE * len(self._chunks)
+        at = self._head_size
         for number, (offset, (_, _, _, _, data)) in enumerate(zip(self._offsets, self._chunks)):
             yield bytes(offset - at)
             if isinstance(data, _StreamedChunk):
@@ -552,7 +553,7 @@ class EncodedBundle:
                 stream.write(piece)
             return
         start = stream.tell()
-        stream.write(bytes(fmt.HEADER_SIZE + fmt.CHUNK_ENTRY_SIZE * len(self._chunks)))  # written again below
+        stream.write(bytes(self._head_size))  # written again below, with the CRCs
         crcs: dict = {}
         for piece in self._pieces(crcs):
             stream.write(piece)

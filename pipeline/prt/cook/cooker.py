@@ -515,17 +515,14 @@ class _PageResults:
 
     def __init__(self, pages: int, cache: StageCache | None = None, key: str = ""):
         self.pages, self.cache, self.key = pages, cache, key
-        self.coefficients, self.validity, self.stats, self.page_shape = None, None, [], None
+        self.coefficients, self.validity, self.stats, self.page_shape, self.dtype = None, None, [], None, None
         self.samples = {}
-
-    def page_key(self, page: int) -> str:
-        return self.cache.key("bake_page", {"bake": self.key, "page": page})
 
     def cached(self, page: int) -> dict | None:
         """A page stored by an earlier cook of the same bake (one that was interrupted)."""
         if self.pages == 1:
             return None
-        data = self.cache.load("bake_page", self.page_key(page), counted=False)
+        data = self.cache.load("bake_page", _page_key(self.cache, self.key, page), counted=False)
         if data is not None:
             data["stats"] = from_json_array(data["stats"])
         return data
@@ -540,8 +537,8 @@ class _PageResults:
         if not stored:
             stats = {name: result["stats"][name] for name in
                      (*BAKE_STATS, "seam_mismatch_before", "seam_mismatch_after", "occlusion_seconds")}
-            self.cache.store("bake_page", self.page_key(page), {"coefficients": coefficients, "validity": validity,
-                                                                "stats": json_array(stats)})
+            self.cache.store("bake_page", _page_key(self.cache, self.key, page),
+                             {"coefficients": coefficients, "validity": validity, "stats": json_array(stats)})
         if self.validity is None:
             self.validity = np.empty((self.pages, *validity.shape), bool)
             self.page_shape, self.dtype = coefficients.shape, coefficients.dtype
@@ -561,9 +558,14 @@ class _PageResults:
                 "validity": self.validity, "stats": stats}
 
 
+def _page_key(cache: StageCache, key: str, page: int) -> str:
+    """The cache key of page `page` of the bake `key`."""
+    return cache.key("bake_page", {"bake": key, "page": page})
+
+
 def _cached_pages(cache: StageCache, key: str, pages: int, page_shape: tuple, dtype) -> PagedArray:
     """A paged bake's coefficients as stored page by page in the cache."""
-    keys = [cache.key("bake_page", {"bake": key, "page": page}) for page in range(pages)]
+    keys = [_page_key(cache, key, page) for page in range(pages)]
     return PagedArray(pages, page_shape, dtype, lambda page: cache.reload("bake_page", keys[page])["coefficients"])
 
 
@@ -586,18 +588,20 @@ def _bake_stage(manifest: Manifest, cache: StageCache, unwrapped: UnwrappedMesh,
                              **({"samples": True} if samples else {})})
     cached = cache.load("bake", key)
     if cached is not None and "coefficients" not in cached:  # paged: every page's entry must be there too
-        pages_held = _PageResults(len(cached["validity"]), cache, key)
-        shapes = []
+        pages_held, layout = _PageResults(len(cached["validity"]), cache, key), None
         for page in range(pages_held.pages):
             stored = pages_held.cached(page)  # read (and checked) one at a time
-            shapes.append(None if stored is None else (stored["coefficients"].shape, stored["coefficients"].dtype))
+            if stored is None:
+                layout = None
+                break
+            layout = stored["coefficients"].shape, stored["coefficients"].dtype
             del stored
-        if None in shapes:
+        if layout is None:  # a page's entry is missing or damaged: bake again (reusing the pages that are there)
             cache.hits.remove("bake")
             cache.misses.append("bake")
             cached = None
         else:
-            cached["coefficients"] = _cached_pages(cache, key, pages_held.pages, *shapes[0])
+            cached["coefficients"] = _cached_pages(cache, key, pages_held.pages, *layout)
     if cached is not None:
         return BakedLightmap(key=key, coefficients=cached["coefficients"], validity=cached["validity"],
                              stats=from_json_array(cached["stats"]), rays_per_second=0.0,

@@ -612,15 +612,14 @@ def _first_guess(meshes: list[Charts], density: float, padding: int, fit: tuple[
     0.3 m squares at 128² and 256² it is 19% and 10% low (area alone: 20% high, 3% low):
     a guess, which the search corrects."""
     _, (width, height, _) = pack_charts(meshes, density, padding, tight=False)
+    area_only = density * math.sqrt(fit[0] * fit[1] / (width * height))
     area, perimeter, count = _padded_area_terms(meshes)
     gutter = padding + GUTTER_TEXELS
     needed = area * density ** 2 + 2 * gutter * perimeter * density + 4 * gutter ** 2 * count
-    if area <= 0 or needed <= 0:
-        return density * math.sqrt(fit[0] * fit[1] / (width * height))
     target = needed / (width * height) * fit[0] * fit[1]  # the page, in grown-box texels
     b, c = 2 * gutter * perimeter, 4 * gutter ** 2 * count - target
-    if c >= 0:
-        return density * math.sqrt(fit[0] * fit[1] / (width * height))
+    if area <= 0 or c >= 0:  # no boxes, or their gutters alone would fill the page
+        return area_only
     return (-b + math.sqrt(b * b - 4 * area * c)) / (2 * area)
 
 
