@@ -1,7 +1,8 @@
 """Baking on a Dask cluster (prt-cook --scheduler, prt.cook.distributed) gives the bundle a
-local cook gives, bit for bit: on a LocalCluster of 2 workers, and when a worker is killed
-while it bakes a page (the scheduler reruns its task elsewhere); a scheduler that cannot
-be reached is a one-line error and exit status 1 within seconds."""
+local cook gives, bit for bit: on a LocalCluster of 2 workers, when a worker is killed
+while it bakes a page (the scheduler reruns its task elsewhere), and when a cook stopped
+part-way is finished on the cluster (only the pages not yet cached are sent); a scheduler
+that cannot be reached is a one-line error and exit status 1 within seconds."""
 
 from __future__ import annotations
 
@@ -36,6 +37,34 @@ def test_a_local_cluster_cooks_the_same_bundle(tmp_path):
     local = cook(manifest, tmp_path / "local.prtb", cache_dir=tmp_path / "cache-local")
     assert local.pages == 3
     cook(manifest, tmp_path / "cluster.prtb", cache_dir=tmp_path / "cache-cluster", scheduler="local:2")
+    assert (tmp_path / "cluster.prtb").read_bytes() == (tmp_path / "local.prtb").read_bytes()
+
+
+def test_a_cluster_finishes_a_stopped_cook_with_the_pages_left(tmp_path, monkeypatch):
+    """Each page the cluster sends back goes to the stage cache as it arrives: a cook that
+    stopped after its first page, run again on the cluster, sends only the others."""
+    from prt.cook import distributed as cook_distributed
+
+    manifest = scene(tmp_path)
+    cook(manifest, tmp_path / "local.prtb", cache_dir=tmp_path / "cache-local")
+    bake_page = cook_distributed.bake_page
+
+    def stop_at_the_second_page(scene, settings, page, progress, samples):
+        if page == 1:
+            raise KeyboardInterrupt
+        return bake_page(scene, settings, page, progress, samples)
+
+    monkeypatch.setattr(cook_distributed, "bake_page", stop_at_the_second_page)
+    with pytest.raises(KeyboardInterrupt):
+        cook(manifest, tmp_path / "cluster.prtb", cache_dir=tmp_path / "cache")
+    monkeypatch.undo()  # the workers bake with the real call
+    sent = []
+    bake_pages = cook_distributed.bake_pages
+    monkeypatch.setattr(cook_distributed, "bake_pages",
+                        lambda address, scene, settings, pages, *rest, **options:
+                        (sent.append(list(pages)), bake_pages(address, scene, settings, pages, *rest, **options))[1])
+    cook(manifest, tmp_path / "cluster.prtb", cache_dir=tmp_path / "cache", scheduler="local:2")
+    assert sent == [[1, 2]]
     assert (tmp_path / "cluster.prtb").read_bytes() == (tmp_path / "local.prtb").read_bytes()
 
 

@@ -27,6 +27,10 @@ def _dense(bundle: Bundle) -> Bundle:
     return bundle
 
 
+def _never_whole(self, dtype=None, copy=None):
+    raise AssertionError(f"a paged array of {self.shape} read whole")
+
+
 # the same scene with a mesh stored at its vertices: the lightmap is the first of two
 # representation sets (format 1.5), its pages streamed the same way
 WITH_VERTICES = SCENE + ('[[meshes]]\nprimitive = "box"\nsize = [0.5, 2.0, 0.5]\ntranslation = [4.0, 1.0, 4.0]\n'
@@ -110,3 +114,72 @@ def test_streamed_pages_are_checked(tmp_path):
     bundle.visibility = PagedArray(len(pages) + 1, pages.shape[1:], pages.dtype, lambda page: pages[0])
     with pytest.raises(BundleError, match="raw visibility pages"):
         EncodedBundle(bundle)
+
+
+@pytest.mark.parametrize("block", [1000, 5000], ids=["blocks across pages", "pages smaller than a block"])
+@pytest.mark.parametrize("method", ["pca", "cpca"])
+def test_compressing_pages_gives_what_the_whole_array_gives(monkeypatch, method, block):
+    """PCA and CPCA of a PagedArray read it a whole pass at a time, page after page, one
+    page in memory, and give the same bytes (mean, basis, weights, clusters) as the whole
+    array, also where a block of texels straddles two pages or covers several."""
+    from prt.cook import pca
+
+    rng = np.random.default_rng(7)
+    basis = rng.standard_normal((3, 9))
+    pages = (rng.standard_normal((3, 37, 41, 3)) @ basis + 0.01 * rng.standard_normal((3, 37, 41, 9)))
+    pages = pages.astype(np.float32)
+    validity = rng.random((3, 37, 41)) > 0.2
+    read = []
+    paged = PagedArray(3, pages.shape[1:], np.float32, lambda number: (read.append(number), pages[number])[1])
+    monkeypatch.setattr(pca, "TEXELS_PER_BLOCK", block)
+    monkeypatch.setattr(PagedArray, "__array__", _never_whole)
+    if method == "pca":
+        whole, streamed = (pca.visibility_pca(source, validity, 4, weights_dtype=np.float16)
+                           for source in (pages, paged))
+        fields = ("mean", "basis", "weights")
+        assert read == [0, 1, 2] * 3  # the mean, the covariance, the weights
+    else:
+        whole, streamed = (pca.visibility_cpca(source, validity, 3, 2, weights_dtype=np.float16)
+                           for source in (pages, paged))
+        fields = ("means", "bases", "weights", "clusters")
+        assert len(read) >= 3 * 6 and read == [0, 1, 2] * (len(read) // 3)
+        assert whole.rmse == streamed.rmse
+    for name in fields:
+        assert np.array_equal(getattr(whole, name), getattr(streamed, name)), name
+
+
+def test_bilinear_reads_of_pages_are_those_of_the_whole_array(monkeypatch):
+    from prt.cook import representation
+
+    rng = np.random.default_rng(5)
+    pages = rng.standard_normal((3, 8, 10, 4)).astype(np.float32)
+    uv, page = rng.random((500, 2)), rng.integers(0, 3, 500)
+    monkeypatch.setattr(PagedArray, "__array__", _never_whole)
+    paged = PagedArray(3, pages.shape[1:], np.float32, lambda number: pages[number])
+    assert np.array_equal(representation.bilinear(paged, uv, page), representation.bilinear(pages, uv, page))
+
+
+PCA = SCENE.replace("rays_per_texel = 16\n", "rays_per_texel = 16\npca_components = 4\n")
+CHOSEN = SCENE.replace("order = 3\n", 'order = "auto"\npca_components = "auto"\nerror_budget = 0.05\n')
+PER_MESH = SCENE.replace("order = 3\n", 'order = "auto"\npca_components = "cpca"\nrepresentation = "per_mesh"\n'
+                                         'error_budget = 0.05\n')
+VERTICES_PCA = WITH_VERTICES.replace("rays_per_texel = 16\n", "rays_per_texel = 16\npca_components = 4\n")
+
+
+@pytest.mark.parametrize("scene", [PCA, CHOSEN, PER_MESH, VERTICES_PCA],
+                         ids=["pca", "selection", "per-mesh sets with cpca", "vertex set beside pca"])
+def test_a_paged_bake_is_never_read_whole(tmp_path, monkeypatch, scene):
+    """With a PagedArray's whole-array read refused, a paged cook that compresses, selects,
+    cooks per-mesh sets or a vertex set still completes, and its bundle reads back."""
+    manifest = tmp_path / "scene.toml"
+    manifest.write_text(scene)
+    monkeypatch.setattr(PagedArray, "__array__", _never_whole)
+    summary = cook(manifest, tmp_path / "paged.prtb", cache_dir=tmp_path / "cache")
+    assert summary.pages > 1
+    monkeypatch.undo()
+    bundle = read_bundle(tmp_path / "paged.prtb")
+    if scene is PCA:  # the weights chunk, streamed a page at a time, holds the whole array's layers
+        from prt.bundle.writer import to_layers
+
+        assert bundle.pca.weights.shape[:1] == (summary.pages,)
+        assert to_layers(bundle.pca.weights).tobytes() in (tmp_path / "paged.prtb").read_bytes()

@@ -39,12 +39,17 @@ class PagedArray:
                               f"not {self.dtype.name} {self.page_shape}")
         return values
 
+    def map(self, function, page_shape: tuple, dtype) -> PagedArray:
+        """Each page passed through `function` as it is read (a page of `page_shape` and
+        `dtype`, which page() checks)."""
+        return PagedArray(self.pages, page_shape, dtype, lambda number: function(self.page(number)))
+
     def astype(self, dtype) -> PagedArray:
         """The same pages converted as each is read."""
         dtype = np.dtype(dtype)
         if dtype == self.dtype:
             return self
-        return PagedArray(self.pages, self.page_shape, dtype, lambda number: self.page(number).astype(dtype))
+        return self.map(lambda values: values.astype(dtype), self.page_shape, dtype)
 
     def __array__(self, dtype=None, copy=None):
         whole = np.empty(self.shape, self.dtype)

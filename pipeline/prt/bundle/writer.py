@@ -424,8 +424,15 @@ def _raw_chunk(visibilities: list) -> tuple:
 
 
 def _weights_chunk(weights: list[np.ndarray]) -> tuple:
-    layers = np.concatenate([to_layers(values) for values in weights]).astype(np.float16, copy=False)
-    return b"PCAW", fmt.F16, 4, len(layers), _little_endian_bytes(layers)
+    if any(values.ndim == 4 and len(values) > 1 for values in weights):
+        # a paged lightmap's weights, streamed a page's layers at a time like its raw visibility
+        # (the layers are page-major, so a page's layers are a run of the chunk)
+        parts = [PagedArray(len(values), values.shape[1:], values.dtype, values.__getitem__) if values.ndim == 4
+                 else values for values in weights]
+        streamed = _StreamedChunk("PCA weights", parts, np.float16)
+        return b"PCAW", fmt.F16, 4, streamed.rows, streamed
+    layers = to_layers(weights[0]) if len(weights) == 1 else np.concatenate([to_layers(values) for values in weights])
+    return b"PCAW", fmt.F16, 4, len(layers), _little_endian_bytes(layers.astype(np.float16, copy=False))
 
 
 def _set_chunks(sets: list) -> list[tuple]:

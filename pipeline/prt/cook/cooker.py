@@ -511,11 +511,13 @@ class _PageResults:
     are the baker's own array; a paged lightmap's go to the stage cache as each page's bake
     ends (stage "bake_page", with the page's validity and statistics) and come back as a
     PagedArray that reads them a page at a time, so the level's pages are never in memory
-    together, and an interrupted cook bakes only the pages it had not finished."""
+    together, and an interrupted cook bakes only the pages it had not finished. Pages may
+    come in any order (a cluster's workers finish as they do): each is kept at its number."""
 
     def __init__(self, pages: int, cache: StageCache | None = None, key: str = ""):
         self.pages, self.cache, self.key = pages, cache, key
-        self.coefficients, self.validity, self.stats, self.page_shape, self.dtype = None, None, [], None, None
+        self.coefficients, self.validity, self.page_shape, self.dtype = None, None, None, None
+        self.stats = [None] * pages
         self.samples = {}
 
     def cached(self, page: int) -> dict | None:
@@ -529,7 +531,7 @@ class _PageResults:
 
     def add(self, page: int, result: dict, stored: bool = False) -> None:
         coefficients, validity = result.pop("coefficients"), result.pop("validity")
-        self.stats.append(result["stats"])
+        self.stats[page] = result["stats"]
         if self.pages == 1:  # the baker's own array (it hands it over without a copy): keep it
             self.coefficients, self.validity = coefficients[None], validity[None]
             self.samples = {name: result[name] for name in ("sample_positions", "sample_normals") if name in result}
@@ -621,12 +623,21 @@ def _bake_stage(manifest: Manifest, cache: StageCache, unwrapped: UnwrappedMesh,
     if scheduler is not None:
         from .distributed import bake_pages
 
-        with tqdm(total=pages, unit="page", desc=f"bake on {scheduler}", disable=quiet, leave=False) as bar:
-            results = bake_pages(scheduler, scene, settings, pages, done=lambda page: bar.update(1), cancel=cancel,
-                                 samples=samples)
         gathered = _PageResults(pages, cache, key)
-        for page, result in enumerate(results):
-            gathered.add(page, result)
+        wanted = []
+        for page in range(pages):
+            stored = gathered.cached(page)
+            if stored is None:
+                wanted.append(page)
+            else:  # baked by an earlier cook that stopped before the last page
+                gathered.add(page, stored, stored=True)
+        with tqdm(total=pages, initial=pages - len(wanted), unit="page", desc=f"bake on {scheduler}", disable=quiet,
+                  leave=False) as bar:
+            def arrived(page: int, result: dict) -> None:
+                gathered.add(page, result)  # to the cache now: the client holds one page at a time
+                bar.update(1)
+
+            bake_pages(scheduler, scene, settings, wanted, arrived, cancel=cancel, samples=samples)
         return _stored_bake(cache, key, gathered.merged())
     gathered = _PageResults(pages, cache, key)
     with tqdm(total=2 * width * height * pages, unit="texel", unit_scale=True, desc="bake", disable=quiet,
@@ -703,8 +714,11 @@ def _selection_stage(manifest: Manifest, cache: StageCache, unwrapped: Unwrapped
         width, height = unwrapped.resolution
         count = baked.coefficients.shape[-1]
         scales = [entry.lightmap_scale for entry in manifest.meshes]
+        coefficients = baked.coefficients  # a PagedArray is (P, H, W, C) already, and read a page at a time
+        if not isinstance(coefficients, PagedArray):
+            coefficients = coefficients.reshape(-1, height, width, count)
         choice = selection.select(
-            coefficients=baked.coefficients.reshape(-1, height, width, count),
+            coefficients=coefficients,
             validity=baked.validity.reshape(-1, height, width), positions=unwrapped.positions,
             normals=unwrapped.normals, uv1=unwrapped.uv1, page=unwrapped.page, indices=unwrapped.indices,
             triangle_entry=unwrapped.triangle_entry, entries=manifest.meshes,
@@ -719,9 +733,19 @@ def _selection_stage(manifest: Manifest, cache: StageCache, unwrapped: Unwrapped
     chosen = dataclasses.replace(manifest, visibility_order=order, pca_components=components,
                                  store_raw=components == 0)
     if order * order != baked.coefficients.shape[-1]:
-        cut = np.ascontiguousarray(baked.coefficients[..., :order * order])
-        baked = dataclasses.replace(baked, coefficients=cut, key=cache.key("cut", {"bake": baked.key, "order": order}))
+        baked = dataclasses.replace(baked, coefficients=_cut(baked.coefficients, order),
+                                    key=cache.key("cut", {"bake": baked.key, "order": order}))
     return chosen, baked, report
+
+
+def _cut(coefficients, order: int):
+    """A bake's coefficients cut to `order` (its first order² of each texel; a PagedArray's
+    pages cut as each is read)."""
+    count = order * order
+    if isinstance(coefficients, PagedArray):
+        return coefficients.map(lambda page: np.ascontiguousarray(page[..., :count]),
+                                (*coefficients.page_shape[:-1], count), coefficients.dtype)
+    return np.ascontiguousarray(coefficients[..., :count])
 
 
 @dataclass
@@ -763,7 +787,7 @@ def _sets_stage(manifest: Manifest, cache: StageCache, imported: ImportedMesh, s
         elif len(plans) == 1 and plan.order ** 2 <= reference.coefficients.shape[-1]:
             width, height = scene.resolution
             cut = BakedLightmap(key=cache.key("cut", {"bake": reference.key, "order": plan.order}),
-                                coefficients=reference.coefficients[..., :plan.order ** 2], validity=reference.validity,
+                                coefficients=_cut(reference.coefficients, plan.order), validity=reference.validity,
                                 stats=reference.stats, rays_per_second=0.0)
             representation = _set_representation(cache, plan, cut, width, height, dtype)
             pieces.append(mesh_sets.SetGeometry(
@@ -832,13 +856,16 @@ def _vertex_sets_stage(manifest: Manifest, cache: StageCache, imported: Imported
 
 def _set_representation(cache: StageCache, plan, baked: BakedLightmap, width: int, height: int,
                         dtype) -> RepresentationSet:
-    """A set's bake as stored: raw in the storage precision (a paged bake's pages read as the
-    bundle is written), or its own PCA (cached)."""
+    """A set's bake as stored: raw in the storage precision, or its own PCA or CPCA (cached).
+    A paged bake's pages are read one at a time: as the bundle is written, or by each pass
+    of the compression."""
     validity = baked.validity.reshape(-1, height, width).astype(bool)
-    if plan.kind == "raw" and isinstance(baked.coefficients, PagedArray) and \
-            baked.coefficients.shape == (*validity.shape, plan.order ** 2):
-        return RepresentationSet("raw", plan.order, validity, visibility=baked.coefficients.astype(dtype))
-    coefficients = baked.coefficients.reshape(-1, height, width, plan.order ** 2)
+    coefficients = baked.coefficients
+    if not isinstance(coefficients, PagedArray):
+        coefficients = coefficients.reshape(-1, height, width, plan.order ** 2)
+    elif coefficients.shape != (*validity.shape, plan.order ** 2):
+        raise CookError(f"a paged bake of {coefficients.shape} for a set of order {plan.order} over "
+                        f"{validity.shape}")
     if plan.kind == "raw":
         return RepresentationSet("raw", plan.order, validity, visibility=coefficients.astype(dtype))
     if plan.kind == "cpca":
@@ -965,7 +992,7 @@ def _indirect_stage(manifest: Manifest, unwrapped: UnwrappedMesh, baked: BakedLi
                     "captured_variance": compressed.captured_variance[manifest.indirect_components - 1],
                     "rmse": compressed.reconstruction_rmse[manifest.indirect_components - 1]}
     return None, PcaVisibility(compressed.mean.astype(np.float32), compressed.basis.astype(np.float32),
-                               compressed.weights.astype(np.float16)), stats
+                               compressed.weights.astype(np.float16, copy=False)), stats
 
 
 def dilated(values: np.ndarray, valid: np.ndarray, rings: int) -> np.ndarray:
@@ -1015,7 +1042,7 @@ def assemble_bundle(manifest: Manifest, unwrapped: UnwrappedMesh, baked: BakedLi
     pca = None
     if compressed is not None:
         pca = PcaVisibility(compressed.mean.astype(np.float32), compressed.basis.astype(np.float32),
-                            compressed.weights.astype(np.float16))
+                            compressed.weights.astype(np.float16, copy=False))
     return Bundle(
         metadata=metadata,
         positions=unwrapped.positions.astype(np.float32), normals=unwrapped.normals.astype(np.float32),

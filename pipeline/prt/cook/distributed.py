@@ -66,10 +66,11 @@ def bake_page(scene: dict, settings: dict, page: int, progress=None, samples: bo
             **{name: result[name] for name in kept}}
 
 
-def bake_pages(address: str, scene: dict, settings: dict, pages: int, done=None, cancel=None,
-               samples: bool = False) -> list[dict]:
-    """Every page's bake on the cluster at `address`, in page order. `done(page)` is called
-    as each page comes back; `cancel()` may raise to stop (the tasks are cancelled)."""
+def bake_pages(address: str, scene: dict, settings: dict, pages, done, cancel=None, samples: bool = False) -> None:
+    """The bake of each page in `pages` (page numbers) on the cluster at `address`:
+    `done(page, result)` is called with each page's result as it comes back, in whatever
+    order the workers finish, and the cluster lets go of it then, so the client holds one
+    page's result at a time. `cancel()` may raise to stop (the tasks are cancelled)."""
     from distributed import as_completed
 
     client, cluster = open_cluster(address)
@@ -82,16 +83,15 @@ def bake_pages(address: str, scene: dict, settings: dict, pages: int, done=None,
         token = uuid.uuid4().hex  # task keys unique to this cook on a shared cluster
         futures = [client.submit(bake_page, shared, settings, page, None, samples, key=f"prt-bake-{token}-page-{page}",
                                  pure=False)
-                   for page in range(pages)]
-        numbers = {future.key: page for page, future in enumerate(futures)}
+                   for page in pages]
+        numbers = {future.key: page for page, future in zip(pages, futures)}
         for future in as_completed(futures):
             if cancel is not None:
                 cancel()
-            if future.status == "error":
-                future.result()  # raises the worker's exception here
-            if done is not None:
-                done(numbers[future.key])
-        return client.gather(futures)
+            result = future.result()  # raises the worker's exception here
+            future.release()
+            done(numbers[future.key], result)
+            del result
     finally:
         if futures:
             client.cancel(futures)

@@ -1,6 +1,7 @@
 """PCA of baked visibility over valid texels: v(x) ≈ mean + Σ_m w_m(x) basis_m.
 
-Float64 accumulations over blocks of texels (the level is never held in float64), BLAS
+Float64 accumulations over blocks of texels (the level is never held in float64; a paged
+bake's pages are read one at a time, and never held together), BLAS
 pinned to one thread (threadpoolctl) so that the reductions, and hence the
 bytes of the bundle, do not depend on the machine's thread count. The basis comes from
 the eigendecomposition of the N² x N² covariance (numpy.linalg.eigh), components sorted
@@ -13,6 +14,8 @@ from dataclasses import dataclass
 
 import numpy as np
 from threadpoolctl import threadpool_limits
+
+from ..bundle import PagedArray
 
 
 @dataclass
@@ -27,36 +30,86 @@ class PcaResult:
 TEXELS_PER_BLOCK = 1 << 16  # the level is read in blocks of texels: float64 only per block
 
 
+class _Texels:
+    """Coefficients (..., N²) as rows of texels (texels, N²): a NumPy array, or a PagedArray
+    read a page at a time (one page in memory, loaded once per pass), in the same row order.
+    The blocks are the same rows either way (a block may straddle two pages), so every sum,
+    and hence every byte of the result, is that of the whole array."""
+
+    def __init__(self, coefficients):
+        *shape, self.count = coefficients.shape
+        self.shape = tuple(shape)
+        self._coefficients = coefficients
+
+    def _pages(self):
+        if isinstance(self._coefficients, PagedArray):
+            for number in range(self._coefficients.pages):
+                yield self._coefficients.page(number).reshape(-1, self.count)
+        else:
+            yield self._coefficients.reshape(-1, self.count)
+
+    def blocks(self):
+        """(first row, rows) for consecutive blocks of TEXELS_PER_BLOCK rows (the last one shorter)."""
+        first, carried = 0, None
+        for rows in self._pages():
+            taken = 0
+            if carried is not None:  # a block begun on the page before
+                taken = min(TEXELS_PER_BLOCK - len(carried), len(rows))
+                carried = np.concatenate([carried, rows[:taken]])
+                if len(carried) < TEXELS_PER_BLOCK:
+                    continue
+                yield first, carried
+                first, carried = first + len(carried), None
+            while len(rows) - taken >= TEXELS_PER_BLOCK:
+                yield first, rows[taken:taken + TEXELS_PER_BLOCK]
+                first, taken = first + TEXELS_PER_BLOCK, taken + TEXELS_PER_BLOCK
+            if taken < len(rows):
+                carried = rows[taken:].copy()  # not a view: the page goes before the next is read
+        if carried is not None:
+            yield first, carried
+
+    def take(self, rows: np.ndarray) -> np.ndarray:
+        """The rows at ascending indices `rows`."""
+        if not isinstance(self._coefficients, PagedArray):
+            return self._coefficients.reshape(-1, self.count)[rows]
+        per_page = math.prod(self._coefficients.page_shape[:-1])
+        taken, first = [], 0
+        for page in self._pages():
+            mine = rows[(rows >= first) & (rows < first + per_page)]
+            taken.append(page[mine - first])
+            first += per_page
+        return np.concatenate(taken) if taken else np.empty((0, self.count), self._coefficients.dtype)
+
+
 def visibility_pca(coefficients: np.ndarray, validity: np.ndarray, components: int,
                    weights_dtype=np.float64) -> PcaResult:
     """PCA over the valid texels of `coefficients` (..., N²) (one page (H, W, N²) or pages
-    (P, H, W, N²)), streamed in blocks of TEXELS_PER_BLOCK texels so that the level is never
-    held in float64: a pass for the mean, a pass for the covariance (both accumulated in
-    float64, blocks in a fixed order, so the result does not depend on the machine), then
-    the weights block by block, stored as `weights_dtype` (the cooker asks for float16,
-    the bundle's). The reconstruction RMSE with the first m components follows from the
+    (P, H, W, N²), a NumPy array or a PagedArray), streamed in blocks of TEXELS_PER_BLOCK
+    texels so that the level is never held in float64: a pass for the mean, a pass for the
+    covariance (both accumulated in float64, blocks in a fixed order, so the result does
+    not depend on the machine), then the weights block by block, stored as `weights_dtype`
+    (the cooker asks for float16, the bundle's). The reconstruction RMSE with the first m components follows from the
     discarded eigenvalues: mean over samples and coefficients of the residual² =
     Σ_{k>m} λ_k / N²."""
-    *texel_shape, count = coefficients.shape
-    flat = coefficients.reshape(-1, count)
+    texels = _Texels(coefficients)
+    count = texels.count
     valid = np.asarray(validity).reshape(-1)
-    blocks = range(0, len(flat), TEXELS_PER_BLOCK)
 
-    def valid_block(start: int) -> np.ndarray:
-        end = start + TEXELS_PER_BLOCK
-        return flat[start:end][valid[start:end]].astype(np.float64)
+    def valid_blocks():
+        for first, block in texels.blocks():
+            yield block[valid[first:first + len(block)]].astype(np.float64)
 
     samples = int(valid.sum())
     if samples == 0:
         raise ValueError("PCA needs at least one valid texel")
     with threadpool_limits(limits=1):
         total = np.zeros(count)
-        for start in blocks:
-            total += valid_block(start).sum(axis=0)
+        for block in valid_blocks():
+            total += block.sum(axis=0)
         mean = total / samples
         covariance = np.zeros((count, count))
-        for start in blocks:
-            centred = valid_block(start) - mean
+        for block in valid_blocks():
+            centred = block - mean
             covariance += centred.T @ centred
         covariance /= samples
         eigenvalues, eigenvectors = np.linalg.eigh(covariance)
@@ -67,11 +120,10 @@ def visibility_pca(coefficients: np.ndarray, validity: np.ndarray, components: i
         captured = (np.cumsum(eigenvalues) / total_variance).tolist() if total_variance > 0 else [1.0] * count
         discarded = np.concatenate([np.cumsum(eigenvalues[::-1])[::-1][1:], [0.0]])  # Σ_{k>m} λ_k, m = 1..N²
         rmse = [float(np.sqrt(max(value, 0.0) / count)) for value in discarded]
-        weights = np.empty((len(flat), components), weights_dtype)
-        for start in blocks:
-            block = flat[start:start + TEXELS_PER_BLOCK].astype(np.float64) - mean
-            weights[start:start + TEXELS_PER_BLOCK] = block @ basis[:components].T
-    return PcaResult(mean, basis[:components], weights.reshape(*texel_shape, components), captured, rmse)
+        weights = np.empty((len(valid), components), weights_dtype)
+        for first, block in texels.blocks():
+            weights[first:first + len(block)] = (block.astype(np.float64) - mean) @ basis[:components].T
+    return PcaResult(mean, basis[:components], weights.reshape(*texels.shape, components), captured, rmse)
 
 
 @dataclass
@@ -105,18 +157,17 @@ def visibility_cpca(coefficients: np.ndarray, validity: np.ndarray, clusters: in
     Clusters that end empty are dropped, so K may come out below `clusters` (never 0)."""
     from .representation import sample_cpca
 
-    *texel_shape, count = coefficients.shape
-    flat = coefficients.reshape(-1, count)
+    texels = _Texels(coefficients)
+    count = texels.count
     valid = np.asarray(validity).reshape(-1).astype(bool)
     samples = int(valid.sum())
     if samples == 0:
         raise ValueError("CPCA needs at least one valid texel")
     if not 1 <= clusters <= 256 or not 1 <= components <= count:
         raise ValueError(f"CPCA of {clusters} clusters x {components} components of {count} coefficients")
-    blocks = range(0, len(flat), TEXELS_PER_BLOCK)
     with threadpool_limits(limits=1):
         valid_rows = np.flatnonzero(valid)
-        start = flat[valid_rows[::max(1, samples // CPCA_START_SAMPLES)]].astype(np.float64)
+        start = texels.take(valid_rows[::max(1, samples // CPCA_START_SAMPLES)]).astype(np.float64)
         pairs = sample_cpca(start, int(round(math.sqrt(count))), clusters)
         means = np.array([mean for mean, _ in pairs])
         bases = np.array([_signed(rows[:components]) for _, rows in pairs])
@@ -133,8 +184,8 @@ def visibility_cpca(coefficients: np.ndarray, validity: np.ndarray, clusters: in
             totals = np.zeros((len(means), count))
             products = np.zeros((len(means), count, count))
             members = np.zeros(len(means), np.int64)
-            for first in blocks:
-                block = flat[first:first + TEXELS_PER_BLOCK][valid[first:first + TEXELS_PER_BLOCK]].astype(np.float64)
+            for first, rows in texels.blocks():
+                block = rows[valid[first:first + len(rows)]].astype(np.float64)
                 member = assign(block)
                 for k in range(len(means)):
                     mine = block[member == k]
@@ -149,20 +200,22 @@ def visibility_cpca(coefficients: np.ndarray, validity: np.ndarray, clusters: in
                 eigenvalues, eigenvectors = np.linalg.eigh(covariance)
                 refitted.append(_signed(eigenvectors[:, np.argsort(eigenvalues)[::-1]].T[:components]))
             bases = np.array(refitted)
-        assigned = np.empty(len(flat), np.int64)
-        for first in blocks:
-            assigned[first:first + TEXELS_PER_BLOCK] = assign(flat[first:first + TEXELS_PER_BLOCK].astype(np.float64))
+        assigned = np.empty(len(valid), np.int64)
+
+        def assign_all() -> None:
+            for first, rows in texels.blocks():
+                assigned[first:first + len(rows)] = assign(rows.astype(np.float64))
+
+        assign_all()
         used = np.unique(assigned[valid])
         if len(used) < len(means):  # a cluster no valid texel chose: drop it, renumber the rest
             means, bases = means[used], bases[used]
-            for first in blocks:
-                assigned[first:first + TEXELS_PER_BLOCK] = assign(
-                    flat[first:first + TEXELS_PER_BLOCK].astype(np.float64))
-        weights = np.empty((len(flat), components), weights_dtype)
+            assign_all()
+        weights = np.empty((len(valid), components), weights_dtype)
         squared, per_cluster = 0.0, np.zeros(len(means), np.int64)
-        for first in blocks:
-            block = flat[first:first + TEXELS_PER_BLOCK].astype(np.float64)
-            member = assigned[first:first + TEXELS_PER_BLOCK]
+        for first, rows in texels.blocks():
+            block = rows.astype(np.float64)
+            member = assigned[first:first + len(rows)]
             centred = block - means[member]
             stored = np.einsum("ti,tmi->tm", centred, bases[member]).astype(weights_dtype)
             weights[first:first + TEXELS_PER_BLOCK] = stored
@@ -170,8 +223,8 @@ def visibility_cpca(coefficients: np.ndarray, validity: np.ndarray, clusters: in
             mask = valid[first:first + TEXELS_PER_BLOCK]
             squared += float(((rebuilt - block)[mask] ** 2).sum())
             per_cluster += np.bincount(member[mask], minlength=len(means))
-    return CpcaResult(means, bases, weights.reshape(*texel_shape, components),
-                      assigned.reshape(texel_shape).astype(np.uint8), math.sqrt(squared / (samples * count)),
+    return CpcaResult(means, bases, weights.reshape(*texels.shape, components),
+                      assigned.reshape(texels.shape).astype(np.uint8), math.sqrt(squared / (samples * count)),
                       per_cluster.tolist())
 
 

@@ -58,6 +58,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..bundle import PagedArray
 from ..sh import MAX_VISIBILITY_ORDER, MIN_VISIBILITY_ORDER, clamped_cosine_zonal, sh_product_matrix, zonal_rotate
 
 REFERENCE_ORDER = MAX_VISIBILITY_ORDER  # the bake the candidates are cut from
@@ -341,15 +342,28 @@ def surface_samples(positions: np.ndarray, normals: np.ndarray, uv1: np.ndarray,
 
 def bilinear(coefficients: np.ndarray, uv: np.ndarray, page: np.ndarray) -> np.ndarray:
     """Bilinear lightmap reads (P, H, W, C) at UVs in [0, 1] of their pages, texel centres
-    at (i + 0.5) / W, clamped at the edges (the renderer's sampler)."""
-    pages, height, width, _ = coefficients.shape
+    at (i + 0.5) / W, clamped at the edges (the renderer's sampler). A PagedArray is read a
+    page at a time, each page's samples from it (the same values as from the whole array)."""
+    pages, height, width, count = coefficients.shape
+    if not isinstance(coefficients, PagedArray):
+        return _bilinear_reads(lambda yi, xi: coefficients[page, yi, xi], uv, width, height)
+    values = np.empty((len(uv), count))
+    for number in np.unique(page):
+        mine = page == number
+        texels = coefficients.page(int(number))
+        values[mine] = _bilinear_reads(lambda yi, xi: texels[yi, xi], uv[mine], width, height)
+    return values
+
+
+def _bilinear_reads(read, uv: np.ndarray, width: int, height: int) -> np.ndarray:
+    """bilinear's filter, `read(y, x)` giving the texels at in-range integer coordinates."""
     x = uv[:, 0] * width - 0.5
     y = uv[:, 1] * height - 0.5
     x0, y0 = np.floor(x).astype(np.int64), np.floor(y).astype(np.int64)
     fx, fy = (x - x0)[:, None], (y - y0)[:, None]
 
     def at(xi, yi):
-        return coefficients[page, np.clip(yi, 0, height - 1), np.clip(xi, 0, width - 1)].astype(np.float64)
+        return read(np.clip(yi, 0, height - 1), np.clip(xi, 0, width - 1)).astype(np.float64)
 
     return ((1 - fy) * ((1 - fx) * at(x0, y0) + fx * at(x0 + 1, y0))
             + fy * ((1 - fx) * at(x0, y0 + 1) + fx * at(x0 + 1, y0 + 1)))
