@@ -183,3 +183,21 @@ def test_a_paged_bake_is_never_read_whole(tmp_path, monkeypatch, scene):
 
         assert bundle.pca.weights.shape[:1] == (summary.pages,)
         assert to_layers(bundle.pca.weights).tobytes() in (tmp_path / "paged.prtb").read_bytes()
+
+
+def test_the_memory_check_counts_one_page_at_a_time(tmp_path, monkeypatch):
+    """A paged lightmap is baked and read a page at a time, so the memory check asks for one
+    page's bake (and a byte a texel of validity for the others), not for the level's pages
+    together: memory for one page but not for three lets the cook run; less than a page
+    refuses it, naming the pages."""
+    from prt.cook import CookError, cooker
+
+    manifest = tmp_path / "scene.toml"
+    manifest.write_text(SCENE)
+    one_page = cooker.estimated_bake_bytes(64, 64, 3, 1)
+    assert cooker.estimated_bake_bytes(64, 64, 3, 1, pages=3) < 1.1 * one_page
+    monkeypatch.setattr(cooker, "available_memory", lambda: int(2 * one_page))  # 0.8 x 2 pages: 1.6 pages' worth
+    assert cook(manifest, tmp_path / "paged.prtb", cache_dir=tmp_path / "cache").pages == 3
+    monkeypatch.setattr(cooker, "available_memory", lambda: int(one_page))
+    with pytest.raises(CookError, match=r"scene.toml: a \d+-page 64x64 lightmap at order 3 needs about"):
+        cook(manifest, tmp_path / "refused.prtb", cache_dir=tmp_path / "cache-refused")

@@ -223,11 +223,16 @@ def available_memory() -> int:
     return min(candidates) if candidates else 8 << 30
 
 
-def estimated_bake_bytes(width: int, height: int, order: int, supersamples: int) -> int:
-    """Peak memory of a bake: coefficients (C++ and NumPy copies, PCA in float64), samples,
-    masks and debug arrays."""
+def estimated_bake_bytes(width: int, height: int, order: int, supersamples: int, pages: int = 1,
+                         components: int = 0) -> int:
+    """Peak memory of a bake of `pages` pages of width x height: one page's coefficients (C++
+    and NumPy copies, PCA in float64), samples, masks and debug arrays. Pages are baked and
+    read back one at a time (each goes to the stage cache as its bake ends), so the other
+    pages count only for what is held for every page: validity (a byte a texel) and PCA
+    weights (`components` float16 a texel)."""
     texels = width * height
-    return texels * (order * order * (4 + 4 + 8 + 8) + supersamples * supersamples * 64 + 64)
+    page = texels * (order * order * (4 + 4 + 8 + 8) + supersamples * supersamples * 64 + 64)
+    return page + (pages - 1) * texels * (1 + 2 * components)
 
 
 @dataclass(frozen=True)
@@ -424,16 +429,18 @@ def estimated_texture_bytes(manifest: Manifest, plan: ScenePlan | None = None) -
     return sum(texture_bytes(source) for source, _ in _texture_list(materials, shared_from)[0])
 
 
-def _check_memory(width, height, manifest: Manifest, where: str, textures: int = 0):
-    """The bake (when width x height > 0) and the textures, which are built while the
-    baked visibility is still held, against the available memory."""
-    bake = estimated_bake_bytes(width, height, manifest.visibility_order, manifest.baker.get("supersamples", 1))
+def _check_memory(width, height, manifest: Manifest, where: str, textures: int = 0, pages: int = 1):
+    """The bake (when width x height > 0; `pages` pages of that size) and the textures,
+    which are built while the baked visibility is still held, against the available memory."""
+    bake = estimated_bake_bytes(width, height, manifest.visibility_order, manifest.baker.get("supersamples", 1),
+                                pages, manifest.pca_components)
     needed = bake + textures
     available = available_memory()
     if needed > 0.8 * available:
         also = f" (with {textures / 2**30:.1f} GiB of textures)" if textures else ""
         if bake:
-            raise CookError(f"{where}: a {width}x{height} lightmap at order {manifest.visibility_order} needs about "
+            size = f"{width}x{height}" if pages == 1 else f"{pages}-page {width}x{height}"
+            raise CookError(f"{where}: a {size} lightmap at order {manifest.visibility_order} needs about "
                             f"{needed / 2**30:.1f} GiB{also}, more than the {available / 2**30:.1f} GiB available; "
                             "lower lightmap.texels_per_metre or lightmap.resolution")
         raise CookError(f"{where}: the textures need about {needed / 2**30:.1f} GiB, more than the "
@@ -459,7 +466,9 @@ def _unwrap_stage(manifest: Manifest, cache: StageCache, imported: ImportedMesh,
             p = positions[indices]
             area = 0.5 * np.linalg.norm(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), axis=1).sum()
             side = int(np.sqrt(area / 0.5) * manifest.texels_per_metre) + 1  # xatlas packs ~50% or better
-            _check_memory(side, side, manifest, str(manifest.path), textures)
+            page_side = min(side, manifest.max_page_size)
+            _check_memory(page_side, page_side, manifest, str(manifest.path), textures,
+                          pages=-(-side * side // (page_side * page_side)))
         with tqdm(total=len(indices), unit="tri", desc="unwrap", disable=quiet, leave=False) as bar:
             def chart_cache(vertices, triangles, texels_per_unit, max_chart_texels, compute):
                 chart_key = cache.key("charts", {
@@ -612,7 +621,7 @@ def _bake_stage(manifest: Manifest, cache: StageCache, unwrapped: UnwrappedMesh,
     width, height = unwrapped.resolution
     paged = unwrapped.pages > 1
     pages = unwrapped.pages if pages is None else pages
-    _check_memory(width, height * pages, manifest, str(manifest.path), textures)
+    _check_memory(width, height, manifest, str(manifest.path), textures, pages=pages)
     scene = {"positions": unwrapped.positions.astype(np.float32), "normals": unwrapped.normals.astype(np.float32),
              "uv1": unwrapped.uv1.astype(np.float32), "indices": unwrapped.indices.astype(np.uint32),
              "triangle_pages": unwrapped.page[unwrapped.indices[:, 0]].astype(np.uint32) if paged else None}
