@@ -37,7 +37,7 @@ def main(argv: list[str] | None = None) -> int:
             output = folder / f"{name.replace(' ', '-').replace(',', '')}.prtb"
             run_cache = folder / f"cache-{len(rows)}"
             shutil.copytree(folder / "cache", run_cache)
-            for stage in ("bake", "pca"):  # what each run recomputes
+            for stage in ("bake", "bake_page", "pca"):  # what each run recomputes (every page baked again)
                 shutil.rmtree(run_cache / stage, ignore_errors=True)
             start = time.perf_counter()
             summary = cook(manifest, output, cache_dir=run_cache, scheduler=scheduler)

@@ -32,52 +32,55 @@ TEXELS_PER_BLOCK = 1 << 16  # the level is read in blocks of texels: float64 onl
 
 class _Texels:
     """Coefficients (..., N²) as rows of texels (texels, N²): a NumPy array, or a PagedArray
-    read a page at a time (one page in memory, loaded once per pass), in the same row order.
-    The blocks are the same rows either way (a block may straddle two pages), so every sum,
-    and hence every byte of the result, is that of the whole array."""
+    read a page at a time, in the same row order. The blocks are the same rows either way (a
+    block may straddle two pages), so every sum, and hence every byte of the result, is that
+    of the whole array. A paged array's blocks are copies, and each page is let go before
+    the next is read, so one page is in memory however the blocks are held."""
 
     def __init__(self, coefficients):
         *shape, self.count = coefficients.shape
         self.shape = tuple(shape)
         self._coefficients = coefficients
+        self._paged = isinstance(coefficients, PagedArray)
+        self._pages = coefficients.pages if self._paged else 1
 
-    def _pages(self):
-        if isinstance(self._coefficients, PagedArray):
-            for number in range(self._coefficients.pages):
-                yield self._coefficients.page(number).reshape(-1, self.count)
-        else:
-            yield self._coefficients.reshape(-1, self.count)
+    def _page(self, number: int) -> np.ndarray:
+        if self._paged:
+            return self._coefficients.page(number).reshape(-1, self.count)
+        return self._coefficients.reshape(-1, self.count)
 
     def blocks(self):
         """(first row, rows) for consecutive blocks of TEXELS_PER_BLOCK rows (the last one shorter)."""
         first, carried = 0, None
-        for rows in self._pages():
+        for number in range(self._pages):
+            rows = self._page(number)
             taken = 0
             if carried is not None:  # a block begun on the page before
                 taken = min(TEXELS_PER_BLOCK - len(carried), len(rows))
                 carried = np.concatenate([carried, rows[:taken]])
-                if len(carried) < TEXELS_PER_BLOCK:
-                    continue
-                yield first, carried
-                first, carried = first + len(carried), None
+                if len(carried) == TEXELS_PER_BLOCK:
+                    yield first, carried
+                    first, carried = first + TEXELS_PER_BLOCK, None
             while len(rows) - taken >= TEXELS_PER_BLOCK:
-                yield first, rows[taken:taken + TEXELS_PER_BLOCK]
-                first, taken = first + TEXELS_PER_BLOCK, taken + TEXELS_PER_BLOCK
+                end = taken + TEXELS_PER_BLOCK
+                yield first, rows[taken:end].copy() if self._paged else rows[taken:end]
+                first, taken = first + TEXELS_PER_BLOCK, end
             if taken < len(rows):
-                carried = rows[taken:].copy()  # not a view: the page goes before the next is read
+                carried = rows[taken:].copy()
+            del rows
         if carried is not None:
             yield first, carried
 
     def take(self, rows: np.ndarray) -> np.ndarray:
         """The rows at ascending indices `rows`."""
-        if not isinstance(self._coefficients, PagedArray):
-            return self._coefficients.reshape(-1, self.count)[rows]
+        if not self._paged:
+            return self._page(0)[rows]
         per_page = math.prod(self._coefficients.page_shape[:-1])
-        taken, first = [], 0
-        for page in self._pages():
-            mine = rows[(rows >= first) & (rows < first + per_page)]
-            taken.append(page[mine - first])
-            first += per_page
+        taken = []
+        for number in range(self._pages):
+            mine = rows[(rows >= number * per_page) & (rows < (number + 1) * per_page)]
+            if len(mine):
+                taken.append(self._page(number)[mine - number * per_page])
         return np.concatenate(taken) if taken else np.empty((0, self.count), self._coefficients.dtype)
 
 
@@ -88,9 +91,9 @@ def visibility_pca(coefficients: np.ndarray, validity: np.ndarray, components: i
     texels so that the level is never held in float64: a pass for the mean, a pass for the
     covariance (both accumulated in float64, blocks in a fixed order, so the result does
     not depend on the machine), then the weights block by block, stored as `weights_dtype`
-    (the cooker asks for float16, the bundle's). The reconstruction RMSE with the first m components follows from the
-    discarded eigenvalues: mean over samples and coefficients of the residual² =
-    Σ_{k>m} λ_k / N²."""
+    (the cooker asks for float16, the bundle's). The reconstruction RMSE with the first m
+    components follows from the discarded eigenvalues: mean over samples and coefficients
+    of the residual² = Σ_{k>m} λ_k / N²."""
     texels = _Texels(coefficients)
     count = texels.count
     valid = np.asarray(validity).reshape(-1)
