@@ -49,10 +49,10 @@ def test_a_cluster_finishes_a_stopped_cook_with_the_pages_left(tmp_path, monkeyp
     cook(manifest, tmp_path / "local.prtb", cache_dir=tmp_path / "cache-local")
     bake_page = cook_distributed.bake_page
 
-    def stop_at_the_second_page(scene, settings, page, progress, samples):
+    def stop_at_the_second_page(scene, settings, page, progress, samples, **options):
         if page == 1:
             raise KeyboardInterrupt
-        return bake_page(scene, settings, page, progress, samples)
+        return bake_page(scene, settings, page, progress, samples, **options)
 
     monkeypatch.setattr(cook_distributed, "bake_page", stop_at_the_second_page)
     with pytest.raises(KeyboardInterrupt):

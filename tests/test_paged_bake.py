@@ -72,12 +72,12 @@ def test_a_cook_stopped_between_pages_bakes_only_the_rest(tmp_path, monkeypatch)
     baked = []
     bake_page = distributed.bake_page
 
-    def stop_at_the_second_page(scene, settings, page, progress, samples):
+    def stop_at_the_second_page(scene, settings, page, progress, samples, **options):
         if page == 1 and not baked.count("stopped"):
             baked.append("stopped")
             raise KeyboardInterrupt
         baked.append(page)
-        return bake_page(scene, settings, page, progress, samples)
+        return bake_page(scene, settings, page, progress, samples, **options)
 
     monkeypatch.setattr(distributed, "bake_page", stop_at_the_second_page)
     with pytest.raises(KeyboardInterrupt):

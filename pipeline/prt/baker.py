@@ -8,7 +8,7 @@ bake_visibility(positions, normals, lightmap_uvs, indices, *, lightmap_size=(W, 
                 push_out=True, classification_rays=64, invalid_threshold=0.5, gutter=2,
                 stitch_seams=True, seam_regularization=1e-3, threads=0, embree_config="",
                 progress=None, seam_solver="direct", triangle_pages=None, page=0,
-                noise_tolerance=0.0, seam_direct_limit=8192, seam_direct_work=2e9) -> dict
+                noise_tolerance=0.0, seam_direct_limit=8192, seam_direct_work=2e9, scene=None) -> dict
     positions, normals: (V, 3) float32; lightmap_uvs: (V, 2) float32; indices: (T, 3)
     uint32 with counter-clockwise front faces. progress(done, total, phase) is called
     from the calling thread about every 50 ms. triangle_pages ((T,) uint32) with page:
@@ -21,16 +21,23 @@ bake_visibility(positions, normals, lightmap_uvs, indices, *, lightmap_size=(W, 
     multiply-adds for its factor. Returns "coefficients" (H, W, order^2)
     float32 in world space, "validity", "coverage" (H, W) bool, "charts" (H, W) int32,
     "sample_positions", "sample_normals" (H, W, 3) float32 and "stats" (counts, rays,
-    seconds, seam mismatch before/after).
+    seconds, seam mismatch before/after). scene: a PrebuiltScene of these positions and
+    indices, traced instead of a scene built for this call (the same bits).
 
 bake_point_visibility(positions, normals, indices, *, sample_positions, sample_normals, order=4,
                       rays_per_point=256, seed=0, bias_scale=1.0, noise_tolerance=0.0, threads=0,
-                      embree_config="", progress=None) -> dict
+                      embree_config="", progress=None, scene=None) -> dict
     Visibility at points (S, 3) with normals (S, 3), against the triangles (positions, indices):
     per point the same SH projection the lightmap bake makes at a texel sample, traced from the
     point along its normal, with point p's own ray sequence; no placement, classification or
     filters. For vertex representation sets (format 1.5). Returns "coefficients" (S, order^2)
     float32, "occlusion_rays" and "seconds".
+
+PrebuiltScene(positions, indices, *, embree_config="")
+    The Embree scene of (V, 3) float32 positions and (T, 3) uint32 indices, built once (its
+    own copy of both) for several bakes of that geometry: a paged lightmap's pages, a cluster
+    worker's tasks. A bake given one checks that its positions, indices and embree_config are
+    those the scene was built from (ValueError otherwise).
 
 bake_indirect(positions, normals, lightmap_uvs, indices, bake, albedo, *, rays_per_texel=128,
               bounces=1, seed=0, bias_scale=1.0, threads=0, embree_config="", progress=None) -> dict
@@ -44,11 +51,12 @@ bake_indirect(positions, normals, lightmap_uvs, indices, bake, albedo, *, rays_p
 
 from __future__ import annotations
 
-from ._baker import MAX_THREADS, bake_point_visibility, bake_visibility, raw_occlusion_throughput
+from ._baker import MAX_THREADS, PrebuiltScene, bake_point_visibility, bake_visibility, raw_occlusion_throughput
 from ._baker import bake_indirect as _bake_indirect
 from .albedo import SceneAlbedo
 
-__all__ = ["MAX_THREADS", "bake_indirect", "bake_point_visibility", "bake_visibility", "raw_occlusion_throughput"]
+__all__ = ["MAX_THREADS", "PrebuiltScene", "bake_indirect", "bake_point_visibility", "bake_visibility",
+           "raw_occlusion_throughput"]
 
 
 def bake_indirect(positions, normals, lightmap_uvs, indices, bake: dict, albedo: SceneAlbedo, *,

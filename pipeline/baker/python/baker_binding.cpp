@@ -7,6 +7,7 @@
 #include <atomic>
 #include <chrono>
 #include <exception>
+#include <memory>
 #include <optional>
 #include <thread>
 
@@ -155,7 +156,8 @@ py::dict bake(Array<float> positions, Array<float> normals, Array<float> lightma
               bool stitch_seams, float seam_regularization, int threads, const std::string& embree_config,
               std::function<void(std::uint64_t, std::uint64_t, const char*)> progress_callback,
               const std::string& seam_solver, std::optional<Array<std::uint32_t>> triangle_pages,
-              std::uint32_t page, float noise_tolerance, int seam_direct_limit, double seam_direct_work) {
+              std::uint32_t page, float noise_tolerance, int seam_direct_limit, double seam_direct_work,
+              const PrebuiltScene* scene) {
   const MeshArrays arrays = check_mesh(positions, normals, lightmap_uvs, indices);
   BakeSettings settings =
       make_settings(lightmap_size, order, rays_per_texel, seed, supersamples, bias_scale, push_out,
@@ -165,7 +167,7 @@ py::dict bake(Array<float> positions, Array<float> normals, Array<float> lightma
   const TriangleMesh mesh = arrays.mesh();
   BakeProgress progress;
   BakeResult result;
-  run_with_progress(progress, progress_callback, [&] { result = bake_visibility(mesh, settings, &progress); });
+  run_with_progress(progress, progress_callback, [&] { result = bake_visibility(mesh, settings, &progress, scene); });
 
   const py::ssize_t h = result.height, w = result.width, n = result.coefficient_count;
   py::dict stats;
@@ -208,7 +210,8 @@ py::dict point_bake(Array<float> positions, Array<float> normals, Array<std::uin
                     Array<float> sample_positions, Array<float> sample_normals, int order, int rays_per_point,
                     std::uint32_t seed, float bias_scale, float noise_tolerance, int threads,
                     const std::string& embree_config,
-                    std::function<void(std::uint64_t, std::uint64_t, const char*)> progress_callback) {
+                    std::function<void(std::uint64_t, std::uint64_t, const char*)> progress_callback,
+                    const PrebuiltScene* scene) {
   Array<float> no_uvs(std::vector<py::ssize_t>{positions.ndim() == 2 ? positions.shape(0) : 0, 2});
   std::fill(no_uvs.mutable_data(), no_uvs.mutable_data() + no_uvs.size(), 0.0f);
   const MeshArrays arrays = check_mesh(positions, normals, no_uvs, indices);
@@ -229,7 +232,8 @@ py::dict point_bake(Array<float> positions, Array<float> normals, Array<std::uin
   BakeProgress progress;
   PointBakeResult result;
   run_with_progress(progress, progress_callback, [&] {
-    result = bake_point_visibility(mesh, sample_positions.data(), sample_normals.data(), count, settings, &progress);
+    result = bake_point_visibility(mesh, sample_positions.data(), sample_normals.data(), count, settings, &progress,
+                                   scene);
   });
   py::dict out;
   out["coefficients"] = to_array(std::move(result.coefficients), {py::ssize_t(count), py::ssize_t(order * order)});
@@ -299,6 +303,20 @@ py::dict indirect(Array<float> positions, Array<float> normals, Array<float> lig
   return out;
 }
 
+std::unique_ptr<PrebuiltScene> prebuilt_scene(Array<float> positions, Array<std::uint32_t> indices,
+                                              const std::string& embree_config) {
+  if (positions.ndim() != 2 || positions.shape(1) != 3)
+    throw py::value_error("PrebuiltScene: positions must have shape (V, 3)");
+  if (indices.ndim() != 2 || indices.shape(1) != 3) throw py::value_error("PrebuiltScene: indices must have shape (T, 3)");
+  TriangleMesh mesh;
+  mesh.positions = positions.data();
+  mesh.indices = indices.data();
+  mesh.vertex_count = std::size_t(positions.shape(0));
+  mesh.triangle_count = std::size_t(indices.shape(0));
+  py::gil_scoped_release release;  // the BVH build (0.7 s at 1M triangles) need not hold other threads
+  return std::make_unique<PrebuiltScene>(mesh, embree_config);
+}
+
 }  // namespace
 
 }  // namespace prt::baker
@@ -307,6 +325,14 @@ PYBIND11_MODULE(_baker, m) {
   using namespace prt::baker;
   m.doc() = "Embree visibility baker (re-exported by prt.baker)";
   m.attr("MAX_THREADS") = prt::raytrace::kMaxThreads;
+  py::class_<PrebuiltScene>(m, "PrebuiltScene",
+                            "An Embree scene built once from positions (V, 3) float32 and indices (T, 3) uint32 (both\n"
+                            "copied), for several bakes of that geometry: pass it as `scene=` to bake_visibility or\n"
+                            "bake_point_visibility with the same positions, indices and embree_config (checked).")
+      .def(py::init(&prebuilt_scene), py::arg("positions"), py::arg("indices"), py::kw_only(),
+           py::arg("embree_config") = "")
+      .def_property_readonly("vertex_count", &PrebuiltScene::vertex_count)
+      .def_property_readonly("triangle_count", &PrebuiltScene::triangle_count);
   m.def("bake_visibility", &bake, py::arg("positions"), py::arg("normals"), py::arg("lightmap_uvs"), py::arg("indices"),
         py::kw_only(), py::arg("lightmap_size"), py::arg("order") = 4, py::arg("rays_per_texel") = 256,
         py::arg("seed") = 0, py::arg("supersamples") = 1, py::arg("bias_scale") = 1.0f, py::arg("push_out") = true,
@@ -314,13 +340,13 @@ PYBIND11_MODULE(_baker, m) {
         py::arg("stitch_seams") = true, py::arg("seam_regularization") = 1e-3f, py::arg("threads") = 0,
         py::arg("embree_config") = "", py::arg("progress") = nullptr, py::arg("seam_solver") = "direct",
         py::arg("triangle_pages") = py::none(), py::arg("page") = 0, py::arg("noise_tolerance") = 0.0f,
-        py::arg("seam_direct_limit") = 8192, py::arg("seam_direct_work") = 2e9,
+        py::arg("seam_direct_limit") = 8192, py::arg("seam_direct_work") = 2e9, py::arg("scene") = nullptr,
         "Bake SH visibility per lightmap texel; returns a dict of arrays and stats (see prt.baker).");
   m.def("bake_point_visibility", &point_bake, py::arg("positions"), py::arg("normals"), py::arg("indices"),
         py::kw_only(), py::arg("sample_positions"), py::arg("sample_normals"), py::arg("order") = 4,
         py::arg("rays_per_point") = 256, py::arg("seed") = 0, py::arg("bias_scale") = 1.0f,
         py::arg("noise_tolerance") = 0.0f, py::arg("threads") = 0, py::arg("embree_config") = "",
-        py::arg("progress") = nullptr,
+        py::arg("progress") = nullptr, py::arg("scene") = nullptr,
         "Visibility at points (a vertex set's vertices): per point the SH projection of binary visibility,\n"
         "traced from the point along its normal against the scene's triangles. Returns coefficients (S, N^2)\n"
         "float32, occlusion_rays and seconds.");

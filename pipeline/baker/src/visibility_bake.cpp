@@ -291,7 +291,8 @@ void place_samples(const Tracer& tracer, const BakeSettings& settings, tbb::task
 
 }  // namespace
 
-BakeResult bake_visibility(const TriangleMesh& mesh, const BakeSettings& settings, BakeProgress* progress) {
+BakeResult bake_visibility(const TriangleMesh& mesh, const BakeSettings& settings, BakeProgress* progress,
+                           const PrebuiltScene* prebuilt) {
   validate(mesh, settings);
   const auto start = std::chrono::steady_clock::now();
   const int width = settings.lightmap_width, height = settings.lightmap_height;
@@ -314,8 +315,8 @@ BakeResult bake_visibility(const TriangleMesh& mesh, const BakeSettings& setting
   stats.degenerate_uv_triangles = raster.degenerate_uv_triangles;
   stats.nan_triangles = raster.nan_triangles;
 
-  const EmbreeDevice device(settings.embree_config);
-  const EmbreeScene scene(device, mesh);
+  const BakeScene scene(mesh, settings.embree_config, prebuilt);
+  const EmbreeDevice& device = scene.device();
   const Tracer tracer{scene.get(), mesh};
   tbb::task_arena arena(arena_concurrency(settings.threads));
 
@@ -385,7 +386,8 @@ BakeResult bake_visibility(const TriangleMesh& mesh, const BakeSettings& setting
 }
 
 PointBakeResult bake_point_visibility(const TriangleMesh& mesh, const float* positions, const float* normals,
-                                      std::size_t count, const BakeSettings& settings, BakeProgress* progress) {
+                                      std::size_t count, const BakeSettings& settings, BakeProgress* progress,
+                                      const PrebuiltScene* prebuilt) {
   auto require = [](bool ok, const std::string& message) {
     if (!ok) throw std::invalid_argument("point bake: " + message);
   };
@@ -422,8 +424,8 @@ PointBakeResult bake_point_visibility(const TriangleMesh& mesh, const float* pos
   PointBakeResult result;
   result.coefficient_count = coefficients;
   result.coefficients.assign(count * std::size_t(coefficients), 0.0f);
-  const EmbreeDevice device(settings.embree_config);
-  const EmbreeScene scene(device, mesh);
+  const BakeScene scene(mesh, settings.embree_config, prebuilt);
+  const EmbreeDevice& device = scene.device();
   const Tracer tracer{scene.get(), mesh};
   tbb::task_arena arena(arena_concurrency(settings.threads));
   const ShEvaluator<float> evaluate = sh_evaluator<float>(settings.visibility_order);

@@ -590,7 +590,7 @@ def _bake_stage(manifest: Manifest, cache: StageCache, unwrapped: UnwrappedMesh,
     occludes)."""
     from tqdm import tqdm
 
-    from .distributed import bake_page
+    from .distributed import bake_page, prebuilt_scene
 
     samples = manifest.indirect_bounces > 0 and pages is None and unwrapped.pages == 1
     key = cache.key("bake", {"unwrap": unwrapped.key, "order": manifest.visibility_order,
@@ -649,6 +649,7 @@ def _bake_stage(manifest: Manifest, cache: StageCache, unwrapped: UnwrappedMesh,
             bake_pages(scheduler, scene, settings, wanted, arrived, cancel=cancel, samples=samples)
         return _stored_bake(cache, key, gathered.merged())
     gathered = _PageResults(pages, cache, key)
+    prebuilt = None  # with several pages, the Embree scene every page traces, built once
     with tqdm(total=2 * width * height * pages, unit="texel", unit_scale=True, desc="bake", disable=quiet,
               leave=False) as bar:
         for page in range(pages):
@@ -663,7 +664,10 @@ def _bake_stage(manifest: Manifest, cache: StageCache, unwrapped: UnwrappedMesh,
                 bar.update(2 * width * height * (page + 1) - bar.n)
                 gathered.add(page, stored, stored=True)
                 continue
-            gathered.add(page, bake_page(scene, settings, page, progress, samples))  # a Dask worker's call, here
+            if prebuilt is None and pages > 1:
+                prebuilt = prebuilt_scene(scene, settings)
+            # a Dask worker's call, here
+            gathered.add(page, bake_page(scene, settings, page, progress, samples, prebuilt=prebuilt))
     return _stored_bake(cache, key, gathered.merged())
 
 

@@ -26,9 +26,11 @@
 
 #include "prt_raytrace/albedo.h"
 #include "prt_raytrace/mesh.h"
+#include "prt_raytrace/prebuilt_scene.h"
 
 namespace prt::baker {
 
+using raytrace::PrebuiltScene;
 using raytrace::SceneAlbedo;
 using raytrace::TriangleMesh;
 
@@ -112,7 +114,11 @@ struct BakeProgress {
 };
 
 // Throws std::invalid_argument for bad input, std::runtime_error for Embree errors.
-BakeResult bake_visibility(const TriangleMesh& mesh, const BakeSettings& settings, BakeProgress* progress = nullptr);
+// `prebuilt`: the scene to trace, built once for several bakes of this mesh (a paged
+// lightmap's pages); it must have been built from the mesh's positions and indices and
+// settings.embree_config (std::invalid_argument otherwise). The bits do not depend on it.
+BakeResult bake_visibility(const TriangleMesh& mesh, const BakeSettings& settings, BakeProgress* progress = nullptr,
+                           const PrebuiltScene* prebuilt = nullptr);
 
 // Visibility at given points, for a vertex representation set (format 1.5: raw visibility a
 // vertex, interpolated across each triangle): at point p with normal n, the SH projection of
@@ -123,6 +129,7 @@ BakeResult bake_visibility(const TriangleMesh& mesh, const BakeSettings& setting
 // embree_config. No placement or classification: a point has no texel footprint to push out
 // of geometry and no neighbours to dilate from. The mesh needs no lightmap UVs. Progress:
 // points done (phase 3), then phase 5. Same inputs give the same bits for any thread count.
+// `prebuilt` as for bake_visibility.
 struct PointBakeResult {
   int coefficient_count = 0;
   std::vector<float> coefficients;  // count x N^2
@@ -130,7 +137,8 @@ struct PointBakeResult {
   double seconds = 0;
 };
 PointBakeResult bake_point_visibility(const TriangleMesh& mesh, const float* positions, const float* normals,
-                                      std::size_t count, const BakeSettings& settings, BakeProgress* progress = nullptr);
+                                      std::size_t count, const BakeSettings& settings, BakeProgress* progress = nullptr,
+                                      const PrebuiltScene* prebuilt = nullptr);
 
 // Raw throughput reference for the benchmark: the same rays as the occlusion pass
 // (same samples, directions, offsets and tiles, in the same 16-wide rtcOccluded16
