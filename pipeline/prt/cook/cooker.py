@@ -646,7 +646,8 @@ def _bake_stage(manifest: Manifest, cache: StageCache, unwrapped: UnwrappedMesh,
                 gathered.add(page, result)  # to the cache now: the client holds one page at a time
                 bar.update(1)
 
-            bake_pages(scheduler, scene, settings, wanted, arrived, cancel=cancel, samples=samples)
+            if wanted:  # (every page cached: no cluster to start)
+                bake_pages(scheduler, scene, settings, wanted, arrived, cancel=cancel, samples=samples)
         return _stored_bake(cache, key, gathered.merged())
     gathered = _PageResults(pages, cache, key)
     prebuilt = None  # with several pages, the Embree scene every page traces, built once
