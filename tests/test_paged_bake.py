@@ -201,3 +201,26 @@ def test_the_memory_check_counts_one_page_at_a_time(tmp_path, monkeypatch):
     monkeypatch.setattr(cooker, "available_memory", lambda: int(one_page))
     with pytest.raises(CookError, match=r"scene.toml: a \d+-page 64x64 lightmap at order 3 needs about"):
         cook(manifest, tmp_path / "refused.prtb", cache_dir=tmp_path / "cache-refused")
+
+
+def test_a_converted_paged_array_is_streamed_a_layer_at_a_time():
+    """The writer reads a PagedArray converted with astype as its unconverted pages and
+    converts each layer as it writes it (the whole converted page is never made): the bytes
+    of the whole array converted and laid out at once, and a float32 value beyond float16's
+    range refused as infinite."""
+    from prt.bundle.writer import _StreamedChunk, to_layers
+
+    rng = np.random.default_rng(2)
+    pages = rng.standard_normal((3, 5, 7, 9)).astype(np.float32)  # three layers, the last one padded
+    converted = PagedArray(3, pages.shape[1:], np.float32, lambda number: pages[number]).astype(np.float16)
+
+    def whole_page(number):
+        raise AssertionError("a converted page made whole")
+
+    converted._load = whole_page
+    chunk = _StreamedChunk("raw visibility", [converted], np.float16)
+    streamed = b"".join(bytes(piece) for piece in chunk.pieces(checked=True))
+    assert streamed == to_layers(pages.astype(np.float16)).tobytes() and len(streamed) == len(chunk)
+    pages[2, 1, 1, 8] = 1e6
+    with pytest.raises(BundleError, match="page 2 contains NaN or infinite values"):
+        chunk.crc()

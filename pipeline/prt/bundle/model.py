@@ -23,6 +23,7 @@ class PagedArray:
 
     def __init__(self, pages: int, page_shape: tuple, dtype, load):
         self.pages, self.page_shape, self.dtype, self._load = int(pages), tuple(page_shape), np.dtype(dtype), load
+        self.converted_from = None  # set by astype: the pages before conversion (which the writer converts by layers)
 
     @property
     def shape(self) -> tuple:
@@ -49,7 +50,9 @@ class PagedArray:
         dtype = np.dtype(dtype)
         if dtype == self.dtype:
             return self
-        return self.map(lambda values: values.astype(dtype), self.page_shape, dtype)
+        converted = self.map(lambda values: values.astype(dtype), self.page_shape, dtype)
+        converted.converted_from = self
+        return converted
 
     def __array__(self, dtype=None, copy=None):
         whole = np.empty(self.shape, self.dtype)

@@ -379,10 +379,13 @@ def build_chunks(bundle: Bundle) -> list[tuple[bytes, int, int, int, bytes]]:
 
 class _StreamedChunk:
     """A chunk's data made as it is read, from parts that are arrays or PagedArrays (a paged
-    lightmap's visibility), in order, a page at a time: its length is known up front, and
-    its CRC is taken by a pass of its own (crc) or on the way as EncodedBundle.write puts
-    the pages in a file; either pass refuses NaN and infinite values, page by page. A
-    page's layers are the only copy of a PagedArray's values in memory at a time."""
+    lightmap's visibility), in order, a page at a time and within a page a layer of four
+    coefficients at a time: its length is known up front, and its CRC is taken by a pass of
+    its own (crc) or on the way as EncodedBundle.write puts the pieces in a file; either pass
+    refuses NaN and infinite values. A PagedArray converted with astype is read as its
+    unconverted pages, each layer converted as it is written, so one page as baked and one
+    layer as stored are what a page costs in memory (not the page again converted, and again
+    in layers)."""
 
     def __init__(self, name: str, parts: list, dtype):
         self.name, self.parts, self.dtype = name, parts, np.dtype(dtype)
@@ -393,19 +396,31 @@ class _StreamedChunk:
         return self.nbytes
 
     def _pages(self):
+        """(where, one page's values (H, W, C)), in the chunk's order (to_layers': page-major)."""
         for part in self.parts:
             if isinstance(part, PagedArray):
+                source = part if part.converted_from is None else part.converted_from
                 for number in range(part.pages):
-                    yield f"page {number}", part.page(number)
+                    yield f"page {number}", source.page(number)
+            elif part.ndim == 4:
+                for number, values in enumerate(part):
+                    yield f"page {number}", values
             else:
                 yield "", part
 
     def pieces(self, checked: bool = False):
-        """The data, a page's layers at a time; `checked`: refusing NaN and infinite values."""
+        """The data, a layer of a page at a time (H x W x 4 values in the chunk's precision, the
+        last layer zero padded); `checked`: refusing NaN and infinite values (after conversion:
+        a float32 value beyond float16's range is infinite in the chunk)."""
         for where, values in self._pages():
-            if checked:
-                _require(bool(np.isfinite(values).all()), f"{self.name} {where} contains NaN or infinite values")
-            yield _little_endian_bytes(to_layers(values))
+            for layer in range(fmt.layer_count(values.shape[-1])):
+                group = values[..., 4 * layer:4 * layer + 4]
+                piece = np.zeros((*values.shape[:-1], 4), self.dtype)
+                with np.errstate(over="ignore"):  # beyond the chunk's range: infinite, refused below
+                    piece[..., :group.shape[-1]] = group
+                if checked:
+                    _require(bool(np.isfinite(piece).all()), f"{self.name} {where} contains NaN or infinite values")
+                yield _little_endian_bytes(piece)
 
     def crc(self) -> int:
         crc = 0
