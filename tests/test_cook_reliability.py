@@ -10,7 +10,8 @@
 5. `-o` naming an input or something that is not a regular file is refused untouched;
 6. malformed meshes, glTFs, images and symlink loops are clean errors;
 7. write errors name the file being written; a killed cook's temporary files are removed;
-8. the memory estimate reads cgroup limits and counts the textures;
+8. the memory estimate reads cgroup limits, counts the textures and bounds what a bake
+   really adds (measured in a fresh process);
 9. SIGINT and SIGTERM stop a cook with status 130 / 143, leaving nothing behind.
 Every bad input is one line `prt-cook: <file>: <problem>`, exit status 1."""
 
@@ -528,6 +529,39 @@ def test_no_cgroup_limit_leaves_meminfo(tmp_path, monkeypatch):
     _point_at(monkeypatch, tmp_path, {"memory.max": "max", "memory.current": "123"}, "0::/\n", available_kib=5 << 20)
     assert cooker.cgroup_available_memory() is None
     assert cooker.available_memory() == 5 * GIB
+
+
+BAKE_MEMORY = """
+import resource, sys
+import numpy as np
+from prt.baker import bake_visibility
+side, order, supersamples = (int(a) for a in sys.argv[1:])
+steps = 32  # a rippled grid over the whole page: every texel covered
+x, z = np.meshgrid(np.linspace(-8, 8, steps + 1), np.linspace(-8, 8, steps + 1))
+positions = np.stack([x, 0.3 * np.sin(x) * np.cos(z), z], -1).reshape(-1, 3).astype(np.float32)
+uvs = (np.stack([x, z], -1).reshape(-1, 2) / 16 + 0.5).astype(np.float32) * 0.98 + 0.01
+i = (np.arange(steps)[:, None] * (steps + 1) + np.arange(steps)[None, :]).reshape(-1)
+faces = np.stack([i, i + steps + 1, i + 1, i + 1, i + steps + 1, i + steps + 2], -1).reshape(-1, 3).astype(np.uint32)
+normals = np.tile(np.float32([0, 1, 0]), (len(positions), 1))
+# the resident size now (not the high-water mark, which the imports may have raised)
+before = next(int(line.split()[1]) for line in open("/proc/self/status") if line.startswith("VmRSS:"))
+bake_visibility(positions, normals, uvs, faces, lightmap_size=(side, side), order=order, rays_per_texel=4,
+                classification_rays=4, supersamples=supersamples)
+print((resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - before) * 1024)
+"""
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("order, supersamples", [(2, 1), (8, 1), (6, 2)])
+def test_the_bake_memory_estimate_bounds_a_bake(order, supersamples):
+    """What a 1024² bake adds to a fresh process's resident size at its peak (ru_maxrss
+    after it, against VmRSS before it) stays below the estimate the cooker checks against
+    the available memory, and above a third of it (the estimate is not a guess so loose
+    that it refuses cooks that fit)."""
+    added = int(subprocess.run([sys.executable, "-c", BAKE_MEMORY, "1024", str(order), str(supersamples)],
+                               capture_output=True, text=True, check=True, timeout=120).stdout)
+    estimate = cooker.estimated_bake_bytes(1024, 1024, order, supersamples)
+    assert estimate / 3 < added <= estimate
 
 
 def test_textures_count_in_the_memory_estimate(tmp_path, monkeypatch):

@@ -223,16 +223,23 @@ def available_memory() -> int:
     return min(candidates) if candidates else 8 << 30
 
 
+# A triangle's share of a cook's peak beside the lightmap: the mesh as imported and as
+# unwrapped (float64), the bake's float32 copy and Embree's scene, a second scene with a
+# vertex set. The generated 1M-triangle level (docs/cooker.md, Memory) needs about 870 bytes.
+TRIANGLE_BYTES = 1024
+
+
 def estimated_bake_bytes(width: int, height: int, order: int, supersamples: int, pages: int = 1,
-                         components: int = 0) -> int:
-    """Peak memory of a bake of `pages` pages of width x height: one page's coefficients (C++
-    and NumPy copies, PCA in float64), samples, masks and debug arrays. Pages are baked and
-    read back one at a time (each goes to the stage cache as its bake ends), so the other
-    pages count only for what is held for every page: validity (a byte a texel) and PCA
-    weights (`components` float16 a texel)."""
+                         components: int = 0, triangles: int = 0) -> int:
+    """Peak memory of a bake of `pages` pages of width x height over `triangles` triangles.
+    One page's bake adds about 4 N² + 45 s² + 25 bytes a texel with s x s sub-samples
+    (measured: docs/cooker.md, Memory); the estimate allows the coefficients twice over,
+    8 N² + 64 s² + 64. Pages are baked and read back one at a time (each goes to the
+    stage cache as its bake ends), so the other pages count only for what is held for every
+    page: validity (a byte a texel) and PCA weights (`components` float16 a texel)."""
     texels = width * height
-    page = texels * (order * order * (4 + 4 + 8 + 8) + supersamples * supersamples * 64 + 64)
-    return page + (pages - 1) * texels * (1 + 2 * components)
+    page = texels * (8 * order * order + 64 * supersamples * supersamples + 64)
+    return page + (pages - 1) * texels * (1 + 2 * components) + triangles * TRIANGLE_BYTES
 
 
 @dataclass(frozen=True)
@@ -429,11 +436,13 @@ def estimated_texture_bytes(manifest: Manifest, plan: ScenePlan | None = None) -
     return sum(texture_bytes(source) for source, _ in _texture_list(materials, shared_from)[0])
 
 
-def _check_memory(width, height, manifest: Manifest, where: str, textures: int = 0, pages: int = 1):
-    """The bake (when width x height > 0; `pages` pages of that size) and the textures,
-    which are built while the baked visibility is still held, against the available memory."""
+def _check_memory(width, height, manifest: Manifest, where: str, textures: int = 0, pages: int = 1,
+                  triangles: int = 0):
+    """The bake (when width x height > 0; `pages` pages of that size, over `triangles`) and
+    the textures, which are built while the baked visibility is still held, against the
+    available memory."""
     bake = estimated_bake_bytes(width, height, manifest.visibility_order, manifest.baker.get("supersamples", 1),
-                                pages, manifest.pca_components)
+                                pages, manifest.pca_components, triangles) if width * height else 0
     needed = bake + textures
     available = available_memory()
     if needed > 0.8 * available:
@@ -468,7 +477,7 @@ def _unwrap_stage(manifest: Manifest, cache: StageCache, imported: ImportedMesh,
             side = int(np.sqrt(area / 0.5) * manifest.texels_per_metre) + 1  # xatlas packs ~50% or better
             page_side = min(side, manifest.max_page_size)
             _check_memory(page_side, page_side, manifest, str(manifest.path), textures,
-                          pages=-(-side * side // (page_side * page_side)))
+                          pages=-(-side * side // (page_side * page_side)), triangles=len(indices))
         with tqdm(total=len(indices), unit="tri", desc="unwrap", disable=quiet, leave=False) as bar:
             def chart_cache(vertices, triangles, texels_per_unit, max_chart_texels, compute):
                 chart_key = cache.key("charts", {
@@ -621,7 +630,8 @@ def _bake_stage(manifest: Manifest, cache: StageCache, unwrapped: UnwrappedMesh,
     width, height = unwrapped.resolution
     paged = unwrapped.pages > 1
     pages = unwrapped.pages if pages is None else pages
-    _check_memory(width, height, manifest, str(manifest.path), textures, pages=pages)
+    _check_memory(width, height, manifest, str(manifest.path), textures, pages=pages,
+                  triangles=len(unwrapped.indices))
     scene = {"positions": unwrapped.positions.astype(np.float32), "normals": unwrapped.normals.astype(np.float32),
              "uv1": unwrapped.uv1.astype(np.float32), "indices": unwrapped.indices.astype(np.uint32),
              "triangle_pages": unwrapped.page[unwrapped.indices[:, 0]].astype(np.uint32) if paged else None}
