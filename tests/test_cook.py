@@ -207,7 +207,10 @@ BAD_INPUTS = {
     "index out of range": (f'{MATERIAL}[[meshes]]\nfile = "bad_index.glb"\n', "out of range"),
     "all degenerate": (f'{MATERIAL}[[meshes]]\nfile = "flat.obj"\n', "every triangle is degenerate"),
     "lightmap too large": (f'{MATERIAL}[lightmap]\ntexels_per_metre = 4000\n[visibility]\norder = 8\n'
-                           '[[meshes]]\nprimitive = "plane"\nsize = [20.0, 20.0]\n', "GiB available"),
+                           '[[meshes]]\nprimitive = "plane"\nsize = [20.0, 20.0]\n', "lower lightmap.texels_per_metre"),
+    "more pages than a bundle holds": (f'{MATERIAL}[lightmap]\ntexels_per_metre = 150\nmax_page_size = 64\n'
+                                       '[visibility]\norder = 2\n[[meshes]]\nprimitive = "plane"\n'
+                                       'size = [20.0, 20.0]\n', "pages of 64x64, more than a bundle's 2,048"),
     "lightmap_scale zero": (f'{MATERIAL}[[meshes]]\nprimitive = "plane"\nlightmap_scale = 0\n',
                             "meshes[0].lightmap_scale: 0 is outside 0.01..100.0"),
     "page size with a resolution": (f'{MATERIAL}[lightmap]\nresolution = [64, 64]\nmax_page_size = 512\n'

@@ -564,6 +564,18 @@ def test_the_bake_memory_estimate_bounds_a_bake(order, supersamples):
     assert estimate / 3 < added <= estimate
 
 
+def test_a_bake_the_cache_disk_cannot_hold_is_refused(tmp_path, monkeypatch):
+    """The bake's stage-cache entries (float32 coefficients and validity, page by page) are
+    checked against the free space of the cache's disk before anything is baked."""
+    manifest = write_manifest(tmp_path, SMALL + PLANE)
+    usage = shutil.disk_usage(tmp_path)
+    monkeypatch.setattr(cooker.shutil, "disk_usage", lambda path: usage._replace(free=1000))
+    with pytest.raises(CookError, match=r"scene.toml: the bake's stage-cache entries need about .* GiB, more than "
+                                        r"the 0\.0 GiB free in .*; lower lightmap"):
+        cook(manifest, tmp_path / "out.prtb", cache_dir=tmp_path / "cache")
+    assert not (tmp_path / "out.prtb").exists()
+
+
 def test_textures_count_in_the_memory_estimate(tmp_path, monkeypatch):
     png_header(tmp_path / "huge.png", 8192, 4096)  # only the header is read
     body = SMALL.replace('name = "m"\n', 'name = "m"\nalbedo_texture = "huge.png"\n'

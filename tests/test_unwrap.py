@@ -169,6 +169,48 @@ def test_the_density_search_does_not_depend_on_the_cores(tight):
     assert results[0].uv1.max() <= 1.0 and results[0].utilisation == results[1].utilisation
 
 
+def test_the_search_says_what_the_brute_force_gained():
+    """After the fast search, the brute-force packings report their time and the density
+    they reached over the fast placement's best: more for 300 scattered quads at 128² (they
+    fit 6% denser), nothing for one quad at 64² (the fast placement already fills what the
+    page allows), and no brute force at all with packing = "fast"."""
+    def searched(mesh, side, tight=True):
+        positions, normals, faces = mesh
+        return unwrap.lightmap_uvs(positions, normals, faces, None, uv_source="unwrap", density=None,
+                                   resolution=(side, side), padding=1, where="test", tight=tight)
+
+    scattered, single = scattered_quads(300), scattered_quads(1)
+    gained = searched(scattered, 128)
+    assert gained.brute_force_seconds > 0 and gained.brute_force_gain > 1.02
+    nothing = searched(single, 64)
+    assert nothing.brute_force_seconds > 0 and nothing.brute_force_gain == 1.0
+    fast = searched(scattered, 128, tight=False)
+    assert (fast.brute_force_seconds, fast.brute_force_gain) == (0.0, 1.0)
+
+
+def test_a_cook_says_when_the_brute_force_fitted_nothing_more(tmp_path):
+    """The cook summary names the brute-force packing's time when it fitted nothing more than
+    the fast placement (packing = "fast" would give the same lightmap), only in the cook that
+    unwrapped, and not with packing = "fast" or where the brute force gained."""
+    from prt.bundle import read_bundle
+    from prt.cook import cook
+
+    scene = ('[lightmap]\nresolution = [64, 64]\n{packing}[visibility]\norder = 2\nrays_per_texel = 8\n'
+             '[[materials]]\nname = "m"\n[[meshes]]\nprimitive = "plane"\nsize = [2.0, 2.0]\n')
+    hint = 'lightmap.packing = "fast" gives this lightmap without it'
+    manifest = tmp_path / "plane.toml"
+    manifest.write_text(scene.format(packing=""))
+    first = cook(manifest, tmp_path / "plane.prtb", cache_dir=tmp_path / "cache")
+    assert first.brute_force_unused_seconds > 0 and hint in first.line()
+    again = cook(manifest, tmp_path / "again.prtb", cache_dir=tmp_path / "cache")  # the unwrap from the cache
+    assert again.brute_force_unused_seconds == 0 and hint not in again.line()
+    manifest.write_text(scene.format(packing='packing = "fast"\n'))
+    fast = cook(manifest, tmp_path / "fast.prtb", cache_dir=tmp_path / "cache")
+    assert hint not in fast.line()
+    # and its lightmap is the tight cook's
+    assert read_bundle(tmp_path / "fast.prtb").uv1.tobytes() == read_bundle(tmp_path / "plane.prtb").uv1.tobytes()
+
+
 def test_a_chart_that_xatlas_shrinks_does_not_fit():
     """xatlas scales a chart larger than the page down until it fits, so a packing into the
     page can look like a fit at any density: the search takes it for one only where the

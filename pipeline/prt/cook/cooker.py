@@ -9,6 +9,7 @@ import dataclasses
 import hashlib
 import os
 import resource
+import shutil
 import stat
 import time
 import warnings
@@ -60,6 +61,9 @@ class CookSummary:
     representation_sets: list | None = None  # representation = "per_mesh": each set's META record (mesh_sets.py)
     set_rays: int = 0  # rays the sets' own bakes (and a vertex set's) traced (included in rays_traced)
     raw_order_6_bytes: int = 0  # the reference lightmap's visibility at raw order 6, to compare the sets with
+    # seconds this cook's unwrap spent on brute-force packings that fitted nothing more than the
+    # fast placement (packing = "fast" gives the same lightmap without them); 0 when they gained
+    brute_force_unused_seconds: float = 0.0
 
     @property
     def utilisation(self) -> float:
@@ -111,6 +115,9 @@ class CookSummary:
             traced, most = self.adaptive_rays
             chosen += (f", adaptive rays: {traced / max(self.texels, 1):.0f} per texel on average, "
                        f"{100 * (1 - traced / max(most, 1)):.0f}% fewer than {most // max(self.texels, 1)} each")
+        if self.brute_force_unused_seconds:
+            chosen += (f"; the brute-force packing ({self.brute_force_unused_seconds:.1f} s) fitted nothing more "
+                       'than the fast one: lightmap.packing = "fast" gives this lightmap without it')
         return (f"{self.output}: {self.lightmap[0]}x{self.lightmap[1]} lightmap{pages}, {self.texels:,} texels "
                 f"({100 * self.utilisation:.0f}% of the lightmap{per_page}), {invalid:.1f}% invalid{chosen}, {rate}, "
                 f"{self.bundle_bytes:,} bytes, "
@@ -282,6 +289,8 @@ class UnwrappedMesh:
     uv_source: str  # where uv1 came from (docs/cooker.md)
     page: np.ndarray  # (V,) lightmap page of each vertex
     triangle_entry: np.ndarray  # (T,) manifest mesh entry of each (material-sorted) triangle
+    # a fixed resolution's brute-force packings: (seconds, density reached over the fast placement's best)
+    brute_force: tuple = (0.0, 1.0)
 
     @property
     def pages(self) -> int:
@@ -436,6 +445,26 @@ def estimated_texture_bytes(manifest: Manifest, plan: ScenePlan | None = None) -
     return sum(texture_bytes(source) for source, _ in _texture_list(materials, shared_from)[0])
 
 
+def _check_pages_and_disk(width: int, height: int, pages: int, manifest: Manifest, cache: StageCache, where: str):
+    """A lightmap of `pages` pages of width x height against the bundle's page limit, and its
+    bake's stage-cache entries (float32 coefficients and validity, page by page) against the
+    free space of the cache's disk: both refused before anything is baked."""
+    from ..bundle import format as bundle_format
+
+    if pages > bundle_format.MAX_LIGHTMAP_PAGES:
+        raise CookError(f"{where}: the lightmap needs about {pages:,} pages of {width}x{height}, more than a "
+                        f"bundle's {bundle_format.MAX_LIGHTMAP_PAGES:,}; lower lightmap.texels_per_metre")
+    needed = pages * width * height * (4 * manifest.visibility_order ** 2 + 1)
+    folder = cache.directory
+    while not folder.exists() and folder != folder.parent:
+        folder = folder.parent
+    free = shutil.disk_usage(folder).free
+    if needed > free:
+        raise CookError(f"{where}: the bake's stage-cache entries need about {needed / 2**30:.1f} GiB, more than "
+                        f"the {free / 2**30:.1f} GiB free in {folder}; lower lightmap.texels_per_metre or "
+                        "lightmap.resolution, or give --cache-dir on a larger disk")
+
+
 def _check_memory(width, height, manifest: Manifest, where: str, textures: int = 0, pages: int = 1,
                   triangles: int = 0):
     """The bake (when width x height > 0; `pages` pages of that size, over `triangles`) and
@@ -476,6 +505,10 @@ def _unwrap_stage(manifest: Manifest, cache: StageCache, imported: ImportedMesh,
             area = 0.5 * np.linalg.norm(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), axis=1).sum()
             side = int(np.sqrt(area / 0.5) * manifest.texels_per_metre) + 1  # xatlas packs ~50% or better
             page_side = min(side, manifest.max_page_size)
+            # the pages and the cache's bytes are refused only when even a full packing needs them,
+            # the memory when a packing of half the page might (running out of it is not a clean error)
+            least_pages = max(1, -(-int(area * manifest.texels_per_metre ** 2) // (page_side * page_side)))
+            _check_pages_and_disk(page_side, page_side, least_pages, manifest, cache, str(manifest.path))
             _check_memory(page_side, page_side, manifest, str(manifest.path), textures,
                           pages=-(-side * side // (page_side * page_side)), triangles=len(indices))
         with tqdm(total=len(indices), unit="tri", desc="unwrap", disable=quiet, leave=False) as bar:
@@ -507,7 +540,8 @@ def _unwrap_stage(manifest: Manifest, cache: StageCache, imported: ImportedMesh,
             bar.update(len(indices) - bar.n)
         pages = unwrapped.page if unwrapped.page is not None else np.zeros(len(unwrapped.uv1), np.int64)
         data = {"vertex_map": unwrapped.vertex_map, "indices": unwrapped.indices, "uv1": unwrapped.uv1,
-                "page": pages, "resolution": np.array(unwrapped.resolution), "source": np.array(unwrapped.source)}
+                "page": pages, "resolution": np.array(unwrapped.resolution), "source": np.array(unwrapped.source),
+                "brute_force": np.array([unwrapped.brute_force_seconds, unwrapped.brute_force_gain])}
         cache.store("unwrap", key, data)
     vertex_map = data["vertex_map"]
     order = np.argsort(imported.material, kind="stable")
@@ -515,7 +549,8 @@ def _unwrap_stage(manifest: Manifest, cache: StageCache, imported: ImportedMesh,
                          tangents=imported.tangents[vertex_map], uv0=imported.uv0[vertex_map], uv1=data["uv1"],
                          indices=data["indices"][order], triangle_material=imported.material[order],
                          resolution=tuple(int(v) for v in data["resolution"]), uv_source=str(data["source"]),
-                         page=data["page"], triangle_entry=imported.entry[order])
+                         page=data["page"], triangle_entry=imported.entry[order],
+                         brute_force=tuple(float(v) for v in data.get("brute_force", (0.0, 1.0))))
 
 
 BAKE_STATS = ("covered_texels", "valid_texels", "invalid_texels", "unfilled_texels", "samples", "pushed_samples",
@@ -630,6 +665,7 @@ def _bake_stage(manifest: Manifest, cache: StageCache, unwrapped: UnwrappedMesh,
     width, height = unwrapped.resolution
     paged = unwrapped.pages > 1
     pages = unwrapped.pages if pages is None else pages
+    _check_pages_and_disk(width, height, pages, manifest, cache, str(manifest.path))
     _check_memory(width, height, manifest, str(manifest.path), textures, pages=pages,
                   triangles=len(unwrapped.indices))
     scene = {"positions": unwrapped.positions.astype(np.float32), "normals": unwrapped.normals.astype(np.float32),
@@ -1342,7 +1378,9 @@ def cook(manifest_path, output, *, jobs: int = 0, force: bool = False, quiet: bo
                           if manifest.rays_auto else None,
                           rays_traced=0 if not baked.rays_per_second else sum(
                               int(baked.stats.get(kind, 0)) for kind in
-                              ("occlusion_rays", "classification_rays", "placement_rays")))
+                              ("occlusion_rays", "classification_rays", "placement_rays")),
+                          brute_force_unused_seconds=unwrapped.brute_force[0]
+                          if "unwrap" in cache.misses and unwrapped.brute_force[1] <= 1.0 else 0.0)
     if cooked_sets is not None:
         summary.representation_sets = [dict(item) for item in bundle.metadata["representation_sets"]]
         summary.set_rays = cooked_sets.rays_traced

@@ -28,6 +28,7 @@ the xatlas wheel can hang for ever when an atlas is destroyed."""
 from __future__ import annotations
 
 import math
+import time
 import warnings
 from dataclasses import dataclass, field
 
@@ -56,6 +57,10 @@ class Unwrapped:
     utilisation: list = field(default_factory=list)  # per page: chart texels / page texels (xatlas)
     # < 1: an atlas that overflowed a fixed resolution, scaled down to fit: its gutters shrank by this
     gutter_scale: float = 1.0
+    # a fixed resolution's search (_fit_density): the seconds its brute-force packings took and the
+    # density they reached over the fast placement's best (1.0: they fitted nothing more)
+    brute_force_seconds: float = 0.0
+    brute_force_gain: float = 1.0
 
     @property
     def pages(self) -> int:
@@ -638,9 +643,10 @@ def _fit_density(meshes: list[Charts], density: float, padding: int, tight: bool
     110k-triangle 2CylinderEngine fits 0.134 texels a unit at 512² and 0.933 at 2048² with
     the fast placement, and the brute force fitted neither 0.136 nor 0.95 (a few small
     charts left over each time), so it then keeps the fast packing. A round's densities pack
-    at once in `workers` xatlas children (xatlas packs on one thread)."""
+    at once in `workers` xatlas children (xatlas packs on one thread). Returns (the packing,
+    the brute force's seconds, the density it reached over the fast placement's best)."""
     if sum(mesh.charts for mesh in meshes) * (1 + padding) ** 2 > fit[0] * fit[1]:
-        return None  # however low the density, every chart takes a texel and its padding
+        return None, 0.0, 1.0  # however low the density, every chart takes a texel and its padding
 
     layout_area = sum(uv_area(mesh.layout, mesh.indices) for mesh in meshes if len(mesh.indices))
 
@@ -683,7 +689,8 @@ def _fit_density(meshes: list[Charts], density: float, padding: int, tight: bool
         if low is None or high is None:
             step = min(step * step, FIT_MAX_STEP)
     if low is None or not tight:
-        return best
+        return best, 0.0, 1.0
+    reached, started = low, time.perf_counter()  # the highest density that fitted, fast or brute force
     density = high if high is not None else low * FIT_STEP
     candidates = [density, density * math.sqrt(FIT_STEP)]
     for _ in range(TIGHT_ROUNDS):
@@ -692,6 +699,7 @@ def _fit_density(meshes: list[Charts], density: float, padding: int, tight: bool
         if not fitted:
             break
         density, best = fitted[-1]
+        reached = density
         if fitted[-1][0] != candidates[-1]:
             break  # the higher one did not fit: the page is about full
         used_width, used_height, _ = best[1]
@@ -699,7 +707,7 @@ def _fit_density(meshes: list[Charts], density: float, padding: int, tight: bool
         if step < TIGHT_LEAST_GAIN:
             break
         candidates = [density * math.sqrt(step), density * step]
-    return best
+    return best, time.perf_counter() - started, reached / low
 
 
 def planar_chart_texels(max_page_size: int = 0, fit: tuple[int, int] | None = None) -> float:
@@ -743,7 +751,8 @@ def xatlas_unwrap(positions, normals, indices, density: float, padding: int, *, 
         meshes.append(Charts(charts.vertex_map, charts.indices, charts.layout * scales[number], charts.charts))
         vertex_sets.append(used)
         triangle_sets.append(triangles)
-    fitted = _fit_density(meshes, density, padding, tight, fit, workers) if fit is not None else None
+    fitted, brute_force_seconds, brute_force_gain = (_fit_density(meshes, density, padding, tight, fit, workers)
+                                                     if fit is not None else (None, 0.0, 1.0))
     if fitted is not None:
         packed, (width, height, utilisation) = fitted
     else:  # no fixed resolution, or none of the densities tried fits it: the atlas as large as it needs
@@ -761,7 +770,8 @@ def xatlas_unwrap(positions, normals, indices, density: float, padding: int, *, 
         offset += len(vertex_map)
     page = np.concatenate(page_parts)
     return Unwrapped(np.concatenate(vertex_maps), new_indices, np.concatenate(uv_parts), (width, height), "xatlas",
-                     sum(mesh.charts for mesh in meshes), page if page.max(initial=0) > 0 else None, utilisation)
+                     sum(mesh.charts for mesh in meshes), page if page.max(initial=0) > 0 else None, utilisation,
+                     brute_force_seconds=brute_force_seconds, brute_force_gain=brute_force_gain)
 
 
 def density_for_resolution(positions, indices, resolution: tuple[int, int], entries=None, scales=None) -> float:
