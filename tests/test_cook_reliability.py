@@ -532,7 +532,7 @@ def test_no_cgroup_limit_leaves_meminfo(tmp_path, monkeypatch):
 
 
 BAKE_MEMORY = """
-import resource, sys
+import sys
 import numpy as np
 from prt.baker import bake_visibility
 side, order, supersamples = (int(a) for a in sys.argv[1:])
@@ -543,25 +543,32 @@ uvs = (np.stack([x, z], -1).reshape(-1, 2) / 16 + 0.5).astype(np.float32) * 0.98
 i = (np.arange(steps)[:, None] * (steps + 1) + np.arange(steps)[None, :]).reshape(-1)
 faces = np.stack([i, i + steps + 1, i + 1, i + 1, i + steps + 1, i + steps + 2], -1).reshape(-1, 3).astype(np.uint32)
 normals = np.tile(np.float32([0, 1, 0]), (len(positions), 1))
-# the resident size now (not the high-water mark, which the imports may have raised)
-before = next(int(line.split()[1]) for line in open("/proc/self/status") if line.startswith("VmRSS:"))
+
+
+def status(field):
+    return next(int(line.split()[1]) * 1024 for line in open("/proc/self/status") if line.startswith(field))
+
+
+with open("/proc/self/clear_refs", "w") as clear:
+    clear.write("5")  # the peak resident size (VmHWM) starts again from the size now
+before = status("VmRSS:")
 bake_visibility(positions, normals, uvs, faces, lightmap_size=(side, side), order=order, rays_per_texel=4,
                 classification_rays=4, supersamples=supersamples)
-print((resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - before) * 1024)
+print(status("VmHWM:") - before)
 """
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("order, supersamples", [(2, 1), (8, 1), (6, 2)])
 def test_the_bake_memory_estimate_bounds_a_bake(order, supersamples):
-    """What a 1024² bake adds to a fresh process's resident size at its peak (ru_maxrss
-    after it, against VmRSS before it) stays below the estimate the cooker checks against
-    the available memory, and above a third of it (the estimate is not a guess so loose
+    """What a 1024² bake adds to a fresh process's resident size at its peak (VmHWM, reset
+    just before it, against VmRSS then) stays below the estimate the cooker checks against
+    the available memory, and above a quarter of it (the estimate is not a guess so loose
     that it refuses cooks that fit)."""
     added = int(subprocess.run([sys.executable, "-c", BAKE_MEMORY, "1024", str(order), str(supersamples)],
                                capture_output=True, text=True, check=True, timeout=120).stdout)
     estimate = cooker.estimated_bake_bytes(1024, 1024, order, supersamples)
-    assert estimate / 3 < added <= estimate
+    assert estimate / 4 < added <= estimate
 
 
 def test_a_bake_the_cache_disk_cannot_hold_is_refused(tmp_path, monkeypatch):

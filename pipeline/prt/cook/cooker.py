@@ -239,13 +239,14 @@ TRIANGLE_BYTES = 1024
 def estimated_bake_bytes(width: int, height: int, order: int, supersamples: int, pages: int = 1,
                          components: int = 0, triangles: int = 0) -> int:
     """Peak memory of a bake of `pages` pages of width x height over `triangles` triangles.
-    One page's bake adds about 4 N² + 45 s² + 25 bytes a texel with s x s sub-samples
-    (measured: docs/cooker.md, Memory); the estimate allows the coefficients twice over,
-    8 N² + 64 s² + 64. Pages are baked and read back one at a time (each goes to the
-    stage cache as its bake ends), so the other pages count only for what is held for every
-    page: validity (a byte a texel) and PCA weights (`components` float16 a texel)."""
+    One page's bake adds about 4 N² + 45 s² + 25 bytes a texel with s x s sub-samples, and
+    once in a while about 90 more (measured: docs/cooker.md, Memory); the estimate allows
+    the coefficients twice over and that too, 8 N² + 64 s² + 128. Pages are baked and read
+    back one at a time (each goes to the stage cache as its bake ends), so the other pages
+    count only for what is held for every page: validity (a byte a texel) and PCA weights
+    (`components` float16 a texel)."""
     texels = width * height
-    page = texels * (8 * order * order + 64 * supersamples * supersamples + 64)
+    page = texels * (8 * order * order + 64 * supersamples * supersamples + 128)
     return page + (pages - 1) * texels * (1 + 2 * components) + triangles * TRIANGLE_BYTES
 
 
