@@ -450,11 +450,9 @@ def _check_pages_and_disk(width: int, height: int, pages: int, manifest: Manifes
     """A lightmap of `pages` pages of width x height against the bundle's page limit, and its
     bake's stage-cache entries (float32 coefficients and validity, page by page) against the
     free space of the cache's disk: both refused before anything is baked."""
-    from ..bundle import format as bundle_format
-
-    if pages > bundle_format.MAX_LIGHTMAP_PAGES:
+    if pages > fmt.MAX_LIGHTMAP_PAGES:
         raise CookError(f"{where}: the lightmap needs about {pages:,} pages of {width}x{height}, more than a "
-                        f"bundle's {bundle_format.MAX_LIGHTMAP_PAGES:,}; lower lightmap.texels_per_metre")
+                        f"bundle's {fmt.MAX_LIGHTMAP_PAGES:,}; lower lightmap.texels_per_metre")
     needed = pages * width * height * (4 * manifest.visibility_order ** 2 + 1)
     folder = cache.directory
     while not folder.exists() and folder != folder.parent:
@@ -583,6 +581,14 @@ class _PageResults:
             data["stats"] = from_json_array(data["stats"])
         return data
 
+    def resume(self, page: int) -> bool:
+        """Whether the page was baked by an earlier cook that stopped before the last page
+        (and is added from the cache): if not, it is still to bake."""
+        stored = self.cached(page)
+        if stored is not None:
+            self.add(page, stored, stored=True)
+        return stored is not None
+
     def add(self, page: int, result: dict, stored: bool = False) -> None:
         coefficients, validity = result.pop("coefficients"), result.pop("validity")
         self.stats[page] = result["stats"]
@@ -680,13 +686,7 @@ def _bake_stage(manifest: Manifest, cache: StageCache, unwrapped: UnwrappedMesh,
         from .distributed import bake_pages
 
         gathered = _PageResults(pages, cache, key)
-        wanted = []
-        for page in range(pages):
-            stored = gathered.cached(page)
-            if stored is None:
-                wanted.append(page)
-            else:  # baked by an earlier cook that stopped before the last page
-                gathered.add(page, stored, stored=True)
+        wanted = [page for page in range(pages) if not gathered.resume(page)]
         with tqdm(total=pages, initial=pages - len(wanted), unit="page", desc=f"bake on {scheduler}", disable=quiet,
                   leave=False) as bar:
             def arrived(page: int, result: dict) -> None:
@@ -707,10 +707,8 @@ def _bake_stage(manifest: Manifest, cache: StageCache, unwrapped: UnwrappedMesh,
                 bar.set_postfix_str(phase if pages == 1 else f"page {page + 1}/{pages}: {phase}", refresh=False)
                 bar.update(first + done - bar.n)
 
-            stored = gathered.cached(page)
-            if stored is not None:  # baked by an earlier cook that stopped before the last page
+            if gathered.resume(page):
                 bar.update(2 * width * height * (page + 1) - bar.n)
-                gathered.add(page, stored, stored=True)
                 continue
             if prebuilt is None and pages > 1:
                 prebuilt = prebuilt_scene(scene, settings)

@@ -825,7 +825,7 @@ def lightmap_uvs(positions, normals, indices, uv1, *, uv_source: str, density: f
                               workers=workers)
     if resolution is not None and unwrapped.resolution != resolution:
         # Keep the manifest's size: charts are placed in its top-left (scaled down only when
-        # FIT_ATTEMPTS packings at lower densities all overflowed: then the gutters shrink too)
+        # every density of the FIT_ROUNDS rounds overflowed it: then the gutters shrink too)
         w, h = unwrapped.resolution
         scale = min(resolution[0] / w, resolution[1] / h, 1.0)
         unwrapped.uv1 = unwrapped.uv1 * np.array([w * scale / resolution[0], h * scale / resolution[1]])
