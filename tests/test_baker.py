@@ -304,6 +304,34 @@ def test_dilation_is_jacobi_passes_from_the_valid_texels():
     np.testing.assert_array_equal(result["coefficients"][filled], values[filled])
 
 
+def test_a_gutter_texel_takes_the_chart_whose_footprint_it_is_in():
+    """A gutter texel inside one chart's bilinear footprint (the texels lookups inside its
+    triangles read) takes that chart and its values, even where another chart's covered
+    texels are most of its neighbours: on a 16² lightmap, chart A is a sliver of texel
+    (4, 8), so its lookups read column 5, rows 7..9, whose neighbours in column 6 are three
+    covered texels of chart B (a strip at u in [6.6, 6.9] texels, whose own footprint
+    starts at column 6). The majority rule alone would give them to B."""
+    side = 16
+    uv = np.array([[4.80, 8.40], [4.95, 8.40], [4.80, 8.60],     # A
+                   [6.60, 6.20], [6.90, 6.20], [6.60, 9.80]]) / side  # B
+    positions = np.array([[0, 0, 0], [0.01, 0, 0], [0, 0, -0.01],
+                          [5, 0, 0], [5.1, 0, 0], [5, 0, -1]], np.float32)
+    normals = np.tile(np.float32([0, 1, 0]), (6, 1))
+    result = bake_visibility(positions, normals, uv.astype(np.float32), np.arange(6, dtype=np.uint32).reshape(2, 3),
+                             lightmap_size=(side, side), order=2, rays_per_texel=16, classification_rays=0,
+                             stitch_seams=False)
+    coverage, charts, values = result["coverage"], np.asarray(result["charts"]), result["coefficients"]
+    assert coverage[8, 4] and coverage[7:10, 6].all() and not coverage[7:10, 5].any()
+    a, b = charts[8, 4], charts[8, 6]
+    assert a != b and result["stats"]["shared_footprint_texels"] == 0
+    assert (charts[7:10, 5] == a).all()
+    np.testing.assert_array_equal(values[7:10, 5], np.broadcast_to(values[8, 4], (3, values.shape[2])))
+    # a lookup at A's centroid reads texels (4..5, 7..8): all of them A's
+    centroid = uv[:3].mean(axis=0) * side - 0.5
+    x, y = np.floor(centroid).astype(int)
+    assert (charts[y:y + 2, x:x + 2] == a).all()
+
+
 def test_room_inner_walls_are_valid():
     builder = MeshBuilder().box((-2, 0, -2), (2, 2.5, 2), inward=True)
     result, _ = bake(builder, lightmap=(48, 48), order=3, rays_per_texel=64)

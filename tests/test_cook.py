@@ -142,6 +142,25 @@ def test_overlapping_texcoord1_warns_and_unwraps_or_fails_when_forced(tmp_path):
     assert not (tmp_path / "forced.prtb").exists()
 
 
+def test_texcoord1_charts_closer_than_their_footprints_warn(tmp_path):
+    """Authored TEXCOORD_1 whose charts are a texel apart at the lightmap's resolution: the
+    bilinear lookups along one chart's edge read the other's texels. The cook names the
+    texels the bake counted in two charts' footprints and says what to change; the same
+    quad alone (one chart) cooks without it (warnings are errors in these tests)."""
+    quad = np.array([[0.1, 0.9], [0.5, 0.9], [0.5, 0.1], [0.1, 0.1]])
+    neighbour = (np.array([[-1, 0.5, -3], [1, 0.5, -3], [1, 0.5, -5]]), np.array([4, 6, 5]),
+                 np.array([[0.53, 0.1], [0.9, 0.1], [0.9, 0.9]]))  # 1 texel from the quad at 32²
+    body = (f'{MATERIAL}[lightmap]\nresolution = [32, 32]\nuv_source = "texcoord1"\n'
+            '[visibility]\norder = 2\nrays_per_texel = 16\n[[meshes]]\nfile = "quad.glb"\n')
+    quad_gltf(tmp_path / "quad.glb", quad, extra_triangles=neighbour)
+    with pytest.warns(UserWarning, match=r"lightmap texels lie in the bilinear footprints of two charts.*"
+                                         r"TEXCOORD_1 needs gutters of 2 texels"):
+        summary = cook(write_manifest(tmp_path, body), tmp_path / "close.prtb")
+    assert summary.shared_footprint_texels > 0
+    quad_gltf(tmp_path / "quad.glb", quad)
+    assert cook(write_manifest(tmp_path, body), tmp_path / "alone.prtb").shared_footprint_texels == 0
+
+
 def test_pca_with_all_components_reproduces_raw_visibility(tmp_path):
     manifest = write_manifest(tmp_path, f'{MATERIAL}[lightmap]\ntexels_per_metre = 6\n'
                                         '[visibility]\norder = 3\npca_components = 9\nraw = true\n'

@@ -241,12 +241,13 @@ def crowded_charts(seed: int = 3):
     return positions, normals, faces
 
 
-def foreign_lookups(padding: int) -> int:
+def foreign_lookups(padding: int) -> tuple[int, int]:
     """The crowded charts unwrapped at 128² with `padding` and baked (dilation included):
     how many of the triangles' bilinear lookups read a texel of another chart or an empty
-    one, and how many charts read more than one chart id or share one. Each triangle is
-    looked up at its corners, edge midpoints and 24 random interior points, each lookup
-    reading four texels (clamped at the edges, as the renderer's sampler is)."""
+    one, and how many charts read more than one chart id or share one; and the texels the
+    baker counts in two charts' footprints. Each triangle is looked up at its corners, edge
+    midpoints and 24 random interior points, each lookup reading four texels (clamped at
+    the edges, as the renderer's sampler is)."""
     positions, normals, faces = crowded_charts()
     result = unwrap.lightmap_uvs(positions, normals, faces, None, uv_source="unwrap", density=None,
                                  resolution=(128, 128), padding=padding, where="test")
@@ -274,7 +275,8 @@ def foreign_lookups(padding: int) -> int:
     pairs = np.unique(np.stack([component[result.indices[:, 0]], own], axis=1), axis=0)
     charts_with_two_ids = len(pairs) - len(np.unique(pairs[:, 0]))
     ids_of_two_charts = len(pairs) - len(np.unique(pairs[:, 1]))
-    return int((ids != own[:, None, None]).sum() + (own < 0).sum()) + charts_with_two_ids + ids_of_two_charts
+    foreign = int((ids != own[:, None, None]).sum() + (own < 0).sum()) + charts_with_two_ids + ids_of_two_charts
+    return foreign, int(baked["stats"]["shared_footprint_texels"])
 
 
 @pytest.mark.parametrize("padding", [1, 2])
@@ -284,15 +286,19 @@ def test_bilinear_lookups_read_only_their_own_chart(padding):
     At `padding` >= 1 xatlas keeps each chart's bilinear footprint 2 * padding + 1 texels from
     the next one's, so the dilation that fills a footprint's uncovered ring sees only its
     chart's covered texels (unwrap._pack_options). Some lookups read that ring, so the test
-    is about the gutter and not only about covered texels."""
-    assert foreign_lookups(padding) == 0
+    is about the gutter and not only about covered texels. The baker finds no texel in two
+    charts' footprints either."""
+    assert foreign_lookups(padding) == (0, 0)
 
 
 def test_charts_without_padding_bleed():
-    """Why the padding is at least 1 (and the check above can fail): at 0, footprints only
-    do not overlap, a ring texel can border another chart's covered texel, and the dilation
-    gives some of them to the other chart."""
-    assert foreign_lookups(0) > 0
+    """Why the padding is at least 1 (and the check above can fail): at 0 xatlas packs each
+    chart's own estimate of its footprint edge to edge, and that estimate misses texels that
+    lookups read (3,000 texels of these charts lie in two charts' footprints, most of them
+    covered texels of one read by the other's lookups), so no gutter rule can keep the
+    charts apart. The baker's count of such texels sees it, as the lookups do."""
+    foreign, shared = foreign_lookups(0)
+    assert foreign > 0 and shared > 0
 
 
 def test_charts_beyond_the_page_size_go_to_more_pages():

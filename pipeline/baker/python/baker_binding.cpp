@@ -184,6 +184,7 @@ py::dict bake(Array<float> positions, Array<float> normals, Array<float> lightma
   stats["degenerate_uv_triangles"] = s.degenerate_uv_triangles;
   stats["nan_triangles"] = s.nan_triangles;
   stats["seam_edges"] = s.seam_edges;
+  stats["shared_footprint_texels"] = s.shared_footprint_texels;
   stats["seam_constraints"] = s.seam_constraints;
   stats["seam_mismatch_before"] = s.seam_mismatch_before;
   stats["seam_mismatch_after"] = s.seam_mismatch_after;

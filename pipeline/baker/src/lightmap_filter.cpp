@@ -32,8 +32,9 @@ struct Lightmap {
 
 // Dilation by Jacobi passes. Each pass fills, from the state before it, every unfilled
 // texel of the kind it fills (covered texels without a valid sample, or gutter texels) that
-// has a filled neighbour of its chart (a gutter texel takes the chart most common among its
-// filled neighbours, ties to the lowest id) with the mean of those neighbours. A texel's
+// has a filled neighbour of its chart with the mean of those neighbours. A gutter texel
+// inside one chart's bilinear footprint (footprint_charts) takes that chart; any other takes
+// the chart most common among its filled neighbours, ties to the lowest id. A texel's
 // verdict changes only when a neighbour is filled, so after one pass over the whole map each
 // pass visits just the neighbours of the texels the previous pass filled: the work is linear
 // in the texels filled, not passes x map (the terrain under a building's footprint is some
@@ -41,8 +42,9 @@ struct Lightmap {
 // updates kept in block order, so the result is the same for any thread count.
 class Dilation {
  public:
-  Dilation(Lightmap& map, const std::vector<std::uint8_t>& coverage, bool gutter)
-      : map_(map), coverage_(coverage), gutter_(gutter), queued_(coverage.size(), 0) {
+  Dilation(Lightmap& map, const std::vector<std::uint8_t>& coverage, bool gutter,
+           const std::vector<std::int32_t>* footprint = nullptr)
+      : map_(map), coverage_(coverage), gutter_(gutter), footprint_(footprint), queued_(coverage.size(), 0) {
     for (std::size_t texel = 0; texel < coverage.size(); ++texel)
       if (eligible(texel)) candidates_.push_back(texel);
   }
@@ -109,7 +111,9 @@ class Dilation {
     });
     if (count == 0) return;
     std::int32_t chart = map_.charts[texel];
-    if (gutter_) {
+    if (gutter_ && footprint_ && (*footprint_)[texel] >= 0) {
+      chart = (*footprint_)[texel];
+    } else if (gutter_) {
       int best = 0;
       for (int i = 0; i < count; ++i) {
         const std::int32_t id = map_.charts[std::size_t(neighbours[i])];
@@ -140,6 +144,7 @@ class Dilation {
   Lightmap& map_;
   const std::vector<std::uint8_t>& coverage_;
   bool gutter_;
+  const std::vector<std::int32_t>* footprint_;
   std::vector<std::size_t> candidates_;
   std::vector<std::uint8_t> queued_;
 };
@@ -159,6 +164,74 @@ Footprint bilinear(float u, float v, int width, int height) {
   const std::size_t x0 = clamp_x(fx0), x1 = clamp_x(fx0 + 1), y0 = clamp_y(fy0), y1 = clamp_y(fy0 + 1);
   return {{y0 * width + x0, y0 * width + x1, y1 * width + x0, y1 * width + x1},
           {(1 - fx) * (1 - fy), fx * (1 - fy), (1 - fx) * fy, fx * fy}};
+}
+
+// Which chart's bilinear footprint each texel lies in. A lookup at u (in texels, centres at
+// x + 1/2) reads texels floor(u - 1/2) and floor(u - 1/2) + 1, so texel x is read by the
+// lookups in [x - 1/2, x + 3/2): texel (x, y) is in the footprint of a triangle that meets
+// the 2 x 2 square about its centre (closed: a lookup on the border reads it at weight 0).
+// Per texel: -1 in no footprint, c in chart c's alone (a covered texel starts in its own),
+// kFootprintShared in two or more; a gutter texel then takes its footprint's chart rather
+// than its neighbours' majority, which a neighbouring chart's covered texel can sway when
+// the footprints are packed edge to edge (padding 0). Triangles in parallel; each texel's
+// final state does not depend on their order.
+constexpr std::int32_t kFootprintShared = -2;
+
+bool meets_square(const float (*p)[2], float cx, float cy) {
+  // separating axes: the square's two, then the triangle's three edge normals
+  const float low_x = std::min({p[0][0], p[1][0], p[2][0]}), high_x = std::max({p[0][0], p[1][0], p[2][0]});
+  const float low_y = std::min({p[0][1], p[1][1], p[2][1]}), high_y = std::max({p[0][1], p[1][1], p[2][1]});
+  if (high_x < cx - 1.0f || low_x > cx + 1.0f || high_y < cy - 1.0f || low_y > cy + 1.0f) return false;
+  const float orientation = (p[1][0] - p[0][0]) * (p[2][1] - p[0][1]) - (p[1][1] - p[0][1]) * (p[2][0] - p[0][0]);
+  const float sign = orientation > 0.0f ? 1.0f : -1.0f;
+  for (int k = 0; k < 3; ++k) {
+    const float* a = p[k];
+    const float* b = p[(k + 1) % 3];
+    const float ex = b[0] - a[0], ey = b[1] - a[1];
+    // the largest inside-ward distance over the square's corners: |ex| + |ey| about its centre
+    const float centre = sign * (ex * (cy - a[1]) - ey * (cx - a[0]));
+    if (centre + std::fabs(ex) + std::fabs(ey) < 0.0f) return false;
+  }
+  return true;
+}
+
+std::vector<std::int32_t> footprint_charts(const TriangleMesh& mesh, const BakeSettings& settings,
+                                           const std::vector<std::int32_t>& triangle_chart,
+                                           const std::vector<std::int32_t>& texel_charts, int width, int height,
+                                           int threads) {
+  std::vector<std::atomic<std::int32_t>> state(texel_charts.size());
+  for (std::size_t t = 0; t < texel_charts.size(); ++t) state[t].store(texel_charts[t], std::memory_order_relaxed);
+  const float* uv = mesh.lightmap_uvs;
+  tbb::task_arena arena(arena_concurrency(threads));
+  arena.execute([&] {
+    tbb::parallel_for(std::size_t(0), mesh.triangle_count, [&](std::size_t t) {
+      const std::int32_t chart = triangle_chart[t];
+      if (chart < 0 || !bakes_triangle(settings, t)) return;
+      float p[3][2];
+      for (int k = 0; k < 3; ++k) {
+        const std::uint32_t v = mesh.indices[3 * t + std::size_t(k)];
+        p[k][0] = uv[2 * std::size_t(v)] * float(width);
+        p[k][1] = uv[2 * std::size_t(v) + 1] * float(height);
+      }
+      const float low_x = std::min({p[0][0], p[1][0], p[2][0]}), high_x = std::max({p[0][0], p[1][0], p[2][0]});
+      const float low_y = std::min({p[0][1], p[1][1], p[2][1]}), high_y = std::max({p[0][1], p[1][1], p[2][1]});
+      // texel x's square is [x - 1/2, x + 3/2]
+      const int x0 = std::max(0, int(std::ceil(low_x - 1.5f))), x1 = std::min(width - 1, int(std::floor(high_x + 0.5f)));
+      const int y0 = std::max(0, int(std::ceil(low_y - 1.5f))), y1 = std::min(height - 1, int(std::floor(high_y + 0.5f)));
+      for (int y = y0; y <= y1; ++y)
+        for (int x = x0; x <= x1; ++x) {
+          if (!meets_square(p, float(x) + 0.5f, float(y) + 0.5f)) continue;
+          std::atomic<std::int32_t>& texel = state[std::size_t(y) * std::size_t(width) + std::size_t(x)];
+          std::int32_t seen = texel.load(std::memory_order_relaxed);
+          while (seen != chart && seen != kFootprintShared &&
+                 !texel.compare_exchange_weak(seen, seen == -1 ? chart : kFootprintShared, std::memory_order_relaxed)) {
+          }
+        }
+    });
+  });
+  std::vector<std::int32_t> result(texel_charts.size());
+  for (std::size_t t = 0; t < result.size(); ++t) result[t] = state[t].load(std::memory_order_relaxed);
+  return result;
 }
 
 struct Constraint {
@@ -470,7 +543,8 @@ void stitch_seams(const TriangleMesh& mesh, const BakeSettings& settings, Lightm
 
 }  // namespace
 
-void filter_lightmap(const TriangleMesh& mesh, const BakeSettings& settings, BakeResult& result) {
+void filter_lightmap(const TriangleMesh& mesh, const BakeSettings& settings,
+                     const std::vector<std::int32_t>& triangle_chart, BakeResult& result) {
   Lightmap map{result.width, result.height, result.coefficient_count, result.coefficients, result.charts, {}};
   const std::size_t texels = std::size_t(result.width) * result.height;
   map.filled.resize(texels);
@@ -483,7 +557,10 @@ void filter_lightmap(const TriangleMesh& mesh, const BakeSettings& settings, Bak
     while (covered.pass() > 0) {
     }
   });
-  Dilation gutter(map, result.coverage, true);  // its candidates once the covered texels are filled
+  const std::vector<std::int32_t> footprint =
+      footprint_charts(mesh, settings, triangle_chart, result.charts, result.width, result.height, settings.threads);
+  for (std::size_t t = 0; t < texels; ++t) result.stats.shared_footprint_texels += footprint[t] == kFootprintShared;
+  Dilation gutter(map, result.coverage, true, &footprint);  // its candidates once the covered texels are filled
   int gutter_passes = 0;
   if (settings.gutter > 0) {
     arena.execute([&] { gutter.pass(); });

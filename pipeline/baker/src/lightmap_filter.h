@@ -5,7 +5,10 @@
 // repeated until nothing changes; a gutter texel (covered by no triangle) takes the
 // average of its filled neighbours of their most common chart and joins that chart,
 // for `gutter` passes (the first pass before stitching, so that bilinear footprints at
-// chart borders have values; the rest after).
+// chart borders have values; the rest after). A gutter texel that lies in the bilinear
+// footprint of one chart's triangles (the texels a lookup inside them reads) takes that
+// chart instead, so charts whose footprints touch (padding 0) keep their lookups apart;
+// `triangle_chart` is the raster's chart of each triangle.
 //
 // Seams: edges shared by two triangles with equal positions and equal shading normals
 // at both ends but different lightmap UVs. Along each such edge pair, constraint points
@@ -20,6 +23,7 @@ namespace prt::baker {
 
 using namespace raytrace;  // Vec3 and the geometry helpers
 
-void filter_lightmap(const TriangleMesh& mesh, const BakeSettings& settings, BakeResult& result);
+void filter_lightmap(const TriangleMesh& mesh, const BakeSettings& settings,
+                     const std::vector<std::int32_t>& triangle_chart, BakeResult& result);
 
 }  // namespace prt::baker

@@ -378,7 +378,7 @@ BakeResult bake_visibility(const TriangleMesh& mesh, const BakeSettings& setting
 
   if (progress) progress->phase = 4;
   phase_start = std::chrono::steady_clock::now();
-  filter_lightmap(mesh, settings, result);
+  filter_lightmap(mesh, settings, raster.triangle_chart, result);
   stats.filter_seconds = seconds_since(phase_start);
   stats.total_seconds = seconds_since(start);
   if (progress) progress->phase = 5;

@@ -64,6 +64,7 @@ class CookSummary:
     # seconds this cook's unwrap spent on brute-force packings that fitted nothing more than the
     # fast placement (packing = "fast" gives the same lightmap without them); 0 when they gained
     brute_force_unused_seconds: float = 0.0
+    shared_footprint_texels: int = 0  # texels in two charts' bilinear footprints (_warn_shared_footprints)
 
     @property
     def utilisation(self) -> float:
@@ -554,7 +555,7 @@ def _unwrap_stage(manifest: Manifest, cache: StageCache, imported: ImportedMesh,
 
 BAKE_STATS = ("covered_texels", "valid_texels", "invalid_texels", "unfilled_texels", "samples", "pushed_samples",
               "occlusion_rays", "classification_rays", "placement_rays", "degenerate_uv_triangles", "nan_triangles",
-              "seam_edges", "seam_constraints")
+              "seam_edges", "seam_constraints", "shared_footprint_texels")
 
 
 class _PageResults:
@@ -715,6 +716,24 @@ def _bake_stage(manifest: Manifest, cache: StageCache, unwrapped: UnwrappedMesh,
             # a Dask worker's call, here
             gathered.add(page, bake_page(scene, settings, page, progress, samples, prebuilt=prebuilt))
     return _stored_bake(cache, key, gathered.merged())
+
+
+def _warn_shared_footprints(manifest: Manifest, unwrapped: UnwrappedMesh, baked: BakedLightmap) -> None:
+    """A texel in the bilinear footprints of two charts (the texels lookups inside a chart's
+    triangles read) gives lookups near one chart's edge the other chart's visibility: a
+    shadow edge or a light leak along the chart's border. xatlas' packings keep footprints
+    apart at padding >= 1 (tests/test_unwrap.py); authored TEXCOORD_1 may not, and an atlas
+    scaled into a fixed resolution may not either."""
+    shared = int(baked.stats.get("shared_footprint_texels", 0))
+    if not shared:
+        return
+    if unwrapped.uv_source == "texcoord1":
+        advice = ("TEXCOORD_1 needs gutters of 2 texels between its charts at this resolution: use "
+                  "lightmap.uv_source = \"unwrap\", or a lower texel density")
+    else:
+        advice = "raise lightmap.padding, or the lightmap's resolution"
+    warnings.warn(f"{manifest.path}: {shared:,} lightmap texels lie in the bilinear footprints of two charts, so "
+                  f"lookups near those charts' edges read each other's visibility; {advice}", UserWarning, stacklevel=3)
 
 
 def _stored_bake(cache: StageCache, key: str, result: dict) -> BakedLightmap:
@@ -1326,6 +1345,7 @@ def cook(manifest_path, output, *, jobs: int = 0, force: bool = False, quiet: bo
             baked = timed("bake", _bake_stage, manifest, cache,
                           _with_occluders(cache, unwrapped, imported, lightmap_triangles), jobs, quiet,
                           texture_memory, check, scheduler, unwrapped.pages)
+            _warn_shared_footprints(manifest, unwrapped, baked)
             manifest, baked, selected = timed("selection", _selection_stage, manifest, cache, unwrapped, baked,
                                               hashes)
             cooked_sets = timed("vertices", _vertex_sets_stage, manifest, cache, imported, unwrapped, baked,
@@ -1335,6 +1355,7 @@ def cook(manifest_path, output, *, jobs: int = 0, force: bool = False, quiet: bo
         unwrapped = timed("unwrap", _unwrap_stage, manifest, cache, imported, quiet, texture_memory,
                           min(unwrap.FIT_CANDIDATES, jobs or _cores()))
         baked = timed("bake", _bake_stage, manifest, cache, unwrapped, jobs, quiet, texture_memory, check, scheduler)
+        _warn_shared_footprints(manifest, unwrapped, baked)
         manifest, baked, selected = timed("selection", _selection_stage, manifest, cache, unwrapped, baked, hashes)
         cooked_sets = compressed = None
         if manifest.per_mesh:
@@ -1368,6 +1389,7 @@ def cook(manifest_path, output, *, jobs: int = 0, force: bool = False, quiet: bo
                           invalid_texels=baked.stats["invalid_texels"], rays_per_second=baked.rays_per_second,
                           bundle_bytes=contents.size, lightmap=unwrapped.resolution,
                           degenerate_triangles=imported.degenerate_triangles,
+                          shared_footprint_texels=int(baked.stats.get("shared_footprint_texels", 0)),
                           ignored_gltf_extensions=plan.ignored_extensions, ignored_gltf_inputs=plan.ignored_inputs,
                           pages=unwrapped.pages, page_texels=baked.stats.get("page_covered_texels"),
                           stage_seconds=stage_seconds, stage_peak_rss=stage_peak_rss,

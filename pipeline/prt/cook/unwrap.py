@@ -205,12 +205,12 @@ def _pack_options(texels_per_unit: float, padding: int, *, tight: bool = False, 
 
     pack = xatlas.PackOptions()
     pack.texels_per_unit = float(texels_per_unit)
-    # xatlas grows each chart's conservative raster by the texels a bilinear lookup inside it
-    # reads (its footprint), then by `padding` texels; grown charts never overlap, so two
-    # footprints are at least 2 * padding + 1 texels apart. The lightmap has no mips, and the
-    # baker fills a footprint's uncovered ring from the covered texels beside it, by majority
-    # of their charts: at padding >= 1 no other chart's covered texel is beside any of them,
-    # so a lookup reads its own chart only. A wider padding only costs texels: the
+    # xatlas grows each chart's conservative raster by its estimate of the texels a bilinear
+    # lookup inside it reads (its footprint), then by `padding` texels; grown charts never
+    # overlap. The lightmap has no mips, and the baker fills a footprint's uncovered ring from
+    # its own chart. At padding >= 1 no texel lies in two charts' footprints; at 0 xatlas'
+    # estimate, which misses texels lookups read, is all that keeps charts apart, and
+    # footprints overlap (tests/test_unwrap.py). A wider padding only costs texels: the
     # 110k-triangle 2CylinderEngine's 3,492 charts cover 18% of a 512² page at padding 2 and
     # 42% at padding 1 (docs/cooker.md).
     pack.padding = int(padding)

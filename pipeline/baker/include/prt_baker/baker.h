@@ -88,6 +88,9 @@ struct BakeStats {
   std::uint64_t occlusion_rays = 0, classification_rays = 0, placement_rays = 0;
   std::uint64_t degenerate_uv_triangles = 0, nan_triangles = 0;
   std::uint64_t seam_edges = 0, seam_constraints = 0;
+  // texels in the bilinear footprints of two charts (a lookup in one reads the other's values):
+  // 0 for a packing whose gutters keep footprints apart
+  std::uint64_t shared_footprint_texels = 0;
   double seam_mismatch_before = 0.0, seam_mismatch_after = 0.0;  // RMS of bilinear differences
   double raster_seconds = 0, placement_seconds = 0, classification_seconds = 0, occlusion_seconds = 0,
          filter_seconds = 0, total_seconds = 0;
