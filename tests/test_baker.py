@@ -24,7 +24,7 @@ import trimesh
 from numpy.polynomial import Legendre
 
 import prt
-from prt.baker import bake_visibility
+from prt.baker import bake_visibility, footprint_stats
 from prt.bench.analytic_scenes import MeshBuilder, floor
 from reference import real_sh_reference
 
@@ -310,7 +310,8 @@ def test_a_gutter_texel_takes_the_chart_whose_footprint_it_is_in():
     texels are most of its neighbours: on a 16² lightmap, chart A is a sliver of texel
     (4, 8), so its lookups read column 5, rows 7..9, whose neighbours in column 6 are three
     covered texels of chart B (a strip at u in [6.6, 6.9] texels, whose own footprint
-    starts at column 6). The majority rule alone would give them to B."""
+    starts at column 6). The majority rule alone would give them to B. The bake counts the
+    footprints' texels as derived by hand from the 2 x 2 squares."""
     side = 16
     uv = np.array([[4.80, 8.40], [4.95, 8.40], [4.80, 8.60],     # A
                    [6.60, 6.20], [6.90, 6.20], [6.60, 9.80]]) / side  # B
@@ -324,12 +325,26 @@ def test_a_gutter_texel_takes_the_chart_whose_footprint_it_is_in():
     assert coverage[8, 4] and coverage[7:10, 6].all() and not coverage[7:10, 5].any()
     a, b = charts[8, 4], charts[8, 6]
     assert a != b and result["stats"]["shared_footprint_texels"] == 0
+    # A's lookups read columns 4..5 of rows 7..9, B's columns 6..7 of rows 5..10
+    assert result["stats"]["footprint_texels"] == 2 * 3 + 2 * 6
     assert (charts[7:10, 5] == a).all()
     np.testing.assert_array_equal(values[7:10, 5], np.broadcast_to(values[8, 4], (3, values.shape[2])))
     # a lookup at A's centroid reads texels (4..5, 7..8): all of them A's
     centroid = uv[:3].mean(axis=0) * side - 0.5
     x, y = np.floor(centroid).astype(int)
     assert (charts[y:y + 2, x:x + 2] == a).all()
+    # the same count from the UVs alone, without a bake; B moved half a texel towards A
+    # (u from 6.1: column 5's square reaches 6.5) shares column 5 with A's footprint
+    indices = np.arange(6, dtype=np.uint32).reshape(2, 3)
+    assert footprint_stats(uv.astype(np.float32), indices, lightmap_size=(side, side)) == {
+        "footprint_texels": 18, "shared_footprint_texels": 0}
+    closer = uv.copy()
+    closer[3:, 0] -= 0.5 / side
+    stats = footprint_stats(closer.astype(np.float32), indices, lightmap_size=(side, side))
+    assert stats["shared_footprint_texels"] == 3  # column 5, rows 7..9
+    # a triangle on another page is not in this page's footprints
+    assert footprint_stats(closer.astype(np.float32), indices, lightmap_size=(side, side),
+                           triangle_pages=np.array([0, 1], np.uint32))["shared_footprint_texels"] == 0
 
 
 def test_room_inner_walls_are_valid():

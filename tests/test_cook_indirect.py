@@ -70,7 +70,7 @@ def test_cooked_transfer_is_stored_dilated_and_drawn(tmp_path, make_renderer):
         for dx in (-1, 0, 1):
             beside_lit |= padded[1 + dy:1 + dy + lit.shape[0], 1 + dx:1 + dx + lit.shape[1]]
     gutter = beside_lit & ~valid
-    assert gutter.sum() > 100 and np.all(nonzero[gutter])  # dilated into the gutter around lit texels
+    assert gutter.sum() > 50 and np.all(nonzero[gutter])  # dilated into the gutter ring around lit texels
     assert lit.sum() > 0.5 * valid.sum()
     from prt.bundle.summary import format_summary, summarize
     assert "indirect   order-3 transfer per colour, float16; 2 bounces, 64 rays a texel" in format_summary(
@@ -130,3 +130,18 @@ def test_pca_compressed_transfer(tmp_path):
 def test_bad_indirect_settings(tmp_path, table, message):
     with pytest.raises(CookError, match=message):
         cook_scene(tmp_path, table)
+
+
+def test_the_transfer_dilation_keeps_to_the_bakes_charts():
+    """cooker.dilated with the bake's chart of each texel: a gutter texel of chart A takes the
+    mean of A's texels beside it only, even where chart B's valid texels are most of its
+    neighbours (charts whose footprints touch at padding 0); without charts it takes all."""
+    from prt.cook.cooker import dilated
+
+    values = np.zeros((3, 4, 1))
+    values[:, 0], values[:, 2:] = 1.0, 5.0  # A's column, B's columns
+    valid = np.zeros((3, 4), bool)
+    valid[:, 0] = valid[:, 2:] = True
+    charts = np.array([[0, 0, 1, 1]] * 3)  # column 1: A's gutter (the bake gave it to A)
+    np.testing.assert_array_equal(dilated(values, valid, 1, charts)[:, 1, 0], 1.0)
+    np.testing.assert_array_equal(dilated(values, valid, 1)[1, 1, 0], (3 * 1.0 + 3 * 5.0) / 6)

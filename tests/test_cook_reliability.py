@@ -203,7 +203,7 @@ BAD_NUMBERS = {
     "bias inf": (PLANE + '[baker]\nbias_scale = inf\n', "baker.bias_scale"),
     "threshold nan": (PLANE + '[baker]\ninvalid_threshold = nan\n', "baker.invalid_threshold"),
     "list for scalar": (PLANE + '[baker]\ngutter = [2]\n', "baker.gutter"),
-    "padding 0 (charts would bleed)": (PLANE + '[lightmap]\npadding = 0\n', "lightmap.padding"),
+    "padding -1": (PLANE + '[lightmap]\npadding = -1\n', "lightmap.padding"),
     "scalar for list": ('[[meshes]]\nprimitive = "box"\nsize = 2.0\n', "meshes[0].size"),
     "list for choice": ('[[meshes]]\nprimitive = ["box"]\n', "meshes[0].primitive"),
     "list for material": ('[[meshes]]\nprimitive = "box"\nmaterial = ["m"]\n', "meshes[0].material"),

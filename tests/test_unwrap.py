@@ -244,7 +244,7 @@ def crowded_charts(seed: int = 3):
 def foreign_lookups(padding: int) -> tuple[int, int]:
     """The crowded charts unwrapped at 128² with `padding` and baked (dilation included):
     how many of the triangles' bilinear lookups read a texel of another chart or an empty
-    one, and how many charts read more than one chart id or share one; and the texels the
+    one at a weight above 0, and how many charts read more than one chart id or share one; and the texels the
     baker counts in two charts' footprints. Each triangle is looked up at its corners, edge
     midpoints and 24 random interior points, each lookup reading four texels (clamped at
     the edges, as the renderer's sampler is)."""
@@ -263,13 +263,21 @@ def foreign_lookups(padding: int) -> tuple[int, int]:
                               rng.dirichlet(np.ones(3), 24)])
     points = np.einsum("pk,tkd->tpd", weights, result.uv1[result.indices]) * [width, height] - 0.5
     low = np.floor(points).astype(int)
+    fraction = points - low
     read = [(np.clip(low[..., 1] + dy, 0, height - 1), np.clip(low[..., 0] + dx, 0, width - 1))
             for dx, dy in ((0, 0), (1, 0), (0, 1), (1, 1))]
+    # a texel read at a weight below the baker's footprint margin (1/1024: a lookup on the
+    # border of the texel's 2 x 2 square, to within rounding) does not count
+    along_x, along_y = fraction[..., 0], fraction[..., 1]
+    weight = np.stack([(along_x if dx else 1 - along_x) * (along_y if dy else 1 - along_y)
+                       for dx, dy in ((0, 0), (1, 0), (0, 1), (1, 1))], axis=-1)  # (T, points, 4)
     assert not np.all([coverage[y, x] for y, x in read]), "no lookup reads the gutter ring"
-    # every lookup of a triangle reads the id of its first texel; the charts (triangles joined
-    # by shared unwrap vertices) each read one id, and no two charts read the same
+    # every lookup of a triangle reads the id its first interior point reads most; the charts
+    # (triangles joined by shared unwrap vertices) each read one id, and no two charts read the same
     ids = np.stack([charts[y, x] for y, x in read], axis=-1)  # (T, points, 4)
-    own = ids[:, 0, 0]
+    first_interior = 6
+    own = ids[np.arange(len(ids)), first_interior, np.argmax(weight[:, first_interior], axis=1)]
+    ids = np.where(weight > 1 / 1024, ids, own[:, None, None])
     _, component = connected(np.concatenate([result.indices[:, [0, 1]], result.indices[:, [1, 2]]]),
                              len(result.uv1))
     pairs = np.unique(np.stack([component[result.indices[:, 0]], own], axis=1), axis=0)
@@ -279,26 +287,36 @@ def foreign_lookups(padding: int) -> tuple[int, int]:
     return foreign, int(baked["stats"]["shared_footprint_texels"])
 
 
-@pytest.mark.parametrize("padding", [1, 2])
+@pytest.mark.parametrize("padding", [0, 1, 2])
 def test_bilinear_lookups_read_only_their_own_chart(padding):
     """The lightmap has no mips and is read bilinearly: every lookup inside a triangle reads
-    four texels, and after the bake's dilation all four must hold the triangle's own chart.
-    At `padding` >= 1 xatlas keeps each chart's bilinear footprint 2 * padding + 1 texels from
-    the next one's, so the dilation that fills a footprint's uncovered ring sees only its
-    chart's covered texels (unwrap._pack_options). Some lookups read that ring, so the test
-    is about the gutter and not only about covered texels. The baker finds no texel in two
-    charts' footprints either."""
+    four texels, and after the bake's dilation every one it reads at a weight above 0 must
+    hold the triangle's own chart. xatlas keeps the charts' bilinear footprints apart, at
+    padding 0 edge to edge, and the dilation fills a footprint's uncovered ring from its own
+    chart (a neighbouring chart's covered texels may border it at padding 0:
+    tests/test_baker.py). Some lookups read that ring, so the test is about the gutter and not
+    only about covered texels. The baker finds no texel in two charts' footprints either."""
     assert foreign_lookups(padding) == (0, 0)
 
 
-def test_charts_without_padding_bleed():
-    """Why the padding is at least 1 (and the check above can fail): at 0 xatlas packs each
-    chart's own estimate of its footprint edge to edge, and that estimate misses texels that
-    lookups read (3,000 texels of these charts lie in two charts' footprints, most of them
-    covered texels of one read by the other's lookups), so no gutter rule can keep the
-    charts apart. The baker's count of such texels sees it, as the lookups do."""
-    foreign, shared = foreign_lookups(0)
-    assert foreign > 0 and shared > 0
+def test_a_packing_whose_footprints_share_texels_gets_a_gutter_texel():
+    """At padding 0 xatlas packs the charts' footprints edge to edge by its own estimate of
+    them, which can miss a texel: the two triangles of a 2 m plane at 64², packed as two
+    charts apex to edge, would share 4 texels (the bake's own count, from the UVs). The unwrap
+    checks every padding-0 packing and then packs with a padding of 1 instead; the crowded
+    charts keep padding 0."""
+    positions = np.array([[-1, 0, 1], [1, 0, 1], [1, 0, -1], [-1, 0, -1]], np.float64)
+    normals = np.tile([0.0, 1.0, 0.0], (4, 1))
+    faces = np.array([[0, 1, 2], [0, 2, 3]])
+    plane = unwrap.lightmap_uvs(positions, normals, faces, None, uv_source="unwrap", density=None,
+                                resolution=(64, 64), padding=0, where="test")
+    assert plane.padding == 1 and plane.shared_unpadded == 4
+    page = np.zeros(len(plane.uv1), np.int64)
+    assert unwrap.shared_footprint_texels(plane.uv1, plane.indices, page, plane.resolution) == 0
+    positions, normals, faces = crowded_charts()
+    crowded = unwrap.lightmap_uvs(positions, normals, faces, None, uv_source="unwrap", density=None,
+                                  resolution=(128, 128), padding=0, where="test")
+    assert crowded.padding == 0 and crowded.shared_unpadded == 0
 
 
 def test_charts_beyond_the_page_size_go_to_more_pages():

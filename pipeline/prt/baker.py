@@ -51,12 +51,13 @@ bake_indirect(positions, normals, lightmap_uvs, indices, bake, albedo, *, rays_p
 
 from __future__ import annotations
 
-from ._baker import MAX_THREADS, PrebuiltScene, bake_point_visibility, bake_visibility, raw_occlusion_throughput
+from ._baker import (MAX_THREADS, PrebuiltScene, bake_point_visibility, bake_visibility, footprint_stats,
+                     raw_occlusion_throughput)
 from ._baker import bake_indirect as _bake_indirect
 from .albedo import SceneAlbedo
 
 __all__ = ["MAX_THREADS", "PrebuiltScene", "bake_indirect", "bake_point_visibility", "bake_visibility",
-           "raw_occlusion_throughput"]
+           "footprint_stats", "raw_occlusion_throughput"]
 
 
 def bake_indirect(positions, normals, lightmap_uvs, indices, bake: dict, albedo: SceneAlbedo, *,

@@ -185,6 +185,7 @@ py::dict bake(Array<float> positions, Array<float> normals, Array<float> lightma
   stats["nan_triangles"] = s.nan_triangles;
   stats["seam_edges"] = s.seam_edges;
   stats["shared_footprint_texels"] = s.shared_footprint_texels;
+  stats["footprint_texels"] = s.footprint_texels;
   stats["seam_constraints"] = s.seam_constraints;
   stats["seam_mismatch_before"] = s.seam_mismatch_before;
   stats["seam_mismatch_after"] = s.seam_mismatch_after;
@@ -318,6 +319,33 @@ std::unique_ptr<PrebuiltScene> prebuilt_scene(Array<float> positions, Array<std:
   return std::make_unique<PrebuiltScene>(mesh, embree_config);
 }
 
+py::dict footprints(Array<float> uvs, Array<std::uint32_t> indices, std::pair<int, int> lightmap_size,
+                    std::optional<Array<std::uint32_t>> triangle_pages, std::uint32_t page, int threads) {
+  if (uvs.ndim() != 2 || uvs.shape(1) != 2) throw py::value_error("footprint_stats: lightmap_uvs must have shape (V, 2)");
+  if (indices.ndim() != 2 || indices.shape(1) != 3) throw py::value_error("footprint_stats: indices must have shape (T, 3)");
+  TriangleMesh mesh;
+  mesh.lightmap_uvs = uvs.data();
+  mesh.indices = indices.data();
+  mesh.vertex_count = std::size_t(uvs.shape(0));
+  mesh.triangle_count = std::size_t(indices.shape(0));
+  BakeSettings settings;
+  settings.lightmap_width = lightmap_size.first;
+  settings.lightmap_height = lightmap_size.second;
+  settings.threads = threads;
+  set_pages(settings, triangle_pages, page, indices);
+  FootprintStats stats;
+  try {
+    py::gil_scoped_release release;
+    stats = footprint_stats(mesh, settings);
+  } catch (const std::invalid_argument& error) {
+    throw py::value_error(error.what());
+  }
+  py::dict result;
+  result["footprint_texels"] = stats.footprint_texels;
+  result["shared_footprint_texels"] = stats.shared_footprint_texels;
+  return result;
+}
+
 }  // namespace
 
 }  // namespace prt::baker
@@ -355,6 +383,10 @@ PYBIND11_MODULE(_baker, m) {
         py::arg("indices"), py::kw_only(), py::arg("lightmap_size"), py::arg("rays_per_texel") = 256,
         py::arg("seed") = 0, py::arg("threads") = 0, py::arg("triangle_pages") = py::none(), py::arg("page") = 0,
         "Benchmark reference: the occlusion pass's rays traced by a minimal rtcOccluded1 loop.");
+  m.def("footprint_stats", &footprints, py::arg("lightmap_uvs"), py::arg("indices"), py::kw_only(),
+        py::arg("lightmap_size"), py::arg("triangle_pages") = py::none(), py::arg("page") = 0, py::arg("threads") = 0,
+        "The lightmap's bilinear footprints from its UVs alone: {'footprint_texels': texels some lookup in a\n"
+        "triangle reads, 'shared_footprint_texels': texels lookups in two charts read}.");
   m.def("bake_indirect", &indirect, py::arg("positions"), py::arg("normals"), py::arg("lightmap_uvs"), py::arg("indices"),
         py::kw_only(), py::arg("sample_positions"), py::arg("sample_normals"), py::arg("validity"),
         py::arg("triangle_material"), py::arg("material_colour"), py::arg("material_uv") = py::none(),

@@ -16,6 +16,7 @@
 
 #include "prt_raytrace/geometry.h"
 #include "prt_raytrace/threads.h"
+#include "texel_raster.h"
 
 namespace prt::baker {
 
@@ -167,30 +168,37 @@ Footprint bilinear(float u, float v, int width, int height) {
 }
 
 // Which chart's bilinear footprint each texel lies in. A lookup at u (in texels, centres at
-// x + 1/2) reads texels floor(u - 1/2) and floor(u - 1/2) + 1, so texel x is read by the
-// lookups in [x - 1/2, x + 3/2): texel (x, y) is in the footprint of a triangle that meets
-// the 2 x 2 square about its centre (closed: a lookup on the border reads it at weight 0).
+// x + 1/2) reads texels floor(u - 1/2) and floor(u - 1/2) + 1, the second at weight
+// u - 1/2 - floor(u - 1/2), so texel x is read at a weight above 0 by the lookups in the
+// open (x - 1/2, x + 3/2): texel (x, y) is in the footprint of a triangle that meets the
+// open 2 x 2 square about its centre (a triangle that only touches it reads it at weight 0).
+// The square is taken kFootprintMargin smaller each way: charts whose corners sit on texel
+// centres touch those squares to within float32 rounding of the UVs (1e-5 texel), and a
+// lookup reads a texel at a weight below the margin there, under the float16 step (2^-11)
+// of the values it reads.
 // Per texel: -1 in no footprint, c in chart c's alone (a covered texel starts in its own),
 // kFootprintShared in two or more; a gutter texel then takes its footprint's chart rather
 // than its neighbours' majority, which a neighbouring chart's covered texel can sway when
 // the footprints are packed edge to edge (padding 0). Triangles in parallel; each texel's
 // final state does not depend on their order.
 constexpr std::int32_t kFootprintShared = -2;
+constexpr float kFootprintMargin = 1.0f / 1024.0f;  // texels
 
 bool meets_square(const float (*p)[2], float cx, float cy) {
   // separating axes: the square's two, then the triangle's three edge normals
   const float low_x = std::min({p[0][0], p[1][0], p[2][0]}), high_x = std::max({p[0][0], p[1][0], p[2][0]});
   const float low_y = std::min({p[0][1], p[1][1], p[2][1]}), high_y = std::max({p[0][1], p[1][1], p[2][1]});
-  if (high_x < cx - 1.0f || low_x > cx + 1.0f || high_y < cy - 1.0f || low_y > cy + 1.0f) return false;
+  constexpr float half = 1.0f - kFootprintMargin;  // half the square's side
+  if (high_x <= cx - half || low_x >= cx + half || high_y <= cy - half || low_y >= cy + half) return false;
   const float orientation = (p[1][0] - p[0][0]) * (p[2][1] - p[0][1]) - (p[1][1] - p[0][1]) * (p[2][0] - p[0][0]);
   const float sign = orientation > 0.0f ? 1.0f : -1.0f;
   for (int k = 0; k < 3; ++k) {
     const float* a = p[k];
     const float* b = p[(k + 1) % 3];
     const float ex = b[0] - a[0], ey = b[1] - a[1];
-    // the largest inside-ward distance over the square's corners: |ex| + |ey| about its centre
+    // the largest inside-ward distance over the square's corners: half (|ex| + |ey|) about its centre
     const float centre = sign * (ex * (cy - a[1]) - ey * (cx - a[0]));
-    if (centre + std::fabs(ex) + std::fabs(ey) < 0.0f) return false;
+    if (centre + half * (std::fabs(ex) + std::fabs(ey)) <= 0.0f) return false;
   }
   return true;
 }
@@ -543,6 +551,40 @@ void stitch_seams(const TriangleMesh& mesh, const BakeSettings& settings, Lightm
 
 }  // namespace
 
+FootprintStats footprint_stats(const TriangleMesh& mesh, const BakeSettings& settings) {
+  if (settings.lightmap_width <= 0 || settings.lightmap_height <= 0)
+    throw std::invalid_argument("footprint_stats: lightmap_size must be positive");
+  if (!settings.triangle_pages.empty() && settings.triangle_pages.size() != mesh.triangle_count)
+    throw std::invalid_argument("footprint_stats: triangle_pages must have one page per triangle");
+  // the raster's triangles: this page's, with finite UVs that span an area
+  std::vector<std::uint8_t> usable(mesh.triangle_count, 0);
+  for (std::size_t t = 0; t < mesh.triangle_count; ++t) {
+    if (!bakes_triangle(settings, t)) continue;
+    float p[3][2];
+    bool finite = true;
+    for (int k = 0; k < 3; ++k) {
+      const std::uint32_t v = mesh.indices[3 * t + std::size_t(k)];
+      if (v >= mesh.vertex_count) throw std::invalid_argument("footprint_stats: an index is out of range");
+      p[k][0] = mesh.lightmap_uvs[2 * std::size_t(v)] * float(settings.lightmap_width);
+      p[k][1] = mesh.lightmap_uvs[2 * std::size_t(v) + 1] * float(settings.lightmap_height);
+      finite = finite && std::isfinite(p[k][0]) && std::isfinite(p[k][1]);
+    }
+    const double area = 0.5 * std::fabs(double(p[1][0] - p[0][0]) * (p[2][1] - p[0][1]) -
+                                        double(p[2][0] - p[0][0]) * (p[1][1] - p[0][1]));
+    usable[t] = finite && area > 1e-12;
+  }
+  const std::vector<std::int32_t> charts = lightmap_charts(mesh, usable);
+  const std::vector<std::int32_t> none(std::size_t(settings.lightmap_width) * settings.lightmap_height, -1);
+  const std::vector<std::int32_t> footprint = footprint_charts(mesh, settings, charts, none, settings.lightmap_width,
+                                                               settings.lightmap_height, settings.threads);
+  FootprintStats stats;
+  for (std::int32_t state : footprint) {
+    stats.footprint_texels += state != -1;
+    stats.shared_footprint_texels += state == kFootprintShared;
+  }
+  return stats;
+}
+
 void filter_lightmap(const TriangleMesh& mesh, const BakeSettings& settings,
                      const std::vector<std::int32_t>& triangle_chart, BakeResult& result) {
   Lightmap map{result.width, result.height, result.coefficient_count, result.coefficients, result.charts, {}};
@@ -559,7 +601,10 @@ void filter_lightmap(const TriangleMesh& mesh, const BakeSettings& settings,
   });
   const std::vector<std::int32_t> footprint =
       footprint_charts(mesh, settings, triangle_chart, result.charts, result.width, result.height, settings.threads);
-  for (std::size_t t = 0; t < texels; ++t) result.stats.shared_footprint_texels += footprint[t] == kFootprintShared;
+  for (std::size_t t = 0; t < texels; ++t) {
+    result.stats.footprint_texels += footprint[t] != -1;
+    result.stats.shared_footprint_texels += footprint[t] == kFootprintShared;
+  }
   Dilation gutter(map, result.coverage, true, &footprint);  // its candidates once the covered texels are filled
   int gutter_passes = 0;
   if (settings.gutter > 0) {

@@ -92,6 +92,39 @@ bool finite3(const float* p) { return std::isfinite(p[0]) && std::isfinite(p[1])
 
 }  // namespace
 
+std::vector<std::int32_t> lightmap_charts(const TriangleMesh& mesh, const std::vector<std::uint8_t>& usable) {
+  // Triangles sharing an edge with identical lightmap UVs at both ends. The edges are grouped
+  // by one sort of their UV keys (a hash map took most of a 1M-triangle level's raster
+  // phase); each group is joined, and a chart's id is its lowest triangle (Union's root),
+  // whatever the order of the joins.
+  std::vector<std::int32_t> triangle_chart(mesh.triangle_count, -1);
+  struct UvEdge {
+    std::uint64_t a, b;
+    std::int32_t triangle;
+  };
+  std::vector<UvEdge> edges;
+  edges.reserve(mesh.triangle_count * 3);
+  for (std::size_t t = 0; t < mesh.triangle_count; ++t) {
+    if (!usable[t]) continue;
+    const std::uint32_t* tri = mesh.indices + 3 * t;
+    for (int k = 0; k < 3; ++k) {
+      std::uint64_t a = uv_key(mesh.lightmap_uvs + 2 * std::size_t(tri[k]));
+      std::uint64_t b = uv_key(mesh.lightmap_uvs + 2 * std::size_t(tri[(k + 1) % 3]));
+      if (a > b) std::swap(a, b);
+      edges.push_back({a, b, std::int32_t(t)});
+    }
+  }
+  std::sort(edges.begin(), edges.end(), [](const UvEdge& x, const UvEdge& y) {
+    return x.a != y.a ? x.a < y.a : x.b != y.b ? x.b < y.b : x.triangle < y.triangle;
+  });
+  Union charts(mesh.triangle_count);
+  for (std::size_t i = 1; i < edges.size(); ++i)
+    if (edges[i].a == edges[i - 1].a && edges[i].b == edges[i - 1].b) charts.join(edges[i - 1].triangle, edges[i].triangle);
+  for (std::size_t t = 0; t < mesh.triangle_count; ++t)
+    if (usable[t]) triangle_chart[t] = charts.find(std::int32_t(t));
+  return triangle_chart;
+}
+
 RasterResult rasterize_texels(const TriangleMesh& mesh, const BakeSettings& settings) {
   const int s = settings.supersamples;
   RasterResult result;
@@ -168,34 +201,7 @@ RasterResult rasterize_texels(const TriangleMesh& mesh, const BakeSettings& sett
     sample.texel_size = float(std::sqrt(0.5 * double(length(face)) / (0.5 * std::fabs(det))));
   }
 
-  // Charts: triangles sharing an edge with identical lightmap UVs at both ends. The edges
-  // are grouped by one sort of their UV keys (a hash map took most of a 1M-triangle level's
-  // raster phase); each group is joined, and a chart's id is its lowest triangle (Union's
-  // root), whatever the order of the joins.
-  struct UvEdge {
-    std::uint64_t a, b;
-    std::int32_t triangle;
-  };
-  std::vector<UvEdge> edges;
-  edges.reserve(mesh.triangle_count * 3);
-  for (std::size_t t = 0; t < mesh.triangle_count; ++t) {
-    if (!usable[t]) continue;
-    const std::uint32_t* tri = mesh.indices + 3 * t;
-    for (int k = 0; k < 3; ++k) {
-      std::uint64_t a = uv_key(mesh.lightmap_uvs + 2 * std::size_t(tri[k]));
-      std::uint64_t b = uv_key(mesh.lightmap_uvs + 2 * std::size_t(tri[(k + 1) % 3]));
-      if (a > b) std::swap(a, b);
-      edges.push_back({a, b, std::int32_t(t)});
-    }
-  }
-  std::sort(edges.begin(), edges.end(), [](const UvEdge& x, const UvEdge& y) {
-    return x.a != y.a ? x.a < y.a : x.b != y.b ? x.b < y.b : x.triangle < y.triangle;
-  });
-  Union charts(mesh.triangle_count);
-  for (std::size_t i = 1; i < edges.size(); ++i)
-    if (edges[i].a == edges[i - 1].a && edges[i].b == edges[i - 1].b) charts.join(edges[i - 1].triangle, edges[i].triangle);
-  for (std::size_t t = 0; t < mesh.triangle_count; ++t)
-    if (usable[t]) result.triangle_chart[t] = charts.find(std::int32_t(t));
+  result.triangle_chart = lightmap_charts(mesh, usable);
   return result;
 }
 

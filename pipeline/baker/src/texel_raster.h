@@ -33,6 +33,10 @@ struct RasterResult {
   std::uint64_t degenerate_uv_triangles = 0, nan_triangles = 0;
 };
 
+// Chart id of each triangle (-1 where not `usable`): triangles sharing an edge with
+// identical lightmap UVs at both ends are one chart, named by its lowest triangle.
+std::vector<std::int32_t> lightmap_charts(const TriangleMesh& mesh, const std::vector<std::uint8_t>& usable);
+
 // Samples on a (width * s) x (height * s) grid, s = settings.supersamples.
 RasterResult rasterize_texels(const TriangleMesh& mesh, const BakeSettings& settings);
 

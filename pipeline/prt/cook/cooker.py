@@ -25,6 +25,7 @@ from ..bundle import (Bundle, ClusteredPcaVisibility, EncodedBundle, PagedArray,
 from ..bundle import format as fmt
 from ..bundle.model import BundleError
 from .cache import StageCache, arrays_digest, file_hash, from_json_array, json_array
+from .distributed import SAMPLE_ARRAYS
 from .errors import CookError
 from .files import absolute, kind_of, link_chain, resolved
 from .geometry import check_extent, compute_tangents, gltf_external_files, load_entry
@@ -65,6 +66,8 @@ class CookSummary:
     # fast placement (packing = "fast" gives the same lightmap without them); 0 when they gained
     brute_force_unused_seconds: float = 0.0
     shared_footprint_texels: int = 0  # texels in two charts' bilinear footprints (_warn_shared_footprints)
+    # padding = 0, packed with a gutter texel instead: the texels xatlas' unpadded packing let two footprints share
+    unpadded_shared: int = 0
 
     @property
     def utilisation(self) -> float:
@@ -116,6 +119,9 @@ class CookSummary:
             traced, most = self.adaptive_rays
             chosen += (f", adaptive rays: {traced / max(self.texels, 1):.0f} per texel on average, "
                        f"{100 * (1 - traced / max(most, 1)):.0f}% fewer than {most // max(self.texels, 1)} each")
+        if self.unpadded_shared:
+            chosen += (f"; packed with a gutter texel: at lightmap.padding = 0 xatlas' packing let "
+                       f"{self.unpadded_shared:,} texels lie in two charts' bilinear footprints")
         if self.brute_force_unused_seconds:
             chosen += (f"; the brute-force packing ({self.brute_force_unused_seconds:.1f} s) fitted nothing more "
                        'than the fast one: lightmap.packing = "fast" gives this lightmap without it')
@@ -293,6 +299,8 @@ class UnwrappedMesh:
     triangle_entry: np.ndarray  # (T,) manifest mesh entry of each (material-sorted) triangle
     # a fixed resolution's brute-force packings: (seconds, density reached over the fast placement's best)
     brute_force: tuple = (0.0, 1.0)
+    # (the packing's padding, texels that footprints shared at padding 0 when that made it 1)
+    padding: tuple = (0, 0)
 
     @property
     def pages(self) -> int:
@@ -310,6 +318,7 @@ class BakedLightmap:
     rays_per_second: float  # 0 when the stage came from the cache
     sample_positions: np.ndarray | None = None  # (H, W, 3), kept for the indirect bake (unpaged only)
     sample_normals: np.ndarray | None = None
+    charts: np.ndarray | None = None  # (H, W) the bake's chart of each texel, -1 beyond its gutters (unpaged only)
 
 
 @dataclass(frozen=True)
@@ -541,7 +550,9 @@ def _unwrap_stage(manifest: Manifest, cache: StageCache, imported: ImportedMesh,
         pages = unwrapped.page if unwrapped.page is not None else np.zeros(len(unwrapped.uv1), np.int64)
         data = {"vertex_map": unwrapped.vertex_map, "indices": unwrapped.indices, "uv1": unwrapped.uv1,
                 "page": pages, "resolution": np.array(unwrapped.resolution), "source": np.array(unwrapped.source),
-                "brute_force": np.array([unwrapped.brute_force_seconds, unwrapped.brute_force_gain])}
+                "brute_force": np.array([unwrapped.brute_force_seconds, unwrapped.brute_force_gain]),
+                "padding": np.array([unwrapped.padding if unwrapped.source == "xatlas" else manifest.padding,
+                                     unwrapped.shared_unpadded])}
         cache.store("unwrap", key, data)
     vertex_map = data["vertex_map"]
     order = np.argsort(imported.material, kind="stable")
@@ -550,7 +561,8 @@ def _unwrap_stage(manifest: Manifest, cache: StageCache, imported: ImportedMesh,
                          indices=data["indices"][order], triangle_material=imported.material[order],
                          resolution=tuple(int(v) for v in data["resolution"]), uv_source=str(data["source"]),
                          page=data["page"], triangle_entry=imported.entry[order],
-                         brute_force=tuple(float(v) for v in data.get("brute_force", (0.0, 1.0))))
+                         brute_force=tuple(float(v) for v in data.get("brute_force", (0.0, 1.0))),
+                         padding=tuple(int(v) for v in data.get("padding", (manifest.padding, 0))))
 
 
 BAKE_STATS = ("covered_texels", "valid_texels", "invalid_texels", "unfilled_texels", "samples", "pushed_samples",
@@ -595,7 +607,7 @@ class _PageResults:
         self.stats[page] = result["stats"]
         if self.pages == 1:  # the baker's own array (it hands it over without a copy): keep it
             self.coefficients, self.validity = coefficients[None], validity[None]
-            self.samples = {name: result[name] for name in ("sample_positions", "sample_normals") if name in result}
+            self.samples = {name: result[name] for name in SAMPLE_ARRAYS if name in result}
             return
         if not stored:
             stats = {name: result["stats"][name] for name in
@@ -669,7 +681,7 @@ def _bake_stage(manifest: Manifest, cache: StageCache, unwrapped: UnwrappedMesh,
         return BakedLightmap(key=key, coefficients=cached["coefficients"], validity=cached["validity"],
                              stats=from_json_array(cached["stats"]), rays_per_second=0.0,
                              sample_positions=cached.get("sample_positions"),
-                             sample_normals=cached.get("sample_normals"))
+                             sample_normals=cached.get("sample_normals"), charts=cached.get("charts"))
     width, height = unwrapped.resolution
     paged = unwrapped.pages > 1
     pages = unwrapped.pages if pages is None else pages
@@ -743,7 +755,7 @@ def _stored_bake(cache: StageCache, key: str, result: dict) -> BakedLightmap:
     stats["seam_mismatch_after"] = float(result["stats"]["seam_mismatch_after"])
     if "page_covered_texels" in result["stats"]:
         stats["page_covered_texels"] = [int(texels) for texels in result["stats"]["page_covered_texels"]]
-    samples = {name: result[name] for name in ("sample_positions", "sample_normals") if name in result}
+    samples = {name: result[name] for name in SAMPLE_ARRAYS if name in result}
     # a paged bake's coefficients are in its pages' entries already
     coefficients = {} if isinstance(result["coefficients"], PagedArray) else {"coefficients": result["coefficients"]}
     cache.store("bake", key, {**coefficients, "validity": result["validity"], "stats": json_array(stats), **samples})
@@ -1062,7 +1074,8 @@ def _indirect_stage(manifest: Manifest, unwrapped: UnwrappedMesh, baked: BakedLi
             raise CookError(f"{manifest.path}: indirect: {error}") from None
     stats = {"bounces": manifest.indirect_bounces, "rays_per_texel": manifest.indirect_rays,
              "rays": int(result["rays"]), "hits": int(result["hits"]), "unlit_hits": int(result["unlit_hits"])}
-    transfer = dilated(result["transfer"].reshape(height, width, 27), samples["validity"], manifest.padding + 2)
+    transfer = dilated(result["transfer"].reshape(height, width, 27), samples["validity"], manifest.padding + 2,
+                       None if baked.charts is None else baked.charts.reshape(height, width))
     if not manifest.indirect_components:
         return transfer.reshape(height, width, 3, 9).astype(np.float16), None, stats
     compressed = visibility_pca(transfer, samples["validity"], manifest.indirect_components, weights_dtype=np.float16)
@@ -1073,13 +1086,18 @@ def _indirect_stage(manifest: Manifest, unwrapped: UnwrappedMesh, baked: BakedLi
                                compressed.weights.astype(np.float16, copy=False)), stats
 
 
-def dilated(values: np.ndarray, valid: np.ndarray, rings: int) -> np.ndarray:
+def dilated(values: np.ndarray, valid: np.ndarray, rings: int, charts: np.ndarray | None = None) -> np.ndarray:
     """`values` (H, W, C) with each invalid texel within `rings` texels of a valid one set to
     the mean of its already-set 8-neighbours, ring by ring (so the renderer's bilinear lookup
-    at a chart's edge does not fetch zeros from the gutter); the rest stay as they are."""
+    at a chart's edge does not fetch zeros from the gutter); the rest stay as they are. With
+    `charts` (H, W: the bake's chart of each texel, its gutters included, -1 beyond), a texel
+    of a chart takes only its chart's neighbours: charts whose footprints touch (padding 0)
+    do not take each other's values."""
     values = values.astype(np.float64, copy=True)
     filled = valid.astype(bool).copy()
     height, width = filled.shape
+    charts = np.full(filled.shape, -1) if charts is None else np.asarray(charts)
+    padded_charts = np.pad(charts, 1, constant_values=-1)
     for _ in range(rings):
         total = np.zeros_like(values)
         count = np.zeros(filled.shape, np.int32)
@@ -1088,8 +1106,10 @@ def dilated(values: np.ndarray, valid: np.ndarray, rings: int) -> np.ndarray:
         for dy in (-1, 0, 1):
             for dx in (-1, 0, 1):
                 if dy or dx:
-                    total += padded_values[1 + dy:1 + dy + height, 1 + dx:1 + dx + width]
-                    count += padded_filled[1 + dy:1 + dy + height, 1 + dx:1 + dx + width]
+                    neighbour = padded_filled[1 + dy:1 + dy + height, 1 + dx:1 + dx + width] & (
+                        (charts < 0) | (padded_charts[1 + dy:1 + dy + height, 1 + dx:1 + dx + width] == charts))
+                    total += padded_values[1 + dy:1 + dy + height, 1 + dx:1 + dx + width] * neighbour[..., None]
+                    count += neighbour
         ring = ~filled & (count > 0)
         if not ring.any():
             break
@@ -1390,6 +1410,7 @@ def cook(manifest_path, output, *, jobs: int = 0, force: bool = False, quiet: bo
                           bundle_bytes=contents.size, lightmap=unwrapped.resolution,
                           degenerate_triangles=imported.degenerate_triangles,
                           shared_footprint_texels=int(baked.stats.get("shared_footprint_texels", 0)),
+                          unpadded_shared=unwrapped.padding[1],
                           ignored_gltf_extensions=plan.ignored_extensions, ignored_gltf_inputs=plan.ignored_inputs,
                           pages=unwrapped.pages, page_texels=baked.stats.get("page_covered_texels"),
                           stage_seconds=stage_seconds, stage_peak_rss=stage_peak_rss,

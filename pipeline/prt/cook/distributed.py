@@ -60,9 +60,14 @@ def prebuilt_scene(scene: dict, settings: dict):
     return PrebuiltScene(scene["positions"], scene["indices"], embree_config=settings.get("embree_config", ""))
 
 
+# what the indirect bake starts from: each texel's sample and the bake's chart of each texel
+# (its gutter texels' too, for the transfer's own dilation)
+SAMPLE_ARRAYS = ("sample_positions", "sample_normals", "charts")
+
+
 def bake_page(scene: dict, settings: dict, page: int, progress=None, samples: bool = False, prebuilt=None) -> dict:
     """One page's bake: coefficients, validity and statistics (not the debug arrays; with
-    `samples`, also the sample positions and normals the indirect bake starts from). The
+    `samples`, also the SAMPLE_ARRAYS the indirect bake starts from). The
     local cook and the Dask workers both bake through this call, which is why their
     bundles are the same bytes. `prebuilt`: the scene's PrebuiltScene, when several pages
     trace it (None: the bake builds its own)."""
@@ -71,7 +76,7 @@ def bake_page(scene: dict, settings: dict, page: int, progress=None, samples: bo
     paging = {} if scene["triangle_pages"] is None else {"triangle_pages": scene["triangle_pages"], "page": page}
     result = bake_visibility(scene["positions"], scene["normals"], scene["uv1"], scene["indices"], **settings,
                              **paging, progress=progress, scene=prebuilt)
-    kept = ("sample_positions", "sample_normals") if samples else ()
+    kept = SAMPLE_ARRAYS if samples else ()
     return {"coefficients": result["coefficients"], "validity": result["validity"], "stats": result["stats"],
             **{name: result[name] for name in kept}}
 

@@ -78,7 +78,7 @@ class Manifest:
     meshes: list[MeshEntry]
     texels_per_metre: float | None = 16.0
     resolution: tuple[int, int] | None = None
-    padding: int = 1
+    padding: int = 0
     uv_source: str = "auto"            # auto | texcoord1 | unwrap
     max_page_size: int = 2048          # lightmap pages at most this many texels per side
     packing: str = "tight"             # tight (xatlas brute force) | fast
@@ -280,7 +280,7 @@ def load_manifest(path: str | Path) -> Manifest:
     if "texels_per_metre" in lightmap and resolution is not None:
         r.fail("lightmap", "give texels_per_metre or resolution, not both")
     density = None if resolution else r.number(lightmap, "texels_per_metre", "lightmap", 16.0, float, 0.01, 4096)
-    padding = r.number(lightmap, "padding", "lightmap", 1, int, 1, 32)
+    padding = r.number(lightmap, "padding", "lightmap", 0, int, 0, 32)
     uv_source = r.choice(lightmap, "uv_source", "lightmap", "auto", {"auto", "texcoord1", "unwrap"})
     max_page_size = r.number(lightmap, "max_page_size", "lightmap", 2048, int, 64, MAX_TEXTURE_SIZE)
     packing = r.choice(lightmap, "packing", "lightmap", "tight", {"tight", "fast"})

@@ -61,6 +61,10 @@ class Unwrapped:
     # density they reached over the fast placement's best (1.0: they fitted nothing more)
     brute_force_seconds: float = 0.0
     brute_force_gain: float = 1.0
+    # the gutter texels the packing has beyond the charts' footprints: the asked-for padding, or 1
+    # where at 0 xatlas let footprints share texels (shared_unpadded of them)
+    padding: int = 0
+    shared_unpadded: int = 0
 
     @property
     def pages(self) -> int:
@@ -205,14 +209,13 @@ def _pack_options(texels_per_unit: float, padding: int, *, tight: bool = False, 
 
     pack = xatlas.PackOptions()
     pack.texels_per_unit = float(texels_per_unit)
-    # xatlas grows each chart's conservative raster by its estimate of the texels a bilinear
-    # lookup inside it reads (its footprint), then by `padding` texels; grown charts never
-    # overlap. The lightmap has no mips, and the baker fills a footprint's uncovered ring from
-    # its own chart. At padding >= 1 no texel lies in two charts' footprints; at 0 xatlas'
-    # estimate, which misses texels lookups read, is all that keeps charts apart, and
-    # footprints overlap (tests/test_unwrap.py). A wider padding only costs texels: the
-    # 110k-triangle 2CylinderEngine's 3,492 charts cover 18% of a 512² page at padding 2 and
-    # 42% at padding 1 (docs/cooker.md).
+    # xatlas grows each chart's conservative raster by the texels a bilinear lookup inside it
+    # reads at a weight above 0 (its footprint), then by `padding` texels; grown charts never
+    # overlap. At padding 0 footprints may touch but share no texel, and the baker fills a
+    # footprint's uncovered ring from its own chart, so every lookup reads its own chart (the
+    # lightmap has no mips; tests/test_unwrap.py). A wider padding only costs texels: the
+    # 110k-triangle 2CylinderEngine's 3,492 charts cover 79% of a 512² page at padding 0,
+    # 42% at 1 and 18% at 2 (docs/cooker.md).
     pack.padding = int(padding)
     pack.bilinear = True
     if tight:
@@ -751,15 +754,30 @@ def xatlas_unwrap(positions, normals, indices, density: float, padding: int, *, 
         meshes.append(Charts(charts.vertex_map, charts.indices, charts.layout * scales[number], charts.charts))
         vertex_sets.append(used)
         triangle_sets.append(triangles)
-    fitted, brute_force_seconds, brute_force_gain = (_fit_density(meshes, density, padding, tight, fit, workers)
-                                                     if fit is not None else (None, 0.0, 1.0))
-    if fitted is not None:
-        packed, (width, height, utilisation) = fitted
-    else:  # no fixed resolution, or none of the densities tried fits it: the atlas as large as it needs
-        packing = pack_charts(meshes, density, padding, tight=tight, max_page_size=max_page_size)
-        packed, (width, height, utilisation) = _balanced_pages(meshes, density, padding, tight, packing)
+    shared_unpadded = 0
+    for packing_padding in ([0, 1] if padding == 0 else [padding]):
+        fitted, brute_force_seconds, brute_force_gain = (None, 0.0, 1.0) if fit is None else _fit_density(
+            meshes, density, packing_padding, tight, fit, workers)
+        if fitted is not None:
+            packed, (width, height, utilisation) = fitted
+        else:  # no fixed resolution, or none of the densities tried fits it: the atlas as large as it needs
+            packing = pack_charts(meshes, density, packing_padding, tight=tight, max_page_size=max_page_size)
+            packed, (width, height, utilisation) = _balanced_pages(meshes, density, packing_padding, tight, packing)
+        vertex_map, new_indices, uv1, page = _assembled(meshes, vertex_sets, triangle_sets, packed, len(indices))
+        if packing_padding == 0:
+            shared_unpadded = shared_footprint_texels(uv1, new_indices, page, (width, height))
+            if shared_unpadded:
+                continue  # xatlas let footprints share texels: pack again with a gutter texel
+        break
+    return Unwrapped(vertex_map, new_indices, uv1, (width, height), "xatlas", sum(mesh.charts for mesh in meshes),
+                     page if page.max(initial=0) > 0 else None, utilisation, brute_force_seconds=brute_force_seconds,
+                     brute_force_gain=brute_force_gain, padding=packing_padding, shared_unpadded=shared_unpadded)
+
+
+def _assembled(meshes: list[Charts], vertex_sets, triangle_sets, packed, triangle_count: int):
+    """The scene's (vertex map, indices, UVs, page of each vertex) from each mesh's packing."""
     vertex_maps, uv_parts, page_parts = [], [], []
-    new_indices = np.empty((len(indices), 3), np.int64)
+    new_indices = np.empty((triangle_count, 3), np.int64)
     offset = 0
     for mesh, used, triangles, (vertex_map, mesh_indices, uvs, pages) in zip(meshes, vertex_sets, triangle_sets,
                                                                               packed):
@@ -768,10 +786,20 @@ def xatlas_unwrap(positions, normals, indices, density: float, padding: int, *, 
         page_parts.append(pages)
         new_indices[triangles] = mesh_indices + offset
         offset += len(vertex_map)
-    page = np.concatenate(page_parts)
-    return Unwrapped(np.concatenate(vertex_maps), new_indices, np.concatenate(uv_parts), (width, height), "xatlas",
-                     sum(mesh.charts for mesh in meshes), page if page.max(initial=0) > 0 else None, utilisation,
-                     brute_force_seconds=brute_force_seconds, brute_force_gain=brute_force_gain)
+    return np.concatenate(vertex_maps), new_indices, np.concatenate(uv_parts), np.concatenate(page_parts)
+
+
+def shared_footprint_texels(uv1, indices, page, resolution: tuple[int, int]) -> int:
+    """Texels that lookups in two charts read at a weight above 0, over every page
+    (prt.baker.footprint_stats, the bake's own test)."""
+    from ..baker import footprint_stats
+
+    uv = np.ascontiguousarray(uv1, np.float32)
+    triangles = np.ascontiguousarray(indices, np.uint32)
+    pages = int(page.max(initial=0)) + 1
+    triangle_pages = np.ascontiguousarray(page[indices[:, 0]], np.uint32) if pages > 1 else None
+    return sum(int(footprint_stats(uv, triangles, lightmap_size=resolution, triangle_pages=triangle_pages,
+                                   page=number)["shared_footprint_texels"]) for number in range(pages))
 
 
 def density_for_resolution(positions, indices, resolution: tuple[int, int], entries=None, scales=None) -> float:

@@ -33,7 +33,7 @@ in vec3 world_position;
 in vec3 world_normal;
 in vec4 world_tangent;
 in vec2 material_uv;
-in vec2 lightmap_uv;
+centroid in vec2 lightmap_uv;
 flat in uint lightmap_page;  // of the triangle's provoking (last) vertex
 #ifdef VERTEX_VISIBILITY
 in vec4 vertex_visibility[VERTEX_VISIBILITY_LAYERS];

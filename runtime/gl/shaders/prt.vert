@@ -25,7 +25,9 @@ out vec3 world_position;
 out vec3 world_normal;
 out vec4 world_tangent;
 out vec2 material_uv;
-out vec2 lightmap_uv;
+// centroid: under MSAA a sample outside the triangle would extrapolate the UV past the
+// chart's bilinear footprint, which other charts' footprints may touch (padding 0)
+centroid out vec2 lightmap_uv;
 flat out uint lightmap_page;
 
 void main() {

@@ -91,6 +91,7 @@ struct BakeStats {
   // texels in the bilinear footprints of two charts (a lookup in one reads the other's values):
   // 0 for a packing whose gutters keep footprints apart
   std::uint64_t shared_footprint_texels = 0;
+  std::uint64_t footprint_texels = 0;  // texels some lookup inside a triangle reads (covered ones included)
   double seam_mismatch_before = 0.0, seam_mismatch_after = 0.0;  // RMS of bilinear differences
   double raster_seconds = 0, placement_seconds = 0, classification_seconds = 0, occlusion_seconds = 0,
          filter_seconds = 0, total_seconds = 0;
@@ -106,6 +107,16 @@ struct BakeResult {
   std::vector<float> sample_normals;   // H x W x 3 (geometric normal of the owner)
   BakeStats stats;
 };
+
+// The bilinear footprints of a lightmap's charts (lightmap_filter.cpp), from the mesh's
+// lightmap UVs and indices alone (its positions are not read), without a bake: texels that
+// some lookup inside a triangle of the lightmap's page reads, and those that lookups in two
+// charts read (charts as the bake's raster finds them). Of `settings` it reads the lightmap
+// size, triangle_pages, page and threads. The unwrap checks its packings with it.
+struct FootprintStats {
+  std::uint64_t footprint_texels = 0, shared_footprint_texels = 0;
+};
+FootprintStats footprint_stats(const TriangleMesh& mesh, const BakeSettings& settings);
 
 // Progress of a running bake, readable from another thread: `done` of `total` work
 // units (texels per pass), and a cancel flag checked between tiles (bake_visibility
