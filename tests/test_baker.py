@@ -345,6 +345,14 @@ def test_a_gutter_texel_takes_the_chart_whose_footprint_it_is_in():
     # a triangle on another page is not in this page's footprints
     assert footprint_stats(closer.astype(np.float32), indices, lightmap_size=(side, side),
                            triangle_pages=np.array([0, 1], np.uint32))["shared_footprint_texels"] == 0
+    # charts that touch in UV at a corner (a pinch: no shared edge, one surface) are one piece,
+    # whose footprints may overlap; moved apart by a hundredth of a texel they are two
+    pinch = np.concatenate([uv[:3], np.array([[4.95, 8.40], [5.60, 8.10], [5.60, 8.90]]) / side])
+    assert footprint_stats(pinch.astype(np.float32), indices, lightmap_size=(side, side))[
+        "shared_footprint_texels"] == 0
+    pinch[3:, 0] += 0.01 / side
+    assert footprint_stats(pinch.astype(np.float32), indices, lightmap_size=(side, side))[
+        "shared_footprint_texels"] > 0
 
 
 def test_room_inner_walls_are_valid():

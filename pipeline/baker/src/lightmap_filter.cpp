@@ -177,11 +177,14 @@ Footprint bilinear(float u, float v, int width, int height) {
 // lookup reads a texel at a weight below the margin there, under the float16 step (2^-11)
 // of the values it reads.
 // Per texel: -1 in no footprint, c in chart c's alone (a covered texel starts in its own),
-// kFootprintShared in two or more; a gutter texel then takes its footprint's chart rather
-// than its neighbours' majority, which a neighbouring chart's covered texel can sway when
-// the footprints are packed edge to edge (padding 0). Triangles in parallel; each texel's
-// final state does not depend on their order.
+// kFootprintJoined in several charts of one piece (charts that touch in UV at a point, one
+// surface: a pinch, a fan split at a vertex), kFootprintShared in the footprints of two
+// pieces. A gutter texel in one chart's footprint takes that chart rather than its
+// neighbours' majority, which a neighbouring chart's covered texel can sway when the
+// footprints are packed edge to edge (padding 0). Triangles in parallel; each texel's final
+// state does not depend on their order.
 constexpr std::int32_t kFootprintShared = -2;
+constexpr std::int32_t kFootprintJoined = -3;
 constexpr float kFootprintMargin = 1.0f / 1024.0f;  // texels
 
 bool meets_square(const float (*p)[2], float cx, float cy) {
@@ -205,16 +208,29 @@ bool meets_square(const float (*p)[2], float cx, float cy) {
 
 std::vector<std::int32_t> footprint_charts(const TriangleMesh& mesh, const BakeSettings& settings,
                                            const std::vector<std::int32_t>& triangle_chart,
+                                           const std::vector<std::int32_t>& triangle_piece,
                                            const std::vector<std::int32_t>& texel_charts, int width, int height,
                                            int threads) {
-  std::vector<std::atomic<std::int32_t>> state(texel_charts.size());
-  for (std::size_t t = 0; t < texel_charts.size(); ++t) state[t].store(texel_charts[t], std::memory_order_relaxed);
+  // a texel's state: kEmpty, kShared, or its piece (high half) and its chart or kSeveral (low half)
+  constexpr std::int64_t kEmpty = -1, kShared = -2;
+  constexpr std::uint32_t kSeveral = 0xFFFFFFFFu;
+  auto state_of = [](std::int32_t piece, std::uint32_t chart) {
+    return std::int64_t((std::uint64_t(std::uint32_t(piece)) << 32) | chart);
+  };
+  std::vector<std::atomic<std::int64_t>> state(texel_charts.size());
+  for (std::size_t t = 0; t < texel_charts.size(); ++t) {
+    const std::int32_t chart = texel_charts[t];
+    state[t].store(chart < 0 ? kEmpty : state_of(triangle_piece[std::size_t(chart)], std::uint32_t(chart)),
+                   std::memory_order_relaxed);
+  }
   const float* uv = mesh.lightmap_uvs;
   tbb::task_arena arena(arena_concurrency(threads));
   arena.execute([&] {
     tbb::parallel_for(std::size_t(0), mesh.triangle_count, [&](std::size_t t) {
       const std::int32_t chart = triangle_chart[t];
       if (chart < 0 || !bakes_triangle(settings, t)) return;
+      const std::int32_t piece = triangle_piece[t];
+      const std::int64_t own = state_of(piece, std::uint32_t(chart));
       float p[3][2];
       for (int k = 0; k < 3; ++k) {
         const std::uint32_t v = mesh.indices[3 * t + std::size_t(k)];
@@ -229,16 +245,28 @@ std::vector<std::int32_t> footprint_charts(const TriangleMesh& mesh, const BakeS
       for (int y = y0; y <= y1; ++y)
         for (int x = x0; x <= x1; ++x) {
           if (!meets_square(p, float(x) + 0.5f, float(y) + 0.5f)) continue;
-          std::atomic<std::int32_t>& texel = state[std::size_t(y) * std::size_t(width) + std::size_t(x)];
-          std::int32_t seen = texel.load(std::memory_order_relaxed);
-          while (seen != chart && seen != kFootprintShared &&
-                 !texel.compare_exchange_weak(seen, seen == -1 ? chart : kFootprintShared, std::memory_order_relaxed)) {
+          std::atomic<std::int64_t>& texel = state[std::size_t(y) * std::size_t(width) + std::size_t(x)];
+          std::int64_t seen = texel.load(std::memory_order_relaxed);
+          for (;;) {
+            if (seen == own || seen == kShared) break;
+            std::int64_t next;
+            if (seen == kEmpty) next = own;
+            else if ((seen >> 32) != std::int64_t(std::uint32_t(piece))) next = kShared;
+            else if (std::uint32_t(seen) == kSeveral) break;
+            else next = state_of(piece, kSeveral);
+            if (texel.compare_exchange_weak(seen, next, std::memory_order_relaxed)) break;
           }
         }
     });
   });
   std::vector<std::int32_t> result(texel_charts.size());
-  for (std::size_t t = 0; t < result.size(); ++t) result[t] = state[t].load(std::memory_order_relaxed);
+  for (std::size_t t = 0; t < result.size(); ++t) {
+    const std::int64_t value = state[t].load(std::memory_order_relaxed);
+    result[t] = value == kEmpty    ? -1
+                : value == kShared ? kFootprintShared
+                : std::uint32_t(value) == kSeveral ? kFootprintJoined
+                                                   : std::int32_t(std::uint32_t(value));
+  }
   return result;
 }
 
@@ -575,8 +603,9 @@ FootprintStats footprint_stats(const TriangleMesh& mesh, const BakeSettings& set
   }
   const std::vector<std::int32_t> charts = lightmap_charts(mesh, usable);
   const std::vector<std::int32_t> none(std::size_t(settings.lightmap_width) * settings.lightmap_height, -1);
-  const std::vector<std::int32_t> footprint = footprint_charts(mesh, settings, charts, none, settings.lightmap_width,
-                                                               settings.lightmap_height, settings.threads);
+  const std::vector<std::int32_t> footprint =
+      footprint_charts(mesh, settings, charts, lightmap_pieces(mesh, charts), none, settings.lightmap_width,
+                       settings.lightmap_height, settings.threads);
   FootprintStats stats;
   for (std::int32_t state : footprint) {
     stats.footprint_texels += state != -1;
@@ -600,7 +629,8 @@ void filter_lightmap(const TriangleMesh& mesh, const BakeSettings& settings,
     }
   });
   const std::vector<std::int32_t> footprint =
-      footprint_charts(mesh, settings, triangle_chart, result.charts, result.width, result.height, settings.threads);
+      footprint_charts(mesh, settings, triangle_chart, lightmap_pieces(mesh, triangle_chart), result.charts,
+                       result.width, result.height, settings.threads);
   for (std::size_t t = 0; t < texels; ++t) {
     result.stats.footprint_texels += footprint[t] != -1;
     result.stats.shared_footprint_texels += footprint[t] == kFootprintShared;

@@ -125,6 +125,34 @@ std::vector<std::int32_t> lightmap_charts(const TriangleMesh& mesh, const std::v
   return triangle_chart;
 }
 
+std::vector<std::int32_t> lightmap_pieces(const TriangleMesh& mesh, const std::vector<std::int32_t>& triangle_chart) {
+  // the triangles' corners sorted by UV key; corners with one key join their charts
+  struct Corner {
+    std::uint64_t key;
+    std::int32_t triangle;
+  };
+  std::vector<Corner> corners;
+  corners.reserve(mesh.triangle_count * 3);
+  for (std::size_t t = 0; t < mesh.triangle_count; ++t) {
+    if (triangle_chart[t] < 0) continue;
+    for (int k = 0; k < 3; ++k)
+      corners.push_back({uv_key(mesh.lightmap_uvs + 2 * std::size_t(mesh.indices[3 * t + std::size_t(k)])),
+                         std::int32_t(t)});
+  }
+  std::sort(corners.begin(), corners.end(), [](const Corner& x, const Corner& y) {
+    return x.key != y.key ? x.key < y.key : x.triangle < y.triangle;
+  });
+  Union pieces(mesh.triangle_count);
+  for (std::size_t t = 0; t < mesh.triangle_count; ++t)
+    if (triangle_chart[t] >= 0) pieces.join(std::int32_t(t), triangle_chart[t]);
+  for (std::size_t i = 1; i < corners.size(); ++i)
+    if (corners[i].key == corners[i - 1].key) pieces.join(corners[i - 1].triangle, corners[i].triangle);
+  std::vector<std::int32_t> triangle_piece(mesh.triangle_count, -1);
+  for (std::size_t t = 0; t < mesh.triangle_count; ++t)
+    if (triangle_chart[t] >= 0) triangle_piece[t] = pieces.find(std::int32_t(t));
+  return triangle_piece;
+}
+
 RasterResult rasterize_texels(const TriangleMesh& mesh, const BakeSettings& settings) {
   const int s = settings.supersamples;
   RasterResult result;

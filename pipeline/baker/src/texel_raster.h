@@ -37,6 +37,10 @@ struct RasterResult {
 // identical lightmap UVs at both ends are one chart, named by its lowest triangle.
 std::vector<std::int32_t> lightmap_charts(const TriangleMesh& mesh, const std::vector<std::uint8_t>& usable);
 
+// Piece id of each triangle (-1 where its chart is -1): charts whose triangles touch in UV
+// at a point (a corner's UV equal to another's) are one piece, named by its lowest triangle.
+std::vector<std::int32_t> lightmap_pieces(const TriangleMesh& mesh, const std::vector<std::int32_t>& triangle_chart);
+
 // Samples on a (width * s) x (height * s) grid, s = settings.supersamples.
 RasterResult rasterize_texels(const TriangleMesh& mesh, const BakeSettings& settings);
 
