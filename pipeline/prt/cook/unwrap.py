@@ -615,8 +615,8 @@ def _first_guess(meshes: list[Charts], density: float, padding: int, fit: tuple[
     without a page size at `density` gives the ratio of the charts' grown boxes
     (_padded_area_terms) to the texels a packing needs, and the guess is the density whose
     grown boxes need the page. Scaling by area alone overshoots where the gutters are most
-    of a chart (the 110k-triangle 2CylinderEngine at 512²: 0.169 texels a unit against the
-    0.133 that fits; this guess 0.135, and at 2048² 0.932 against 0.937). For 300 separate
+    of a chart (the 110k-triangle 2CylinderEngine at 512² and padding 1: 0.169 texels a unit
+    against the 0.133 that fits; this guess 0.135, and at 2048² 0.932 against 0.937). For 300 separate
     0.3 m squares at 128² and 256² it is 19% and 10% low (area alone: 20% high, 3% low):
     a guess, which the search corrects."""
     _, (width, height, _) = pack_charts(meshes, density, padding, tight=False)
@@ -642,8 +642,8 @@ def _fit_density(meshes: list[Charts], density: float, padding: int, tight: bool
     The highest density that fitted is kept and the lowest failure above it bounds it: near
     a page's capacity, fitting is not monotone in the density. With `tight`, brute-force
     packings follow, from the bracket's failing end up (at the density the fast placement
-    fitted, the brute force only places the same charts differently in the same page): the
-    110k-triangle 2CylinderEngine fits 0.134 texels a unit at 512² and 0.933 at 2048² with
+    fitted, the brute force only places the same charts differently in the same page): at
+    padding 1 the 110k-triangle 2CylinderEngine fits 0.134 texels a unit at 512² and 0.933 at 2048² with
     the fast placement, and the brute force fitted neither 0.136 nor 0.95 (a few small
     charts left over each time), so it then keeps the fast packing. A round's densities pack
     at once in `workers` xatlas children (xatlas packs on one thread). Returns (the packing,
