@@ -733,9 +733,9 @@ def _bake_stage(manifest: Manifest, cache: StageCache, unwrapped: UnwrappedMesh,
 def _warn_shared_footprints(manifest: Manifest, unwrapped: UnwrappedMesh, baked: BakedLightmap) -> None:
     """A texel in the bilinear footprints of two charts (the texels lookups inside a chart's
     triangles read) gives lookups near one chart's edge the other chart's visibility: a
-    shadow edge or a light leak along the chart's border. xatlas' packings keep footprints
-    apart at padding >= 1 (tests/test_unwrap.py); authored TEXCOORD_1 may not, and an atlas
-    scaled into a fixed resolution may not either."""
+    shadow edge or a light leak along the chart's border. The unwrap keeps footprints apart
+    (it checks its padding-0 packings: unwrap.shared_footprint_texels); authored TEXCOORD_1
+    may not, and an atlas scaled into a fixed resolution may not either."""
     shared = int(baked.stats.get("shared_footprint_texels", 0))
     if not shared:
         return
