@@ -206,11 +206,12 @@ bool meets_square(const float (*p)[2], float cx, float cy) {
   return true;
 }
 
+// On the lightmap of `settings` (its size, page and threads); `texel_charts` its covered texels' charts.
 std::vector<std::int32_t> footprint_charts(const TriangleMesh& mesh, const BakeSettings& settings,
                                            const std::vector<std::int32_t>& triangle_chart,
                                            const std::vector<std::int32_t>& triangle_piece,
-                                           const std::vector<std::int32_t>& texel_charts, int width, int height,
-                                           int threads) {
+                                           const std::vector<std::int32_t>& texel_charts) {
+  const int width = settings.lightmap_width, height = settings.lightmap_height;
   // a texel's state: kEmpty, kShared, or its piece (high half) and its chart or kSeveral (low half)
   constexpr std::int64_t kEmpty = -1, kShared = -2;
   constexpr std::uint32_t kSeveral = 0xFFFFFFFFu;
@@ -224,7 +225,7 @@ std::vector<std::int32_t> footprint_charts(const TriangleMesh& mesh, const BakeS
                    std::memory_order_relaxed);
   }
   const float* uv = mesh.lightmap_uvs;
-  tbb::task_arena arena(arena_concurrency(threads));
+  tbb::task_arena arena(arena_concurrency(settings.threads));
   arena.execute([&] {
     tbb::parallel_for(std::size_t(0), mesh.triangle_count, [&](std::size_t t) {
       const std::int32_t chart = triangle_chart[t];
@@ -268,6 +269,15 @@ std::vector<std::int32_t> footprint_charts(const TriangleMesh& mesh, const BakeS
                                                    : std::int32_t(std::uint32_t(value));
   }
   return result;
+}
+
+FootprintStats counted(const std::vector<std::int32_t>& footprint) {
+  FootprintStats stats;
+  for (std::int32_t state : footprint) {
+    stats.footprint_texels += state != -1;
+    stats.shared_footprint_texels += state == kFootprintShared;
+  }
+  return stats;
 }
 
 struct Constraint {
@@ -603,15 +613,7 @@ FootprintStats footprint_stats(const TriangleMesh& mesh, const BakeSettings& set
   }
   const std::vector<std::int32_t> charts = lightmap_charts(mesh, usable);
   const std::vector<std::int32_t> none(std::size_t(settings.lightmap_width) * settings.lightmap_height, -1);
-  const std::vector<std::int32_t> footprint =
-      footprint_charts(mesh, settings, charts, lightmap_pieces(mesh, charts), none, settings.lightmap_width,
-                       settings.lightmap_height, settings.threads);
-  FootprintStats stats;
-  for (std::int32_t state : footprint) {
-    stats.footprint_texels += state != -1;
-    stats.shared_footprint_texels += state == kFootprintShared;
-  }
-  return stats;
+  return counted(footprint_charts(mesh, settings, charts, lightmap_pieces(mesh, charts), none));
 }
 
 void filter_lightmap(const TriangleMesh& mesh, const BakeSettings& settings,
@@ -629,12 +631,10 @@ void filter_lightmap(const TriangleMesh& mesh, const BakeSettings& settings,
     }
   });
   const std::vector<std::int32_t> footprint =
-      footprint_charts(mesh, settings, triangle_chart, lightmap_pieces(mesh, triangle_chart), result.charts,
-                       result.width, result.height, settings.threads);
-  for (std::size_t t = 0; t < texels; ++t) {
-    result.stats.footprint_texels += footprint[t] != -1;
-    result.stats.shared_footprint_texels += footprint[t] == kFootprintShared;
-  }
+      footprint_charts(mesh, settings, triangle_chart, lightmap_pieces(mesh, triangle_chart), result.charts);
+  const FootprintStats footprints = counted(footprint);
+  result.stats.footprint_texels = footprints.footprint_texels;
+  result.stats.shared_footprint_texels = footprints.shared_footprint_texels;
   Dilation gutter(map, result.coverage, true, &footprint);  // its candidates once the covered texels are filled
   int gutter_passes = 0;
   if (settings.gutter > 0) {
