@@ -80,7 +80,8 @@ def test_window_under_xvfb(bundle, tmp_path):
 
 def test_bench_table(bundle, tmp_path):
     """The talk's table in one command: every bundle's methods (named by what they store),
-    the unshadowed baseline once, with and without the LH update, as JSON and Markdown."""
+    the unshadowed baseline once, with and without the LH update, and pipelined (no glFinish,
+    the GL timer read as each frame completes), as JSON and Markdown."""
     report, markdown = tmp_path / "bench.json", tmp_path / "bench.md"
     model = read_bundle(bundle)
     raw_only = tmp_path / "raw_only.prtb"
@@ -97,13 +98,15 @@ def test_bench_table(bundle, tmp_path):
     again = f"raw order {order} [raw_only.prtb]"  # the same kind from another bundle: named by its file
     assert set(figures) == names | {again} and figures[again]["bundle"] == str(raw_only)
     assert all(v["with_lh_update_ms"] > 0 and v["without_lh_update_ms"] > 0 and v["gl_timer_draw_ms"] > 0
-               for v in figures.values())
+               and v["pipelined_ms"] > 0 and v["gl_timer_finished_draw_ms"] > 0 for v in figures.values())
     # a CPU rasteriser's timer query covers part of the work only: the wall clock is trusted there
     assert document["trusted_clock"] == ("wall" if "llvmpipe" in document["context"] else "gl_timer")
     # each frame's lighting (the sky's projection here) and LH update, timed in the same run
     assert document["lighting"] == "sky"
     assert all(v["lh_update_us"] > 0 and v["lighting_us"] > 0 for v in figures.values())
     assert "| LH update (µs) | lighting (µs) |" in markdown.read_text()
+    assert "| pipelined (ms) | fps |" in markdown.read_text()
+    assert not list(tmp_path.glob("*.partial"))
 
 
 def test_bench_with_the_day_cycle(bundle, tmp_path):

@@ -53,19 +53,27 @@ def frame_ms(renderer: Renderer, methods: Sequence[str], frames: int, clock: str
     """Median draw time (ms) of each method over `frames` frames, drawn in turn so that
     drift hits every method alike, after one untimed warm-up frame each (shader variants,
     caches). `clock`: "wall", the CPU's around draw + glFinish, or "gpu", the
-    GL_TIME_ELAPSED query around the frame's commands. Which to trust: trusted_clock."""
+    GL_TIME_ELAPSED query around the frame's commands. Which to trust: trusted_clock.
+    Each frame ends with glFinish (Renderer.finish_frames, restored afterwards), so that
+    both clocks time that frame alone."""
     if clock not in ("wall", "gpu"):
         raise ValueError(f"frame_ms: clock must be wall or gpu, not {clock!r}")
     key = "draw_us" if clock == "wall" else "gpu_draw_us"
     if frames < 1:
         raise ValueError("frame_ms: frames must be at least 1")
     timed: dict[str, list[float]] = {method: [] for method in methods}
-    for method in timed:
-        renderer.render(method)
-    for _ in range(frames):
-        for method, samples in timed.items():
+    pipelined = not renderer.finish_frames
+    renderer.finish()
+    renderer.finish_frames = True
+    try:
+        for method in timed:
             renderer.render(method)
-            samples.append(renderer.timings[key] / 1000.0)
+        for _ in range(frames):
+            for method, samples in timed.items():
+                renderer.render(method)
+                samples.append(renderer.timings[key] / 1000.0)
+    finally:
+        renderer.finish_frames = not pipelined
     return {method: statistics.median(samples) for method, samples in timed.items()}
 
 

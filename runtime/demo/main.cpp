@@ -19,9 +19,11 @@
 // says otherwise) or, with --sun sh, Hann-windowed in the SH; the window also offers the
 // probes. --bench moves the camera and the sun (09:00 to
 // 15:00) across its frames, with the SH lighting (the sky's, or with --probes the day
-// cycle's blend) computed and timed before each timed frame. Frame
-// time is CPU wall clock around the LH update + draw + glFinish (GL timer queries mean
-// nothing on llvmpipe).
+// cycle's blend) computed and timed before each timed frame. Frame time is the CPU wall
+// clock around the LH update + draw + glFinish, with and without the update; then the
+// frames pipelined (no glFinish), on the wall clock over the pass and on the GL timer
+// queries read as they complete (on llvmpipe those cover part of the work only: the wall
+// clock is trusted there).
 #include <glad/gl.h>  // before GLFW: glad replaces GL/gl.h
 #define GLFW_INCLUDE_NONE
 #include <GLFW/glfw3.h>
@@ -422,12 +424,13 @@ int bench(const Options& o) {
   const char* source = day_cycle ? "the day cycle's probe blend" : "the sky's SH projection";
   std::printf("  lighting per frame: %s; LH update: Renderer::set_lighting (table written into the upload buffer, "
               "PCA vectors)\n", source);
-  std::printf("  %-24s %22s %22s %14s %8s %10s %10s   (trusted: %s)\n", "method", "with LH update",
-              "without LH update", "GL timer", "update", "LH us", "light us",
+  std::printf("  %-24s %22s %22s %22s %14s %8s %10s %10s   (trusted: %s)\n", "method", "with LH update",
+              "without LH update", "pipelined", "GL timer", "update", "LH us", "light us",
               software ? "wall clock, a CPU rasteriser" : "GL timer query, a GPU");
   std::string json = "{\"size\": [" + std::to_string(o.width) + ", " + std::to_string(o.height) + "], \"methods\": {";
-  std::string markdown = "| method | with LH update (ms) | fps | without LH update (ms) | fps | GL timer (ms) | "
-                         "update share | LH update (µs) | lighting (µs) |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+  std::string markdown = "| method | with LH update (ms) | fps | without LH update (ms) | fps | pipelined (ms) | fps | "
+                         "GL timer (ms) | update share | LH update (µs) | lighting (µs) |\n"
+                         "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
   bool first = true;
   std::vector<std::string> used;  // a row name twice (two bundles of one kind) gets its file's name
   for (std::size_t b = 0; b < bundles.size(); ++b) {
@@ -442,11 +445,24 @@ int bench(const Options& o) {
       if (std::find(used.begin(), used.end(), name) != used.end())
         name += " [" + bundles[b].substr(bundles[b].find_last_of('/') + 1) + "]";
       used.push_back(name);
-      double results[2], gpu_ms = 0.0;
+      // Three passes over the same frames: with the LH update and without it, each frame
+      // ended by glFinish (its whole cost on the wall clock); then with the update and the
+      // frames pipelined as a game draws them (no glFinish: the CPU submits the next frame
+      // while the GPU draws this one), timed as the passes' wall clock over its frames and by
+      // the GL timer queries, read as each completes (frame_timer.h).
+      double results[2] = {0, 0}, pipelined_ms = 0, gpu_ms = 0, finished_gpu_ms = 0;
       std::vector<double> lighting_us, update_us;  // per frame with the update: what the frame's lighting cost
-      for (int update = 1; update >= 0; --update) {
+      for (int pass = 0; pass < 3; ++pass) {
+        const bool update = pass != 1, pipelined = pass == 2;
+        renderer.set_finish_frames(!pipelined);
         std::vector<double> frames, gpu_frames;
+        std::chrono::steady_clock::time_point timed_start;
         for (int f = 0; f < o.frames + 2; ++f) {  // two warm-up frames (shader compilation)
+          if (f == 2) {
+            renderer.finish();
+            renderer.take_gpu_frame_times();  // the warm-up frames' times
+            timed_start = std::chrono::steady_clock::now();
+          }
           const float t = float(f) / float(o.frames);
           renderer.set_camera(prt::orbit_camera(view, view.yaw - 0.4f + 0.8f * t, view.pitch));
           const double hour = 9.0 + 6.0 * double(t);
@@ -461,39 +477,49 @@ int bench(const Options& o) {
           const double lighting_time = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - lit).count();
           const auto start = std::chrono::steady_clock::now();
           if (day_cycle) {  // all of the blend's light in its SH, as the window's day cycle
-            renderer.set_lighting(lighting.data(), order, update == 1 || f == 0);
+            renderer.set_lighting(lighting.data(), order, update || f == 0);
             renderer.clear_sun();
           } else {
-            light_sky(renderer, lighting, o.sky, hour, o.analytic_sun, update == 1 || f == 0);
+            light_sky(renderer, lighting, o.sky, hour, o.analytic_sun, update || f == 0);
           }
           renderer.render(method);
           if (f >= 2) {
             frames.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
-            gpu_frames.push_back(renderer.timings().gpu_draw_us / 1000.0);
-            if (update == 1) {
+            if (pass == 0) {
               lighting_us.push_back(lighting_time);
               update_us.push_back(renderer.timings().lh_update_us + renderer.timings().pca_update_us);
             }
           }
         }
-        results[1 - update] = median(frames);
-        if (update == 0) gpu_ms = median(gpu_frames);
+        renderer.finish();
+        for (const prt::GpuFrameTime& g : renderer.take_gpu_frame_times()) gpu_frames.push_back(g.microseconds / 1000.0);
+        if (pipelined) {
+          // the pass's frames end when the GPU has drawn its last: the wall clock to there
+          const double pass_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - timed_start).count();
+          pipelined_ms = pass_ms / double(o.frames);
+          gpu_ms = median(gpu_frames);
+        } else {
+          results[pass] = median(frames);
+          if (pass == 0) finished_gpu_ms = median(gpu_frames);
+        }
       }
+      renderer.set_finish_frames(true);
       const double lh_us = median(update_us), light_us = median(lighting_us);
       // the update's share of the frame: what the frame loses without it (noise can make it < 0)
       const double update_share = 1.0 - results[1] / results[0];
-      std::printf("  %-24s %10.2f ms %6.1f fps %10.2f ms %6.1f fps %11.2f ms %7.0f%% %10.0f %10.0f\n", name.c_str(),
-                  results[0], 1000.0 / results[0], results[1], 1000.0 / results[1], gpu_ms, 100.0 * update_share,
-                  lh_us, light_us);
+      std::printf("  %-24s %10.2f ms %6.1f fps %10.2f ms %6.1f fps %10.2f ms %6.1f fps %11.2f ms %7.0f%% %10.0f %10.0f\n",
+                  name.c_str(), results[0], 1000.0 / results[0], results[1], 1000.0 / results[1], pipelined_ms,
+                  1000.0 / pipelined_ms, gpu_ms, 100.0 * update_share, lh_us, light_us);
       json += std::string(first ? "" : ", ") + "\"" + name + "\": {\"with_lh_update_ms\": " +
               std::to_string(results[0]) + ", \"without_lh_update_ms\": " + std::to_string(results[1]) +
-              ", \"gl_timer_draw_ms\": " + std::to_string(gpu_ms) + ", \"update_share\": " +
-              std::to_string(update_share) + ", \"lh_update_us\": " + std::to_string(lh_us) +
+              ", \"pipelined_ms\": " + std::to_string(pipelined_ms) + ", \"gl_timer_draw_ms\": " +
+              std::to_string(gpu_ms) + ", \"gl_timer_finished_draw_ms\": " + std::to_string(finished_gpu_ms) +
+              ", \"update_share\": " + std::to_string(update_share) + ", \"lh_update_us\": " + std::to_string(lh_us) +
               ", \"lighting_us\": " + std::to_string(light_us) + ", \"bundle\": \"" + bundles[b] + "\"}";
-      char line[320];
-      std::snprintf(line, sizeof(line), "| %s | %.2f | %.1f | %.2f | %.1f | %.2f | %.0f%% | %.0f | %.0f |\n", name.c_str(),
-                    results[0], 1000.0 / results[0], results[1], 1000.0 / results[1], gpu_ms, 100.0 * update_share,
-                    lh_us, light_us);
+      char line[400];
+      std::snprintf(line, sizeof(line), "| %s | %.2f | %.1f | %.2f | %.1f | %.2f | %.1f | %.2f | %.0f%% | %.0f | %.0f |\n",
+                    name.c_str(), results[0], 1000.0 / results[0], results[1], 1000.0 / results[1], pipelined_ms,
+                    1000.0 / pipelined_ms, gpu_ms, 100.0 * update_share, lh_us, light_us);
       markdown += line;
       first = false;
     }
@@ -501,14 +527,21 @@ int bench(const Options& o) {
   json += std::string("}, \"trusted_clock\": \"") + (software ? "wall" : "gl_timer") + "\", \"lighting\": \"" +
           (day_cycle ? "day_cycle" : "sky") + "\", \"context\": \"" + description + "\"}\n";
   markdown += "\n" + std::to_string(o.width) + " x " + std::to_string(o.height) + ", median of " +
-              std::to_string(o.frames) + " frames, " + description + "; trusted clock: " +
+              std::to_string(o.frames) + " frames each ended by glFinish, with and without the LH update; pipelined: "
+              "the same frames with the update and no glFinish, the pass's wall clock over its frames; GL timer: the "
+              "pipelined frames' median GL_TIME_ELAPSED. " + description + "; trusted clock: " +
               (software ? "wall (a CPU rasteriser)" : "the GL timer query (a GPU)") + ".\n";
   for (const auto& [path, text] : {std::pair{o.json, json}, std::pair{o.markdown, markdown}}) {
     if (path.empty()) continue;
-    FILE* file = std::fopen(path.c_str(), "w");
+    // whole or not at all: a stopped bench leaves no half table where the last one was
+    const std::string partial = path + ".partial";
+    FILE* file = std::fopen(partial.c_str(), "w");
     if (!file) throw std::runtime_error("cannot write " + path);
-    std::fputs(text.c_str(), file);
-    std::fclose(file);
+    const bool written = std::fputs(text.c_str(), file) >= 0;
+    if (std::fclose(file) != 0 || !written || std::rename(partial.c_str(), path.c_str()) != 0) {
+      std::remove(partial.c_str());
+      throw std::runtime_error("cannot write " + path);
+    }
   }
   return 0;
 }

@@ -25,6 +25,7 @@ set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS shaders/prt.vert 
 
 add_library(prt_gl STATIC
   src/environment.cpp
+  src/frame_timer.cpp
   src/gl_context.cpp
   src/gl_program.cpp
   src/render_method.cpp

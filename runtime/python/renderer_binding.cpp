@@ -249,8 +249,22 @@ void bind_renderer(py::module_& m) {
         d["pca_update_us"] = t.pca_update_us;
         d["draw_us"] = t.draw_us;
         d["gpu_draw_us"] = t.gpu_draw_us;
+        d["frame"] = t.frame;
+        d["gpu_frame"] = t.gpu_frame;
         return d;
-      })
+      }, "The last frame's timings: lh_update_us, pca_update_us, draw_us (wall clock), frame (its\n"
+         "number), gpu_draw_us of gpu_frame (the newest frame whose GL timer query has completed).")
+      .def_property("finish_frames", [](PyRenderer& self) { return self.renderer->finish_frames(); },
+                    [](PyRenderer& self, bool value) { self.current().set_finish_frames(value); },
+                    "render() ends with glFinish (default True). False pipelines the frames: draw_us is the\n"
+                    "submission, and the GL timer of each frame is read once it completes, never waited for.")
+      .def("finish", [](PyRenderer& self) { self.current().finish(); },
+           "glFinish, then every pending frame's GL timer query is read.")
+      .def("take_gpu_frame_times", [](PyRenderer& self) {
+        py::list times;
+        for (const GpuFrameTime& t : self.current().take_gpu_frame_times()) times.append(py::make_tuple(t.frame, t.microseconds));
+        return times;
+      }, "[(frame, microseconds)] of the GL timer queries completed since the last call, in frame order.")
       .def("lh_texture", [](PyRenderer& self) {
         const LhTable* table = self.renderer->lh_table();
         if (!table) throw py::value_error("load a bundle first");

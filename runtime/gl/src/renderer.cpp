@@ -3,6 +3,7 @@
 #include <glad/gl.h>
 
 #include "prt/clamped_cosine.h"
+#include "prt/frame_timer.h"
 #include "prt/half_float.h"
 #include "gl_program.h"
 #include "prt/sh.h"
@@ -241,7 +242,7 @@ Renderer::Renderer(int width, int height) : width_(width), height_(height) {
   if (glCheckNamedFramebufferStatus(framebuffer_, GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
     throw std::runtime_error("the RGBA32F framebuffer is not complete");
   glCreateVertexArrays(1, &vertex_array_);
-  glCreateQueries(GL_TIME_ELAPSED, 1, &time_query_);
+  frame_timer_ = std::make_unique<FrameTimer>();
   set_camera(Camera{});
   check_gl("renderer creation");
 }
@@ -266,7 +267,7 @@ Renderer::~Renderer() {
   release_lh_upload();
   sun_shadow_.reset();
   glDeleteProgram(depth_program_);
-  glDeleteQueries(1, &time_query_);
+  frame_timer_.reset();
   glDeleteBuffers(7, buffers_);
   if (pca_buffer_) glDeleteBuffers(1, &pca_buffer_);
   for (unsigned t : {visibility_texture_, lh_texture_, pca_texture_, indirect_texture_, colour_})
@@ -816,7 +817,8 @@ void Renderer::render(RenderMethod method) {
   if (needs_raw && !has_raw_) throw std::runtime_error("render: this bundle has no raw visibility");
   if (method == RenderMethod::pca && pca_components_ == 0) throw std::runtime_error("render: this bundle has no PCA visibility");
   const auto start = std::chrono::steady_clock::now();
-  glBeginQuery(GL_TIME_ELAPSED, time_query_);
+  timings_.frame += 1;
+  frame_timer_->begin(timings_.frame);
   // only the methods with visibility take the sun's V from the map (unshadowed, AO and the
   // debug outputs never read it: no depth pass for them)
   const bool shadow_mapped = sun_enabled_ && sun_shadow_ &&
@@ -889,14 +891,24 @@ void Renderer::render(RenderMethod method) {
                                        float(sun_irradiance_[2] / kSunSolidAngle)};
     environment_->draw(inverse, eye_, sun_direction_, disc, float(1.0 - kSunSolidAngle / (2.0 * 3.14159265358979)));
   }
-  glEndQuery(GL_TIME_ELAPSED);
-  glFinish();
+  frame_timer_->end();
+  if (finish_frames_) glFinish();
+  else glFlush();  // the frame starts on the GPU now, not when the next one fills the queue
   timings_.draw_us = microseconds_since(start);
-  GLuint64 elapsed = 0;  // complete after glFinish: reading it does not stall
-  glGetQueryObjectui64v(time_query_, GL_QUERY_RESULT, &elapsed);
-  timings_.gpu_draw_us = double(elapsed) / 1000.0;
+  frame_timer_->poll(finish_frames_);
+  timings_.gpu_draw_us = frame_timer_->latest().microseconds;
+  timings_.gpu_frame = frame_timer_->latest().frame;
   check_gl("render");
 }
+
+void Renderer::finish() {
+  glFinish();
+  frame_timer_->poll(true);
+  timings_.gpu_draw_us = frame_timer_->latest().microseconds;
+  timings_.gpu_frame = frame_timer_->latest().frame;
+}
+
+std::vector<GpuFrameTime> Renderer::take_gpu_frame_times() { return frame_timer_->take_completed(); }
 
 void Renderer::draw_submesh(const Submesh& s, unsigned program) {
   const MaterialRecord& m = materials_[s.material];

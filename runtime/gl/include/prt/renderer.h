@@ -14,6 +14,7 @@
 
 #include "prt/bundle_reader.h"
 #include "prt/environment.h"
+#include "prt/frame_timer.h"
 #include "prt/lh_table.h"
 #include "prt/render_method.h"
 #include "prt/sh_window.h"
@@ -32,13 +33,20 @@ struct Camera {
 };
 
 struct FrameTimings {
-  double lh_update_us = 0, pca_update_us = 0, draw_us = 0;  // CPU wall clock; draw includes glFinish
-  // The draw on the GL's own clock: a GL_TIME_ELAPSED query around the frame's commands
-  // (shadow map, scene, background), read after its glFinish. On a GPU that is the GPU's
-  // time; on llvmpipe it covers only part of the work (2.7 ms of a 40 ms frame in one
-  // measurement): trust draw_us there (prt.render.trusted_clock).
+  // CPU wall clock. draw_us includes the frame's glFinish unless the renderer pipelines its
+  // frames (set_finish_frames(false)): then it is the time to submit the frame's commands.
+  double lh_update_us = 0, pca_update_us = 0, draw_us = 0;
+  std::int64_t frame = -1;  // this frame's number (render() counts from 0)
+  // The draw on the GL's own clock: a GL_TIME_ELAPSED query around a frame's commands
+  // (shadow map, scene, background), of frame gpu_frame, the newest whose query has
+  // completed (frame_timer.h: never waited for). With glFinish after every frame that is
+  // this frame; pipelined it is a frame or two before it (-1 while none has completed). On a
+  // GPU that is the GPU's time; on llvmpipe it covers only part of the work (2.7 ms of a
+  // 40 ms frame in one measurement): trust draw_us there (prt.render.trusted_clock).
   double gpu_draw_us = 0;
+  std::int64_t gpu_frame = -1;
 };
+
 
 class Renderer {
  public:
@@ -146,6 +154,15 @@ class Renderer {
   // raw when the bundle has it, else pca.
   RenderMethod default_method() const;
   const FrameTimings& timings() const { return timings_; }
+  // Whether render() ends with glFinish (the default: draw_us is then the frame's whole
+  // cost). Without it frames overlap as a game's do: the CPU submits the next while the GPU
+  // draws this one, and the GL timer is read a frame or more late, never stalling.
+  void set_finish_frames(bool finish) { finish_frames_ = finish; }
+  bool finish_frames() const { return finish_frames_; }
+  // glFinish, then every pending frame's GL time is read.
+  void finish();
+  // The GL times of the frames completed since the last call, in frame order.
+  std::vector<GpuFrameTime> take_gpu_frame_times();
   const LhTable* lh_table() const { return lh_table_.get(); }
   std::vector<float> lh_texture_layers() const;  // what the LH texture holds, read back (for tests)
 
@@ -182,7 +199,9 @@ class Renderer {
   void draw_sun_shadow_map();
 
   int width_, height_;
-  unsigned depth_program_ = 0, time_query_ = 0;
+  unsigned depth_program_ = 0;
+  std::unique_ptr<FrameTimer> frame_timer_;
+  bool finish_frames_ = true;
   std::unique_ptr<SunShadowMap> sun_shadow_;
   std::unique_ptr<EnvironmentBackground> environment_;
   std::array<float, 3> eye_{0, 1.5f, 4};
