@@ -188,22 +188,30 @@ def test_layers_are_the_rows_in_the_textures_layout(path, order, aligned):
     """update_layers_into writes what the renderer uploads: planes colour * L + g of RGBA
     texels, lane l = coefficient 4g + l (zero past N²), bit for bit the rows of update on the
     same path, and as float16 their round-to-nearest halves; on 64-byte aligned planes (the
-    AVX-512 path streams whole lines there) and on planes that are not."""
+    AVX2 and AVX-512 paths stream whole vectors there) and on planes that are not; packed,
+    and padded to the renderer's upload stride or an odd one, the padding left as it was."""
     table = prt.LhTable(visibility_order=order)
     lighting = np.random.default_rng(order).normal(size=(table.lighting_order ** 2, 3)).astype(np.float32)
     rows = table.update(lighting, path=path).reshape(table.texel_count, order * order, 3)
-    layers = table.plane_count // 3
-    expected = np.zeros((3, 4 * layers, table.texel_count), np.float32)
+    layers, texels = table.plane_count // 3, table.texel_count
+    expected = np.zeros((3, 4 * layers, texels), np.float32)
     expected[:, :order * order] = rows.transpose(2, 1, 0)
-    expected = expected.reshape(3, layers, 4, table.texel_count).transpose(0, 1, 3, 2).reshape(-1, table.texel_count, 4)
+    expected = expected.reshape(3, layers, 4, texels).transpose(0, 1, 3, 2).reshape(-1, texels, 4)
     for dtype in (np.float32, np.float16):
-        size = expected.size * np.dtype(dtype).itemsize
-        raw = np.zeros(size + 128, np.uint8)
-        offset = (-raw.ctypes.data) % 64 + (0 if aligned else 16)
-        planes = raw[offset:offset + size].view(dtype).reshape(expected.shape)
-        table.update_layers_into(lighting, planes, path=path)
-        np.testing.assert_array_equal(planes, expected.astype(dtype))
-    with pytest.raises(ValueError, match="plane_count, texel_count, 4"):
-        table.update_layers_into(lighting, np.zeros((1, table.texel_count, 4), np.float32))
+        padded = table.upload_plane_stride(half=dtype == np.float16)
+        for stride in sorted({texels, padded, texels + 3}):
+            shape = (table.plane_count, stride, 4)
+            size = int(np.prod(shape)) * np.dtype(dtype).itemsize
+            raw = np.zeros(size + 128, np.uint8)
+            offset = (-raw.ctypes.data) % 64 + (0 if aligned else 16)
+            planes = raw[offset:offset + size].view(dtype).reshape(shape)
+            planes[:] = 7
+            table.update_layers_into(lighting, planes, path=path)
+            np.testing.assert_array_equal(planes[:, :texels], expected.astype(dtype))
+            assert (planes[:, texels:] == 7).all()
+    with pytest.raises(ValueError, match=r"plane_count, S, 4\), S >= texel_count"):
+        table.update_layers_into(lighting, np.zeros((1, texels, 4), np.float32))
+    with pytest.raises(ValueError, match="S >= texel_count"):
+        table.update_layers_into(lighting, np.zeros((table.plane_count, texels - 1, 4), np.float32))
     with pytest.raises(ValueError, match="float32 or float16"):
         table.update_layers_into(lighting, np.zeros(expected.shape, np.float64))

@@ -100,16 +100,22 @@ void bind_lh_table(py::module_& m) {
         const bool single = out.dtype().kind() == 'f' && out.itemsize() == 4;
         const py::ssize_t planes = py::ssize_t(t.plane_count()), texels = py::ssize_t(t.texel_count());
         if ((!half && !single) || !(out.flags() & py::array::c_style) || !out.writeable() || out.ndim() != 3 ||
-            out.shape(0) != planes || out.shape(1) != texels || out.shape(2) != 4)
+            out.shape(0) != planes || out.shape(1) < texels || out.shape(2) != 4)
           throw py::value_error("out must be a writeable C-contiguous float32 or float16 array of shape (plane_count, "
-                                "texel_count, 4)");
+                                "S, 4), S >= texel_count");
         const LhPath chosen = parse_path(path);
         void* o = out.mutable_data();
+        const std::size_t plane_stride = std::size_t(out.shape(1));
         py::gil_scoped_release release;
-        t.update_layers(light, o, half, chosen);
+        t.update_layers(light, o, half, chosen, plane_stride);
       }, py::arg("lighting"), py::arg("out"), py::kw_only(), py::arg("path") = "best",
          "The update written once in the texture's layout (what the renderer uploads each frame): planes\n"
-         "colour * L + g of RGBA texels, lane l = coefficient 4g + l; float16 `out` rounds to half.")
+         "colour * L + g of RGBA texels, lane l = coefficient 4g + l; float16 `out` rounds to half.\n"
+         "out[:, :texel_count] is written; planes padded past it (upload_plane_stride) keep their padding.")
+      .def("upload_plane_stride", [](const LhTable& t, bool half) { return lh_upload_plane_stride(t.layout(), half); },
+           py::kw_only(), py::arg("half") = false,
+           "Texels from one plane to the next in the renderer's upload buffer (whole rows; more than\n"
+           "texel_count where packed planes would lie a multiple of 2 KiB apart).")
       .def_property_readonly("plane_count", &LhTable::plane_count)
       .def("lookup_coordinates", [](const LhTable& t, const Array<float>& directions) {
         const py::ssize_t count = check_directions(directions, "lookup_coordinates");

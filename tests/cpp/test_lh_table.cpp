@@ -132,21 +132,53 @@ TEST(LhTable, LayersAreTheRowsInTheTexturesLayout) {
           if (!lh_path_available(path)) continue;
           std::vector<float> rows(texels * table.row_stride());
           table.update(lighting.data(), rows.data(), path);
-          std::vector<float> planes(3 * layers * texels * 4, -1.0f);
-          std::vector<std::uint16_t> halves(planes.size(), 0xFFFF);
-          table.update_layers(lighting.data(), planes.data(), false, path);
-          table.update_layers(lighting.data(), halves.data(), true, path);
-          for (std::size_t c = 0; c < 3; ++c)
-            for (std::size_t g = 0; g < layers; ++g)
-              for (std::size_t t = 0; t < texels; ++t)
-                for (std::size_t lane = 0; lane < 4; ++lane) {
-                  const std::size_t i = 4 * g + lane, at = ((c * layers + g) * texels + t) * 4 + lane;
-                  const float expected = i < std::size_t(order * order) ? rows[t * table.row_stride() + i * 3 + c] : 0.0f;
-                  ASSERT_EQ(planes[at], expected) << lh_path_name(path) << " order " << order << " texel " << t;
-                  if (f16c) ASSERT_EQ(halves[at], hardware_half(expected)) << lh_path_name(path);
-                  else ASSERT_EQ(halves[at], float_to_half(expected)) << lh_path_name(path);
-                }
+          // packed planes, and planes padded past their texels (an upload buffer's stride)
+          for (std::size_t stride : {texels, texels + 5}) {
+            std::vector<float> planes(3 * layers * stride * 4, -1.0f);
+            std::vector<std::uint16_t> halves(planes.size(), 0xFFFF);
+            table.update_layers(lighting.data(), planes.data(), false, path, stride);
+            table.update_layers(lighting.data(), halves.data(), true, path, stride);
+            for (std::size_t c = 0; c < 3; ++c)
+              for (std::size_t g = 0; g < layers; ++g)
+                for (std::size_t t = 0; t < stride; ++t)
+                  for (std::size_t lane = 0; lane < 4; ++lane) {
+                    const std::size_t i = 4 * g + lane, at = ((c * layers + g) * stride + t) * 4 + lane;
+                    if (t >= texels) {  // the padding is not written
+                      ASSERT_EQ(planes[at], -1.0f) << lh_path_name(path) << " order " << order;
+                      ASSERT_EQ(halves[at], 0xFFFF) << lh_path_name(path) << " order " << order;
+                      continue;
+                    }
+                    const float expected = i < std::size_t(order * order) ? rows[t * table.row_stride() + i * 3 + c] : 0.0f;
+                    ASSERT_EQ(planes[at], expected) << lh_path_name(path) << " order " << order << " texel " << t;
+                    if (f16c) ASSERT_EQ(halves[at], hardware_half(expected)) << lh_path_name(path);
+                    else ASSERT_EQ(halves[at], float_to_half(expected)) << lh_path_name(path);
+                  }
+          }
         }
+      }
+}
+
+// The upload stride: whole rows, no fewer than the layout's, and planes never within 256
+// bytes of a multiple of 2 KiB apart (the offsets the AVX2 planes ran 1.7-2.4x slower at),
+// except where rows are a multiple of 2 KiB themselves (no count of them helps: packed); the
+// dual paraboloid at R = 32 gets one row more.
+TEST(LhTable, UploadPlaneStrideKeepsPlanesOffTheSlowOffsets) {
+  EXPECT_EQ(lh_upload_plane_stride(make_lh_layout(LhParameterization::dual_paraboloid, 32), false), 33u * 64u);
+  EXPECT_EQ(lh_upload_plane_stride(make_lh_layout(LhParameterization::dual_paraboloid, 32), true), 33u * 64u);
+  for (LhParameterization parameterization : kParameterizations)
+    for (int resolution : {4, 7, 16, 18, 32, 45, 64, 100})
+      for (bool half : {false, true}) {
+        const LhLayout layout = make_lh_layout(parameterization, resolution);
+        const std::size_t stride = lh_upload_plane_stride(layout, half);
+        ASSERT_EQ(stride % std::size_t(layout.width), 0u);
+        ASSERT_GE(stride, layout.texel_count());
+        const std::size_t row_bytes = std::size_t(layout.width) * (half ? 8 : 16), offset = stride * (half ? 8 : 16) % 2048;
+        if (row_bytes % 2048 == 0) {
+          ASSERT_EQ(stride, layout.texel_count());
+          continue;
+        }
+        ASSERT_TRUE(offset >= 256 && offset <= 2048 - 256)
+            << lh_parameterization_name(parameterization) << " R = " << resolution << " offset " << offset;
       }
 }
 

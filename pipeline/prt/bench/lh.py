@@ -6,7 +6,8 @@ NumPy's matmul of the same product (float32, one BLAS thread, M_L build not incl
 the same run; M_L's build timed alone, and each path's fraction of its roofline without
 it, and its fastest update's (against the fastest probe burst); and the best path's update
 written straight in the texture's layers, float32 and half (LhTable.update_layers, what
-the renderer uploads), beside its rows; with --renderer, the renderer's whole update +
+the renderer uploads, its planes as far apart as in the upload buffer, and packed), beside
+its rows; with --renderer, the renderer's whole update +
 upload (Renderer.set_lighting) per order.
 
 The roofline is min(peak, bandwidth x intensity): peak the single-thread throughput of the
@@ -158,12 +159,16 @@ def main(argv: list[str] | None = None) -> int:
         best = paths[-1]
         # what the renderer uploads: the same update written once in the texture's layers
         # (LhTable.update_layers), float32 and half, into 64-byte aligned planes as the
-        # renderer's mapped buffer is, against the rows above in the same run
+        # renderer's mapped buffer is, the planes as far apart as there (upload_plane_stride)
+        # and packed, against the rows above in the same run
         row["layers"] = {"path": best}
         for name, dtype in (("float32", np.float32), ("float16", np.float16)):
-            planes = aligned_array((table.plane_count, table.texel_count, 4), dtype)
-            row["layers"][name + "_us"] = median_seconds(
-                lambda planes=planes: table.update_layers_into(lighting, planes, path=best), args.repeats) * 1e6
+            stride = table.upload_plane_stride(half=dtype == np.float16)
+            row["layers"][name + "_plane_stride"] = stride
+            for key, texels in ((name + "_us", stride), ("packed_" + name + "_us", table.texel_count)):
+                planes = aligned_array((table.plane_count, texels, 4), dtype)
+                row["layers"][key] = median_seconds(
+                    lambda planes=planes: table.update_layers_into(lighting, planes, path=best), args.repeats) * 1e6
         # M_L's build alone (inside every update above, its flops not counted): the kernel's
         # own time is the update's less this (the binding's call and output array included,
         # so the kernel's share comes out slightly high)
@@ -260,9 +265,12 @@ def main(argv: list[str] | None = None) -> int:
                   f"{p} {100 * row['paths'][p]['kernel_fraction_of_roofline']:.0f}%rf" for p in paths
                   if row["paths"][p]["kernel_fraction_of_roofline"]) for row in rows))
     print("  written once in the texture's layers (update_layers, the renderer's upload), best path: " + ", ".join(
-        f"order {row['order']}: float32 {row['layers']['float32_us']:.1f} us, half {row['layers']['float16_us']:.1f} "
-        f"us ({100 * (row['layers']['float16_fraction_of_roofline'] or 0):.0f}%rf; rows "
-        f"{row['paths'][row['layers']['path']]['us']:.1f} us)" for row in rows))
+        f"order {row['order']}: float32 {row['layers']['float32_us']:.1f} us "
+        f"({100 * (row['layers']['float32_fraction_of_roofline'] or 0):.0f}%rf), "
+        f"half {row['layers']['float16_us']:.1f} us "
+        f"({100 * (row['layers']['float16_fraction_of_roofline'] or 0):.0f}%rf); planes packed "
+        f"{row['layers']['packed_float32_us']:.1f} / {row['layers']['packed_float16_us']:.1f} us; rows "
+        f"{row['paths'][row['layers']['path']]['us']:.1f} us" for row in rows))
     if upload:
         print("  the renderer's update + upload (Renderer.set_lighting, median): " + ", ".join(
             f"order {order}: float32 {f['float32']:.0f} us, half {f['float16']:.0f} us" for order, f in upload.items()))

@@ -505,7 +505,8 @@ void Renderer::create_lh_texture() {
   glTextureParameteri(lh_texture_, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
   // the upload buffer: two regions of one table each, mapped once for the renderer's life
   release_lh_upload();
-  lh_region_bytes_ = std::size_t(layout.width) * layout.height * std::size_t(layers) * 4 * (lh_half_ ? 2 : 4);
+  lh_plane_stride_ = lh_upload_plane_stride(layout, lh_half_);
+  lh_region_bytes_ = lh_plane_stride_ * std::size_t(layers) * 4 * (lh_half_ ? 2 : 4);
   lh_region_bytes_ = (lh_region_bytes_ + 255) & ~std::size_t(255);
   const GLbitfield flags = GL_MAP_WRITE_BIT | GL_MAP_PERSISTENT_BIT | GL_MAP_COHERENT_BIT;
   glCreateBuffers(1, &lh_upload_buffer_);
@@ -627,11 +628,14 @@ void Renderer::upload_lh_table() {
     fence = nullptr;
   }
   unsigned char* region = static_cast<unsigned char*>(lh_upload_mapping_) + std::size_t(lh_region_) * lh_region_bytes_;
-  lh_table_->update_layers(lighting_.data(), region, lh_half_, lh_path_);
+  lh_table_->update_layers(lighting_.data(), region, lh_half_, lh_path_, lh_plane_stride_);
   glBindBuffer(GL_PIXEL_UNPACK_BUFFER, lh_upload_buffer_);
+  // planes lh_plane_stride_ texels apart: whole rows past the layout's height
+  glPixelStorei(GL_UNPACK_IMAGE_HEIGHT, GLint(lh_plane_stride_ / std::size_t(lh_table_->layout().width)));
   glTextureSubImage3D(lh_texture_, 0, 0, 0, 0, lh_table_->layout().width, lh_table_->layout().height,
                       GLsizei(layers), GL_RGBA, lh_half_ ? GL_HALF_FLOAT : GL_FLOAT,
                       reinterpret_cast<const void*>(std::uintptr_t(lh_region_) * lh_region_bytes_));
+  glPixelStorei(GL_UNPACK_IMAGE_HEIGHT, 0);
   glBindBuffer(GL_PIXEL_UNPACK_BUFFER, 0);
   lh_fences_[lh_region_] = glFenceSync(GL_SYNC_GPU_COMMANDS_COMPLETE, 0);
   lh_region_ = 1 - lh_region_;

@@ -95,13 +95,13 @@ struct RowStore {
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 struct PlaneStore {
   float* out;
-  std::size_t texels, planes;
+  std::size_t plane_stride, planes;  // texels from one plane to the next
   void operator()(std::size_t t, std::size_t o, __m512 value) const {
     const std::size_t p = o / 4;
-    if (p < planes) _mm_storeu_ps(out + (p * texels + t) * 4, _mm512_castps512_ps128(value));
-    if (p + 1 < planes) _mm_storeu_ps(out + ((p + 1) * texels + t) * 4, _mm512_extractf32x4_ps(value, 1));
-    if (p + 2 < planes) _mm_storeu_ps(out + ((p + 2) * texels + t) * 4, _mm512_extractf32x4_ps(value, 2));
-    if (p + 3 < planes) _mm_storeu_ps(out + ((p + 3) * texels + t) * 4, _mm512_extractf32x4_ps(value, 3));
+    if (p < planes) _mm_storeu_ps(out + (p * plane_stride + t) * 4, _mm512_castps512_ps128(value));
+    if (p + 1 < planes) _mm_storeu_ps(out + ((p + 1) * plane_stride + t) * 4, _mm512_extractf32x4_ps(value, 1));
+    if (p + 2 < planes) _mm_storeu_ps(out + ((p + 2) * plane_stride + t) * 4, _mm512_extractf32x4_ps(value, 2));
+    if (p + 3 < planes) _mm_storeu_ps(out + ((p + 3) * plane_stride + t) * 4, _mm512_extractf32x4_ps(value, 3));
   }
   void block(std::size_t t, std::size_t o, const __m512* acc) const {
     const std::size_t p = o / 4;
@@ -112,7 +112,7 @@ struct PlaneStore {
       const __m512 lanes[4] = {_mm512_shuffle_f32x4(t0, t2, 0x88), _mm512_shuffle_f32x4(t0, t2, 0xDD),
                                _mm512_shuffle_f32x4(t1, t3, 0x88), _mm512_shuffle_f32x4(t1, t3, 0xDD)};
       for (std::size_t q = 0; q < 4; ++q)
-        if (p + q < planes) store_line(out + ((p + q) * texels + t + 4 * std::size_t(half)) * 4, lanes[q]);
+        if (p + q < planes) store_line(out + ((p + q) * plane_stride + t + 4 * std::size_t(half)) * 4, lanes[q]);
     }
   }
 };
@@ -123,7 +123,7 @@ struct PlaneStore {
 // texels transposed in 64-bit elements, so that each store writes one plane's four texels.
 struct HalfPlaneStore {
   std::uint16_t* out;
-  std::size_t texels, planes;
+  std::size_t plane_stride, planes;  // texels from one plane to the next
   static __m256i halves(__m512 value) {
     return _mm512_maskz_cvtps_ph(__mmask16(0xFFFF), value, _MM_FROUND_TO_NEAREST_INT);
   }
@@ -131,12 +131,12 @@ struct HalfPlaneStore {
     const __m256i h = halves(value);
     const __m128i low = _mm256_castsi256_si128(h), high = _mm256_extracti128_si256(h, 1);
     const std::size_t p = o / 4;
-    if (p < planes) _mm_storel_epi64(reinterpret_cast<__m128i*>(out + (p * texels + t) * 4), low);
+    if (p < planes) _mm_storel_epi64(reinterpret_cast<__m128i*>(out + (p * plane_stride + t) * 4), low);
     if (p + 1 < planes)
-      _mm_storel_epi64(reinterpret_cast<__m128i*>(out + ((p + 1) * texels + t) * 4), _mm_srli_si128(low, 8));
-    if (p + 2 < planes) _mm_storel_epi64(reinterpret_cast<__m128i*>(out + ((p + 2) * texels + t) * 4), high);
+      _mm_storel_epi64(reinterpret_cast<__m128i*>(out + ((p + 1) * plane_stride + t) * 4), _mm_srli_si128(low, 8));
+    if (p + 2 < planes) _mm_storel_epi64(reinterpret_cast<__m128i*>(out + ((p + 2) * plane_stride + t) * 4), high);
     if (p + 3 < planes)
-      _mm_storel_epi64(reinterpret_cast<__m128i*>(out + ((p + 3) * texels + t) * 4), _mm_srli_si128(high, 8));
+      _mm_storel_epi64(reinterpret_cast<__m128i*>(out + ((p + 3) * plane_stride + t) * 4), _mm_srli_si128(high, 8));
   }
   void block(std::size_t t, std::size_t o, const __m512* acc) const {
     const std::size_t p = o / 4;
@@ -148,7 +148,7 @@ struct HalfPlaneStore {
       const __m256i lanes[4] = {_mm256_permute2x128_si256(t0, t2, 0x20), _mm256_permute2x128_si256(t1, t3, 0x20),
                                 _mm256_permute2x128_si256(t0, t2, 0x31), _mm256_permute2x128_si256(t1, t3, 0x31)};
       for (std::size_t q = 0; q < 4; ++q)
-        if (p + q < planes) store_line(out + ((p + q) * texels + t + 4 * std::size_t(half)) * 4, lanes[q]);
+        if (p + q < planes) store_line(out + ((p + q) * plane_stride + t + 4 * std::size_t(half)) * 4, lanes[q]);
     }
   }
 };
@@ -163,10 +163,10 @@ void avx512_layers(const float* h, int K, const float* B, std::size_t stride, st
                    const LayerTarget& target) {
   if (target.half)
     avx512_kernel(h, K, B, stride, begin, end,
-                  HalfPlaneStore{static_cast<std::uint16_t*>(target.planes), target.texels, target.plane_count});
+                  HalfPlaneStore{static_cast<std::uint16_t*>(target.planes), target.plane_stride, target.plane_count});
   else
     avx512_kernel(h, K, B, stride, begin, end,
-                  PlaneStore{static_cast<float*>(target.planes), target.texels, target.plane_count});
+                  PlaneStore{static_cast<float*>(target.planes), target.plane_stride, target.plane_count});
 }
 
 // (GCC 12 again reports the unpack and shuffle intrinsics' own undefined sources.)
@@ -220,7 +220,7 @@ std::size_t avx512_layers_by_texel(const float* hT, int K, const float* B, std::
       for (int v = 0; v < 2; ++v) {
         __m512 rgba[4];
         interleave_lanes(a[v], rgba);
-        const std::size_t first = (p * texels + t + 16 * std::size_t(v)) * 4;  // this vector's 16 texels
+        const std::size_t first = (p * target.plane_stride + t + 16 * std::size_t(v)) * 4;  // this vector's 16 texels
         for (int q = 0; q < 4; ++q) {
           if (target.half)
             store_line(static_cast<std::uint16_t*>(target.planes) + first + 16 * q, HalfPlaneStore::halves(rgba[q]));

@@ -147,28 +147,29 @@ namespace {
 
 // One block's rows (count x stride, groups of four floats in plane order) to planes of
 // `texels` RGBA texels, from texel `first`.
+// (plane_stride: texels from one plane's start to the next's)
 void scatter_float(const float* block, std::size_t count, std::size_t stride, std::size_t planes,
-                   std::size_t texels, std::size_t first, float* out) {
+                   std::size_t plane_stride, std::size_t first, float* out) {
   for (std::size_t p = 0; p < planes; ++p) {
-    float* plane = out + (p * texels + first) * 4;
+    float* plane = out + (p * plane_stride + first) * 4;
     for (std::size_t r = 0; r < count; ++r) std::memcpy(plane + r * 4, block + r * stride + p * 4, 16);
   }
 }
 
 void scatter_half_scalar(const float* block, std::size_t count, std::size_t stride, std::size_t planes,
-                         std::size_t texels, std::size_t first, std::uint16_t* out) {
+                         std::size_t plane_stride, std::size_t first, std::uint16_t* out) {
   for (std::size_t p = 0; p < planes; ++p) {
-    std::uint16_t* plane = out + (p * texels + first) * 4;
+    std::uint16_t* plane = out + (p * plane_stride + first) * 4;
     for (std::size_t r = 0; r < count; ++r)
       for (std::size_t lane = 0; lane < 4; ++lane) plane[r * 4 + lane] = float_to_half(block[r * stride + p * 4 + lane]);
   }
 }
 
 __attribute__((target("f16c"))) void scatter_half_f16c(const float* block, std::size_t count, std::size_t stride,
-                                                       std::size_t planes, std::size_t texels, std::size_t first,
+                                                       std::size_t planes, std::size_t plane_stride, std::size_t first,
                                                        std::uint16_t* out) {
   for (std::size_t p = 0; p < planes; ++p) {
-    std::uint16_t* plane = out + (p * texels + first) * 4;
+    std::uint16_t* plane = out + (p * plane_stride + first) * 4;
     for (std::size_t r = 0; r < count; ++r) {
       const __m128i packed = _mm_cvtps_ph(_mm_loadu_ps(block + r * stride + p * 4), _MM_FROUND_TO_NEAREST_INT);
       _mm_storel_epi64(reinterpret_cast<__m128i*>(plane + r * 4), packed);
@@ -181,7 +182,31 @@ constexpr std::size_t kLayerBlock = 32;
 
 }  // namespace
 
-void LhTable::update_layers(const float* lighting, void* planes, bool half, LhPath path) const {
+namespace {
+
+// Whether planes this many bytes apart keep clear of the offsets where the stores to the
+// planes a kernel writes together slow one another (within 256 bytes of a multiple of 2 KiB).
+bool planes_clear(std::size_t stride_bytes) {
+  const std::size_t offset = stride_bytes % 2048;
+  return offset >= 256 && offset <= 2048 - 256;
+}
+
+}  // namespace
+
+std::size_t lh_upload_plane_stride(const LhLayout& layout, bool half) {
+  // Planes 4 KiB apart (or 2 KiB: every other one) put the stores of the planes a kernel
+  // writes together at the same offsets within their pages, and the CPU's stores then
+  // queue on one another: on a 2-core AMD EPYC the AVX2 planes took 1.7-2.4x as long with
+  // the dual paraboloid's 32 KiB planes packed as they are than with a stride 128 bytes to
+  // 1.5 KiB past them (docs/runtime.md). Whole rows, so that the texture is filled from the
+  // buffer in one call (GL_UNPACK_IMAGE_HEIGHT); a width of 4 KiB rows cannot be padded so.
+  const std::size_t row_bytes = std::size_t(layout.width) * (half ? 8 : 16);
+  for (std::size_t rows = std::size_t(layout.height); rows <= std::size_t(layout.height) + 64; ++rows)
+    if (planes_clear(rows * row_bytes)) return rows * std::size_t(layout.width);
+  return layout.texel_count();
+}
+
+void LhTable::update_layers(const float* lighting, void* planes, bool half, LhPath path, std::size_t plane_stride) const {
   const LhPath chosen = resolve(path);
   const Kernel kernel = kernel_for(chosen);
   const int K = cosine_order_ * cosine_order_;
@@ -189,19 +214,23 @@ void LhTable::update_layers(const float* lighting, void* planes, bool half, LhPa
   matrix.resize(std::size_t(K) * layer_row_stride_);
   build_layer_matrix(lighting, matrix.data());
   const std::size_t texels = layout_.texel_count(), count_planes = plane_count();
+  if (plane_stride == 0) plane_stride = texels;
+  if (plane_stride < texels) throw std::invalid_argument("update_layers: a plane stride below the table's texel count");
   // AVX2 and AVX-512 store each finished vector straight into its planes (converted there
   // for a half table); the other paths go through a block of rows that stays in L1
   if (chosen == LhPath::avx512) {  // over texels, blocks of 32; the rest over outputs
-    const lh_kernels::LayerTarget target{planes, texels, count_planes, half};
+    const lh_kernels::LayerTarget target{planes, texels, count_planes, half, plane_stride};
     const std::size_t done =
         lh_kernels::avx512_layers_by_texel(h_transposed_.data(), K, matrix.data(), layer_row_stride_, target);
     if (done < texels) lh_kernels::avx512_layers(h_.data(), K, matrix.data(), layer_row_stride_, done, texels, target);
     return;
   }
   if (chosen == LhPath::avx2) {
-    const lh_kernels::LayerTarget target{planes, texels, count_planes, half};
+    const lh_kernels::LayerTarget target{planes, texels, count_planes, half, plane_stride};
     const std::size_t done =
-        lh_kernels::avx2_layers_by_texel(h_transposed_.data(), K, matrix.data(), layer_row_stride_, target);
+        planes_clear(plane_stride * (half ? 8 : 16))
+            ? lh_kernels::avx2_layers_by_texel(h_transposed_.data(), K, matrix.data(), layer_row_stride_, target)
+            : lh_kernels::avx2_layers_by_lane(h_transposed_.data(), K, matrix.data(), layer_row_stride_, target);
     if (done < texels) lh_kernels::avx2_layers(h_.data(), K, matrix.data(), layer_row_stride_, done, texels, target);
     return;
   }
@@ -211,12 +240,12 @@ void LhTable::update_layers(const float* lighting, void* planes, bool half, LhPa
     const std::size_t count = std::min(kLayerBlock, texels - first);
     kernel(h_.data() + first * std::size_t(K), K, matrix.data(), layer_row_stride_, 0, count, block.data());
     if (!half)
-      scatter_float(block.data(), count, layer_row_stride_, count_planes, texels, first, static_cast<float*>(planes));
+      scatter_float(block.data(), count, layer_row_stride_, count_planes, plane_stride, first, static_cast<float*>(planes));
     else if (f16c)
-      scatter_half_f16c(block.data(), count, layer_row_stride_, count_planes, texels, first,
+      scatter_half_f16c(block.data(), count, layer_row_stride_, count_planes, plane_stride, first,
                         static_cast<std::uint16_t*>(planes));
     else
-      scatter_half_scalar(block.data(), count, layer_row_stride_, count_planes, texels, first,
+      scatter_half_scalar(block.data(), count, layer_row_stride_, count_planes, plane_stride, first,
                           static_cast<std::uint16_t*>(planes));
   }
 }

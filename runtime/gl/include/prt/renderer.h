@@ -227,6 +227,7 @@ class Renderer {
   unsigned lh_upload_buffer_ = 0;       // persistently mapped, two regions of region_bytes_
   void* lh_upload_mapping_ = nullptr;
   std::size_t lh_region_bytes_ = 0;
+  std::size_t lh_plane_stride_ = 0;     // texels from one plane to the next (lh_upload_plane_stride)
   int lh_region_ = 0;                   // the region the next upload writes
   void* lh_fences_[2] = {nullptr, nullptr};  // GLsync of each region's last upload
   void release_lh_upload();

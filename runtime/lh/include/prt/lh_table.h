@@ -33,6 +33,12 @@ const char* lh_path_name(LhPath path);  // "scalar", "sse", "avx2", "avx512", "b
 std::optional<LhPath> parse_lh_path(std::string_view name);
 bool lh_path_available(LhPath path);  // scalar and sse always; avx2 needs AVX2+FMA; avx512 needs AVX-512F
 
+// The plane stride (texels, whole rows of the layout) an upload buffer should give the LH
+// table's planes (LhTable::update_layers): the packed one, height rows, unless that puts
+// planes within 256 bytes of a multiple of 2 KiB apart, where the stores to the planes a
+// kernel writes together slow one another; then the fewest rows more that do not.
+std::size_t lh_upload_plane_stride(const LhLayout& layout, bool half);
+
 // Expanded Gaunt entries of M_L for one (N, N_H): M[i][k] += value * L[j].
 struct ProductMatrixTerms {
   int visibility_order = 0, cosine_order = 0, lighting_order = 0;
@@ -67,7 +73,10 @@ class LhTable {
   // it) when `half`. Blocks of texels go through the kernel into a scratch row block that
   // stays in the L1 cache and are scattered from there, so the full row table is never
   // stored. Every value equals update()'s (the same kernel sums), rounded to half if asked.
-  void update_layers(const float* lighting, void* planes, bool half, LhPath path = LhPath::best) const;
+  // Plane p starts p * plane_stride texels into `planes` (0: texel_count, packed); the
+  // texels between a plane's end and the next plane are not written.
+  void update_layers(const float* lighting, void* planes, bool half, LhPath path = LhPath::best,
+                     std::size_t plane_stride = 0) const;
   std::size_t plane_count() const { return 3 * layers_; }
 
  private:
