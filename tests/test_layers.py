@@ -1,12 +1,16 @@
 """The C++ layers link only what they need (runtime/CMakeLists.txt, pipeline/*/CMakeLists.txt):
 the baker and the Monte Carlo reference are built from the SH core and the shared Embree ray
 tracer, so their extension modules must not depend on any GL, windowing or OpenEXR library,
-while the runtime extension does load them (which shows the check can fail)."""
+while the runtime extension does load them (which shows the check can fail). Neither the
+runtime extension nor prt-demo links OSMesa (Mesa's CPU rasteriser, with LLVM behind it):
+it is loaded only when its backend is asked for, so the runtime starts on a GPU machine
+without Mesa (the OSMesa backend itself is tested in test_render.py)."""
 
 import importlib.util
 import re
 import shutil
 import subprocess
+from pathlib import Path
 
 import pytest
 
@@ -34,4 +38,13 @@ def test_pipeline_extensions_do_not_load_gl_or_openexr(module):
 def test_runtime_extension_loads_gl_and_openexr():
     libraries = shared_libraries("prt._runtime")
     found = {match.group(1) for name in libraries if (match := GRAPHICS_OR_IMAGE.search(name))}
-    assert {"EGL", "OSMesa", "OpenEXR"} <= found, libraries
+    assert {"EGL", "OpenEXR"} <= found, libraries
+
+
+def test_the_runtime_does_not_link_mesas_cpu_rasteriser():
+    demo = Path(__file__).resolve().parents[1] / "build" / "python" / "runtime" / "prt-demo"
+    assert demo.exists(), f"{demo} is missing: build with scripts/bootstrap.sh"
+    for binary in (importlib.util.find_spec("prt._runtime").origin, str(demo)):
+        output = subprocess.run(["ldd", binary], check=True, capture_output=True, text=True).stdout
+        linked = [line.split()[0] for line in output.splitlines() if line.strip()]
+        assert not [name for name in linked if "OSMesa" in name or "LLVM" in name], (binary, linked)

@@ -2,7 +2,7 @@
 # the GLSL sources compiled into the library.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(EGL REQUIRED IMPORTED_TARGET egl)
-pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
+pkg_check_modules(OSMESA REQUIRED osmesa)  # its header only: the library is loaded when asked for (gl_context.cpp)
 find_package(nlohmann_json 3 REQUIRED)  # the bundle's JSON metadata (camera hint)
 
 # OpenGL 4.5 core function loading: a glad 2 loader generated from the specification
@@ -36,5 +36,6 @@ add_library(prt_gl STATIC
   ${CMAKE_CURRENT_BINARY_DIR}/shaders_embedded.cpp
 )
 target_include_directories(prt_gl PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include ${CMAKE_CURRENT_BINARY_DIR}/glad/include)
-target_link_libraries(prt_gl PUBLIC prt_lh prt_bundle PRIVATE prt_lighting PkgConfig::EGL PkgConfig::OSMESA nlohmann_json::nlohmann_json)
+target_include_directories(prt_gl PRIVATE ${OSMESA_INCLUDE_DIRS})
+target_link_libraries(prt_gl PUBLIC prt_lh prt_bundle PRIVATE prt_lighting PkgConfig::EGL ${CMAKE_DL_LIBS} nlohmann_json::nlohmann_json)
 target_compile_options(prt_gl PRIVATE ${PRT_RUNTIME_WARNINGS})

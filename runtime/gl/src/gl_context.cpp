@@ -5,10 +5,12 @@
 #include <EGL/egl.h>
 #include <EGL/eglext.h>
 #include <GL/osmesa.h>
+#include <dlfcn.h>
 
 #include <algorithm>
 #include <cstring>
 #include <stdexcept>
+#include <type_traits>
 #include <vector>
 
 namespace prt {
@@ -110,29 +112,65 @@ class EglContext final : public GlContext {
   bool software_ = false;
 };
 
+// OSMesa's entry points, loaded when an OSMesa context is first asked for rather than
+// linked: linking it would make every program of the runtime need Mesa's CPU rasteriser and
+// LLVM (about 120 MB) installed, a GPU machine's included, for a fallback it never uses.
+struct OsMesaLibrary {
+  decltype(&OSMesaCreateContextAttribs) create_context_attribs;
+  decltype(&OSMesaDestroyContext) destroy_context;
+  decltype(&OSMesaMakeCurrent) make_current;
+  decltype(&OSMesaGetProcAddress) get_proc_address;
+
+  static const OsMesaLibrary& get() {
+    static const OsMesaLibrary library = load();
+    return library;
+  }
+
+ private:
+  static OsMesaLibrary load() {
+    void* handle = nullptr;
+    for (const char* name : {"libOSMesa.so.8", "libOSMesa.so"})
+      if ((handle = dlopen(name, RTLD_NOW | RTLD_LOCAL))) break;
+    if (!handle)
+      throw std::runtime_error(std::string("OSMesa: libOSMesa.so.8 cannot be loaded (Debian: apt-get install "
+                                           "libosmesa6): ") + dlerror());
+    OsMesaLibrary library{};  // the handle stays open for the process's life, as a linked library would
+    const auto find = [handle](auto& entry, const char* symbol) {
+      entry = reinterpret_cast<std::remove_reference_t<decltype(entry)>>(dlsym(handle, symbol));
+      if (!entry) throw std::runtime_error(std::string("OSMesa: libOSMesa has no ") + symbol);
+    };
+    find(library.create_context_attribs, "OSMesaCreateContextAttribs");
+    find(library.destroy_context, "OSMesaDestroyContext");
+    find(library.make_current, "OSMesaMakeCurrent");
+    find(library.get_proc_address, "OSMesaGetProcAddress");
+    return library;
+  }
+};
+
 class OsMesaContext final : public GlContext {
  public:
-  OsMesaContext() {
+  OsMesaContext() : library_(OsMesaLibrary::get()) {
     const int attributes[] = {OSMESA_FORMAT, OSMESA_RGBA, OSMESA_DEPTH_BITS, 24, OSMESA_PROFILE, OSMESA_CORE_PROFILE,
                               OSMESA_CONTEXT_MAJOR_VERSION, 4, OSMESA_CONTEXT_MINOR_VERSION, 5, 0};
-    context_ = OSMesaCreateContextAttribs(attributes, nullptr);
+    context_ = library_.create_context_attribs(attributes, nullptr);
     if (!context_) throw std::runtime_error("OSMesa: cannot create an OpenGL 4.5 core context");
     make_current();
   }
 
-  ~OsMesaContext() override { OSMesaDestroyContext(context_); }
+  ~OsMesaContext() override { library_.destroy_context(context_); }
 
   void make_current() override {
     // The renderer draws into its own framebuffer object; OSMesa still wants a buffer.
-    if (!OSMesaMakeCurrent(context_, buffer_, GL_UNSIGNED_BYTE, 1, 1))
+    if (!library_.make_current(context_, buffer_, GL_UNSIGNED_BYTE, 1, 1))
       throw std::runtime_error("OSMesa: cannot make the context current");
-    load_gl_functions(reinterpret_cast<GlProcAddress>(&OSMesaGetProcAddress), kName);
+    load_gl_functions(reinterpret_cast<GlProcAddress>(library_.get_proc_address), kName);
   }
 
   std::string description() const override { return gl_description(kName); }
 
  private:
   static constexpr const char* kName = "OSMesa";
+  const OsMesaLibrary& library_;
   OSMesaContext context_ = nullptr;
   unsigned char buffer_[4] = {0, 0, 0, 0};
 };
