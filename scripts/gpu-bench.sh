@@ -10,14 +10,33 @@
 # VM's llvmpipe about as long at --size 640x360 --frames 10.
 #
 #   bash scripts/gpu-bench.sh OUT [--bundles DIR] [--size WxH] [--frames N]
+#
+# For a GPU machine without this project's build or its Debian packages:
+#
+#   bash scripts/gpu-bench.sh --pack DIR [--bundles DIR]
+#
+# writes DIR with prt-demo, the shared libraries it loads (all but the C library's own:
+# GLFW, libpng, OpenEXR, X11's client libraries, glvnd's libEGL; OSMesa is not among them,
+# it is loaded only for its own backend), the bundles, and DIR/run.sh, which runs the same
+# table there with nothing installed but a GPU driver whose EGL vendor library glvnd finds
+# (point __EGL_VENDOR_LIBRARY_FILENAMES at its JSON where it is not in the usual place):
+#
+#   bash DIR/run.sh OUT [--size WxH] [--frames N]
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build="${PRT_BUILD_DIR:-$root/build/python}"
 python="${PRT_PYTHON:-$root/.venv/bin/python}"
 demo="$build/runtime/prt-demo"
 
-out="${1:?usage: gpu-bench.sh OUT [--bundles DIR] [--size WxH] [--frames N]}"
-shift
+pack=""
+if [[ "${1:-}" == "--pack" ]]; then
+  pack="${2:?usage: gpu-bench.sh --pack DIR [--bundles DIR]}"
+  shift 2
+  out="$pack"
+else
+  out="${1:?usage: gpu-bench.sh OUT [--bundles DIR] [--size WxH] [--frames N] | --pack DIR [--bundles DIR]}"
+  shift
+fi
 bundles="" size="1280x720" frames=60
 while [[ $# -gt 0 ]]; do
   case "$1" in
@@ -49,8 +68,46 @@ for order, components in ((3, 0), (4, 0), (6, 0), (6, 12), (6, 16), (6, 24)):
 PY
 fi
 
-mapfile -t files < <(ls "$bundles"/*.prtb | sort)
+mapfile -t files < <(ls "$bundles"/*.prtb 2>/dev/null | sort)
 [[ ${#files[@]} -gt 0 ]] || { echo "gpu-bench.sh: no .prtb bundles in $bundles" >&2; exit 1; }
+
+if [[ -n "$pack" ]]; then
+  mkdir -p "$pack/lib" "$pack/bundles"
+  cp "$demo" "$pack/prt-demo"
+  [[ "$bundles" -ef "$pack/bundles" ]] || cp "${files[@]}" "$pack/bundles/"
+  # every library the loader resolves, but the C library's own (the machine's must be used)
+  ldd "$demo" | awk '$2 == "=>" && $3 ~ /^\// {print $3}' | while read -r library; do
+    case "$(basename "$library")" in
+      libc.so.*|libm.so.*|libdl.so.*|libpthread.so.*|librt.so.*|ld-linux*) ;;
+      *) cp -L "$library" "$pack/lib/" ;;
+    esac
+  done
+  cat > "$pack/run.sh" <<'RUN'
+#!/usr/bin/env bash
+# The talk's table from this folder (made by scripts/gpu-bench.sh --pack): prt-demo --bench
+# over bundles/*.prtb with the libraries in lib/, at 1280 x 720, 60 frames a figure.
+#   bash run.sh OUT [--size WxH] [--frames N]
+set -euo pipefail
+here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
+out="${1:?usage: run.sh OUT [--size WxH] [--frames N]}"
+shift
+size="1280x720" frames=60
+while [[ $# -gt 0 ]]; do
+  case "$1" in
+    --size) size="$2"; shift 2 ;;
+    --frames) frames="$2"; shift 2 ;;
+    *) echo "run.sh: unknown option $1" >&2; exit 2 ;;
+  esac
+done
+mkdir -p "$out"
+LD_LIBRARY_PATH="$here/lib${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}" "$here/prt-demo" "$here"/bundles/*.prtb --bench \
+  --size "$size" --frames "$frames" --json "$out/gpu-bench.json" --markdown "$out/gpu-bench.md"
+echo "[gpu-bench] wrote $out/gpu-bench.json and $out/gpu-bench.md"
+RUN
+  echo "[gpu-bench] packed prt-demo, $(ls "$pack/lib" | wc -l) libraries and ${#files[@]} bundles into $pack" \
+       "($(du -sh "$pack" | cut -f1)); run there: bash $pack/run.sh OUT"
+  exit 0
+fi
 echo "[gpu-bench] prt-demo --bench over ${#files[@]} bundles at $size, $frames frames a figure"
 "$demo" "${files[@]}" --bench --size "$size" --frames "$frames" \
   --json "$out/gpu-bench.json" --markdown "$out/gpu-bench.md"

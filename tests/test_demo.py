@@ -97,7 +97,8 @@ def test_bench_table(bundle, tmp_path):
     figures = document["methods"]
     again = f"raw order {order} [raw_only.prtb]"  # the same kind from another bundle: named by its file
     assert set(figures) == names | {again} and figures[again]["bundle"] == str(raw_only)
-    assert all(v["with_lh_update_ms"] > 0 and v["without_lh_update_ms"] > 0 and v["gl_timer_draw_ms"] > 0
+    # (llvmpipe's timer reads 0 for some pipelined frames: its clock covers part of the work)
+    assert all(v["with_lh_update_ms"] > 0 and v["without_lh_update_ms"] > 0 and v["gl_timer_draw_ms"] >= 0
                and v["pipelined_ms"] > 0 and v["gl_timer_finished_draw_ms"] > 0 for v in figures.values())
     # a CPU rasteriser's timer query covers part of the work only: the wall clock is trusted there
     assert document["trusted_clock"] == ("wall" if "llvmpipe" in document["context"] else "gl_timer")
@@ -241,3 +242,29 @@ def test_gpu_bench_script_writes_the_table(bundle, tmp_path):
     document = json.loads((tmp_path / "out" / "gpu-bench.json").read_text())
     assert "unshadowed" in document["methods"] and document["trusted_clock"] in ("wall", "gl_timer")
     assert "| unshadowed |" in (tmp_path / "out" / "gpu-bench.md").read_text()
+
+
+def test_gpu_bench_pack_runs_without_the_build(bundle, tmp_path):
+    """gpu-bench.sh --pack makes a folder that draws the table on a machine with nothing of
+    ours installed: prt-demo, the libraries it loads (not Mesa's CPU rasteriser: OSMesa is
+    loaded only for its own backend), the bundles and run.sh, which works from an empty
+    environment after the folder is moved. (This machine has the same libraries installed, so
+    it cannot show that the packed ones are the ones loaded; ldd of the pack's prt-demo with
+    run.sh's LD_LIBRARY_PATH lists them.)"""
+    folder = tmp_path / "bundles"
+    folder.mkdir()
+    shutil.copy(bundle, folder / "a.prtb")
+    pack = tmp_path / "pack"
+    completed = run("bash", ROOT / "scripts" / "gpu-bench.sh", "--pack", pack, "--bundles", folder)
+    assert completed.returncode == 0, completed.stderr
+    libraries = {path.name for path in (pack / "lib").iterdir()}
+    assert {"libglfw.so.3", "libEGL.so.1"} <= libraries and {"a.prtb"} == {p.name for p in (pack / "bundles").iterdir()}
+    assert not [name for name in libraries if "OSMesa" in name or "LLVM" in name or name.startswith("libc.so")]
+    moved = tmp_path / "elsewhere"
+    shutil.move(pack, moved)  # nothing in it points back at the build
+    command = ["bash", str(moved / "run.sh"), str(tmp_path / "out"), "--size", "64x36", "--frames", "1"]
+    completed = subprocess.run(command, capture_output=True, text=True, timeout=300,
+                               env={"PATH": "/usr/bin:/bin", "HOME": str(tmp_path)})
+    assert completed.returncode == 0, completed.stderr
+    document = json.loads((tmp_path / "out" / "gpu-bench.json").read_text())
+    assert "unshadowed" in document["methods"] and "| unshadowed |" in (tmp_path / "out" / "gpu-bench.md").read_text()

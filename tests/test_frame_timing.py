@@ -51,7 +51,7 @@ def test_pipelined_frames_report_each_gl_time_once_in_order(renderer):
     renderer.finish()
     taken = renderer.take_gpu_frame_times()
     assert [frame for frame, _ in taken] == list(range(first, first + FRAMES))
-    assert all(microseconds > 0 for _, microseconds in taken)
+    assert all(microseconds >= 0 for _, microseconds in taken)  # llvmpipe's reads 0 for some
     assert renderer.timings["gpu_frame"] == first + FRAMES - 1
     assert renderer.take_gpu_frame_times() == []
 
