@@ -248,9 +248,8 @@ def test_gpu_bench_pack_runs_without_the_build(bundle, tmp_path):
     """gpu-bench.sh --pack makes a folder that draws the table on a machine with nothing of
     ours installed: prt-demo, the libraries it loads (not Mesa's CPU rasteriser: OSMesa is
     loaded only for its own backend), the bundles and run.sh, which works from an empty
-    environment after the folder is moved. (This machine has the same libraries installed, so
-    it cannot show that the packed ones are the ones loaded; ldd of the pack's prt-demo with
-    run.sh's LD_LIBRARY_PATH lists them.)"""
+    environment after the folder is moved; with run.sh's LD_LIBRARY_PATH the loader takes the
+    packed libraries, not this machine's."""
     folder = tmp_path / "bundles"
     folder.mkdir()
     shutil.copy(bundle, folder / "a.prtb")
@@ -262,6 +261,9 @@ def test_gpu_bench_pack_runs_without_the_build(bundle, tmp_path):
     assert not [name for name in libraries if "OSMesa" in name or "LLVM" in name or name.startswith("libc.so")]
     moved = tmp_path / "elsewhere"
     shutil.move(pack, moved)  # nothing in it points back at the build
+    resolved = subprocess.run(["ldd", str(moved / "prt-demo")], capture_output=True, text=True, check=True,
+                              env={"PATH": "/usr/bin:/bin", "LD_LIBRARY_PATH": str(moved / "lib")}).stdout
+    assert f"{moved / 'lib' / 'libglfw.so.3'}" in resolved and f"{moved / 'lib' / 'libEGL.so.1'}" in resolved
     command = ["bash", str(moved / "run.sh"), str(tmp_path / "out"), "--size", "64x36", "--frames", "1"]
     completed = subprocess.run(command, capture_output=True, text=True, timeout=300,
                                env={"PATH": "/usr/bin:/bin", "HOME": str(tmp_path)})
