@@ -50,7 +50,8 @@ done
 mkdir -p "$out"
 
 if [[ -z "$bundles" ]]; then
-  bundles="$out/bundles"
+  # (a pack takes the bundles only: its cook's manifests and cache stay behind)
+  if [[ -n "$pack" ]]; then bundles="${TMPDIR:-/tmp}/prt-gpu-bench-cook"; else bundles="$out/bundles"; fi
   mkdir -p "$bundles"
   echo "[gpu-bench] cooking the house's variants into $bundles"
   "$python" - "$root/assets/scenes/house.toml" "$bundles" <<'PY'
