@@ -24,6 +24,7 @@ apt_packages=(
   nlohmann-json3-dev                  # prt-demo reads the bundle's camera hint (JSON metadata)
   xvfb xauth                          # the demo window test runs under xvfb-run
   libgtest-dev                        # C++ unit tests (ctest)
+  libsimde-dev                        # C++ tests: the AVX-512 kernels run through SIMDe where the CPU lacks AVX-512
   assimp-testmodels gltfpack          # third-party mesh corpus (tests/corpus.toml): files; derived glTF cases
 )
 if ! command -v "$python" >/dev/null 2>&1; then
