@@ -14,7 +14,7 @@ build="$root/build/sanitize"
 "$venv/bin/cmake" -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
   -DPRT_SANITIZE=ON -DPRT_BUILD_TESTS=ON -DPRT_BUILD_PYTHON=OFF -DCMAKE_MAKE_PROGRAM="$venv/bin/ninja" \
   -DPython_EXECUTABLE="$venv/bin/python" >/dev/null
-"$venv/bin/cmake" --build "$build" --target prt_bundle_fuzz prt_runtime_tests prt_gl_tests
+"$venv/bin/cmake" --build "$build" --target prt_bundle_fuzz prt_runtime_tests prt_gl_tests prt_lh_emulated_avx512_tests
 "$venv/bin/ctest" --test-dir "$build" --output-on-failure -j 2
 
 seeds="$build/fuzz-seeds"
