@@ -145,9 +145,8 @@ void LhTable::build_layer_matrix(const float* lighting, float* matrix) const {
 
 namespace {
 
-// One block's rows (count x stride, groups of four floats in plane order) to planes of
-// `texels` RGBA texels, from texel `first`.
-// (plane_stride: texels from one plane's start to the next's)
+// One block's rows (count x stride, groups of four floats in plane order) to the planes of
+// RGBA texels, plane_stride texels from one plane's start to the next's, from texel `first`.
 void scatter_float(const float* block, std::size_t count, std::size_t stride, std::size_t planes,
                    std::size_t plane_stride, std::size_t first, float* out) {
   for (std::size_t p = 0; p < planes; ++p) {
@@ -179,10 +178,6 @@ __attribute__((target("f16c"))) void scatter_half_f16c(const float* block, std::
 
 // Texels a block: 32 rows of at most 192 floats (order 8) is 24 KiB, inside the L1 cache.
 constexpr std::size_t kLayerBlock = 32;
-
-}  // namespace
-
-namespace {
 
 // Whether planes this many bytes apart keep clear of the offsets where the stores to the
 // planes a kernel writes together slow one another (within 256 bytes of a multiple of 2 KiB).
