@@ -159,7 +159,7 @@ TEST(LhTable, LayersAreTheRowsInTheTexturesLayout) {
 }
 
 // The upload stride: whole rows, no fewer than the layout's, and planes never within 256
-// bytes of a multiple of 2 KiB apart (the offsets the AVX2 planes ran 1.7-2.4x slower at),
+// bytes of a multiple of 2 KiB apart (the offsets the AVX2 planes ran 1.7-3.1x slower at),
 // except where rows are a multiple of 2 KiB themselves (no count of them helps: packed); the
 // dual paraboloid at R = 32 gets one row more.
 TEST(LhTable, UploadPlaneStrideKeepsPlanesOffTheSlowOffsets) {

@@ -198,7 +198,7 @@ void store_texels(std::uint16_t* at, __m128i halves) {
 // then 128-bit permutes put two consecutive texels in each vector. Whole vectors are
 // streamed where aligned, as in the AVX-512 kernel. Each output is the same FMA chain over
 // k as avx2_layers', so the same bits. At order 6 on a 2-core AMD EPYC, with the dual
-// paraboloid's 32 KiB planes packed: 2.1-2.4x faster than avx2_layers_by_texel there, 1.3x
+// paraboloid's 32 KiB planes packed: 2.0-2.4x faster than avx2_layers_by_texel there, 1.3x
 // slower than it on planes padded to lh_upload_plane_stride.
 std::size_t avx2_layers_by_lane(const float* hT, int K, const float* B, std::size_t stride, const LayerTarget& target) {
   const std::size_t texels = target.texels, done = texels / 16 * 16;

@@ -191,10 +191,11 @@ bool planes_clear(std::size_t stride_bytes) {
 std::size_t lh_upload_plane_stride(const LhLayout& layout, bool half) {
   // Planes 4 KiB apart (or 2 KiB: every other one) put the stores of the planes a kernel
   // writes together at the same offsets within their pages, and the CPU's stores then
-  // queue on one another: on a 2-core AMD EPYC the AVX2 planes took 1.7-2.4x as long with
-  // the dual paraboloid's 32 KiB planes packed as they are than with a stride 128 bytes to
-  // 1.5 KiB past them (docs/runtime.md). Whole rows, so that the texture is filled from the
-  // buffer in one call (GL_UNPACK_IMAGE_HEIGHT); a width of 4 KiB rows cannot be padded so.
+  // queue on one another: on a 2-core AMD EPYC the AVX2 planes took 1.7-2x as long with a
+  // stride 64 bytes or 2 KiB past a 4 KiB multiple, and 2.3-3.1x with the dual paraboloid's
+  // 32 KiB planes packed, as with a stride 128 bytes to 1.5 KiB past one (docs/runtime.md).
+  // Whole rows, so that the texture is filled from the buffer in one call
+  // (GL_UNPACK_IMAGE_HEIGHT); rows of a multiple of 2 KiB cannot be padded so.
   const std::size_t row_bytes = std::size_t(layout.width) * (half ? 8 : 16);
   for (std::size_t rows = std::size_t(layout.height); rows <= std::size_t(layout.height) + 64; ++rows)
     if (planes_clear(rows * row_bytes)) return rows * std::size_t(layout.width);
