@@ -107,7 +107,7 @@ def test_bench_table(bundle, tmp_path):
     assert all(v["lh_update_us"] > 0 and v["lighting_us"] > 0 for v in figures.values())
     assert "| LH update (µs) | lighting (µs) |" in markdown.read_text()
     assert "| pipelined (ms) | fps |" in markdown.read_text()
-    assert not list(tmp_path.glob("*.partial"))
+    assert not list(tmp_path.glob("*.tmp"))
 
 
 def test_bench_with_the_day_cycle(bundle, tmp_path):

@@ -364,6 +364,19 @@ void write_png(const std::string& path, const std::vector<float>& rgba, int widt
   if (std::rename(temporary.c_str(), path.c_str()) != 0) throw std::runtime_error("cannot write " + path);
 }
 
+// Whole or not at all, as write_png: through path.tmp, renamed when complete, so that a
+// stopped bench leaves no half table where the last one was.
+void write_text(const std::string& path, const std::string& text) {
+  const std::string temporary = path + ".tmp";
+  FILE* file = std::fopen(temporary.c_str(), "w");
+  if (!file) throw std::runtime_error("cannot write " + path);
+  const bool written = std::fputs(text.c_str(), file) >= 0;
+  if (std::fclose(file) != 0 || !written || std::rename(temporary.c_str(), path.c_str()) != 0) {
+    std::remove(temporary.c_str());
+    throw std::runtime_error("cannot write " + path);
+  }
+}
+
 std::unique_ptr<prt::BundleReader> open_bundle(const std::string& path) {
   prt::BundleResult result;
   auto reader = prt::BundleReader::open(path, &result);
@@ -531,18 +544,8 @@ int bench(const Options& o) {
               "the same frames with the update and no glFinish, the pass's wall clock over its frames; GL timer: the "
               "pipelined frames' median GL_TIME_ELAPSED. " + description + "; trusted clock: " +
               (software ? "wall (a CPU rasteriser)" : "the GL timer query (a GPU)") + ".\n";
-  for (const auto& [path, text] : {std::pair{o.json, json}, std::pair{o.markdown, markdown}}) {
-    if (path.empty()) continue;
-    // whole or not at all: a stopped bench leaves no half table where the last one was
-    const std::string partial = path + ".partial";
-    FILE* file = std::fopen(partial.c_str(), "w");
-    if (!file) throw std::runtime_error("cannot write " + path);
-    const bool written = std::fputs(text.c_str(), file) >= 0;
-    if (std::fclose(file) != 0 || !written || std::rename(partial.c_str(), path.c_str()) != 0) {
-      std::remove(partial.c_str());
-      throw std::runtime_error("cannot write " + path);
-    }
-  }
+  for (const auto& [path, text] : {std::pair{o.json, json}, std::pair{o.markdown, markdown}})
+    if (!path.empty()) write_text(path, text);
   return 0;
 }
 

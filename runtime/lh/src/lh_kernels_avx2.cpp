@@ -191,9 +191,9 @@ void store_texels(std::uint16_t* at, __m128i halves) {
 }  // namespace
 
 // The kernel for planes packed 2 KiB-multiples apart (lh_table.cpp), where writing three
-// planes at once stalls: one plane at a time, per plane and 16 texels 8 accumulators (4 lanes x 2 texel vectors of 8); a k step loads
-// the two texel vectors of the transposed cosine basis and broadcasts the plane's four
-// entries of M_L (6 loads for 8 FMAs). The four lanes are then interleaved into texel-major
+// planes at once stalls: one plane at a time. Per plane and 16 texels, 8 accumulators (4
+// lanes x 2 texel vectors of 8); a k step loads the two texel vectors of the transposed
+// cosine basis and broadcasts the plane's four entries of M_L (6 loads for 8 FMAs). The four lanes are then interleaved into texel-major
 // RGBA: unpacks pair and gather the lanes within each 128-bit half (texels t and t + 4),
 // then 128-bit permutes put two consecutive texels in each vector. Whole vectors are
 // streamed where aligned, as in the AVX-512 kernel. Each output is the same FMA chain over
